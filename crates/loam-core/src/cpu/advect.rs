@@ -1,0 +1,104 @@
+//! CPU port of `shaders/advect.wgsl` (`loam.advect`): same names, same loop order.
+
+use super::common::*;
+use crate::units::{FRAC_ONE, MASS_ONE};
+use crate::StepUniforms;
+
+pub(crate) fn displacement(u: &StepUniforms, k: i32, v: V3) -> V3 {
+    // `as i32` truncates toward zero and saturates, like WGSL's i32(f32).
+    v.map(|c| ((c as f32 * u.dt) as i32).clamp(-k * FRAC_ONE, k * FRAC_ONE))
+}
+
+fn load_mass(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
+    mass_in[index(p, u.size)]
+}
+
+fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
+    !in_grid(p, u.size) || load_mass(mass_in, u, p) >= MASS_ONE
+}
+
+/// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity.
+pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3) -> (u32, V3) {
+    let locked = load_mass(mass_in, u, x) >= MASS_ONE;
+    let mut total = 0u32;
+    let mut pos = [[0u32; 2]; 3];
+    let mut neg = [[0u32; 2]; 3];
+
+    for dz in -k..=k {
+        for dy in -k..=k {
+            for dx in -k..=k {
+                let o = [dx, dy, dz];
+                if locked && o != [0, 0, 0] {
+                    continue;
+                }
+                let s = [x[0] - o[0], x[1] - o[1], x[2] - o[2]];
+                if !in_grid(s, u.size) {
+                    continue;
+                }
+                let m = load_mass(mass_in, u, s);
+                if m == 0 {
+                    continue;
+                }
+                let vt = velocity_in[index(s, u.size)];
+                let v = [vt[0], vt[1], vt[2]];
+                let part = share(m, displacement(u, k, v), o);
+                if part == 0 {
+                    continue;
+                }
+                total = total.wrapping_add(part);
+                for a in 0..3 {
+                    let p = mul_wide(part, v[a].unsigned_abs());
+                    if v[a] >= 0 {
+                        pos[a] = add_wide(pos[a], p);
+                    } else {
+                        neg[a] = add_wide(neg[a], p);
+                    }
+                }
+            }
+        }
+    }
+
+    let m_self = load_mass(mass_in, u, x);
+    if m_self != 0 {
+        let vt = velocity_in[index(x, u.size)];
+        let d = displacement(u, k, [vt[0], vt[1], vt[2]]);
+        let lo = d.map(|c| c >> 16);
+        for kk in 0..8 {
+            let o = [lo[0] + (kk & 1), lo[1] + ((kk >> 1) & 1), lo[2] + ((kk >> 2) & 1)];
+            if o == [0, 0, 0] {
+                continue;
+            }
+            let part = share(m_self, d, o);
+            if part != 0 && is_locked(mass_in, u, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
+                total = total.wrapping_add(part);
+            }
+        }
+    }
+
+    let mut v_new = [0i32; 3];
+    for a in 0..3 {
+        v_new[a] = weighted_mean(pos[a], neg[a], total);
+    }
+    if total != 0 {
+        v_new[1] = v_new[1].wrapping_sub(u.gravity_step);
+    }
+    let v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
+    (total, v_new)
+}
+
+/// `loam.advect` over the whole grid.
+pub fn advect(
+    u: &StepUniforms,
+    k: u32,
+    mass_in: &[u32],
+    velocity_in: &[[i32; 4]],
+    mass_out: &mut [u32],
+    velocity_out: &mut [[i32; 4]],
+) {
+    for_each_voxel(u, |x| {
+        let (m, v) = advect_voxel(u, k as i32, mass_in, velocity_in, x);
+        let i = index(x, u.size);
+        mass_out[i] = m;
+        velocity_out[i] = [v[0], v[1], v[2], 0];
+    });
+}

@@ -1,0 +1,168 @@
+//! CPU port of `shaders/common.wgsl`: the same functions under the same names, in the same order.
+
+use crate::units::{FRAC_HALF, FRAC_ONE, MASS_ONE};
+use crate::StepUniforms;
+
+pub(crate) type V3 = [i32; 3];
+
+pub(crate) fn in_grid(p: V3, size: [u32; 3]) -> bool {
+    (0..3).all(|a| p[a] >= 0 && (p[a] as u32) < size[a])
+}
+
+/// floor(m * w / 65536) for w <= 65536, computed as the shader does.
+pub(crate) fn mul_frac(m: u32, w: u32) -> u32 {
+    (m >> 16).wrapping_mul(w).wrapping_add(((m & 0xFFFF).wrapping_mul(w)) >> 16)
+}
+
+pub(crate) fn split_hi(m: u32, lo: i32, frac: u32) -> u32 {
+    if frac == 0 {
+        return 0;
+    }
+    if frac < FRAC_HALF {
+        return mul_frac(m, frac);
+    }
+    if frac > FRAC_HALF {
+        return m - mul_frac(m, FRAC_ONE as u32 - frac);
+    }
+    if lo >= 0 {
+        return mul_frac(m, FRAC_HALF);
+    }
+    m - mul_frac(m, FRAC_HALF)
+}
+
+pub(crate) fn axis_share(m: u32, d: i32, o: i32) -> u32 {
+    let lo = d >> 16;
+    let frac = (d & 0xFFFF) as u32;
+    let hi = split_hi(m, lo, frac);
+    if o == lo {
+        return m - hi;
+    }
+    if o == lo + 1 {
+        return hi;
+    }
+    0
+}
+
+/// rho * lambda (eq. 2.1, 3.3) in integers for the cell at offset `o` from the source.
+pub(crate) fn share(m: u32, d: V3, o: V3) -> u32 {
+    axis_share(axis_share(axis_share(m, d[0], o[0]), d[1], o[1]), d[2], o[2])
+}
+
+pub(crate) fn mul_wide(a: u32, b: u32) -> [u32; 2] {
+    let p = a as u64 * b as u64;
+    [p as u32, (p >> 32) as u32]
+}
+
+pub(crate) fn add_wide(a: [u32; 2], b: [u32; 2]) -> [u32; 2] {
+    let lo = a[0].wrapping_add(b[0]);
+    let carry = u32::from(lo < a[0]);
+    [lo, a[1].wrapping_add(b[1]).wrapping_add(carry)]
+}
+
+pub(crate) fn ge_wide(a: [u32; 2], b: [u32; 2]) -> bool {
+    a[1] > b[1] || (a[1] == b[1] && a[0] >= b[0])
+}
+
+pub(crate) fn sub_wide(a: [u32; 2], b: [u32; 2]) -> [u32; 2] {
+    let lo = a[0].wrapping_sub(b[0]);
+    let borrow = u32::from(a[0] < b[0]);
+    [lo, a[1].wrapping_sub(b[1]).wrapping_sub(borrow)]
+}
+
+pub(crate) fn div_wide(n: [u32; 2], m: u32) -> u32 {
+    let s = (16 - m.leading_zeros() as i32).max(0);
+    let (mut nn, mut mm) = (n, m);
+    if s > 0 {
+        let su = s as u32;
+        nn = [(n[0] >> su) | (n[1] << (32 - su)), n[1] >> su];
+        mm = m >> su;
+    }
+    let h = (nn[1] << 16) | (nn[0] >> 16);
+    let l = nn[0] & 0xFFFF;
+    let q1 = h / mm;
+    let r1 = h % mm;
+    let q2 = ((r1 << 16) | l) / mm;
+    (q1 << 16).wrapping_add(q2)
+}
+
+pub(crate) fn weighted_mean(pos: [u32; 2], neg: [u32; 2], total: u32) -> i32 {
+    if total == 0 {
+        return 0;
+    }
+    if ge_wide(pos, neg) {
+        return div_wide(sub_wide(pos, neg), total) as i32;
+    }
+    -(div_wide(sub_wide(neg, pos), total) as i32)
+}
+
+/// Row-major voxel index, x fastest: the layout of every CPU field and of texture readbacks.
+pub(crate) fn index(p: V3, size: [u32; 3]) -> usize {
+    (p[0] as usize) + size[0] as usize * ((p[1] as usize) + size[1] as usize * p[2] as usize)
+}
+
+/// Runs `f` on every voxel, the way a dispatch covers the grid.
+pub(crate) fn for_each_voxel(u: &StepUniforms, mut f: impl FnMut(V3)) {
+    for z in 0..u.size[2] as i32 {
+        for y in 0..u.size[1] as i32 {
+            for x in 0..u.size[0] as i32 {
+                f([x, y, z]);
+            }
+        }
+    }
+}
+
+#[allow(dead_code)]
+const _: () = assert!(MASS_ONE == 65536);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mul_frac_matches_wide_arithmetic() {
+        let samples = [0u32, 1, 2, 65535, 65536, 65537, 1 << 20, 0xFFFF_FFFF, 123_456_789];
+        for &m in &samples {
+            for &w in &[0u32, 1, 2, 32768, 65535, 65536] {
+                let exact = ((m as u64 * w as u64) >> 16) as u32;
+                assert_eq!(mul_frac(m, w), exact, "m={m} w={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn parts_of_a_source_sum_to_its_mass() {
+        for &m in &[1u32, 7, 65535, 65536, 3_276_800, 0xFFFF_FFFF] {
+            for &d in &[[0, 0, 0], [32768, -32768, 1], [-1, 65535, -196608], [12345, -54321, 98765]] {
+                let lo = [d[0] >> 16, d[1] >> 16, d[2] >> 16];
+                let mut sum = 0u64;
+                for k in 0..8 {
+                    let o = [lo[0] + (k & 1), lo[1] + ((k >> 1) & 1), lo[2] + ((k >> 2) & 1)];
+                    sum += share(m, d, o) as u64;
+                }
+                assert_eq!(sum, m as u64, "m={m} d={d:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn mirrored_displacement_gives_mirrored_parts() {
+        for &m in &[1u32, 3, 65535, 99_999] {
+            for &d in &[1i32, 32768, 40000, 65536 + 32768, 131071] {
+                for o in -3..=3 {
+                    assert_eq!(axis_share(m, d, o), axis_share(m, -d, -o), "m={m} d={d} o={o}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn div_wide_is_close_to_exact_division() {
+        let cases = [(5u64, 2u32), (1 << 40, 3), (123_456_789_012, 65_537), (1 << 46, 1 << 16), (999, 1_000_000)];
+        for &(n, m) in &cases {
+            let got = div_wide([n as u32, (n >> 32) as u32], m) as u64;
+            let exact = n / m as u64;
+            let tol = exact / 16_000 + 1;
+            assert!(got.abs_diff(exact) <= tol, "n={n} m={m} got={got} exact={exact}");
+        }
+    }
+}

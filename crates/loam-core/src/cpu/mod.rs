@@ -1,0 +1,79 @@
+//! CPU reference kernels: one Rust port per WGSL kernel, same name and structure, used as the
+//! oracle of the GPU tests and as the `cpu` backend of the command line.
+
+pub(crate) mod advect;
+pub(crate) mod common;
+pub(crate) mod overflow;
+pub(crate) mod wind;
+
+pub use advect::advect;
+pub use overflow::overflow;
+pub use wind::wind;
+
+use crate::plan::{step_plan, Kernel};
+use crate::{Result, SimParams, State};
+
+/// A world stepped on the CPU by the reference kernels. Same results as [`crate::World`], bit for bit.
+#[derive(Clone, Debug)]
+pub struct CpuWorld {
+    state: State,
+    params: SimParams,
+    spare_mass: Vec<u32>,
+    spare_velocity: Vec<[i32; 4]>,
+}
+
+impl CpuWorld {
+    /// A world starting from `state`.
+    pub fn new(state: State, params: SimParams) -> Result<Self> {
+        params.validate()?;
+        let n = state.len();
+        Ok(Self { state, params, spare_mass: vec![0; n], spare_velocity: vec![[0; 4]; n] })
+    }
+
+    /// Replaces the parameters of later steps.
+    pub fn set_params(&mut self, params: SimParams) -> Result<()> {
+        params.validate()?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Advances one step: the same kernels in the same order as the GPU world.
+    pub fn step(&mut self) {
+        let u = self.params.uniforms(self.state.size());
+        for kernel in step_plan(&self.params) {
+            let s = &mut self.state;
+            match kernel {
+                Kernel::Advect { k } => {
+                    advect(&u, k, &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
+                    std::mem::swap(&mut s.mass, &mut self.spare_mass);
+                    std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
+                }
+                Kernel::Wind => {
+                    wind(&u, &s.mass, &s.velocity, &mut self.spare_velocity);
+                    std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
+                }
+                Kernel::Overflow(h) => {
+                    overflow(&u, h.number(), &s.mass, &mut self.spare_mass);
+                    std::mem::swap(&mut s.mass, &mut self.spare_mass);
+                }
+            }
+        }
+    }
+
+    /// Advances `n` steps.
+    pub fn step_n(&mut self, n: u32) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+}

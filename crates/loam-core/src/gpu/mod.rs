@@ -1,0 +1,6 @@
+//! The simulation on wgpu: device creation, pipelines (per device), worlds (per simulation).
+
+pub mod device;
+pub mod pipelines;
+pub mod timer;
+pub mod world;

@@ -1,0 +1,289 @@
+//! A simulation world on the GPU: its state textures and bind groups. Pipelines are shared.
+
+use std::sync::Arc;
+
+use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
+use super::timer::GpuTimer;
+use crate::plan::{step_plan, Kernel};
+use crate::shaders::BRICK;
+use crate::{Error, Result, SimParams, State, StepUniforms};
+
+/// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures.
+#[derive(Debug)]
+pub struct World {
+    pipelines: Arc<SimPipelines>,
+    size: [u32; 3],
+    params: SimParams,
+    uniforms: wgpu::Buffer,
+    mass: [wgpu::Texture; 2],
+    velocity: [wgpu::Texture; 2],
+    mass_views: [wgpu::TextureView; 2],
+    /// advect[mass_in][velocity_in]: writes the other two.
+    advect_groups: [[wgpu::BindGroup; 2]; 2],
+    /// wind[mass][velocity_in]: writes the other velocity.
+    wind_groups: [[wgpu::BindGroup; 2]; 2],
+    /// overflow[mass_in]: writes the other mass.
+    overflow_groups: [wgpu::BindGroup; 2],
+    current_mass: usize,
+    current_velocity: usize,
+    steps: u64,
+}
+
+impl World {
+    /// Creates a world holding `state` on `device`. Fails if the grid exceeds the device's 3D
+    /// texture limit or the parameters are invalid.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: Arc<SimPipelines>,
+        state: &State,
+        params: SimParams,
+    ) -> Result<Self> {
+        params.validate()?;
+        let size = state.size();
+        let limit = device.limits().max_texture_dimension_3d;
+        if size.iter().any(|&d| d > limit) {
+            return Err(Error::GridTooLarge { size, limit });
+        }
+        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+        let texture = |label, format| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            })
+        };
+        let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
+        let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let mass_views = [view(&mass[0]), view(&mass[1])];
+        let velocity_views = [view(&velocity[0]), view(&velocity[1])];
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.step_uniforms"),
+            size: std::mem::size_of::<StepUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = |label, layout, views: &[&wgpu::TextureView]| {
+            let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
+            for (i, v) in views.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(v) });
+            }
+            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+        };
+        let (mv, vv) = (&mass_views, &velocity_views);
+        let advect_groups = [0, 1].map(|m| {
+            [0, 1].map(|v| group("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]]))
+        });
+        let wind_groups =
+            [0, 1].map(|m| [0, 1].map(|v| group("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]])));
+        let overflow_groups = [0, 1].map(|m| group("loam.overflow.group", &pipelines.overflow_layout, &[&mv[m], &mv[1 - m]]));
+
+        let world = Self {
+            pipelines,
+            size,
+            params,
+            uniforms,
+            mass,
+            velocity,
+            mass_views,
+            advect_groups,
+            wind_groups,
+            overflow_groups,
+            current_mass: 0,
+            current_velocity: 0,
+            steps: 0,
+        };
+        world.write_uniforms(queue);
+        world.write_state_textures(queue, state);
+        Ok(world)
+    }
+
+    fn write_uniforms(&self, queue: &wgpu::Queue) {
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&self.params.uniforms(self.size)));
+    }
+
+    fn write_state_textures(&self, queue: &wgpu::Queue, state: &State) {
+        let extent = wgpu::Extent3d { width: self.size[0], height: self.size[1], depth_or_array_layers: self.size[2] };
+        let write = |texture: &wgpu::Texture, bytes: &[u8], texel: u32| {
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                bytes,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.size[0] * texel),
+                    rows_per_image: Some(self.size[1]),
+                },
+                extent,
+            );
+        };
+        write(&self.mass[self.current_mass], bytemuck::cast_slice(&state.mass), 4);
+        write(&self.velocity[self.current_velocity], bytemuck::cast_slice(&state.velocity), 16);
+    }
+
+    /// Replaces the parameters of later steps. Steps recorded but not yet submitted also see the
+    /// new values (they share one uniform buffer), so change parameters between submissions.
+    pub fn set_params(&mut self, queue: &wgpu::Queue, params: SimParams) -> Result<()> {
+        params.validate()?;
+        self.params = params;
+        self.write_uniforms(queue);
+        Ok(())
+    }
+
+    /// Replaces the state (same grid size).
+    pub fn set_state(&mut self, queue: &wgpu::Queue, state: &State) -> Result<()> {
+        if state.size() != self.size {
+            return Err(Error::OutOfRange(format!("state size {:?} differs from the world's {:?}", state.size(), self.size)));
+        }
+        self.write_state_textures(queue, state);
+        Ok(())
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    /// Grid size.
+    pub fn size(&self) -> [u32; 3] {
+        self.size
+    }
+
+    /// Steps recorded so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The texture holding the current mass (R32Uint, `MASS_ONE` units per capacity), for
+    /// surface extraction and rendering. It changes between steps: fetch it after each.
+    pub fn mass_texture(&self) -> &wgpu::Texture {
+        &self.mass[self.current_mass]
+    }
+
+    /// A view of [`World::mass_texture`].
+    pub fn mass_view(&self) -> &wgpu::TextureView {
+        &self.mass_views[self.current_mass]
+    }
+
+    /// The texture holding the current velocity (Rgba32Sint, `VEL_ONE` units per voxel/s).
+    pub fn velocity_texture(&self) -> &wgpu::Texture {
+        &self.velocity[self.current_velocity]
+    }
+
+    /// The kernels one step dispatches with the current parameters.
+    pub fn plan(&self) -> Vec<Kernel> {
+        step_plan(&self.params)
+    }
+
+    /// Records one step into `encoder`: advection (with gravity), wind if any, then the overflow
+    /// passes, each as its own compute pass labelled after its kernel.
+    pub fn encode_step(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        self.encode_step_timed(encoder, None);
+    }
+
+    /// [`World::encode_step`], writing a timestamp pair around each kernel into `timer` when given.
+    pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, mut timer: Option<&mut GpuTimer>) {
+        let groups = self.size.map(|d| d.div_ceil(BRICK));
+        for kernel in step_plan(&self.params) {
+            let (bind_group, next_mass, next_velocity) = match kernel {
+                Kernel::Advect { .. } => (
+                    &self.advect_groups[self.current_mass][self.current_velocity],
+                    1 - self.current_mass,
+                    1 - self.current_velocity,
+                ),
+                Kernel::Wind => {
+                    (&self.wind_groups[self.current_mass][self.current_velocity], self.current_mass, 1 - self.current_velocity)
+                }
+                Kernel::Overflow(_) => (&self.overflow_groups[self.current_mass], 1 - self.current_mass, self.current_velocity),
+            };
+            let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label()), timestamp_writes });
+            pass.set_pipeline(self.pipelines.pipeline(kernel));
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+            drop(pass);
+            self.current_mass = next_mass;
+            self.current_velocity = next_velocity;
+        }
+        self.steps += 1;
+    }
+
+    /// Records `n` steps into one encoder and submits it.
+    pub fn step(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, n: u32) {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.step") });
+        for _ in 0..n {
+            self.encode_step(&mut encoder);
+        }
+        queue.submit([encoder.finish()]);
+    }
+
+    /// Reads the current state back (waits for the GPU).
+    pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
+        let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
+        let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
+        let mut state = State::new(self.size)?;
+        state.mass = mass;
+        state.velocity = velocity;
+        Ok(state)
+    }
+}
+
+/// Copies a whole 3D texture into host memory, x fastest, without row padding.
+pub fn read_texture<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    size: [u32; 3],
+    texel_bytes: u32,
+) -> Result<Vec<T>> {
+    let row = size[0] * texel_bytes;
+    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let rows = size[1] as u64 * size[2] as u64;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("loam.readback"),
+        size: padded as u64 * rows,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.readback") });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(size[1]) },
+        },
+        wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+    );
+    queue.submit([encoder.finish()]);
+    let bytes = map_and_read(device, &buffer)?;
+    let mut out = Vec::with_capacity(bytes.len() / padded as usize * row as usize / texel_bytes as usize);
+    for chunk in bytes.chunks_exact(padded as usize) {
+        out.extend(bytemuck::pod_collect_to_vec::<u8, T>(&chunk[..row as usize]));
+    }
+    Ok(out)
+}
+
+/// Maps a MAP_READ buffer, waits, and copies its bytes out.
+pub fn map_and_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+    match rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(Error::Readback(e.to_string())),
+        Err(e) => return Err(Error::Readback(e.to_string())),
+    }
+    let data = buffer.get_mapped_range(..).map_err(|e| Error::Readback(e.to_string()))?.to_vec();
+    buffer.unmap();
+    Ok(data)
+}

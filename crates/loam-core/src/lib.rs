@@ -1,0 +1,45 @@
+//! # loam-core
+//!
+//! Real-time simulation of sand and soil on a voxel grid, on wgpu compute: soil advection after
+//! Geiger (2015) as described by Jennings (2018), gravity, wind on exposed voxels and the four
+//! overflow heuristics, with a CPU reference of every kernel that agrees with the GPU bit for bit.
+//!
+//! State is fixed point (see [`units`]): mass is an integer count of 1/65536 of a voxel's
+//! capacity, so no step creates or destroys mass.
+//!
+//! ```no_run
+//! use std::sync::Arc;
+//! use loam_core::{SimParams, SimPipelines, State, World};
+//! # fn main() -> Result<(), loam_core::Error> {
+//! let gpu = loam_core::create_device_from_env()?;            // or the host's own device
+//! let pipelines = Arc::new(SimPipelines::new(&gpu.device)); // once per device
+//! let mut state = State::new([32, 32, 32])?;
+//! state.add_sphere([16.0, 20.0, 16.0], 6.0, 1.0)?;
+//! let mut world = World::new(&gpu.device, &gpu.queue, pipelines, &state, SimParams::default())?;
+//! let mut encoder = gpu.device.create_command_encoder(&Default::default());
+//! world.encode_step(&mut encoder);                          // into the host's encoder
+//! gpu.queue.submit([encoder.finish()]);
+//! let after = world.read_state(&gpu.device, &gpu.queue)?;
+//! assert_eq!(after.total_mass(), state.total_mass());
+//! # Ok(()) }
+//! ```
+
+pub mod cpu;
+mod error;
+pub mod gpu;
+pub mod params;
+pub mod plan;
+pub mod shaders;
+pub mod state;
+pub mod step;
+pub mod units;
+
+pub use error::{Error, Result};
+pub use gpu::device::{adapter_line, create_device_from_env, GpuContext};
+pub use gpu::pipelines::SimPipelines;
+pub use gpu::timer::GpuTimer;
+pub use gpu::world::World;
+pub use params::{Heuristic, SimParams, StepUniforms};
+pub use state::{State, Stats};
+pub use step::FixedStep;
+pub use wgpu;

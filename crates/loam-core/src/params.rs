@@ -1,0 +1,185 @@
+//! Simulation parameters, their validation, and the integer per-step constants derived from them.
+
+use crate::units::{speed_to_units, VEL_ONE};
+use crate::{Error, Result};
+
+/// Default time step: 1/60 s.
+pub const DEFAULT_DT: f32 = 1.0 / 60.0;
+/// Default gravity in voxels per second squared (one voxel = one metre).
+pub const DEFAULT_GRAVITY: f32 = 9.81;
+/// Default number of overflow passes per step (the seed's original implementation used four).
+pub const DEFAULT_PASSES: u32 = 4;
+/// Most overflow passes a step may ask for.
+pub const MAX_PASSES: u32 = 64;
+/// Largest time step accepted, in seconds.
+pub const MAX_DT: f32 = 10.0;
+/// Largest |gravity| or |wind| component accepted, in voxels per second squared.
+pub const MAX_ACCELERATION: f32 = 1.0e6;
+
+/// One of the seed's four overflow heuristics (section 3.1.1). See `shaders/overflow.wgsl` for
+/// exactly which neighbours each one feeds.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Heuristic {
+    /// 1: push the excess to the voxel above.
+    PushUp = 1,
+    /// 2: spread the excess evenly over the 6 face neighbours.
+    Spread = 2,
+    /// 3: spread over the 3x3 voxels of the layer above, centre-weighted (4/2/1 of 16).
+    SpreadAbove = 3,
+    /// 4: spread evenly over the 4 face neighbours on the same level.
+    SpreadLevel = 4,
+}
+
+impl Heuristic {
+    /// All four, in the seed's order.
+    pub const ALL: [Heuristic; 4] = [Self::PushUp, Self::Spread, Self::SpreadAbove, Self::SpreadLevel];
+
+    /// The heuristic with the seed's number 1..=4.
+    pub fn from_number(n: u32) -> Result<Self> {
+        match n {
+            1 => Ok(Self::PushUp),
+            2 => Ok(Self::Spread),
+            3 => Ok(Self::SpreadAbove),
+            4 => Ok(Self::SpreadLevel),
+            _ => Err(Error::OutOfRange(format!("heuristic {n} is not one of 1, 2, 3, 4"))),
+        }
+    }
+
+    /// The seed's number of this heuristic.
+    pub fn number(self) -> u32 {
+        self as u32
+    }
+
+    /// Parses `"2"` or a per-pass sequence such as `"2,1,2,1"`.
+    pub fn parse_sequence(text: &str) -> Result<Vec<Heuristic>> {
+        let seq: Result<Vec<_>> = text
+            .split(',')
+            .map(|t| {
+                let t = t.trim();
+                t.parse::<u32>()
+                    .map_err(|_| Error::OutOfRange(format!("heuristic '{t}' is not one of 1, 2, 3, 4")))
+                    .and_then(Self::from_number)
+            })
+            .collect();
+        let seq = seq?;
+        if seq.is_empty() {
+            return Err(Error::OutOfRange("the heuristic sequence is empty".into()));
+        }
+        Ok(seq)
+    }
+}
+
+/// Parameters of a simulation step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimParams {
+    /// Time step in seconds.
+    pub dt: f32,
+    /// Gravity in voxels per second squared, acting along -y.
+    pub gravity: f32,
+    /// Neighbourhood size K (eq. 3.2): 1, 2 or 3. Speeds are held to K/dt voxels per second.
+    pub k: u32,
+    /// Overflow heuristic per pass; pass `i` uses `heuristics[i % len]`.
+    pub heuristics: Vec<Heuristic>,
+    /// Overflow passes per step (0 turns overflow management off).
+    pub passes: u32,
+    /// Wind acceleration in voxels per second squared, applied to exposed voxels.
+    pub wind: [f32; 3],
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            dt: DEFAULT_DT,
+            gravity: DEFAULT_GRAVITY,
+            k: 1,
+            heuristics: vec![Heuristic::PushUp],
+            passes: DEFAULT_PASSES,
+            wind: [0.0; 3],
+        }
+    }
+}
+
+impl SimParams {
+    /// Checks every parameter; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        if !self.dt.is_finite() {
+            return Err(Error::NonFinite(format!("dt ({})", self.dt)));
+        }
+        if !(self.dt > 0.0 && self.dt <= MAX_DT) {
+            return Err(Error::OutOfRange(format!("dt {} s must be above 0 and at most {MAX_DT}", self.dt)));
+        }
+        if !self.gravity.is_finite() {
+            return Err(Error::NonFinite(format!("gravity ({})", self.gravity)));
+        }
+        if self.gravity.abs() > MAX_ACCELERATION {
+            return Err(Error::OutOfRange(format!("gravity {} exceeds {MAX_ACCELERATION:e}", self.gravity)));
+        }
+        if !(1..=3).contains(&self.k) {
+            return Err(Error::OutOfRange(format!("K = {} is not one of 1, 2, 3", self.k)));
+        }
+        if self.passes > MAX_PASSES {
+            return Err(Error::OutOfRange(format!("{} overflow passes exceed {MAX_PASSES}", self.passes)));
+        }
+        if self.passes > 0 && self.heuristics.is_empty() {
+            return Err(Error::OutOfRange("the heuristic sequence is empty".into()));
+        }
+        for (axis, w) in ["x", "y", "z"].iter().zip(self.wind) {
+            if !w.is_finite() {
+                return Err(Error::NonFinite(format!("wind {axis} ({w})")));
+            }
+            if w.abs() > MAX_ACCELERATION {
+                return Err(Error::OutOfRange(format!("wind {axis} {w} exceeds {MAX_ACCELERATION:e}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The heuristic of overflow pass `pass`.
+    pub fn heuristic_of_pass(&self, pass: u32) -> Heuristic {
+        self.heuristics[pass as usize % self.heuristics.len()]
+    }
+
+    /// Whether a step dispatches the wind kernel: only when some wind component is non-zero
+    /// after conversion to velocity units.
+    pub fn has_wind(&self) -> bool {
+        self.uniforms([1, 1, 1]).wind_step != [0; 3]
+    }
+
+    /// The largest speed per axis a step allows, in voxels per second: K / dt.
+    pub fn max_speed(&self) -> f32 {
+        crate::units::units_to_speed(self.uniforms([1, 1, 1]).max_speed)
+    }
+
+    /// The integer per-step constants the kernels read (for a valid `self`).
+    pub fn uniforms(&self, size: [u32; 3]) -> StepUniforms {
+        let limit = 1i64 << 30;
+        let max_speed = ((self.k as f64 / self.dt as f64) * VEL_ONE as f64).floor().min(limit as f64) as i32;
+        StepUniforms {
+            size,
+            dt: self.dt,
+            wind_step: self.wind.map(|w| speed_to_units(w * self.dt)),
+            gravity_step: speed_to_units(self.gravity * self.dt),
+            max_speed,
+            _pad: [0; 3],
+        }
+    }
+}
+
+/// Per-step constants as the kernels read them (`StepUniforms` in `shaders/common.wgsl`).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct StepUniforms {
+    /// Grid size in voxels.
+    pub size: [u32; 3],
+    /// Time step in seconds.
+    pub dt: f32,
+    /// Wind acceleration times dt, in velocity units.
+    pub wind_step: [i32; 3],
+    /// Gravity times dt, in velocity units.
+    pub gravity_step: i32,
+    /// Speed bound per axis, in velocity units.
+    pub max_speed: i32,
+    /// Padding to the WGSL struct size.
+    pub _pad: [u32; 3],
+}
+

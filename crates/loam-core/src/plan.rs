@@ -1,0 +1,46 @@
+//! What one step dispatches, decided once for the GPU world and the CPU reference alike, so that
+//! a scene that does not use a feature does not pay for it.
+
+use crate::params::{Heuristic, SimParams};
+
+/// One kernel dispatch of a step.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// `loam.advect` with neighbourhood K (includes gravity).
+    Advect {
+        /// Neighbourhood size.
+        k: u32,
+    },
+    /// `loam.wind`: only when the wind is non-zero.
+    Wind,
+    /// One `loam.overflow` pass.
+    Overflow(Heuristic),
+}
+
+/// The kernels of one step, in order.
+pub fn step_plan(params: &SimParams) -> Vec<Kernel> {
+    let mut plan = vec![Kernel::Advect { k: params.k }];
+    if params.has_wind() {
+        plan.push(Kernel::Wind);
+    }
+    for pass in 0..params.passes {
+        plan.push(Kernel::Overflow(params.heuristic_of_pass(pass)));
+    }
+    plan
+}
+
+impl Kernel {
+    /// The kernel's label (`loam.advect`, `loam.wind`, `loam.overflow.h2`).
+    pub fn label(&self) -> &'static str {
+        match self {
+            Kernel::Advect { k: 1 } => "loam.advect.k1",
+            Kernel::Advect { k: 2 } => "loam.advect.k2",
+            Kernel::Advect { .. } => "loam.advect.k3",
+            Kernel::Wind => "loam.wind",
+            Kernel::Overflow(Heuristic::PushUp) => "loam.overflow.h1",
+            Kernel::Overflow(Heuristic::Spread) => "loam.overflow.h2",
+            Kernel::Overflow(Heuristic::SpreadAbove) => "loam.overflow.h3",
+            Kernel::Overflow(Heuristic::SpreadLevel) => "loam.overflow.h4",
+        }
+    }
+}

@@ -1,0 +1,253 @@
+//! The simulation state on the host: grid size, mass and velocity per voxel, in fixed point.
+
+use crate::units::{density_to_mass, mass_to_density, speed_to_units, units_to_speed, MASS_ONE, MAX_INITIAL_DENSITY};
+use crate::{Error, Result};
+
+/// Largest grid dimension accepted before an adapter is asked (the WebGPU 3D texture default).
+pub const MAX_GRID_DIMENSION: u32 = 2048;
+
+/// A voxel grid's state. Fields are laid out x fastest, then y, then z: `index = x + X*(y + Y*z)`,
+/// the order of a 3D texture's texels. y is up.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct State {
+    size: [u32; 3],
+    /// Mass per voxel in units of 1/`MASS_ONE` capacity.
+    pub mass: Vec<u32>,
+    /// Velocity per voxel (x, y, z, unused) in units of 1/`VEL_ONE` voxel per second.
+    pub velocity: Vec<[i32; 4]>,
+}
+
+/// Summary statistics of a state.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Stats {
+    /// Total mass in mass units (exact).
+    pub mass_units: u64,
+    /// Total mass in voxels (capacities).
+    pub mass: f64,
+    /// Voxels holding more than their capacity.
+    pub overflowed_voxels: u64,
+    /// Mass above capacity summed over all voxels, in voxels.
+    pub overflow_mass: f64,
+    /// Largest density.
+    pub max_density: f32,
+    /// Largest speed (Euclidean) of a non-empty voxel, in voxels per second.
+    pub max_speed: f32,
+    /// Non-empty voxels.
+    pub occupied_voxels: u64,
+}
+
+impl State {
+    /// An empty grid. Fails on a zero or oversized dimension.
+    pub fn new(size: [u32; 3]) -> Result<Self> {
+        check_size(size)?;
+        let n = voxel_count(size);
+        Ok(Self { size, mass: vec![0; n], velocity: vec![[0; 4]; n] })
+    }
+
+    /// A grid from densities (fractions of capacity), x fastest. Rejects NaN, infinities,
+    /// negative values and values above [`MAX_INITIAL_DENSITY`].
+    pub fn from_densities(size: [u32; 3], density: &[f32]) -> Result<Self> {
+        let mut state = Self::new(size)?;
+        if density.len() != state.mass.len() {
+            return Err(Error::FieldLength { field: "density", got: density.len(), expected: state.mass.len() });
+        }
+        for (i, &d) in density.iter().enumerate() {
+            let p = state.position(i);
+            if !d.is_finite() {
+                return Err(Error::NonFinite(format!("density at {p:?} ({d})")));
+            }
+            if d < 0.0 {
+                return Err(Error::OutOfRange(format!("density at {p:?} is negative ({d})")));
+            }
+            if d > MAX_INITIAL_DENSITY {
+                return Err(Error::OutOfRange(format!("density at {p:?} ({d}) exceeds {MAX_INITIAL_DENSITY}")));
+            }
+            state.mass[i] = density_to_mass(d);
+        }
+        Ok(state)
+    }
+
+    /// Sets velocities (voxels per second, x fastest) from `[vx, vy, vz]` per voxel.
+    pub fn set_velocities(&mut self, velocity: &[[f32; 3]]) -> Result<()> {
+        if velocity.len() != self.mass.len() {
+            return Err(Error::FieldLength { field: "velocity", got: velocity.len(), expected: self.mass.len() });
+        }
+        for (i, v) in velocity.iter().enumerate() {
+            if let Some(c) = v.iter().find(|c| !c.is_finite()) {
+                return Err(Error::NonFinite(format!("velocity at {:?} ({c})", self.position(i))));
+            }
+        }
+        for (dst, v) in self.velocity.iter_mut().zip(velocity) {
+            *dst = [speed_to_units(v[0]), speed_to_units(v[1]), speed_to_units(v[2]), 0];
+        }
+        Ok(())
+    }
+
+    /// Grid size `[X, Y, Z]`.
+    pub fn size(&self) -> [u32; 3] {
+        self.size
+    }
+
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// Never true: a grid has at least one voxel.
+    pub fn is_empty(&self) -> bool {
+        self.mass.is_empty()
+    }
+
+    /// Index of voxel `p`.
+    pub fn index(&self, p: [u32; 3]) -> usize {
+        p[0] as usize + self.size[0] as usize * (p[1] as usize + self.size[1] as usize * p[2] as usize)
+    }
+
+    /// Position of voxel `i`.
+    pub fn position(&self, i: usize) -> [u32; 3] {
+        let (x, y) = (self.size[0] as usize, self.size[1] as usize);
+        [(i % x) as u32, ((i / x) % y) as u32, (i / (x * y)) as u32]
+    }
+
+    /// Densities, x fastest.
+    pub fn densities(&self) -> Vec<f32> {
+        self.mass.iter().map(|&m| mass_to_density(m)).collect()
+    }
+
+    /// Velocities in voxels per second, x fastest.
+    pub fn velocities(&self) -> Vec<[f32; 3]> {
+        self.velocity.iter().map(|v| [units_to_speed(v[0]), units_to_speed(v[1]), units_to_speed(v[2])]).collect()
+    }
+
+    /// Total mass in mass units.
+    pub fn total_mass(&self) -> u64 {
+        self.mass.iter().map(|&m| m as u64).sum()
+    }
+
+    /// Mass-weighted centre of the soil, in voxel coordinates (voxel centres at integers).
+    pub fn centre_of_mass(&self) -> Option<[f64; 3]> {
+        let total = self.total_mass();
+        if total == 0 {
+            return None;
+        }
+        let mut c = [0f64; 3];
+        for (i, &m) in self.mass.iter().enumerate() {
+            if m != 0 {
+                let p = self.position(i);
+                for a in 0..3 {
+                    c[a] += m as f64 * p[a] as f64;
+                }
+            }
+        }
+        Some(c.map(|v| v / total as f64))
+    }
+
+    /// Summary statistics.
+    pub fn stats(&self) -> Stats {
+        let mut s = Stats {
+            mass_units: 0,
+            mass: 0.0,
+            overflowed_voxels: 0,
+            overflow_mass: 0.0,
+            max_density: 0.0,
+            max_speed: 0.0,
+            occupied_voxels: 0,
+        };
+        let mut excess = 0u64;
+        let mut max_mass = 0u32;
+        let mut max_speed2 = 0f64;
+        for (m, v) in self.mass.iter().zip(&self.velocity) {
+            s.mass_units += *m as u64;
+            max_mass = max_mass.max(*m);
+            if *m > MASS_ONE {
+                s.overflowed_voxels += 1;
+                excess += (*m - MASS_ONE) as u64;
+            }
+            if *m != 0 {
+                s.occupied_voxels += 1;
+                let sp2: f64 = v[..3].iter().map(|&c| (units_to_speed(c) as f64).powi(2)).sum();
+                max_speed2 = max_speed2.max(sp2);
+            }
+        }
+        s.mass = s.mass_units as f64 / MASS_ONE as f64;
+        s.overflow_mass = excess as f64 / MASS_ONE as f64;
+        s.max_density = mass_to_density(max_mass);
+        s.max_speed = max_speed2.sqrt() as f32;
+        s
+    }
+
+    /// Adds `density` to every voxel whose centre lies inside the sphere.
+    pub fn add_sphere(&mut self, centre: [f32; 3], radius: f32, density: f32) -> Result<()> {
+        check_shape_value("sphere", &[centre[0], centre[1], centre[2], radius], density)?;
+        self.add_where(density, |p| {
+            let d2: f32 = (0..3).map(|a| (p[a] - centre[a]).powi(2)).sum();
+            d2 <= radius * radius
+        })
+    }
+
+    /// Adds `density` to every voxel whose centre lies in the box `min..=max` (voxel coordinates).
+    pub fn add_box(&mut self, min: [f32; 3], max: [f32; 3], density: f32) -> Result<()> {
+        check_shape_value("box", &[min[0], min[1], min[2], max[0], max[1], max[2]], density)?;
+        self.add_where(density, |p| (0..3).all(|a| p[a] >= min[a] && p[a] <= max[a]))
+    }
+
+    /// Fills each column (x, z) from the floor up to `height(x, z)` voxels with `density`; the
+    /// topmost voxel gets the fractional remainder, so the soil's surface follows the height.
+    pub fn add_height_field(&mut self, density: f32, height: impl Fn(f32, f32) -> f32) -> Result<()> {
+        check_shape_value("height field", &[], density)?;
+        let [sx, sy, sz] = self.size;
+        for z in 0..sz {
+            for x in 0..sx {
+                let h = height(x as f32, z as f32);
+                if !h.is_finite() {
+                    return Err(Error::NonFinite(format!("height at ({x}, {z})")));
+                }
+                let h = h.clamp(0.0, sy as f32);
+                for y in 0..sy {
+                    let fill = (h - y as f32).clamp(0.0, 1.0);
+                    if fill > 0.0 {
+                        let i = self.index([x, y, z]);
+                        self.mass[i] = self.mass[i].saturating_add(density_to_mass(density * fill));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn add_where(&mut self, density: f32, inside: impl Fn([f32; 3]) -> bool) -> Result<()> {
+        let m = density_to_mass(density);
+        for i in 0..self.mass.len() {
+            let p = self.position(i).map(|c| c as f32);
+            if inside(p) {
+                self.mass[i] = self.mass[i].saturating_add(m);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_shape_value(shape: &str, coords: &[f32], density: f32) -> Result<()> {
+    if coords.iter().any(|c| !c.is_finite()) || !density.is_finite() {
+        return Err(Error::NonFinite(format!("{shape} parameters")));
+    }
+    if !(0.0..=MAX_INITIAL_DENSITY).contains(&density) {
+        return Err(Error::OutOfRange(format!("{shape} density {density} must be in 0..={MAX_INITIAL_DENSITY}")));
+    }
+    Ok(())
+}
+
+/// Checks a grid size for zero and for [`MAX_GRID_DIMENSION`].
+pub fn check_size(size: [u32; 3]) -> Result<()> {
+    if size.contains(&0) {
+        return Err(Error::EmptyGrid(size[0], size[1], size[2]));
+    }
+    if size.iter().any(|&d| d > MAX_GRID_DIMENSION) {
+        return Err(Error::GridTooLarge { size, limit: MAX_GRID_DIMENSION });
+    }
+    Ok(())
+}
+
+pub(crate) fn voxel_count(size: [u32; 3]) -> usize {
+    size.iter().map(|&d| d as usize).product()
+}

@@ -1,0 +1,108 @@
+//! The GPU kernels against their CPU reference: identical bits after many steps, for every K and
+//! every heuristic, with gravity, wind and overflow; plus the GPU's own mass bookkeeping.
+
+mod common;
+
+use common::{gpu, random_state};
+use loam_core::cpu::CpuWorld;
+use loam_core::{Heuristic, SimParams, World};
+
+fn run_both(state: &loam_core::State, params: &SimParams, steps: u32) -> (loam_core::State, loam_core::State) {
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = World::new(device, queue, g.pipelines.clone(), state, params.clone()).unwrap();
+    let gpu_state = loam_core::gpu::device::validated(device, || {
+        world.step(device, queue, steps);
+    })
+    .and_then(|_| world.read_state(device, queue))
+    .unwrap();
+    let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    cpu.step_n(steps);
+    (cpu.state().clone(), gpu_state)
+}
+
+fn assert_identical(cpu: &loam_core::State, gpu: &loam_core::State, what: &str) {
+    let mass_diff = cpu.mass.iter().zip(&gpu.mass).filter(|(a, b)| a != b).count();
+    let vel_diff = cpu.velocity.iter().zip(&gpu.velocity).filter(|(a, b)| a != b).count();
+    if let Some(i) = (0..cpu.len()).find(|&i| cpu.mass[i] != gpu.mass[i] || cpu.velocity[i] != gpu.velocity[i]) {
+        panic!(
+            "{what}: {mass_diff} mass and {vel_diff} velocity voxels differ; first at {:?}: cpu {} {:?} gpu {} {:?}",
+            cpu.position(i),
+            cpu.mass[i],
+            cpu.velocity[i],
+            gpu.mass[i],
+            gpu.velocity[i]
+        );
+    }
+}
+
+#[test]
+fn one_step_of_each_kernel_is_bit_identical() {
+    if gpu().is_none() {
+        return;
+    }
+    let state = random_state([9, 7, 6], 11, 0.6, 90.0);
+    for k in 1..=3 {
+        let params = SimParams { k, passes: 0, gravity: 0.0, ..Default::default() };
+        let (c, g) = run_both(&state, &params, 1);
+        assert_identical(&c, &g, &format!("advect K={k}"));
+    }
+    let params = SimParams { passes: 0, wind: [30.0, -5.0, 12.0], ..Default::default() };
+    let (c, g) = run_both(&state, &params, 1);
+    assert_identical(&c, &g, "advect + wind");
+    for h in Heuristic::ALL {
+        let params = SimParams { passes: 1, heuristics: vec![h], gravity: 0.0, ..Default::default() };
+        let (c, g) = run_both(&state, &params, 1);
+        assert_identical(&c, &g, &format!("advect + overflow {h:?}"));
+    }
+}
+
+#[test]
+fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
+    if gpu().is_none() {
+        return;
+    }
+    let state = random_state([12, 14, 10], 5, 0.45, 40.0);
+    for k in 1..=3 {
+        for h in Heuristic::ALL {
+            let params = SimParams {
+                k,
+                heuristics: vec![h],
+                passes: 4,
+                gravity: 9.81 * 5.0,
+                wind: [25.0, 0.0, -10.0],
+                ..Default::default()
+            };
+            let (c, g) = run_both(&state, &params, 40);
+            assert_eq!(c.total_mass(), state.total_mass(), "cpu mass K={k} {h:?}");
+            assert_identical(&c, &g, &format!("40 steps K={k} {h:?}"));
+        }
+    }
+    let params = SimParams {
+        k: 2,
+        heuristics: Heuristic::parse_sequence("2,1,2,1").unwrap(),
+        passes: 8,
+        wind: [0.0, 0.0, 40.0],
+        dt: 0.05,
+        ..Default::default()
+    };
+    let (c, g) = run_both(&state, &params, 40);
+    assert_identical(&c, &g, "40 steps, sequence 2,1,2,1");
+}
+
+#[test]
+fn gpu_mass_is_exact_under_violent_steps() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut state = random_state([16, 16, 16], 99, 0.5, 5000.0);
+    let centre = state.index([8, 8, 8]);
+    state.mass[centre] = 50 * loam_core::units::MASS_ONE;
+    let start = state.total_mass();
+    let params = SimParams { k: 1, gravity: 9.81 * 50.0, wind: [400.0, 0.0, -300.0], dt: 0.05, ..Default::default() };
+    let mut world = World::new(device, queue, g.pipelines.clone(), &state, params).unwrap();
+    for _ in 0..10 {
+        world.step(device, queue, 200);
+        let s = world.read_state(device, queue).unwrap();
+        assert_eq!(s.total_mass(), start, "after {} steps", world.steps());
+    }
+}

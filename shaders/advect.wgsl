@@ -1,0 +1,107 @@
+// loam.advect: soil advection (Geiger 2015; seed section 3.1.1), then gravity.
+// One invocation per voxel; each gathers the inflow aimed at it from its (2K+1)^3 neighbourhood,
+// plus the backflow of its own parts that were aimed at a locked voxel or outside the grid.
+
+// Neighbourhood size (eq. 3.2). Pipeline-overridable: 1, 2 or 3.
+override K: i32 = 1;
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
+@group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
+
+// Displacement u*dt of a voxel in 1/FRAC_ONE voxel, held within the neighbourhood so that no part
+// of a voxel can land where no gatherer looks (mass would vanish otherwise).
+fn displacement(v: vec3<i32>) -> vec3<i32> {
+    let d = vec3<i32>(vec3<f32>(v) * u.dt);
+    return clamp(d, vec3<i32>(-K * FRAC_ONE), vec3<i32>(K * FRAC_ONE));
+}
+
+fn load_mass(p: vec3<i32>) -> u32 {
+    return textureLoad(mass_in, p, 0).x;
+}
+
+// A voxel at capacity is locked; the outside of the grid is locked too.
+fn is_locked(p: vec3<i32>) -> bool {
+    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
+}
+
+@compute @workgroup_size(4, 4, 4)
+fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid >= u.size) {
+        return;
+    }
+    let x = vec3<i32>(gid);
+    let locked = load_mass(x) >= MASS_ONE;
+
+    var total = 0u;
+    var pos_x = vec2<u32>(0u);
+    var neg_x = vec2<u32>(0u);
+    var pos_y = vec2<u32>(0u);
+    var neg_y = vec2<u32>(0u);
+    var pos_z = vec2<u32>(0u);
+    var neg_z = vec2<u32>(0u);
+
+    // Inflow (eq. 3.3). A locked voxel takes only its own.
+    for (var dz = -K; dz <= K; dz++) {
+        for (var dy = -K; dy <= K; dy++) {
+            for (var dx = -K; dx <= K; dx++) {
+                let o = vec3<i32>(dx, dy, dz);
+                if locked && any(o != vec3<i32>(0)) {
+                    continue;
+                }
+                let s = x - o;
+                if !in_grid(s, u.size) {
+                    continue;
+                }
+                let m = load_mass(s);
+                if m == 0u {
+                    continue;
+                }
+                let v = textureLoad(velocity_in, s, 0).xyz;
+                let part = share(m, displacement(v), o);
+                if part == 0u {
+                    continue;
+                }
+                total += part;
+                let px = mul_wide(part, u32(abs(v.x)));
+                let py = mul_wide(part, u32(abs(v.y)));
+                let pz = mul_wide(part, u32(abs(v.z)));
+                if v.x >= 0 { pos_x = add_wide(pos_x, px); } else { neg_x = add_wide(neg_x, px); }
+                if v.y >= 0 { pos_y = add_wide(pos_y, py); } else { neg_y = add_wide(neg_y, py); }
+                if v.z >= 0 { pos_z = add_wide(pos_z, pz); } else { neg_z = add_wide(neg_z, pz); }
+            }
+        }
+    }
+
+    // Backflow: the parts of this voxel aimed at a locked voxel come back with zero velocity.
+    let m_self = load_mass(x);
+    if m_self != 0u {
+        let d = displacement(textureLoad(velocity_in, x, 0).xyz);
+        let lo = d >> vec3<u32>(16u);
+        for (var k = 0; k < 8; k++) {
+            let o = lo + vec3<i32>(k & 1, (k >> 1u) & 1, (k >> 2u) & 1);
+            if all(o == vec3<i32>(0)) {
+                continue;
+            }
+            let part = share(m_self, d, o);
+            if part != 0u && is_locked(x + o) {
+                total += part;
+            }
+        }
+    }
+
+    var v_new = vec3<i32>(
+        weighted_mean(pos_x, neg_x, total),
+        weighted_mean(pos_y, neg_y, total),
+        weighted_mean(pos_z, neg_z, total),
+    );
+    // Gravity on every non-empty voxel.
+    if total != 0u {
+        v_new.y -= u.gravity_step;
+    }
+    v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    textureStore(mass_out, x, vec4<u32>(total, 0u, 0u, 0u));
+    textureStore(velocity_out, x, vec4<i32>(v_new, 0));
+}

@@ -1,0 +1,141 @@
+// loam: shared definitions for every simulation kernel.
+// Prepended to each kernel's source by loam-core (WGSL has no #include).
+//
+// All state is integer so that the GPU kernels and the CPU reference agree bit for bit:
+//   mass      u32, MASS_ONE units = one voxel's capacity (density 1.0)
+//   velocity  i32 per axis, VEL_ONE units = one voxel per second
+//   displacement i32 per axis, FRAC_ONE units = one voxel
+
+const MASS_ONE: u32 = 65536u;
+const VEL_ONE: i32 = 65536;
+const FRAC_ONE: i32 = 65536;
+const FRAC_HALF: u32 = 32768u;
+
+// Per-step constants, computed once on the host from `SimParams` (see params.rs).
+struct StepUniforms {
+    size: vec3<u32>,
+    // dt in seconds: displacement (1/FRAC_ONE voxel) = trunc(velocity (1/VEL_ONE voxel/s) * dt).
+    dt: f32,
+    // Wind acceleration times dt, in velocity units, per axis.
+    wind_step: vec3<i32>,
+    // Gravity times dt, in velocity units (subtracted from y).
+    gravity_step: i32,
+    // Largest speed per axis, in velocity units: K / dt (the neighbourhood bound).
+    max_speed: i32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+};
+
+fn in_grid(p: vec3<i32>, size: vec3<u32>) -> bool {
+    return all(p >= vec3<i32>(0)) && all(vec3<u32>(p) < size);
+}
+
+// floor(m * w / 65536) for w <= 65536, without 64-bit integers.
+fn mul_frac(m: u32, w: u32) -> u32 {
+    return (m >> 16u) * w + (((m & 0xFFFFu) * w) >> 16u);
+}
+
+// The share of mass m that goes to the upper cell (offset lo + 1) of one axis, when the displaced
+// voxel starts `frac` / FRAC_ONE past cell `lo`. The far cell (from the displaced centre) gets the
+// rounded-down share, the near one the rest; on a tie the cell farther from the origin gets the
+// rounded-down share. This keeps mirrored scenes mirrored to the last unit.
+fn split_hi(m: u32, lo: i32, frac: u32) -> u32 {
+    if frac == 0u {
+        return 0u;
+    }
+    if frac < FRAC_HALF {
+        return mul_frac(m, frac);
+    }
+    if frac > FRAC_HALF {
+        return m - mul_frac(m, u32(FRAC_ONE) - frac);
+    }
+    if lo >= 0 {
+        return mul_frac(m, FRAC_HALF);
+    }
+    return m - mul_frac(m, FRAC_HALF);
+}
+
+// The part of mass m that a displacement d (one axis) puts into the cell at offset o.
+fn axis_share(m: u32, d: i32, o: i32) -> u32 {
+    let lo = d >> 16u;
+    let frac = u32(d & 0xFFFF);
+    let hi = split_hi(m, lo, frac);
+    if o == lo {
+        return m - hi;
+    }
+    if o == lo + 1 {
+        return hi;
+    }
+    return 0u;
+}
+
+// Eq. 2.1 / 3.3 in integers: rho * lambda for the cell at offset o from the source, split axis by
+// axis (x, then y, then z) so the eight parts of a source sum to its mass exactly.
+fn share(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
+    return axis_share(axis_share(axis_share(m, d.x, o.x), d.y, o.y), d.z, o.z);
+}
+
+// Full 64-bit product of two u32, as (lo, hi).
+fn mul_wide(a: u32, b: u32) -> vec2<u32> {
+    let a0 = a & 0xFFFFu;
+    let a1 = a >> 16u;
+    let b0 = b & 0xFFFFu;
+    let b1 = b >> 16u;
+    let p00 = a0 * b0;
+    let p01 = a0 * b1;
+    let p10 = a1 * b0;
+    let p11 = a1 * b1;
+    let mid = (p00 >> 16u) + (p01 & 0xFFFFu) + (p10 & 0xFFFFu);
+    let lo = (p00 & 0xFFFFu) | (mid << 16u);
+    let hi = p11 + (p01 >> 16u) + (p10 >> 16u) + (mid >> 16u);
+    return vec2<u32>(lo, hi);
+}
+
+fn add_wide(a: vec2<u32>, b: vec2<u32>) -> vec2<u32> {
+    let lo = a.x + b.x;
+    let carry = select(0u, 1u, lo < a.x);
+    return vec2<u32>(lo, a.y + b.y + carry);
+}
+
+// Is a (64-bit) >= b (64-bit)?
+fn ge_wide(a: vec2<u32>, b: vec2<u32>) -> bool {
+    return a.y > b.y || (a.y == b.y && a.x >= b.x);
+}
+
+fn sub_wide(a: vec2<u32>, b: vec2<u32>) -> vec2<u32> {
+    let lo = a.x - b.x;
+    let borrow = select(0u, 1u, a.x < b.x);
+    return vec2<u32>(lo, a.y - b.y - borrow);
+}
+
+// floor(n / m) for a 64-bit n and m > 0, when the quotient is known to be below 2^31.
+// m is first reduced to 16 bits (n shifted alike), which keeps 15 significant bits of weight.
+fn div_wide(n: vec2<u32>, m: u32) -> u32 {
+    let s = max(0, 16 - i32(countLeadingZeros(m)));
+    var nn = n;
+    var mm = m;
+    if s > 0 {
+        let su = u32(s);
+        nn = vec2<u32>((n.x >> su) | (n.y << (32u - su)), n.y >> su);
+        mm = m >> su;
+    }
+    // nn < 2^47 here; split at 16 bits: nn = h * 2^16 + l.
+    let h = (nn.y << 16u) | (nn.x >> 16u);
+    let l = nn.x & 0xFFFFu;
+    let q1 = h / mm;
+    let r1 = h % mm;
+    let q2 = ((r1 << 16u) | l) / mm;
+    return (q1 << 16u) + q2;
+}
+
+// Density-weighted mean of velocities, truncated toward zero: (pos - neg) / total.
+fn weighted_mean(pos: vec2<u32>, neg: vec2<u32>, total: u32) -> i32 {
+    if total == 0u {
+        return 0;
+    }
+    if ge_wide(pos, neg) {
+        return i32(div_wide(sub_wide(pos, neg), total));
+    }
+    return -i32(div_wide(sub_wide(neg, pos), total));
+}

@@ -1,0 +1,91 @@
+// loam.overflow: one pass of overflow management (seed section 3.1.1).
+// A voxel above capacity sends its excess (mass - MASS_ONE) to the receivers of the heuristic;
+// a receiver outside the grid refuses, and that share stays. Each invocation gathers what its
+// neighbours send it, so the pass needs no atomics. Integer shares; the remainder of a division
+// goes to the voxel above (heuristics 2 and 3) or stays (heuristic 4), so nothing is ever dropped.
+//
+//   1: all of the excess to the voxel above (0,+1,0).
+//   2: evenly to the 6 face neighbours (+-x, +-y, +-z); remainder to the voxel above.
+//   3: to the 3x3 voxels of the layer above, weights 4 centre / 2 edge / 1 corner (of 16);
+//      remainder to the centre.
+//   4: evenly to the 4 face neighbours on the same level (+-x, +-z); remainder stays.
+
+override HEURISTIC: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var mass_out: texture_storage_3d<r32uint, write>;
+
+fn excess_at(p: vec3<i32>) -> u32 {
+    if !in_grid(p, u.size) {
+        return 0u;
+    }
+    let m = textureLoad(mass_in, p, 0).x;
+    return select(0u, m - MASS_ONE, m > MASS_ONE);
+}
+
+// What a voxel with excess e sends to its receiver at offset o (zero if o is not a receiver).
+fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
+    switch HEURISTIC {
+        case 1u: {
+            return select(0u, e, all(o == vec3<i32>(0, 1, 0)));
+        }
+        case 2u: {
+            let n = abs(o.x) + abs(o.y) + abs(o.z);
+            if n != 1 {
+                return 0u;
+            }
+            if o.y == 1 {
+                return e / 6u + e % 6u;
+            }
+            return e / 6u;
+        }
+        case 3u: {
+            if o.y != 1 || abs(o.x) > 1 || abs(o.z) > 1 {
+                return 0u;
+            }
+            let base = e >> 4u;
+            let ring = abs(o.x) + abs(o.z);
+            if ring == 0 {
+                return 4u * base + (e & 15u);
+            }
+            if ring == 1 {
+                return 2u * base;
+            }
+            return base;
+        }
+        default: {
+            if o.y != 0 || abs(o.x) + abs(o.z) != 1 {
+                return 0u;
+            }
+            return e / 4u;
+        }
+    }
+}
+
+@compute @workgroup_size(4, 4, 4)
+fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid >= u.size) {
+        return;
+    }
+    let x = vec3<i32>(gid);
+    var m = textureLoad(mass_in, x, 0).x;
+    // Every receiver of every heuristic lies in the 3x3x3 block around the sender.
+    let e_self = select(0u, m - MASS_ONE, m > MASS_ONE);
+    for (var k = 0; k < 27; k++) {
+        let o = vec3<i32>(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+        if all(o == vec3<i32>(0)) {
+            continue;
+        }
+        // Outgoing: only to receivers inside the grid.
+        if e_self != 0u && in_grid(x + o, u.size) {
+            m -= overflow_share(e_self, o);
+        }
+        // Incoming: from the neighbour for which this voxel sits at offset o.
+        let e = excess_at(x - o);
+        if e != 0u {
+            m += overflow_share(e, o);
+        }
+    }
+    textureStore(mass_out, x, vec4<u32>(m, 0u, 0u, 0u));
+}

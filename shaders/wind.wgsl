@@ -1,0 +1,30 @@
+// loam.wind: wind acceleration on exposed voxels (seed section 3.1.1).
+// A non-empty voxel is exposed along an axis when its neighbour on the upwind side of that axis
+// (where the wind comes from) is inside the grid and empty; it then gains that axis's wind.
+// Dispatched only when the wind is non-zero.
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var velocity_out: texture_storage_3d<rgba32sint, write>;
+
+fn is_empty(p: vec3<i32>) -> bool {
+    return in_grid(p, u.size) && textureLoad(mass_in, p, 0).x == 0u;
+}
+
+@compute @workgroup_size(4, 4, 4)
+fn wind(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid >= u.size) {
+        return;
+    }
+    let x = vec3<i32>(gid);
+    var v = textureLoad(velocity_in, x, 0).xyz;
+    if textureLoad(mass_in, x, 0).x != 0u {
+        let w = u.wind_step;
+        if w.x != 0 && is_empty(x - vec3<i32>(sign(w.x), 0, 0)) { v.x += w.x; }
+        if w.y != 0 && is_empty(x - vec3<i32>(0, sign(w.y), 0)) { v.y += w.y; }
+        if w.z != 0 && is_empty(x - vec3<i32>(0, 0, sign(w.z))) { v.z += w.z; }
+        v = clamp(v, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    }
+    textureStore(velocity_out, x, vec4<i32>(v, 0));
+}
