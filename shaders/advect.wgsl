@@ -19,7 +19,7 @@ fn displacement(v: vec3<i32>) -> vec3<i32> {
 }
 
 fn load_mass(p: vec3<i32>) -> u32 {
-    return textureLoad(mass_in, p, 0).x;
+    return load_u(mass_in, p).x;
 }
 
 // A voxel at capacity is locked; the outside of the grid is locked too.
@@ -59,7 +59,7 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if m == 0u {
                     continue;
                 }
-                let v = textureLoad(velocity_in, s, 0).xyz;
+                let v = load_i(velocity_in, s).xyz;
                 let part = share(m, displacement(v), o);
                 if part == 0u {
                     continue;
@@ -78,7 +78,7 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Backflow: the parts of this voxel aimed at a locked voxel come back with zero velocity.
     let m_self = load_mass(x);
     if m_self != 0u {
-        let d = displacement(textureLoad(velocity_in, x, 0).xyz);
+        let d = displacement(load_i(velocity_in, x).xyz);
         let lo = d >> vec3<u32>(16u);
         for (var k = 0; k < 8; k++) {
             let o = lo + vec3<i32>(k & 1, (k >> 1u) & 1, (k >> 2u) & 1);
@@ -102,6 +102,6 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
-    textureStore(mass_out, x, vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, x, vec4<i32>(v_new, 0));
+    textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
 }

@@ -20,7 +20,7 @@ fn excess_at(p: vec3<i32>) -> u32 {
     if !in_grid(p, u.size) {
         return 0u;
     }
-    let m = textureLoad(mass_in, p, 0).x;
+    let m = load_u(mass_in, p).x;
     return select(0u, m - MASS_ONE, m > MASS_ONE);
 }
 
@@ -69,7 +69,7 @@ fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let x = vec3<i32>(gid);
-    var m = textureLoad(mass_in, x, 0).x;
+    var m = load_u(mass_in, x).x;
     // Every receiver of every heuristic lies in the 3x3x3 block around the sender.
     let e_self = select(0u, m - MASS_ONE, m > MASS_ONE);
     for (var k = 0; k < 27; k++) {
@@ -87,5 +87,5 @@ fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
             m += overflow_share(e, o);
         }
     }
-    textureStore(mass_out, x, vec4<u32>(m, 0u, 0u, 0u));
+    textureStore(mass_out, STORE_AT(x), vec4<u32>(m, 0u, 0u, 0u));
 }

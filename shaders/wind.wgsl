@@ -9,7 +9,7 @@
 @group(0) @binding(3) var velocity_out: texture_storage_3d<rgba32sint, write>;
 
 fn is_empty(p: vec3<i32>) -> bool {
-    return in_grid(p, u.size) && textureLoad(mass_in, p, 0).x == 0u;
+    return in_grid(p, u.size) && load_u(mass_in, p).x == 0u;
 }
 
 @compute @workgroup_size(4, 4, 4)
@@ -18,13 +18,13 @@ fn wind(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let x = vec3<i32>(gid);
-    var v = textureLoad(velocity_in, x, 0).xyz;
-    if textureLoad(mass_in, x, 0).x != 0u {
+    var v = load_i(velocity_in, x).xyz;
+    if load_u(mass_in, x).x != 0u {
         let w = u.wind_step;
         if w.x != 0 && is_empty(x - vec3<i32>(sign(w.x), 0, 0)) { v.x += w.x; }
         if w.y != 0 && is_empty(x - vec3<i32>(0, sign(w.y), 0)) { v.y += w.y; }
         if w.z != 0 && is_empty(x - vec3<i32>(0, 0, sign(w.z))) { v.z += w.z; }
         v = clamp(v, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
     }
-    textureStore(velocity_out, x, vec4<i32>(v, 0));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, 0));
 }

@@ -1,1 +1,54 @@
-fn main() {}
+//! `loam`: the desktop sandbox (no arguments) and the command line.
+
+mod error;
+mod scene;
+mod sim;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+use error::AppError;
+
+/// Loam: real-time sand and soil on a voxel grid (wgpu compute).
+#[derive(Debug, Parser)]
+#[command(name = "loam", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a simulation from a .npy density or a scene; write fields and statistics.
+    Simulate(simulate::SimulateArgs),
+}
+
+fn main() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", "/tmp");
+    }
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).init();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                std::process::exit(0);
+            }
+            // One line: clap's first line, without the usage block.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            eprintln!("error: {first}");
+            std::process::exit(2);
+        }
+    };
+    let result: Result<(), AppError> = match cli.command {
+        Some(Command::Simulate(args)) => simulate::run(args),
+        None => Err(AppError::run("the desktop sandbox is not built yet; use `loam simulate`")),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -27,6 +27,7 @@
 pub mod cpu;
 mod error;
 pub mod gpu;
+pub mod npy;
 pub mod params;
 pub mod plan;
 pub mod shaders;

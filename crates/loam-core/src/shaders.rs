@@ -4,6 +4,10 @@
 
 /// Definitions shared by all simulation kernels.
 pub const COMMON: &str = include_str!("../../../shaders/common.wgsl");
+/// Texel access for grids in 3D textures.
+pub const LAYOUT_VOLUME: &str = include_str!("../../../shaders/layout_volume.wgsl");
+/// Texel access for grids in 2D array textures (one layer per z).
+pub const LAYOUT_LAYERS: &str = include_str!("../../../shaders/layout_layers.wgsl");
 /// `loam.advect`.
 pub const ADVECT: &str = include_str!("../../../shaders/advect.wgsl");
 /// `loam.wind`.
@@ -22,10 +26,70 @@ pub struct KernelSource {
     pub parts: &'static [&'static str],
 }
 
+/// How a grid is held on the GPU.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum TextureLayout {
+    /// One 3D texture per field (every backend but GL).
+    Volume,
+    /// One 2D array texture per field, a layer per z. Used on GL, where wgpu-hal 30 binds a 3D
+    /// storage texture non-layered, so a compute shader could only write its z = 0 slice.
+    Layers,
+}
+
+impl TextureLayout {
+    /// The layout Loam uses on `backend`.
+    pub fn for_backend(backend: wgpu::Backend) -> Self {
+        match backend {
+            wgpu::Backend::Gl => Self::Layers,
+            _ => Self::Volume,
+        }
+    }
+
+    /// The texture dimension of a grid texture.
+    pub fn dimension(self) -> wgpu::TextureDimension {
+        match self {
+            Self::Volume => wgpu::TextureDimension::D3,
+            Self::Layers => wgpu::TextureDimension::D2,
+        }
+    }
+
+    /// The view dimension of a grid texture.
+    pub fn view_dimension(self) -> wgpu::TextureViewDimension {
+        match self {
+            Self::Volume => wgpu::TextureViewDimension::D3,
+            Self::Layers => wgpu::TextureViewDimension::D2Array,
+        }
+    }
+
+    /// The WGSL that defines `load_u` / `load_i` for this layout.
+    pub fn prelude(self) -> &'static str {
+        match self {
+            Self::Volume => LAYOUT_VOLUME,
+            Self::Layers => LAYOUT_LAYERS,
+        }
+    }
+
+    /// Rewrites kernel text written for 3D textures (`texture_3d`, `texture_storage_3d`,
+    /// `textureStore(t, STORE_AT(x), v)`) for this layout.
+    pub fn rewrite(self, src: &str) -> String {
+        match self {
+            Self::Volume => src.replace("STORE_AT(x)", "x"),
+            Self::Layers => src
+                .replace("texture_3d<", "texture_2d_array<")
+                .replace("texture_storage_3d<", "texture_storage_2d_array<")
+                .replace("STORE_AT(x)", "x.xy, x.z"),
+        }
+    }
+}
+
 impl KernelSource {
-    /// The full source text.
-    pub fn source(&self) -> String {
-        self.parts.concat()
+    /// The full source text for `layout`.
+    pub fn source(&self, layout: TextureLayout) -> String {
+        let mut src = String::from(layout.prelude());
+        for part in self.parts {
+            src.push_str(part);
+        }
+        layout.rewrite(&src)
     }
 }
 

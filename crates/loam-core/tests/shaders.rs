@@ -1,7 +1,9 @@
 //! Every WGSL kernel is validated by naga without a GPU, and the uniform struct's layout is
 //! checked against `#[repr(C)] StepUniforms`.
 
-use loam_core::shaders::KERNELS;
+use loam_core::shaders::{TextureLayout, KERNELS};
+
+const LAYOUTS: [TextureLayout; 2] = [TextureLayout::Volume, TextureLayout::Layers];
 
 fn parse(label: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
@@ -13,8 +15,8 @@ fn parse(label: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
 
 #[test]
 fn every_kernel_validates() {
-    for k in KERNELS {
-        let (module, _) = parse(k.label, &k.source());
+    for (k, layout) in KERNELS.iter().flat_map(|k| LAYOUTS.map(|l| (k, l))) {
+        let (module, _) = parse(k.label, &k.source(layout));
         assert!(
             module.entry_points.iter().any(|e| e.name == k.entry_point && e.workgroup_size == [4, 4, 4]),
             "{}: entry point {} with workgroup 4x4x4",
@@ -29,8 +31,8 @@ fn kernels_validate_with_every_override_value() {
     let cases: &[(&str, &str, &[f64])] = &[("loam.advect", "K", &[1.0, 2.0, 3.0]), ("loam.overflow", "HEURISTIC", &[1.0, 2.0, 3.0, 4.0])];
     for (label, name, values) in cases {
         let k = KERNELS.iter().find(|k| k.label == *label).unwrap();
-        let src = k.source();
-        for v in *values {
+        for (v, layout) in values.iter().flat_map(|v| LAYOUTS.map(|l| (v, l))) {
+            let src = k.source(layout);
             let (module, info) = parse(label, &src);
             let constants: naga::back::PipelineConstants = [(name.to_string(), *v)].into_iter().collect();
             let (module, _info) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
@@ -43,7 +45,7 @@ fn kernels_validate_with_every_override_value() {
 #[test]
 fn uniform_struct_layout_matches_rust() {
     let k = &KERNELS[0];
-    let (module, _) = parse(k.label, &k.source());
+    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
     let ty = module
         .types
         .iter()

@@ -2,7 +2,7 @@
 
 use crate::params::Heuristic;
 use crate::plan::Kernel;
-use crate::shaders::KERNELS;
+use crate::shaders::{TextureLayout, KERNELS};
 
 /// Texture format of the mass field.
 pub const MASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
@@ -12,6 +12,7 @@ pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint
 /// The simulation's pipelines and bind group layouts for one device.
 #[derive(Debug)]
 pub struct SimPipelines {
+    layout: TextureLayout,
     pub(crate) advect_layout: wgpu::BindGroupLayout,
     pub(crate) wind_layout: wgpu::BindGroupLayout,
     pub(crate) overflow_layout: wgpu::BindGroupLayout,
@@ -33,32 +34,39 @@ fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
+fn texture_entry(layout: TextureLayout, binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D3, multisampled: false },
+        ty: wgpu::BindingType::Texture { sample_type, view_dimension: layout.view_dimension(), multisampled: false },
         count: None,
     }
 }
 
-fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+fn storage_entry(layout: TextureLayout, binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::StorageTexture {
             access: wgpu::StorageTextureAccess::WriteOnly,
             format,
-            view_dimension: wgpu::TextureViewDimension::D3,
+            view_dimension: layout.view_dimension(),
         },
         count: None,
     }
 }
 
 impl SimPipelines {
-    /// Compiles every simulation kernel for `device`.
+    /// Compiles every simulation kernel for `device`, in the texture layout its backend needs.
     pub fn new(device: &wgpu::Device) -> Self {
+        Self::with_layout(device, TextureLayout::for_backend(device.adapter_info().backend))
+    }
+
+    /// Compiles every simulation kernel for `device` in a given texture layout.
+    pub fn with_layout(device: &wgpu::Device, tex: TextureLayout) -> Self {
         use wgpu::TextureSampleType::{Sint, Uint};
+        let texture_entry = |b, t| texture_entry(tex, b, t);
+        let storage_entry = |b, f| storage_entry(tex, b, f);
         let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
         };
@@ -83,7 +91,7 @@ impl SimPipelines {
             let src = &KERNELS[kernel];
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(src.label),
-                source: wgpu::ShaderSource::Wgsl(src.source().into()),
+                source: wgpu::ShaderSource::Wgsl(src.source(tex).into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),
@@ -106,7 +114,12 @@ impl SimPipelines {
         let overflow = Heuristic::ALL.map(|h| {
             build(2, &overflow_layout, Kernel::Overflow(h).label(), &[("HEURISTIC", h.number() as f64)])
         });
-        Self { advect_layout, wind_layout, overflow_layout, advect, wind, overflow }
+        Self { layout: tex, advect_layout, wind_layout, overflow_layout, advect, wind, overflow }
+    }
+
+    /// The texture layout these pipelines read and write.
+    pub fn layout(&self) -> TextureLayout {
+        self.layout
     }
 
     pub(crate) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {

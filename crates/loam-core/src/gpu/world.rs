@@ -5,7 +5,7 @@ use std::sync::Arc;
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
 use super::timer::GpuTimer;
 use crate::plan::{step_plan, Kernel};
-use crate::shaders::BRICK;
+use crate::shaders::{TextureLayout, BRICK};
 use crate::{Error, Result, SimParams, State, StepUniforms};
 
 /// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures.
@@ -41,8 +41,14 @@ impl World {
     ) -> Result<Self> {
         params.validate()?;
         let size = state.size();
-        let limit = device.limits().max_texture_dimension_3d;
-        if size.iter().any(|&d| d > limit) {
+        let limits = device.limits();
+        let too_large = match pipelines.layout() {
+            TextureLayout::Volume => size.iter().any(|&d| d > limits.max_texture_dimension_3d).then_some(limits.max_texture_dimension_3d),
+            TextureLayout::Layers => (size[0] > limits.max_texture_dimension_2d || size[1] > limits.max_texture_dimension_2d)
+                .then_some(limits.max_texture_dimension_2d)
+                .or((size[2] > limits.max_texture_array_layers).then_some(limits.max_texture_array_layers)),
+        };
+        if let Some(limit) = too_large {
             return Err(Error::GridTooLarge { size, limit });
         }
         let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
@@ -52,7 +58,7 @@ impl World {
                 size: extent,
                 mip_level_count: 1,
                 sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
+                dimension: pipelines.layout().dimension(),
                 format,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::STORAGE_BINDING
@@ -63,7 +69,8 @@ impl World {
         };
         let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
         let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
-        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let view_dimension = Some(pipelines.layout().view_dimension());
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
         let velocity_views = [view(&velocity[0]), view(&velocity[1])];
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -171,6 +178,11 @@ impl World {
     /// A view of [`World::mass_texture`].
     pub fn mass_view(&self) -> &wgpu::TextureView {
         &self.mass_views[self.current_mass]
+    }
+
+    /// How the grid textures are laid out (3D, or 2D arrays on GL).
+    pub fn texture_layout(&self) -> TextureLayout {
+        self.pipelines.layout()
     }
 
     /// The texture holding the current velocity (Rgba32Sint, `VEL_ONE` units per voxel/s).

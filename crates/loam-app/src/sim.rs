@@ -1,0 +1,92 @@
+//! One simulation on either backend, for the commands: the GPU world or the CPU reference.
+
+use std::sync::Arc;
+
+use loam_core::cpu::CpuWorld;
+use loam_core::{GpuContext, SimParams, SimPipelines, State, World};
+
+use crate::error::{AppError, AppResult};
+
+/// Where a simulation runs.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// wgpu compute on the adapter the environment selects (WGPU_BACKEND, WGPU_ADAPTER_NAME).
+    Gpu,
+    /// The CPU reference kernels (same results, bit for bit).
+    Cpu,
+}
+
+/// A GPU device with the simulation pipelines compiled for it.
+pub struct Gpu {
+    /// Adapter, device, queue.
+    pub ctx: GpuContext,
+    /// Pipelines, shared by all worlds.
+    pub pipelines: Arc<SimPipelines>,
+}
+
+impl Gpu {
+    /// Opens the adapter the environment selects.
+    pub fn open() -> AppResult<Self> {
+        let ctx = loam_core::create_device_from_env()?;
+        let pipelines = Arc::new(SimPipelines::new(&ctx.device));
+        Ok(Self { ctx, pipelines })
+    }
+}
+
+/// A running simulation.
+pub enum Sim<'g> {
+    /// On the GPU.
+    Gpu(&'g Gpu, Box<World>),
+    /// On the CPU.
+    Cpu(Box<CpuWorld>),
+}
+
+impl<'g> Sim<'g> {
+    /// Starts a simulation of `state`; `gpu` is needed for the GPU backend.
+    pub fn new(gpu: Option<&'g Gpu>, state: &State, params: SimParams) -> AppResult<Self> {
+        match gpu {
+            Some(g) => Ok(Self::Gpu(g, Box::new(World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), state, params)?))),
+            None => Ok(Self::Cpu(Box::new(CpuWorld::new(state.clone(), params)?))),
+        }
+    }
+
+    /// Advances `n` steps (on the GPU, submitted; not waited for).
+    pub fn step(&mut self, n: u32) {
+        match self {
+            Self::Gpu(g, w) => w.step(&g.ctx.device, &g.ctx.queue, n),
+            Self::Cpu(w) => w.step_n(n),
+        }
+    }
+
+    /// The current state (on the GPU, read back and waited for).
+    pub fn state(&self) -> AppResult<State> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.read_state(&g.ctx.device, &g.ctx.queue)?),
+            Self::Cpu(w) => Ok(w.state().clone()),
+        }
+    }
+
+    /// Waits until submitted GPU work is done (no-op on the CPU).
+    pub fn wait(&self) -> AppResult<()> {
+        if let Self::Gpu(g, _) = self {
+            g.ctx.device.poll(loam_core::wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// The adapter line, or "cpu reference".
+    pub fn adapter(&self) -> String {
+        match self {
+            Self::Gpu(g, _) => g.ctx.adapter_line(),
+            Self::Cpu(_) => "cpu reference (loam-core::cpu)".to_string(),
+        }
+    }
+
+    /// "gpu" or "cpu".
+    pub fn backend_name(&self) -> &'static str {
+        match self {
+            Self::Gpu(..) => "gpu",
+            Self::Cpu(_) => "cpu",
+        }
+    }
+}
