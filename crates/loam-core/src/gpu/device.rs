@@ -44,7 +44,33 @@ pub async fn create_device_from_env_async() -> Result<GpuContext> {
 
 /// Picks an adapter as [`create_device_from_env`] does, optionally compatible with a surface.
 pub async fn select_adapter(instance: &wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<wgpu::Adapter> {
-    let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
+    // Without WGPU_BACKEND: the primary backends first, GL only as a fallback (probing EGL
+    // prints driver errors on machines without it).
+    let backends = match wgpu::Backends::from_env() {
+        Some(b) => b,
+        None if surface.is_none() => {
+            let primary = wgpu::Instance::new(backend_descriptor(wgpu::Backends::PRIMARY));
+            if let Ok(a) = select_adapter_in(&primary, wgpu::Backends::PRIMARY, surface).await {
+                return Ok(a);
+            }
+            wgpu::Backends::all()
+        }
+        None => wgpu::Backends::all(),
+    };
+    select_adapter_in(instance, backends, surface).await
+}
+
+fn backend_descriptor(backends: wgpu::Backends) -> wgpu::InstanceDescriptor {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = backends;
+    desc
+}
+
+async fn select_adapter_in(
+    instance: &wgpu::Instance,
+    backends: wgpu::Backends,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<wgpu::Adapter> {
     if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
         let wanted_lc = wanted.to_lowercase();
         let adapters = instance.enumerate_adapters(backends).await;
