@@ -1,0 +1,245 @@
+//! The simulation against its references: the seed's equations (2.1, 2.2, 3.3 and the locking
+//! rules) evaluated in f64, exact mass, the discrete ballistic path, rest, and mirror symmetry.
+//! These run the CPU reference, which the GPU matches bit for bit (see gpu_matches_cpu.rs).
+
+mod common;
+
+use common::random_state;
+use loam_core::cpu::CpuWorld;
+use loam_core::units::{MASS_ONE, VEL_ONE};
+use loam_core::{Heuristic, SimParams, State};
+
+/// Eq. 2.2.
+fn omega(x1: f64, x2: f64) -> f64 {
+    1.0 - (x1 - x2).abs().min(1.0)
+}
+
+/// One advection step exactly as the seed states it, in f64: every voxel is displaced by u*dt,
+/// its density shared by overlap (eq. 2.1, 3.3); a locked (full) voxel accepts only its own
+/// inflow; flow aimed at a locked voxel or outside returns to its origin with zero velocity;
+/// velocity is the density-weighted mean of what arrived. Returns (density, velocity).
+fn seed_advection(size: [u32; 3], rho: &[f64], u: &[[f64; 3]], dt: f64, k: i32) -> (Vec<f64>, Vec<[f64; 3]>) {
+    let n = rho.len();
+    let idx = |p: [i32; 3]| (p[0] + size[0] as i32 * (p[1] + size[1] as i32 * p[2])) as usize;
+    let inside = |p: [i32; 3]| (0..3).all(|a| p[a] >= 0 && p[a] < size[a] as i32);
+    let pos = |i: usize| {
+        let (x, y) = (size[0] as usize, size[1] as usize);
+        [(i % x) as i32, ((i / x) % y) as i32, (i / (x * y)) as i32]
+    };
+    let locked = |p: [i32; 3]| !inside(p) || rho[idx(p)] >= 1.0;
+    let mut out = vec![0.0; n];
+    let mut momentum = vec![[0.0; 3]; n];
+    for s in 0..n {
+        if rho[s] == 0.0 {
+            continue;
+        }
+        let ps = pos(s);
+        let target = [0, 1, 2].map(|a| ps[a] as f64 + u[s][a] * dt);
+        for dz in -k..=k + 1 {
+            for dy in -k..=k + 1 {
+                for dx in -k..=k + 1 {
+                    let t = [ps[0] + dx, ps[1] + dy, ps[2] + dz];
+                    let lambda = omega(target[0], t[0] as f64) * omega(target[1], t[1] as f64) * omega(target[2], t[2] as f64);
+                    if lambda == 0.0 {
+                        continue;
+                    }
+                    let inflow = rho[s] * lambda;
+                    if t == ps || !locked(t) {
+                        let ti = idx(t);
+                        out[ti] += inflow;
+                        for a in 0..3 {
+                            momentum[ti][a] += inflow * u[s][a];
+                        }
+                    } else {
+                        out[s] += inflow; // backflow, zero velocity
+                    }
+                }
+            }
+        }
+    }
+    let vel = (0..n).map(|i| if out[i] > 0.0 { momentum[i].map(|m| m / out[i]) } else { [0.0; 3] }).collect();
+    (out, vel)
+}
+
+#[test]
+fn one_step_matches_the_seed_equations() {
+    let dt = 1.0 / 60.0;
+    for seed in 0..6u64 {
+        let size = [10, 9, 8];
+        // Speeds below K/dt so no displacement reaches past the neighbourhood.
+        let state = random_state(size, seed, 0.55, 0.95 / dt as f32);
+        let rho: Vec<f64> = state.mass.iter().map(|&m| m as f64 / MASS_ONE as f64).collect();
+        let u: Vec<[f64; 3]> = state.velocity.iter().map(|v| [0, 1, 2].map(|a| v[a] as f64 / VEL_ONE as f64)).collect();
+        assert!(rho.iter().filter(|&&r| r >= 1.0).count() > 20, "the state has locked voxels");
+        let (want_rho, want_u) = seed_advection(size, &rho, &u, dt as f64, 1);
+        let max_speed = u.iter().flat_map(|v| v.iter().map(|c| c.abs())).fold(1.0, f64::max);
+
+        let params = SimParams { k: 1, gravity: 0.0, passes: 0, wind: [0.0; 3], dt, ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        world.step();
+        let got = world.state();
+        let mut worst = 0f64;
+        for i in 0..state.len() {
+            let d = got.mass[i] as f64 / MASS_ONE as f64;
+            worst = worst.max((d - want_rho[i]).abs());
+            assert!((d - want_rho[i]).abs() <= 2e-3, "seed {seed} voxel {:?}: density {d} vs seed {}", got.position(i), want_rho[i]);
+            // Velocity is compared as momentum (density x velocity): a voxel holding a sliver of
+            // soil has a velocity resolved only to the quantum of its mass.
+            for a in 0..3 {
+                let p = d * got.velocity[i][a] as f64 / VEL_ONE as f64;
+                let want = want_rho[i] * want_u[i][a];
+                assert!((p - want).abs() <= 2e-3 * max_speed, "seed {seed} voxel {:?} axis {a}: momentum {p} vs seed {want}", got.position(i));
+            }
+        }
+        assert!(worst < 2e-3);
+        let total: f64 = want_rho.iter().sum();
+        assert!((total - rho.iter().sum::<f64>()).abs() < 1e-9, "the f64 reference conserves mass too");
+    }
+}
+
+#[test]
+fn mass_is_exact_over_thousands_of_violent_steps() {
+    let mut state = random_state([14, 14, 14], 7, 0.4, 20_000.0);
+    let i = state.index([7, 7, 7]);
+    state.mass[i] = 50 * MASS_ONE;
+    let start = state.total_mass();
+    for (k, heuristics) in [(1, "1"), (2, "2,1,2,1"), (3, "4,3")] {
+        let params = SimParams {
+            k,
+            dt: 0.05,
+            gravity: 9.81 * 50.0,
+            wind: [600.0, 0.0, -450.0],
+            heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
+            passes: 4,
+        };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        for chunk in 0..(if k == 1 { 20 } else { 4 }) {
+            world.step_n(100);
+            let s = world.state();
+            assert_eq!(s.total_mass(), start, "K={k} after {} steps", (chunk + 1) * 100);
+            let bound = world.params().uniforms(s.size()).max_speed;
+            assert!(s.velocity.iter().all(|v| v[..3].iter().all(|c| c.abs() <= bound)), "speed bounded by K/dt");
+        }
+    }
+}
+
+#[test]
+fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
+    let (g, dt) = (9.81f64, 1.0f64 / 60.0);
+    let mut state = State::new([24, 64, 24]).unwrap();
+    state.add_sphere([11.5, 52.0, 11.5], 5.0, 0.6).unwrap();
+    let y0 = state.centre_of_mass().unwrap()[1];
+    let params = SimParams { k: 2, dt: dt as f32, gravity: g as f32, passes: 4, ..Default::default() };
+    let mut world = CpuWorld::new(state.clone(), params).unwrap();
+    let mut checked = 0;
+    for n in 1..=200u32 {
+        world.step();
+        // Step n advects with the velocity after n - 1 gravity kicks: y_n = y0 - g dt^2 n(n-1)/2.
+        let analytic = y0 - g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+        if analytic < 5.0 + 8.0 {
+            break; // the blob (radius 5, plus its numerical spread) reaches the floor
+        }
+        let com = world.state().centre_of_mass().unwrap();
+        assert!((com[1] - analytic).abs() < 0.5, "step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
+        assert!((com[0] - 11.5).abs() < 1e-9 && (com[2] - 11.5).abs() < 1e-9, "no sideways drift");
+        checked += 1;
+    }
+    assert!(checked > 80, "followed the fall for {checked} steps");
+    assert_eq!(world.state().total_mass(), state.total_mass());
+}
+
+#[test]
+fn a_settled_layer_stays_at_rest_bit_for_bit() {
+    let mut state = State::new([16, 16, 16]).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [15.0, 3.0, 15.0], 1.0).unwrap();
+    state.add_box([0.0, 4.0, 0.0], [15.0, 4.0, 15.0], 0.6).unwrap();
+    for heuristic in Heuristic::ALL {
+        let params = SimParams { heuristics: vec![heuristic], ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        for _ in 0..10 {
+            world.step_n(50);
+            assert_eq!(world.state().mass, state.mass, "{heuristic:?}: density changed after {} steps", 50);
+        }
+    }
+}
+
+#[test]
+fn a_full_block_in_the_air_peels_layer_by_layer() {
+    // Under the seed's locking rule every full voxel is locked, so only the bottom layer of a
+    // full block can leave at first; the block falls apart from below (README, "What you see").
+    let mut state = State::new([8, 32, 8]).unwrap();
+    state.add_box([2.0, 20.0, 2.0], [5.0, 27.0, 5.0], 1.0).unwrap();
+    let mut world = CpuWorld::new(state.clone(), SimParams { passes: 0, ..Default::default() }).unwrap();
+    world.step_n(4);
+    let s = world.state();
+    let layer = |y: u32| -> u64 { (0..8).flat_map(|x| (0..8).map(move |z| (x, z))).map(|(x, z)| s.mass[s.index([x, y, z])] as u64).sum() };
+    // Step 1 only gains speed; from step 2 on, one more layer unlocks per step.
+    let full = 16 * MASS_ONE as u64;
+    assert!(layer(19) > 0 && layer(20) < full, "the bottom layer has started to fall");
+    assert!(layer(22) < full, "the layers just above it follow");
+    for y in 24..=27 {
+        assert_eq!(layer(y), full, "layer {y} is still locked in place");
+    }
+    assert_eq!(s.total_mass(), state.total_mass());
+}
+
+fn mirrored(s: &State, axis: usize) -> bool {
+    let size = s.size();
+    (0..s.len()).all(|i| {
+        let p = s.position(i);
+        let mut q = p;
+        q[axis] = size[axis] - 1 - p[axis];
+        let j = s.index(q);
+        s.mass[i] == s.mass[j] && s.velocity[i][axis] == -s.velocity[j][axis] && (0..3).filter(|&a| a != axis).all(|a| s.velocity[i][a] == s.velocity[j][a])
+    })
+}
+
+#[test]
+fn mirror_symmetric_scenes_stay_symmetric() {
+    let size = [20u32, 24, 20];
+    let mut state = State::new(size).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [19.0, 2.0, 19.0], 1.0).unwrap();
+    state.add_sphere([9.5, 12.0, 9.5], 6.0, 1.0).unwrap();
+    state.add_sphere([9.5, 14.0, 9.5], 3.0, 0.7).unwrap(); // > 1 in the core: overflow from the start
+    // Outward radial velocity in x and z, mirror-symmetric about the centre planes.
+    for i in 0..state.len() {
+        let p = state.position(i).map(|c| c as f32);
+        let v = [(p[0] - 9.5) * 3.0, -2.0, (p[2] - 9.5) * 2.0].map(loam_core::units::speed_to_units);
+        state.velocity[i] = [v[0], v[1], v[2], 0];
+    }
+    assert!(mirrored(&state, 0) && mirrored(&state, 2));
+    for (k, seq) in [(1, "1"), (2, "2"), (1, "3"), (3, "4"), (2, "2,1,2,1")] {
+        let params = SimParams { k, heuristics: Heuristic::parse_sequence(seq).unwrap(), ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        world.step_n(60);
+        assert!(mirrored(world.state(), 0), "K={k} heuristics {seq}: x mirror broken");
+        assert!(mirrored(world.state(), 2), "K={k} heuristics {seq}: z mirror broken");
+    }
+}
+
+#[test]
+fn each_heuristic_sends_excess_where_the_seed_says() {
+    // One overfull voxel in the middle of an empty grid, one pass, no motion.
+    let size = [5u32, 5, 5];
+    let mut state = State::new(size).unwrap();
+    let c = state.index([2, 2, 2]);
+    state.mass[c] = MASS_ONE + 1600;
+    let at = |s: &State, p: [u32; 3]| s.mass[s.index(p)];
+    for (h, expect) in [
+        (Heuristic::PushUp, vec![([2, 3, 2], 1600)]),
+        (Heuristic::Spread, vec![([2, 3, 2], 1600 / 6 + 1600 % 6), ([2, 1, 2], 266), ([1, 2, 2], 266), ([3, 2, 2], 266), ([2, 2, 1], 266), ([2, 2, 3], 266)]),
+        (Heuristic::SpreadAbove, vec![([2, 3, 2], 400), ([1, 3, 2], 200), ([3, 3, 2], 200), ([2, 3, 1], 200), ([2, 3, 3], 200), ([1, 3, 1], 100), ([3, 3, 3], 100), ([1, 3, 3], 100), ([3, 3, 1], 100)]),
+        (Heuristic::SpreadLevel, vec![([1, 2, 2], 400), ([3, 2, 2], 400), ([2, 2, 1], 400), ([2, 2, 3], 400)]),
+    ] {
+        let params = SimParams { gravity: 0.0, passes: 1, heuristics: vec![h], ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        world.step();
+        let s = world.state();
+        assert_eq!(at(s, [2, 2, 2]), MASS_ONE, "{h:?}: the overfull voxel keeps its capacity");
+        for (p, m) in &expect {
+            assert_eq!(at(s, *p), *m, "{h:?}: receiver {p:?}");
+        }
+        assert_eq!(s.total_mass(), state.total_mass());
+        assert_eq!(s.mass.iter().filter(|&&m| m != 0).count(), expect.len() + 1, "{h:?}: no other receivers");
+    }
+}
