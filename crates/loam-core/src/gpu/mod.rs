@@ -2,5 +2,6 @@
 
 pub mod device;
 pub mod pipelines;
+pub mod roofline;
 pub mod timer;
 pub mod world;

@@ -1,0 +1,611 @@
+//! Measuring the kernels: a plain copy kernel over the simulation's own storage as the roofline
+//! (the bandwidth any kernel over this state can reach), a stopwatch that takes GPU time from
+//! timestamp queries when the device has them and wall time after waiting for the queue
+//! otherwise, and [`measure_kernels`], the per-kernel table that `loam bench`, the criterion
+//! benchmarks and a plain test share.
+//!
+//! # Byte model
+//! Effective bandwidth = bytes a kernel must minimally read + write per voxel × voxels / time,
+//! with every texel read once and written once (neighbour reads served from cache):
+//!
+//! | kernel | reads | writes | bytes/voxel |
+//! |---|---|---|---|
+//! | `loam.copy` | mass 4 + velocity 16 | mass 4 + velocity 16 | 40 |
+//! | `loam.advect.kN` | mass 4 + velocity 16 | mass 4 + velocity 16 | 40 |
+//! | `loam.wind` | mass 4 + velocity 16 | velocity 16 | 36 |
+//! | `loam.overflow.hN` | mass 4 | mass 4 | 8 |
+//! | a step | the sum of its kernels' | | |
+//!
+//! A kernel's *fraction of copy* is its effective bandwidth divided by the copy's on the same
+//! grid and adapter: 1.0 means it moves its minimal bytes as fast as a copy does.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
+use super::timer::GpuTimer;
+use crate::plan::Kernel;
+use crate::shaders::{TextureLayout, BRICK, LAYOUT_LAYERS, LAYOUT_VOLUME};
+use crate::{Error, Heuristic, Result, SimParams, SimPipelines, State, World};
+
+/// WGSL of `loam.copy` (before the layout prelude and rewrite).
+pub const COPY: &str = include_str!("../../../../shaders/copy.wgsl");
+/// Bytes the copy kernel reads and writes per voxel.
+pub const COPY_BYTES_PER_VOXEL: u64 = 40;
+
+/// Bytes `kernel` must minimally read + write per voxel (see the module's byte model).
+pub fn bytes_per_voxel(kernel: Kernel) -> u64 {
+    match kernel {
+        Kernel::Advect { .. } => 40,
+        Kernel::Wind => 36,
+        Kernel::Overflow(_) => 8,
+    }
+}
+
+/// Bytes a whole step with `params` must minimally move per voxel.
+pub fn step_bytes_per_voxel(params: &SimParams) -> u64 {
+    crate::plan::step_plan(params).into_iter().map(bytes_per_voxel).sum()
+}
+
+/// The full WGSL source of the copy kernel for `layout`.
+pub fn copy_source(layout: TextureLayout) -> String {
+    let prelude = match layout {
+        TextureLayout::Volume => LAYOUT_VOLUME,
+        TextureLayout::Layers => LAYOUT_LAYERS,
+    };
+    layout.rewrite(&format!("{prelude}{COPY}"))
+}
+
+/// The copy pipeline for one device.
+#[derive(Debug)]
+pub struct CopyKernel {
+    layout: TextureLayout,
+    group_layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl CopyKernel {
+    /// Compiles `loam.copy` for `device` in the layout the simulation uses there.
+    pub fn new(device: &wgpu::Device, layout: TextureLayout) -> Self {
+        let vis = wgpu::ShaderStages::COMPUTE;
+        let tex = |binding, sample_type| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: vis,
+            ty: wgpu::BindingType::Texture { sample_type, view_dimension: layout.view_dimension(), multisampled: false },
+            count: None,
+        };
+        let store = |binding, format| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: vis,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: layout.view_dimension(),
+            },
+            count: None,
+        };
+        let group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("loam.copy.layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: vis,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                tex(1, wgpu::TextureSampleType::Uint),
+                tex(2, wgpu::TextureSampleType::Sint),
+                store(3, MASS_FORMAT),
+                store(4, VELOCITY_FORMAT),
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("loam.copy"),
+            source: wgpu::ShaderSource::Wgsl(copy_source(layout).into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("loam.copy"),
+            bind_group_layouts: &[Some(&group_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("loam.copy"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("copy"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Self { layout, group_layout, pipeline }
+    }
+}
+
+/// Two pairs of mass + velocity textures, made like a [`World`]'s, that the copy ping-pongs.
+#[derive(Debug)]
+pub struct CopyGrid {
+    size: [u32; 3],
+    _textures: Vec<wgpu::Texture>,
+    _uniforms: wgpu::Buffer,
+    groups: [wgpu::BindGroup; 2],
+    current: usize,
+}
+
+impl CopyGrid {
+    /// Textures of `size` voxels for `kernel`, filled from `state` when given (else zero).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, kernel: &CopyKernel, size: [u32; 3], state: Option<&State>) -> Result<Self> {
+        crate::state::check_size(size)?;
+        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+        let texture = |label, format| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: kernel.layout.dimension(),
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            })
+        };
+        let textures = vec![
+            texture("loam.copy.mass.0", MASS_FORMAT),
+            texture("loam.copy.velocity.0", VELOCITY_FORMAT),
+            texture("loam.copy.mass.1", MASS_FORMAT),
+            texture("loam.copy.velocity.1", VELOCITY_FORMAT),
+        ];
+        if let Some(s) = state {
+            if s.size() != size {
+                return Err(Error::OutOfRange(format!("state size {:?} differs from {size:?}", s.size())));
+            }
+            let write = |t: &wgpu::Texture, bytes: &[u8], texel: u32| {
+                queue.write_texture(
+                    wgpu::TexelCopyTextureInfo { texture: t, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                    bytes,
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * texel), rows_per_image: Some(size[1]) },
+                    extent,
+                );
+            };
+            write(&textures[0], bytemuck::cast_slice(&s.mass), 4);
+            write(&textures[1], bytemuck::cast_slice(&s.velocity), 16);
+        }
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.copy.uniforms"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&uniforms, 0, bytemuck::cast_slice(&[size[0], size[1], size[2], 0]));
+        let dim = Some(kernel.layout.view_dimension());
+        let views: Vec<wgpu::TextureView> =
+            textures.iter().map(|t| t.create_view(&wgpu::TextureViewDescriptor { dimension: dim, ..Default::default() })).collect();
+        let group = |from: usize, to: usize| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("loam.copy.group"),
+                layout: &kernel.group_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[2 * from]) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[2 * from + 1]) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2 * to]) },
+                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&views[2 * to + 1]) },
+                ],
+            })
+        };
+        let groups = [group(0, 1), group(1, 0)];
+        Ok(Self { size, _textures: textures, _uniforms: uniforms, groups, current: 0 })
+    }
+
+    /// Records one copy (one compute pass labelled `loam.copy`), timed into `timer` when given.
+    pub fn encode(&mut self, kernel: &CopyKernel, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut GpuTimer>) {
+        let timestamp_writes = timer.and_then(|t| t.pass_writes("loam.copy"));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.copy"), timestamp_writes });
+        pass.set_pipeline(&kernel.pipeline);
+        pass.set_bind_group(0, &self.groups[self.current], &[]);
+        let g = self.size.map(|d| d.div_ceil(BRICK));
+        pass.dispatch_workgroups(g[0], g[1], g[2]);
+        drop(pass);
+        self.current = 1 - self.current;
+    }
+}
+
+/// Where a measured time comes from.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum TimeSource {
+    /// GPU timestamp queries around each compute pass (or around encoded work).
+    GpuTimestamps,
+    /// Host wall clock from submission until the queue is idle (includes submission overhead).
+    WallClock,
+}
+
+impl TimeSource {
+    /// A short name for tables and benchmark ids: `gpu` or `wall`.
+    pub fn short(self) -> &'static str {
+        match self {
+            Self::GpuTimestamps => "gpu",
+            Self::WallClock => "wall",
+        }
+    }
+
+    /// A phrase for report headers.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::GpuTimestamps => "GPU time from timestamp queries",
+            Self::WallClock => "wall time from submission until the queue is idle (no timestamp queries)",
+        }
+    }
+}
+
+/// Encoder-level timestamps around work whose passes we do not create (surface extraction).
+#[derive(Debug)]
+struct Spans {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    capacity: u32,
+    labels: Vec<&'static str>,
+    period_ns: f64,
+}
+
+/// What [`Stopwatch::run`] hands the work it times: the encoder, the pass timer (when the
+/// device has timestamp queries), and [`Recorder::span`] for work recorded in other passes.
+pub struct Recorder<'a> {
+    /// The encoder to record into.
+    pub encoder: &'a mut wgpu::CommandEncoder,
+    /// Give to [`World::encode_step_timed`] or [`CopyGrid::encode`].
+    pub timer: Option<&'a mut GpuTimer>,
+    spans: Option<&'a mut Spans>,
+}
+
+impl Recorder<'_> {
+    /// Records `f` between two encoder timestamps labelled `label` (when the device can write
+    /// timestamps inside encoders; otherwise just records it).
+    pub fn span<R>(&mut self, label: &'static str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
+        match self.spans.as_deref_mut() {
+            Some(s) if (s.labels.len() as u32) < s.capacity => {
+                let i = s.labels.len() as u32;
+                s.labels.push(label);
+                self.encoder.write_timestamp(&s.queries, 2 * i);
+                let r = f(self.encoder);
+                self.encoder.write_timestamp(&s.queries, 2 * i + 1);
+                r
+            }
+            _ => f(self.encoder),
+        }
+    }
+}
+
+/// One timed submission: GPU milliseconds per labelled pass or span (empty without
+/// timestamps) and the wall time until the queue was idle.
+#[derive(Clone, Debug, Default)]
+pub struct Sample {
+    /// (label, GPU ms) per timed pass or span, in recording order.
+    pub labels: Vec<(&'static str, f64)>,
+    /// Wall milliseconds from submission until the device was idle.
+    pub wall_ms: f64,
+}
+
+impl Sample {
+    /// GPU ms summed over labels starting with `prefix` (`""`: all).
+    pub fn gpu_ms(&self, prefix: &str) -> f64 {
+        self.labels.iter().filter(|(l, _)| l.starts_with(prefix)).map(|(_, t)| t).sum()
+    }
+
+    /// Number of labels starting with `prefix`.
+    pub fn count(&self, prefix: &str) -> usize {
+        self.labels.iter().filter(|(l, _)| l.starts_with(prefix)).count()
+    }
+}
+
+/// Times submissions of GPU work, from timestamps when the device has `TIMESTAMP_QUERY`.
+#[derive(Debug)]
+pub struct Stopwatch {
+    timer: Option<GpuTimer>,
+    spans: Option<Spans>,
+}
+
+impl Stopwatch {
+    /// A stopwatch for submissions of up to `passes` timed passes (and as many spans).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, passes: u32) -> Self {
+        let timer = GpuTimer::new(device, queue, passes);
+        let spans = (timer.is_some() && device.features().contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)).then(|| {
+            let count = passes.max(1) * 2;
+            let bytes = count as u64 * 8;
+            let buffer = |label, usage| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage, mapped_at_creation: false });
+            Spans {
+                queries: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("loam.spans"), ty: wgpu::QueryType::Timestamp, count }),
+                resolve: buffer("loam.spans.resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+                readback: buffer("loam.spans.readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+                capacity: passes.max(1),
+                labels: Vec::new(),
+                period_ns: queue.get_timestamp_period() as f64,
+            }
+        });
+        Self { timer, spans }
+    }
+
+    /// Where this stopwatch's times come from.
+    pub fn source(&self) -> TimeSource {
+        if self.timer.is_some() {
+            TimeSource::GpuTimestamps
+        } else {
+            TimeSource::WallClock
+        }
+    }
+
+    /// Whether spans ([`Recorder::span`]) are GPU-timed.
+    pub fn has_spans(&self) -> bool {
+        self.spans.is_some()
+    }
+
+    /// Records `work` into a new encoder, submits it, waits until the device is idle and returns
+    /// the times. Wall time starts at submission.
+    pub fn run(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, work: impl FnOnce(&mut Recorder<'_>)) -> Result<Sample> {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.stopwatch") });
+        {
+            let mut rec = Recorder { encoder: &mut encoder, timer: self.timer.as_mut(), spans: self.spans.as_mut() };
+            work(&mut rec);
+        }
+        if let Some(t) = &self.timer {
+            t.resolve(&mut encoder);
+        }
+        if let Some(s) = &self.spans {
+            let n = s.labels.len() as u32 * 2;
+            if n > 0 {
+                encoder.resolve_query_set(&s.queries, 0..n, &s.resolve, 0);
+                encoder.copy_buffer_to_buffer(&s.resolve, 0, &s.readback, 0, n as u64 * 8);
+            }
+        }
+        let start = Instant::now();
+        queue.submit([encoder.finish()]);
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+        let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut labels = match self.timer.as_mut() {
+            Some(t) => t.read(device)?,
+            None => Vec::new(),
+        };
+        if let Some(s) = self.spans.as_mut() {
+            if !s.labels.is_empty() {
+                let bytes = super::world::map_and_read(device, &s.readback)?;
+                let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
+                for (i, l) in s.labels.iter().enumerate() {
+                    labels.push((*l, stamps[2 * i + 1].saturating_sub(stamps[2 * i]) as f64 * s.period_ns / 1e6));
+                }
+                s.labels.clear();
+            }
+        }
+        Ok(Sample { labels, wall_ms })
+    }
+}
+
+/// The state the benchmarks and `loam bench` run on: a floor one eighth of the height deep and a
+/// sphere of radius N/4 (N the smallest dimension) above the centre, both at density 1.0, so the
+/// sphere falls, piles up and overflows.
+pub fn bench_state(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    let floor = (y / 8.0).floor() - 1.0;
+    if floor >= 0.0 {
+        s.add_box([0.0, 0.0, 0.0], [x - 1.0, floor, z - 1.0], 1.0)?;
+    }
+    let n = x.min(y).min(z);
+    s.add_sphere([(x - 1.0) / 2.0, (y - 1.0) * 0.625, (z - 1.0) / 2.0], (n / 4.0).max(0.5), 1.0)?;
+    Ok(s)
+}
+
+/// One row of [`measure_kernels`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct KernelRow {
+    /// Kernel or composite name (`loam.copy`, `loam.advect.k2`, `step`, ...).
+    pub name: String,
+    /// Median milliseconds per dispatch (per pass for overflow).
+    pub ms: f64,
+    /// Minimal bytes per voxel (the byte model).
+    pub bytes_per_voxel: u64,
+    /// Effective bandwidth in GB/s.
+    pub gb_per_s: f64,
+    /// Effective bandwidth over the copy's.
+    pub fraction_of_copy: f64,
+    /// How `ms` was obtained, when it is not a plain timed dispatch.
+    pub note: &'static str,
+}
+
+/// The result of [`measure_kernels`].
+#[derive(Clone, Debug)]
+pub struct KernelReport {
+    /// Grid size.
+    pub size: [u32; 3],
+    /// Where the times come from.
+    pub source: TimeSource,
+    /// Timed repetitions per row (after warm-up).
+    pub reps: u32,
+    /// One row per kernel, the copy first.
+    pub rows: Vec<KernelRow>,
+}
+
+/// Extra timed work appended to [`measure_kernels`]'s table, e.g. surface extraction:
+/// a name, its bytes per voxel, and a function that records it given the world (after an
+/// untimed step), inside `recorder.span(name, ..)` so that it is GPU-timed.
+pub type ExtraKernel<'a> = (&'static str, u64, &'a mut dyn FnMut(&mut Recorder<'_>, &World));
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Times the copy, advection for K = 1, 2, 3, wind, each overflow heuristic (per pass, from a
+/// step of four passes) and a default step (K = 1, four passes of heuristic 1) on a
+/// [`bench_state`] grid of `size`, `reps` times each after two warm-up runs, and reports each
+/// one's effective bandwidth as a fraction of the copy's. `extra` kernels run after a default
+/// step and are timed as a span (`extract` rows: pass the surface extraction here).
+///
+/// With timestamps every row is the GPU time of its own passes. Without, rows are wall times:
+/// wind and overflow are then the difference to a step without them (noisier).
+pub fn measure_kernels(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipelines: &Arc<SimPipelines>,
+    size: [u32; 3],
+    reps: u32,
+    extra: &mut [ExtraKernel<'_>],
+) -> Result<KernelReport> {
+    let reps = reps.max(1);
+    let state = bench_state(size)?;
+    let voxels = size.iter().map(|&d| d as f64).product::<f64>();
+    let mut watch = Stopwatch::new(device, queue, 64);
+    let source = watch.source();
+    let gpu = source == TimeSource::GpuTimestamps;
+
+    // Runs `f` 2 + reps times and returns the median of `pick(sample)`.
+    let timed = |watch: &mut Stopwatch, f: &mut dyn FnMut(&mut Recorder<'_>), pick: &dyn Fn(&Sample) -> f64| -> Result<f64> {
+        let mut v = Vec::new();
+        for i in 0..reps + 2 {
+            let s = watch.run(device, queue, |r| f(r))?;
+            if i >= 2 {
+                v.push(pick(&s));
+            }
+        }
+        Ok(median(&mut v))
+    };
+
+    let copy_kernel = CopyKernel::new(device, pipelines.layout());
+    let mut grid = CopyGrid::new(device, queue, &copy_kernel, size, Some(&state))?;
+    let copy_ms = timed(&mut watch, &mut |r| grid.encode(&copy_kernel, r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.copy") } else { s.wall_ms })?;
+    let copy_rate = COPY_BYTES_PER_VOXEL as f64 * voxels / copy_ms;
+    let row = |name: String, ms: f64, bpv: u64, note: &'static str| KernelRow {
+        name,
+        ms,
+        bytes_per_voxel: bpv,
+        gb_per_s: bpv as f64 * voxels / (ms * 1e6),
+        fraction_of_copy: bpv as f64 * voxels / ms / copy_rate,
+        note,
+    };
+    let mut rows = vec![row("loam.copy".into(), copy_ms, COPY_BYTES_PER_VOXEL, "")];
+
+    let world_for = |params: SimParams| World::new(device, queue, pipelines.clone(), &state, params);
+    let base = SimParams { passes: 0, ..SimParams::default() };
+    let mut advect_wall = [0.0; 3];
+    for k in 1..=3u32 {
+        let mut w = world_for(SimParams { k, ..base.clone() })?;
+        let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.advect") } else { s.wall_ms })?;
+        advect_wall[k as usize - 1] = ms;
+        rows.push(row(Kernel::Advect { k }.label().into(), ms, 40, ""));
+    }
+    {
+        let mut w = world_for(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() })?;
+        let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.wind") } else { s.wall_ms })?;
+        let (ms, note) = if gpu { (ms, "") } else { ((ms - advect_wall[0]).max(1e-6), "wall(step with wind) - wall(advect)") };
+        rows.push(row(Kernel::Wind.label().into(), ms, 36, note));
+    }
+    for h in Heuristic::ALL {
+        let passes = 4;
+        let mut w = world_for(SimParams { heuristics: vec![h], passes, ..base.clone() })?;
+        let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| {
+            if gpu {
+                s.gpu_ms("loam.overflow") / s.count("loam.overflow").max(1) as f64
+            } else {
+                s.wall_ms
+            }
+        })?;
+        let (ms, note) = if gpu { (ms, "per pass") } else { (((ms - advect_wall[0]) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
+        rows.push(row(Kernel::Overflow(h).label().into(), ms, 8, note));
+    }
+    let step_params = SimParams::default();
+    let step_bpv = step_bytes_per_voxel(&step_params);
+    let mut w = world_for(step_params)?;
+    let step_ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.") } else { s.wall_ms })?;
+    rows.push(row("step (K=1, 4 x h1)".into(), step_ms, step_bpv, "sum of its passes"));
+    for (name, bpv, f) in extra.iter_mut() {
+        let spans = watch.has_spans();
+        let name: &'static str = name;
+        let ms = timed(
+            &mut watch,
+            &mut |r| {
+                // An untimed step first, so the extraction sees a fresh state.
+                w.encode_step(r.encoder);
+                f(r, &w)
+            },
+            &|s| if spans { s.labels.iter().filter(|(l, _)| *l == name).map(|(_, t)| *t).sum() } else { s.wall_ms },
+        )?;
+        rows.push(row(name.into(), ms, *bpv, if spans { "" } else { "wall, includes a step" }));
+    }
+    Ok(KernelReport { size, source, reps, rows })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn copy_shader_validates_in_both_layouts() {
+        for layout in [TextureLayout::Volume, TextureLayout::Layers] {
+            let src = copy_source(layout);
+            let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{layout:?}: {}", e.emit_to_string(&src)));
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{layout:?}: {e:?}"));
+            assert!(module.entry_points.iter().any(|e| e.name == "copy" && e.workgroup_size == [BRICK; 3]));
+        }
+    }
+
+    #[test]
+    fn byte_model_sums_the_plan() {
+        assert_eq!(step_bytes_per_voxel(&SimParams::default()), 40 + 4 * 8);
+        let p = SimParams { wind: [1.0, 0.0, 0.0], passes: 2, ..SimParams::default() };
+        assert_eq!(step_bytes_per_voxel(&p), 40 + 36 + 2 * 8);
+    }
+
+    /// The measuring code behind `loam bench` and the criterion benchmarks, run once on a small
+    /// grid (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
+    #[test]
+    fn measure_kernels_runs_once() {
+        let ctx = match crate::create_device_from_env() {
+            Ok(c) => c,
+            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
+                eprintln!("skipping: {e}");
+                return;
+            }
+            Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
+        };
+        let pipelines = Arc::new(SimPipelines::new(&ctx.device));
+        let mut calls = 0;
+        let mut extra = |r: &mut Recorder<'_>, w: &World| {
+            calls += 1;
+            let view = w.mass_view();
+            let _ = view;
+            r.span("extra.noop", |_| ());
+        };
+        let report = crate::gpu::device::validated(&ctx.device, || {
+            measure_kernels(&ctx.device, &ctx.queue, &pipelines, [8, 12, 8], 1, &mut [("extra.noop", 4, &mut extra)])
+        })
+        .unwrap()
+        .unwrap();
+        assert_eq!(calls, 3, "two warm-up runs and one timed run");
+        let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
+        assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind") && names.contains(&"extra.noop"));
+        assert_eq!(report.rows.len(), 11);
+        for r in &report.rows[..10] {
+            assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
+            assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");
+        }
+        assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bench_state_holds_a_floor_and_a_sphere() {
+        let s = bench_state([32, 32, 32]).unwrap();
+        assert!(s.total_mass() > 32 * 32 * 4 * crate::units::MASS_ONE as u64);
+        assert!(bench_state([1, 1, 1]).unwrap().total_mass() > 0);
+    }
+}
