@@ -33,6 +33,7 @@ pub mod plan;
 pub mod shaders;
 pub mod state;
 pub mod step;
+pub mod surface;
 pub mod units;
 
 pub use error::{Error, Result};

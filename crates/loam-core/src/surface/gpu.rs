@@ -1,0 +1,499 @@
+//! Marching cubes on wgpu compute: classify every cell, compact the active ones into a list,
+//! then generate triangles only for those (an indirect dispatch), straight into a vertex buffer
+//! with an indirect draw, so a renderer draws the surface without reading anything back.
+//!
+//! Overflow is never silent. The kernel counts the active cells and triangles it needed and
+//! writes only what fits; the draw count is clamped to what was written, so an overflowed
+//! buffer draws a valid part of the surface, never garbage. Reading the counts back
+//! ([`Surface::read_counts`], [`Surface::read_needed`]) tells whether the buffers were large
+//! enough; [`Surface::ensure_capacity`] grows them when not and [`Surface::extract_checked`]
+//! extracts, checks, grows and extracts again.
+//!
+//! A renderer records [`Surface::encode_extract`] into its frame's encoder and draws with
+//! `draw_indirect(surface.indirect_buffer(), 0)`. Every N frames (say 30), or after the state
+//! changed a lot, it calls [`Surface::ensure_capacity`] after submitting (a blocking read of 8
+//! bytes); when that returns `true` the buffers were replaced — fetch
+//! [`Surface::vertex_buffer`] again and extract again before drawing. Tools and tests call
+//! [`Surface::extract_checked`] and then [`Surface::read_mesh`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use wgpu::util::DeviceExt;
+
+use super::tables::tables;
+use super::{Mesh, SurfaceVertex};
+use crate::gpu::timer::GpuTimer;
+use crate::gpu::world::map_and_read;
+use crate::shaders::TextureLayout;
+use crate::{Error, Result};
+
+/// WGSL source of the marching cubes kernels (`shaders/marching_cubes.wgsl`).
+pub const MARCHING_CUBES: &str = include_str!("../../../../shaders/marching_cubes.wgsl");
+
+/// Entry points of the kernel, in dispatch order.
+pub const ENTRY_POINTS: [&str; 4] = ["classify", "prepare_generate", "generate", "prepare_draw"];
+
+/// Workgroup of `generate` (1D); `classify` uses 4x4x4 like the simulation kernels.
+pub const GENERATE_GROUP: u32 = 64;
+
+const VERTEX_BYTES: u64 = std::mem::size_of::<SurfaceVertex>() as u64;
+const ACTIVE_BYTES: u64 = 8;
+
+/// The kernel's uniforms (`SurfaceUniforms` in the WGSL; a test checks the layout with naga).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SurfaceUniforms {
+    /// Grid size in samples.
+    pub size: [u32; 3],
+    /// Iso value in capacities (density).
+    pub iso: f32,
+    /// Cells per axis: size + 1 (cells -1..size).
+    pub cells: [u32; 3],
+    /// Entries the active-cell list holds.
+    pub active_capacity: u32,
+    /// Triangles the vertex buffer holds.
+    pub triangle_capacity: u32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 3],
+}
+
+/// The full WGSL for a texture layout (the layout prelude, then the kernel, rewritten).
+pub fn source(layout: TextureLayout) -> String {
+    layout.rewrite(&format!("{}{}", layout.prelude(), MARCHING_CUBES))
+}
+
+/// The marching cubes pipelines and case table for one device and texture layout.
+#[derive(Debug)]
+pub struct SurfacePipelines {
+    layout: TextureLayout,
+    bind_group_layout: wgpu::BindGroupLayout,
+    tables: wgpu::Buffer,
+    pipelines: [wgpu::ComputePipeline; 4],
+}
+
+impl SurfacePipelines {
+    /// Compiles the kernels for `device`, reading mass textures in `layout`
+    /// (`World::texture_layout()`), and uploads the case table.
+    pub fn new(device: &wgpu::Device, layout: TextureLayout) -> Self {
+        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let storage = |binding| buffer(binding, wgpu::BufferBindingType::Storage { read_only: false });
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("loam.surface.layout"),
+            entries: &[
+                buffer(0, wgpu::BufferBindingType::Uniform),
+                buffer(1, wgpu::BufferBindingType::Uniform),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
+                        view_dimension: layout.view_dimension(),
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                storage(3),
+                storage(4),
+                storage(5),
+                storage(6),
+                storage(7),
+            ],
+        });
+        let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("loam.surface.tables"),
+            contents: bytemuck::cast_slice(&tables().gpu_words()),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("loam.marching_cubes"),
+            source: wgpu::ShaderSource::Wgsl(source(layout).into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("loam.surface.pipeline_layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let pipelines = ENTRY_POINTS.map(|entry| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("loam.surface.{entry}")),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        });
+        Self { layout, bind_group_layout, tables, pipelines }
+    }
+
+    /// The texture layout the kernels read.
+    pub fn layout(&self) -> TextureLayout {
+        self.layout
+    }
+}
+
+/// What the last extraction needed, read back from the GPU.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct SurfaceCounts {
+    /// Cells that hold surface.
+    pub active_cells: u32,
+    /// Entries the active-cell list holds.
+    pub active_capacity: u32,
+    /// Triangles the surface needed (a lower bound when the active list overflowed).
+    pub triangles: u32,
+    /// Triangles the vertex buffer holds.
+    pub triangle_capacity: u32,
+    /// Triangles the indirect draw covers: min(triangles, triangle_capacity).
+    pub drawn_triangles: u32,
+    /// Cells examined: (X + 1)(Y + 1)(Z + 1).
+    pub cells: u64,
+}
+
+impl SurfaceCounts {
+    /// True when something did not fit: the mesh is incomplete.
+    pub fn overflowed(&self) -> bool {
+        self.active_cells > self.active_capacity || self.triangles > self.triangle_capacity
+    }
+
+    /// Fraction of cells that held surface.
+    pub fn active_fraction(&self) -> f64 {
+        self.active_cells as f64 / self.cells.max(1) as f64
+    }
+}
+
+#[derive(Debug)]
+struct Buffers {
+    active: wgpu::Buffer,
+    active_capacity: u32,
+    vertices: wgpu::Buffer,
+    triangle_capacity: u32,
+}
+
+#[derive(Debug, Default)]
+struct Cache {
+    /// (iso bits, uniform buffer) for the current capacities.
+    uniforms: Option<(u32, wgpu::Buffer)>,
+    /// Bind groups for recently used mass views (a world alternates between two).
+    groups: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
+}
+
+/// The surface of one world on the GPU: the active-cell list, the vertex buffer and the
+/// indirect arguments.
+#[derive(Debug)]
+pub struct Surface {
+    size: [u32; 3],
+    cells: u64,
+    counters: wgpu::Buffer,
+    dispatch: wgpu::Buffer,
+    draw: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    buffers: Buffers,
+    cache: Mutex<Cache>,
+    /// Set by an extraction, cleared when the buffers are replaced (the counts are then stale).
+    extracted: AtomicBool,
+}
+
+fn cells_of(size: [u32; 3]) -> u64 {
+    size.iter().map(|&d| d as u64 + 1).product()
+}
+
+impl Surface {
+    /// A surface for a world of `size` samples, holding `initial_capacity_triangles` triangles
+    /// until it grows. Fails when the grid has a zero or oversized dimension, or when the
+    /// buffers would exceed the device's storage binding limit.
+    pub fn new(device: &wgpu::Device, size: [u32; 3], initial_capacity_triangles: u32) -> Result<Self> {
+        crate::state::check_size(size)?;
+        let cells = cells_of(size);
+        let storage = |label, bytes: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | usage,
+                mapped_at_creation: false,
+            })
+        };
+        let counters = storage("loam.surface.counters", 8, wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST);
+        let dispatch = storage("loam.surface.dispatch", 12, wgpu::BufferUsages::INDIRECT);
+        let draw = storage("loam.surface.draw", 16, wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC);
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.surface.readback"),
+            size: 24,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let triangles = initial_capacity_triangles.max(1);
+        // Active cells are about half the triangles on smooth surfaces.
+        let active = (triangles as u64).max(4096).min(cells) as u32;
+        let buffers = Self::allocate(device, active, triangles)?;
+        Ok(Self { size, cells, counters, dispatch, draw, readback, buffers, cache: Mutex::new(Cache::default()), extracted: AtomicBool::new(false) })
+    }
+
+    fn allocate(device: &wgpu::Device, active_capacity: u32, triangle_capacity: u32) -> Result<Buffers> {
+        let limits = device.limits();
+        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let active_bytes = active_capacity as u64 * ACTIVE_BYTES;
+        let vertex_bytes = triangle_capacity as u64 * 3 * VERTEX_BYTES;
+        if active_bytes > max || vertex_bytes > max {
+            return Err(Error::OutOfRange(format!(
+                "the surface needs {active_capacity} active cells ({active_bytes} bytes) and {triangle_capacity} triangles \
+                 ({vertex_bytes} bytes), above the adapter's storage buffer limit of {max} bytes"
+            )));
+        }
+        let active = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.surface.active"),
+            size: active_bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.surface.vertices"),
+            size: vertex_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        Ok(Buffers { active, active_capacity, vertices, triangle_capacity })
+    }
+
+    /// Grid size this surface was made for.
+    pub fn size(&self) -> [u32; 3] {
+        self.size
+    }
+
+    /// Triangles the vertex buffer holds.
+    pub fn triangle_capacity(&self) -> u32 {
+        self.buffers.triangle_capacity
+    }
+
+    /// Entries the active-cell list holds.
+    pub fn active_capacity(&self) -> u32 {
+        self.buffers.active_capacity
+    }
+
+    /// The vertices: [`SurfaceVertex`] triangle list, usage `VERTEX | STORAGE | COPY_SRC`.
+    /// Replaced when the surface grows.
+    pub fn vertex_buffer(&self) -> &wgpu::Buffer {
+        &self.buffers.vertices
+    }
+
+    /// `wgpu::util::DrawIndirectArgs` for the last extraction (vertex_count = 3 x triangles
+    /// written, one instance), usage `INDIRECT | STORAGE | COPY_SRC`.
+    pub fn indirect_buffer(&self) -> &wgpu::Buffer {
+        &self.draw
+    }
+
+    /// Replaces the buffers with ones holding at least `active_cells` and `triangles`
+    /// (capped at the cell count for active cells). Their contents are lost until the next
+    /// extraction.
+    pub fn reserve(&mut self, device: &wgpu::Device, active_cells: u32, triangles: u32) -> Result<()> {
+        let active = (active_cells as u64).min(self.cells).max(self.buffers.active_capacity as u64) as u32;
+        let triangles = triangles.max(self.buffers.triangle_capacity);
+        if active == self.buffers.active_capacity && triangles == self.buffers.triangle_capacity {
+            return Ok(());
+        }
+        self.buffers = Self::allocate(device, active, triangles)?;
+        *self.cache.lock().unwrap_or_else(|p| p.into_inner()) = Cache::default();
+        self.extracted.store(false, Ordering::Relaxed);
+        Ok(())
+    }
+
+    fn bind_group(&self, pipelines: &SurfacePipelines, device: &wgpu::Device, mass_view: &wgpu::TextureView, iso: f32) -> wgpu::BindGroup {
+        let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if cache.uniforms.as_ref().is_none_or(|(bits, _)| *bits != iso.to_bits()) {
+            let uniforms = SurfaceUniforms {
+                size: self.size,
+                iso,
+                cells: self.size.map(|d| d + 1),
+                active_capacity: self.buffers.active_capacity,
+                triangle_capacity: self.buffers.triangle_capacity,
+                _pad: [0; 3],
+            };
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("loam.surface.uniforms"),
+                contents: bytemuck::bytes_of(&uniforms),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            cache.uniforms = Some((iso.to_bits(), buffer));
+            cache.groups.clear();
+        }
+        if let Some((_, g)) = cache.groups.iter().find(|(v, _)| v == mass_view) {
+            return g.clone();
+        }
+        let uniforms = &cache.uniforms.as_ref().expect("uniforms set above").1;
+        let entries = [
+            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: pipelines.tables.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(mass_view) },
+            wgpu::BindGroupEntry { binding: 3, resource: self.counters.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 4, resource: self.buffers.active.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 5, resource: self.dispatch.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 6, resource: self.buffers.vertices.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 7, resource: self.draw.as_entire_binding() },
+        ];
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("loam.surface.group"),
+            layout: &pipelines.bind_group_layout,
+            entries: &entries,
+        });
+        if cache.groups.len() >= 2 {
+            cache.groups.remove(0);
+        }
+        cache.groups.push((mass_view.clone(), group.clone()));
+        group
+    }
+
+    /// Records the extraction of the `iso` surface of the mass texture behind `mass_view`
+    /// (R32Uint, `MASS_ONE` per capacity, in `pipelines.layout()`) into `encoder`: a clear
+    /// and four compute passes. The vertex buffer and indirect arguments hold the result once
+    /// the encoder has run. `iso` must be finite.
+    pub fn encode_extract(
+        &self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+    ) {
+        self.encode_extract_timed(pipelines, device, encoder, mass_view, iso, None);
+    }
+
+    /// [`Surface::encode_extract`] with a timestamp pair around each pass when `timer` is given
+    /// (labels `loam.surface.classify`, `.prepare_generate`, `.generate`, `.prepare_draw`).
+    pub fn encode_extract_timed(
+        &self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+        mut timer: Option<&mut GpuTimer>,
+    ) {
+        const LABELS: [&str; 4] =
+            ["loam.surface.classify", "loam.surface.prepare_generate", "loam.surface.generate", "loam.surface.prepare_draw"];
+        let group = self.bind_group(pipelines, device, mass_view, iso);
+        self.extracted.store(true, Ordering::Relaxed);
+        encoder.clear_buffer(&self.counters, 0, None);
+        for (i, label) in LABELS.iter().enumerate() {
+            let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(label));
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+            pass.set_pipeline(&pipelines.pipelines[i]);
+            pass.set_bind_group(0, &group, &[]);
+            match i {
+                0 => {
+                    let g = self.size.map(|d| (d + 1).div_ceil(crate::shaders::BRICK));
+                    pass.dispatch_workgroups(g[0], g[1], g[2]);
+                }
+                2 => pass.dispatch_workgroups_indirect(&self.dispatch, 0),
+                _ => pass.dispatch_workgroups(1, 1, 1),
+            }
+        }
+    }
+
+    /// Waits for the GPU and reads what the last extraction needed.
+    pub fn read_counts(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<SurfaceCounts> {
+        if !self.extracted.load(Ordering::Relaxed) {
+            return Err(Error::OutOfRange("the surface has not been extracted since its buffers were made".into()));
+        }
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_counts") });
+        encoder.copy_buffer_to_buffer(&self.counters, 0, &self.readback, 0, 8);
+        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.readback, 8, 16);
+        queue.submit([encoder.finish()]);
+        let bytes = map_and_read(device, &self.readback)?;
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+        let counts = SurfaceCounts {
+            active_cells: words[0],
+            active_capacity: self.buffers.active_capacity,
+            triangles: words[1],
+            triangle_capacity: self.buffers.triangle_capacity,
+            drawn_triangles: words[2] / 3,
+            cells: self.cells,
+        };
+        Ok(counts)
+    }
+
+    /// Waits for the GPU and returns the triangles the last extraction needed (compare with
+    /// [`Surface::triangle_capacity`]).
+    pub fn read_needed(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32> {
+        Ok(self.read_counts(device, queue)?.triangles)
+    }
+
+    /// Reads the counts of the last extraction and, when it overflowed, grows the buffers
+    /// (by a quarter more than needed). Returns true when it grew them: the buffers are new and
+    /// empty, so extract again (and re-fetch [`Surface::vertex_buffer`]) before drawing.
+    pub fn ensure_capacity(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<bool> {
+        let counts = self.read_counts(device, queue)?;
+        if !counts.overflowed() {
+            return Ok(false);
+        }
+        let grow = |n: u32| n.saturating_add(n / 4).saturating_add(64);
+        self.reserve(device, grow(counts.active_cells), grow(counts.triangles))?;
+        Ok(true)
+    }
+
+    /// Extracts, submits, checks the counts and, until everything fits, grows and extracts
+    /// again. Returns the counts of the complete extraction.
+    pub fn extract_checked(
+        &mut self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+    ) -> Result<SurfaceCounts> {
+        if !iso.is_finite() {
+            return Err(Error::NonFinite(format!("iso value {iso}")));
+        }
+        // The active list grows at most once (to the exact need), then the triangles once.
+        for _ in 0..3 {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.extract") });
+            self.encode_extract(pipelines, device, &mut encoder, mass_view, iso);
+            queue.submit([encoder.finish()]);
+            if !self.ensure_capacity(device, queue)? {
+                return self.read_counts(device, queue);
+            }
+        }
+        Err(Error::OutOfRange("the surface kept overflowing its buffers after growing them".into()))
+    }
+
+    /// Waits for the GPU and reads the last extraction's triangles. Fails when it overflowed
+    /// (the mesh would be incomplete).
+    pub fn read_mesh(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh> {
+        let counts = self.read_counts(device, queue)?;
+        if counts.overflowed() {
+            return Err(Error::OutOfRange(format!(
+                "the surface needed {} active cells and {} triangles but holds {} and {}: call ensure_capacity or \
+                 extract_checked",
+                counts.active_cells, counts.triangles, counts.active_capacity, counts.triangle_capacity
+            )));
+        }
+        let bytes = counts.triangles as u64 * 3 * VERTEX_BYTES;
+        if bytes == 0 {
+            return Ok(Mesh::default());
+        }
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.surface.mesh_readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_mesh") });
+        encoder.copy_buffer_to_buffer(&self.buffers.vertices, 0, &staging, 0, bytes);
+        queue.submit([encoder.finish()]);
+        let data = map_and_read(device, &staging)?;
+        Ok(Mesh { vertices: bytemuck::pod_collect_to_vec(&data) })
+    }
+
+    /// Reads the indirect draw arguments (for tests: they must match the counts).
+    pub fn read_draw_args(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<wgpu::util::DrawIndirectArgs> {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_draw") });
+        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.readback, 8, 16);
+        queue.submit([encoder.finish()]);
+        let bytes = map_and_read(device, &self.readback)?;
+        Ok(bytemuck::pod_read_unaligned(&bytes[8..24]))
+    }
+}

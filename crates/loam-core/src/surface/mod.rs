@@ -1,0 +1,456 @@
+//! The soil surface: marching cubes over the density field (Lorensen & Cline 1987), on the GPU
+//! ([`gpu::Surface`], straight into a vertex buffer and an indirect draw) and on the CPU
+//! ([`cpu::marching_cubes`], the reference), sharing one case table ([`tables`]).
+//!
+//! Conventions, the same on both sides:
+//! - The density sample of voxel (i, j, k) sits at (i, j, k); positions are in voxel units.
+//! - Cells run from -1 to `size - 1` along each axis and samples outside the grid are 0, so a
+//!   pile touching the walls is closed (at half a voxel outside the outermost samples).
+//! - A sample is inside the soil iff `density > iso` (ties are outside, in every cell).
+//! - Vertices are linearly interpolated on cell edges, always from the edge's lower corner, so
+//!   both cells sharing an edge compute the same bits; normals are the central-difference
+//!   density gradient, interpolated along the edge, negated and normalised (pointing out of
+//!   the soil). Where that gradient vanishes the normal is the edge's direction out of the soil.
+//! - Output: a non-indexed triangle list of [`SurfaceVertex`], counter-clockwise seen from
+//!   outside the soil.
+//!
+//! ```no_run
+//! # fn main() -> loam_core::Result<()> {
+//! use loam_core::surface::{Surface, SurfacePipelines};
+//! # let gpu = loam_core::create_device_from_env()?;
+//! # let pipelines = std::sync::Arc::new(loam_core::SimPipelines::new(&gpu.device));
+//! # let state = loam_core::State::new([32, 32, 32])?;
+//! # let world = loam_core::World::new(&gpu.device, &gpu.queue, pipelines, &state, Default::default())?;
+//! let mc = SurfacePipelines::new(&gpu.device, world.texture_layout()); // once per device
+//! let mut surface = Surface::new(&gpu.device, world.size(), 1 << 16)?;  // once per world
+//! // Each frame, into the renderer's encoder; draw with draw_indirect(surface.indirect_buffer(), 0).
+//! let mut encoder = gpu.device.create_command_encoder(&Default::default());
+//! surface.encode_extract(&mc, &gpu.device, &mut encoder, world.mass_view(), 0.5);
+//! gpu.queue.submit([encoder.finish()]);
+//! // Now and then: has the buffer been big enough? Grows it when not (see Surface docs).
+//! surface.ensure_capacity(&gpu.device, &gpu.queue)?;
+//! # Ok(()) }
+//! ```
+
+use std::collections::HashMap;
+use std::path::Path;
+
+pub mod cpu;
+pub mod gpu;
+pub mod tables;
+
+pub use gpu::{Surface, SurfaceCounts, SurfacePipelines, SurfaceUniforms};
+
+/// The iso value used when none is given: half a voxel's capacity.
+pub const DEFAULT_ISO: f32 = 0.5;
+
+/// Distance under which [`Mesh::write_obj`] and [`Mesh::write_ply`] merge vertices.
+pub const WELD_TOLERANCE: f32 = 1e-5;
+
+/// One vertex of the surface, as the GPU writes it (32 bytes).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SurfaceVertex {
+    /// Position in voxel units (voxel (i, j, k)'s sample at (i, j, k)); w = 1.
+    pub position: [f32; 4],
+    /// Unit normal pointing out of the soil (toward lower density); w = 0.
+    pub normal: [f32; 4],
+}
+
+impl SurfaceVertex {
+    /// The position's x, y, z.
+    pub fn xyz(&self) -> [f32; 3] {
+        [self.position[0], self.position[1], self.position[2]]
+    }
+
+    /// The normal's x, y, z.
+    pub fn normal_xyz(&self) -> [f32; 3] {
+        [self.normal[0], self.normal[1], self.normal[2]]
+    }
+}
+
+/// A triangle soup: three vertices per triangle, counter-clockwise seen from outside the soil.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertices, three per triangle.
+    pub vertices: Vec<SurfaceVertex>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn f64x3(p: [f32; 3]) -> [f64; 3] {
+    p.map(|v| v as f64)
+}
+
+/// Area of triangles given by corner positions.
+fn area_of<'a>(tris: impl Iterator<Item = [[f32; 3]; 3]> + 'a) -> f64 {
+    tris.map(|[a, b, c]| {
+        let (a, b, c) = (f64x3(a), f64x3(b), f64x3(c));
+        let n = cross(sub(b, a), sub(c, a));
+        0.5 * dot(n, n).sqrt()
+    })
+    .sum()
+}
+
+/// Signed enclosed volume (divergence theorem) relative to `origin`.
+fn volume_of<'a>(tris: impl Iterator<Item = [[f32; 3]; 3]> + 'a, origin: [f64; 3]) -> f64 {
+    tris.map(|[a, b, c]| {
+        let (a, b, c) = (sub(f64x3(a), origin), sub(f64x3(b), origin), sub(f64x3(c), origin));
+        dot(a, cross(b, c)) / 6.0
+    })
+    .sum()
+}
+
+fn bounds_of(points: impl Iterator<Item = [f32; 3]>) -> Option<([f32; 3], [f32; 3])> {
+    points.fold(None, |acc, p| {
+        Some(match acc {
+            None => (p, p),
+            Some((lo, hi)) => ([0, 1, 2].map(|a| lo[a].min(p[a])), [0, 1, 2].map(|a| hi[a].max(p[a]))),
+        })
+    })
+}
+
+fn centre(b: Option<([f32; 3], [f32; 3])>) -> [f64; 3] {
+    b.map(|(lo, hi)| [0, 1, 2].map(|a| (lo[a] as f64 + hi[a] as f64) / 2.0)).unwrap_or([0.0; 3])
+}
+
+fn cmp3(a: &[f32; 3], b: &[f32; 3]) -> std::cmp::Ordering {
+    a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])).then(a[2].total_cmp(&b[2]))
+}
+
+impl Mesh {
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.vertices.len() / 3
+    }
+
+    /// Corner positions of each triangle.
+    pub fn triangles(&self) -> impl Iterator<Item = [[f32; 3]; 3]> + '_ {
+        self.vertices.chunks_exact(3).map(|t| [t[0].xyz(), t[1].xyz(), t[2].xyz()])
+    }
+
+    /// Total area in square voxels.
+    pub fn area(&self) -> f64 {
+        area_of(self.triangles())
+    }
+
+    /// Enclosed volume in cubic voxels by the divergence theorem (positive for a closed surface
+    /// oriented counter-clockwise from outside).
+    pub fn volume(&self) -> f64 {
+        volume_of(self.triangles(), centre(self.bounds()))
+    }
+
+    /// Smallest and largest corner of the positions, `None` when empty.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        bounds_of(self.vertices.iter().map(SurfaceVertex::xyz))
+    }
+
+    /// Vertices with a NaN or infinite component, or a normal that is not unit length (1e-3), or
+    /// a w other than 1 (position) or 0 (normal).
+    pub fn invalid_vertices(&self) -> usize {
+        self.vertices
+            .iter()
+            .filter(|v| {
+                let finite = v.position.iter().chain(&v.normal).all(|c| c.is_finite());
+                let n = f64x3(v.normal_xyz());
+                !finite || (dot(n, n).sqrt() - 1.0).abs() > 1e-3 || v.position[3] != 1.0 || v.normal[3] != 0.0
+            })
+            .count()
+    }
+
+    /// The same triangles in a canonical order, to compare meshes whose triangles came out in
+    /// different orders (the GPU appends with atomics): each triangle is rotated (keeping its
+    /// winding) so that its smallest position comes first, then triangles are sorted.
+    pub fn canonical(&self) -> Mesh {
+        let mut tris: Vec<[SurfaceVertex; 3]> = self
+            .vertices
+            .chunks_exact(3)
+            .map(|t| {
+                let first = (0..3).min_by(|&i, &j| cmp3(&t[i].xyz(), &t[j].xyz())).unwrap_or(0);
+                [t[first], t[(first + 1) % 3], t[(first + 2) % 3]]
+            })
+            .collect();
+        tris.sort_by(|a, b| {
+            cmp3(&a[0].xyz(), &b[0].xyz()).then(cmp3(&a[1].xyz(), &b[1].xyz())).then(cmp3(&a[2].xyz(), &b[2].xyz()))
+        });
+        Mesh { vertices: tris.into_iter().flatten().collect() }
+    }
+
+    /// Merges vertices closer than `tolerance` (exact matches when `tolerance` is 0) into an
+    /// indexed mesh, dropping triangles that collapse (two corners merged).
+    pub fn weld(&self, tolerance: f32) -> IndexedMesh {
+        let tol = tolerance.max(0.0);
+        let mut out = IndexedMesh::default();
+        let key = |p: [f32; 3]| -> [i64; 3] {
+            if tol > 0.0 {
+                p.map(|v| (v / tol).floor() as i64)
+            } else {
+                // Exact: the bits, with -0 folded onto +0.
+                p.map(|v| (v + 0.0).to_bits() as i64)
+            }
+        };
+        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut index_of = |v: &SurfaceVertex, out: &mut IndexedMesh| -> u32 {
+            let p = v.xyz();
+            let k = key(p);
+            if tol > 0.0 {
+                for dz in -1..=1 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                                for &i in list {
+                                    let q = out.positions[i as usize];
+                                    if (0..3).all(|a| (q[a] - p[a]).abs() <= tol) {
+                                        return i;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            } else if let Some(list) = grid.get(&k) {
+                return list[0];
+            }
+            let i = out.positions.len() as u32;
+            out.positions.push(p);
+            out.normals.push(v.normal_xyz());
+            grid.entry(k).or_default().push(i);
+            i
+        };
+        for t in self.vertices.chunks_exact(3) {
+            let tri = [index_of(&t[0], &mut out), index_of(&t[1], &mut out), index_of(&t[2], &mut out)];
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                out.collapsed += 1;
+            } else {
+                out.triangles.push(tri);
+            }
+        }
+        out
+    }
+
+    /// Writes the mesh as Wavefront OBJ text (welded at [`WELD_TOLERANCE`], with normals),
+    /// atomically.
+    pub fn write_obj(&self, path: &Path) -> crate::Result<()> {
+        self.weld(WELD_TOLERANCE).write_obj(path)
+    }
+
+    /// Writes the mesh as binary little-endian PLY (welded at [`WELD_TOLERANCE`], with
+    /// normals), atomically.
+    pub fn write_ply(&self, path: &Path) -> crate::Result<()> {
+        self.weld(WELD_TOLERANCE).write_ply(path)
+    }
+}
+
+/// Edge statistics of an indexed mesh.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct EdgeReport {
+    /// Distinct undirected edges.
+    pub edges: usize,
+    /// Edges in exactly one triangle (holes).
+    pub boundary: usize,
+    /// Edges in more than two triangles.
+    pub non_manifold: usize,
+    /// Edges in two triangles that traverse it the same way (inconsistent winding).
+    pub misoriented: usize,
+}
+
+/// A welded mesh: shared vertices and index triples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IndexedMesh {
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Vertex normals (of the first merged vertex).
+    pub normals: Vec<[f32; 3]>,
+    /// Triangles, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+    /// Triangles dropped by welding because two of their corners merged.
+    pub collapsed: usize,
+}
+
+impl IndexedMesh {
+    fn tris(&self) -> impl Iterator<Item = [[f32; 3]; 3]> + '_ {
+        self.triangles.iter().map(|t| t.map(|i| self.positions[i as usize]))
+    }
+
+    /// Total area.
+    pub fn area(&self) -> f64 {
+        area_of(self.tris())
+    }
+
+    /// Enclosed volume (divergence theorem).
+    pub fn volume(&self) -> f64 {
+        volume_of(self.tris(), centre(bounds_of(self.positions.iter().copied())))
+    }
+
+    /// Counts boundary, non-manifold and misoriented edges.
+    pub fn edge_report(&self) -> EdgeReport {
+        // (low, high) -> (uses, uses going low -> high)
+        let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+        for t in &self.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let e = edges.entry((a.min(b), a.max(b))).or_default();
+                e.0 += 1;
+                e.1 += (a < b) as u32;
+            }
+        }
+        let mut r = EdgeReport { edges: edges.len(), ..Default::default() };
+        for &(uses, forward) in edges.values() {
+            match uses {
+                1 => r.boundary += 1,
+                2 if forward != 1 => r.misoriented += 1,
+                2 => {}
+                _ => r.non_manifold += 1,
+            }
+        }
+        r
+    }
+
+    /// Every edge in exactly two triangles, traversed once each way.
+    pub fn is_watertight(&self) -> bool {
+        let r = self.edge_report();
+        r.boundary == 0 && r.non_manifold == 0 && r.misoriented == 0
+    }
+
+    /// V - E + F over the vertices that triangles use (2 per sphere-like component, 0 per torus).
+    pub fn euler_characteristic(&self) -> i64 {
+        let mut used = vec![false; self.positions.len()];
+        for t in &self.triangles {
+            for &i in t {
+                used[i as usize] = true;
+            }
+        }
+        let v = used.iter().filter(|&&u| u).count() as i64;
+        v - self.edge_report().edges as i64 + self.triangles.len() as i64
+    }
+
+    /// Wavefront OBJ text: `v`, `vn` and `f a//a b//b c//c` lines, voxel units.
+    pub fn encode_obj(&self) -> Vec<u8> {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(self.positions.len() * 60 + self.triangles.len() * 30);
+        let _ = writeln!(s, "# loam surface: {} vertices, {} triangles, voxel units", self.positions.len(), self.triangles.len());
+        for p in &self.positions {
+            let _ = writeln!(s, "v {} {} {}", p[0], p[1], p[2]);
+        }
+        for n in &self.normals {
+            let _ = writeln!(s, "vn {} {} {}", n[0], n[1], n[2]);
+        }
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| i + 1);
+            let _ = writeln!(s, "f {a}//{a} {b}//{b} {c}//{c}");
+        }
+        s.into_bytes()
+    }
+
+    /// Binary little-endian PLY: float x y z nx ny nz per vertex, a uchar-counted int list per face.
+    pub fn encode_ply(&self) -> Vec<u8> {
+        let header = format!(
+            "ply\nformat binary_little_endian 1.0\ncomment loam surface, voxel units\nelement vertex {}\n\
+             property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n\
+             element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            self.positions.len(),
+            self.triangles.len()
+        );
+        let mut out = Vec::with_capacity(header.len() + self.positions.len() * 24 + self.triangles.len() * 13);
+        out.extend_from_slice(header.as_bytes());
+        for (p, n) in self.positions.iter().zip(&self.normals) {
+            for v in p.iter().chain(n) {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        for t in &self.triangles {
+            out.push(3);
+            for &i in t {
+                out.extend_from_slice(&(i as i32).to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Writes [`IndexedMesh::encode_obj`] atomically.
+    pub fn write_obj(&self, path: &Path) -> crate::Result<()> {
+        crate::npy::write_atomic(path, &self.encode_obj())
+    }
+
+    /// Writes [`IndexedMesh::encode_ply`] atomically.
+    pub fn write_ply(&self, path: &Path) -> crate::Result<()> {
+        crate::npy::write_atomic(path, &self.encode_ply())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(p: [f32; 3]) -> SurfaceVertex {
+        SurfaceVertex { position: [p[0], p[1], p[2], 1.0], normal: [0.0, 0.0, 1.0, 0.0] }
+    }
+
+    /// A unit cube [0,1]^3 as 12 triangles, counter-clockwise from outside.
+    fn cube() -> Mesh {
+        let c = |i: usize| [(i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32];
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let mut vertices = Vec::new();
+        for q in quads {
+            for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+                vertices.extend(t.map(|i| v(c(i))));
+            }
+        }
+        Mesh { vertices }
+    }
+
+    #[test]
+    fn cube_metrics() {
+        let m = cube();
+        assert!((m.area() - 6.0).abs() < 1e-12);
+        assert!((m.volume() - 1.0).abs() < 1e-12);
+        let w = m.weld(0.0);
+        assert_eq!(w.positions.len(), 8);
+        assert!(w.is_watertight(), "{:?}", w.edge_report());
+        assert_eq!(w.euler_characteristic(), 2);
+        assert!((w.volume() - 1.0).abs() < 1e-12);
+        // Tolerant welding merges a slightly moved copy too.
+        let mut moved = m.clone();
+        moved.vertices[0].position[0] += 1e-7;
+        assert!(moved.weld(1e-5).is_watertight());
+        // Dropping a triangle opens three edges; flipping one misorients three.
+        let mut open = m.clone();
+        open.vertices.truncate(33);
+        assert_eq!(open.weld(0.0).edge_report().boundary, 3);
+        let mut flipped = m.clone();
+        flipped.vertices.swap(0, 1);
+        assert_eq!(flipped.weld(0.0).edge_report().misoriented, 3);
+    }
+
+    #[test]
+    fn canonical_ignores_order_and_rotation() {
+        let m = cube();
+        let mut shuffled = m.clone();
+        shuffled.vertices.reverse();
+        // Reversal flips winding; rotate each triangle back to its original winding.
+        for t in shuffled.vertices.chunks_exact_mut(3) {
+            t.swap(0, 2);
+            t.rotate_left(1);
+        }
+        assert_eq!(m.canonical(), shuffled.canonical());
+    }
+
+    #[test]
+    fn obj_and_ply_encodings() {
+        let w = cube().weld(0.0);
+        let obj = String::from_utf8(w.encode_obj()).unwrap();
+        assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 8);
+        assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 12);
+        let ply = w.encode_ply();
+        let end = b"end_header\n";
+        let at = ply.windows(end.len()).position(|x| x == end).unwrap() + end.len();
+        assert_eq!(ply.len() - at, 8 * 24 + 12 * 13);
+    }
+}
