@@ -26,7 +26,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub steps: Option<u32>,
     /// Time step in seconds [default 1/60, or the scene's].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f32>,
     /// Gravity in voxels/s^2 along -y [default 9.81, or the scene's].
     #[arg(long, allow_negative_numbers = true)]

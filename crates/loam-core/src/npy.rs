@@ -34,7 +34,7 @@ pub fn parse_npy(path: &Path, bytes: &[u8]) -> Result<NpyArray> {
     let header = bytes.get(start..start + header_len).ok_or_else(|| bad(path, "truncated .npy header"))?;
     let header = std::str::from_utf8(header).map_err(|_| bad(path, "the .npy header is not text"))?;
     let descr = dict_value(header, "descr").ok_or_else(|| bad(path, "the .npy header has no 'descr'"))?;
-    let descr = descr.trim_matches(|c| c == '\'' || c == '"');
+    let descr = quoted(descr).ok_or_else(|| bad(path, "the .npy header's 'descr' is not a string"))?;
     let fortran = dict_value(header, "fortran_order").ok_or_else(|| bad(path, "the .npy header has no 'fortran_order'"))?;
     if fortran.starts_with("True") {
         return Err(bad(path, "Fortran-order arrays are not supported; save with C order"));
@@ -71,6 +71,12 @@ fn dict_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
     let rest = &header[at + key.len() + 2..];
     let rest = rest.trim_start().strip_prefix(':')?.trim_start();
     Some(rest)
+}
+
+fn quoted(text: &str) -> Option<&str> {
+    let q = text.chars().next().filter(|c| *c == '\'' || *c == '"')?;
+    let rest = &text[1..];
+    rest.find(q).map(|end| &rest[..end])
 }
 
 /// Reads a `.npy` file.
@@ -200,14 +206,21 @@ mod tests {
         assert_eq!(a.data[(3 + 2) * 4 + 3], field[1 + 2 * (2 + 3 * 3)][0]);
     }
 
+    fn with_dtype(mut b: Vec<u8>, dtype: &[u8; 3]) -> Vec<u8> {
+        let at = b.windows(3).position(|w| w == b"<f4").unwrap();
+        b[at..at + 3].copy_from_slice(dtype);
+        b
+    }
+
     #[test]
     fn rejects_bad_files() {
         let p = Path::new("x.npy");
         assert!(parse_npy(p, b"hello world").unwrap_err().to_string().contains("not a .npy"));
-        let mut b = encode_npy(&[2, 2, 2], &[0.0; 8]);
-        let text = String::from_utf8_lossy(&b).replace("<f4", "<i4");
-        b = text.into_bytes();
-        assert!(parse_npy(p, &b).unwrap_err().to_string().contains("dtype"));
+        let b = with_dtype(encode_npy(&[2, 2, 2], &[0.0; 8]), b"<i4");
+        let e = parse_npy(p, &b).unwrap_err().to_string();
+        assert!(e.contains("dtype '<i4' is not supported"), "{e}");
+        let b = with_dtype(encode_npy(&[2, 2, 2], &[0.0; 16]), b"<f8");
+        assert_eq!(parse_npy(p, &b).unwrap().data.len(), 8, "float64 accepted");
         let b = encode_npy(&[2, 2, 2], &[0.0; 8]);
         assert!(parse_npy(p, &b[..b.len() - 4]).unwrap_err().to_string().contains("needs"));
     }

@@ -3,8 +3,9 @@
 use crate::units::{density_to_mass, mass_to_density, speed_to_units, units_to_speed, MASS_ONE, MAX_INITIAL_DENSITY};
 use crate::{Error, Result};
 
-/// Largest grid dimension accepted before an adapter is asked (the WebGPU 3D texture default).
-pub const MAX_GRID_DIMENSION: u32 = 2048;
+/// Largest grid dimension accepted at all; an adapter's own texture limits are checked when a
+/// GPU world is made.
+pub const MAX_GRID_DIMENSION: u32 = 16384;
 
 /// A voxel grid's state. Fields are laid out x fastest, then y, then z: `index = x + X*(y + Y*z)`,
 /// the order of a 3D texture's texels. y is up.
@@ -243,7 +244,10 @@ pub fn check_size(size: [u32; 3]) -> Result<()> {
         return Err(Error::EmptyGrid(size[0], size[1], size[2]));
     }
     if size.iter().any(|&d| d > MAX_GRID_DIMENSION) {
-        return Err(Error::GridTooLarge { size, limit: MAX_GRID_DIMENSION });
+        return Err(Error::OutOfRange(format!("grid size {size:?} exceeds Loam's limit of {MAX_GRID_DIMENSION} per dimension")));
+    }
+    if size.iter().map(|&d| d as u64).product::<u64>() > 1 << 30 {
+        return Err(Error::OutOfRange(format!("grid size {size:?} holds more than 2^30 voxels")));
     }
     Ok(())
 }

@@ -157,7 +157,8 @@ mod tests {
 
     #[test]
     fn div_wide_is_close_to_exact_division() {
-        let cases = [(5u64, 2u32), (1 << 40, 3), (123_456_789_012, 65_537), (1 << 46, 1 << 16), (999, 1_000_000)];
+        // Every case keeps the quotient below 2^31, the precondition.
+        let cases = [(5u64, 2u32), (1 << 40, 1000), (((1u64 << 31) - 1) * 7, 7), (123_456_789_012, 65_537), (1 << 46, 1 << 16), (999, 1_000_000)];
         for &(n, m) in &cases {
             let got = div_wide([n as u32, (n >> 32) as u32], m) as u64;
             let exact = n / m as u64;

@@ -1,0 +1,152 @@
+//! `loam simulate` as a user runs it: outputs, statistics, and one clear line for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use loam_core::npy::{encode_npy, parse_npy};
+
+fn loam() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_loam"));
+    c.env("XDG_RUNTIME_DIR", "/tmp");
+    c
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("loam-simulate-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(path: &Path, bytes: &[u8]) {
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// A (X, Y, Z) float32 array with a small pile in it.
+fn pile(x: usize, y: usize, z: usize) -> Vec<f32> {
+    let mut d = vec![0f32; x * y * z];
+    for i in 0..x {
+        for j in 0..y {
+            for k in 0..z {
+                if j < 2 || (j < y / 2 && i.abs_diff(x / 2) < 3 && k.abs_diff(z / 2) < 3) {
+                    d[(i * y + j) * z + k] = 1.0;
+                }
+            }
+        }
+    }
+    d
+}
+
+fn int32_npy() -> Vec<u8> {
+    let mut b = encode_npy(&[4, 4, 4], &[0.0; 64]);
+    let at = b.windows(3).position(|w| w == b"<f4").unwrap();
+    b[at..at + 3].copy_from_slice(b"<i4");
+    b
+}
+
+fn one_line_error(out: &std::process::Output, expect: &str) {
+    assert_eq!(out.status.code(), Some(2), "exit code; stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.contains("wgpu_hal")).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(lines[0].starts_with("error: ") && lines[0].contains(expect), "'{}' should mention '{expect}'", lines[0]);
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn simulate_writes_fields_and_stats_with_exact_mass_on_both_backends() {
+    let d = dir("ok");
+    let input = d.join("in.npy");
+    write(&input, &encode_npy(&[12, 10, 8], &pile(12, 10, 8)));
+    let mut results = Vec::new();
+    for backend in ["gpu", "cpu"] {
+        let (od, ov, st) = (d.join(format!("d-{backend}.npy")), d.join(format!("v-{backend}.npy")), d.join(format!("s-{backend}.json")));
+        let out = loam()
+            .args(["simulate", "--density"])
+            .arg(&input)
+            .args(["--steps", "25", "--k", "2", "--heuristic", "2,1", "--wind", "3,0,-1", "--backend", backend])
+            .arg("--out-density")
+            .arg(&od)
+            .arg("--out-velocity")
+            .arg(&ov)
+            .arg("--stats")
+            .arg(&st)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{backend}: {}", String::from_utf8_lossy(&out.stderr));
+        let density = parse_npy(&od, &std::fs::read(&od).unwrap()).unwrap();
+        assert_eq!(density.shape, vec![12, 10, 8]);
+        let velocity = parse_npy(&ov, &std::fs::read(&ov).unwrap()).unwrap();
+        assert_eq!(velocity.shape, vec![12, 10, 8, 3]);
+        let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(&st).unwrap()).unwrap();
+        assert_eq!(stats["backend"], backend);
+        let steps = stats["steps"].as_array().unwrap();
+        assert_eq!(steps.len(), 25);
+        let start = stats["initial_mass_units"].as_u64().unwrap();
+        assert!(start > 0);
+        for s in steps {
+            assert_eq!(s["mass_units"].as_u64().unwrap(), start, "exact mass at step {}", s["step"]);
+            for key in ["mass", "overflowed_voxels", "max_density", "max_speed"] {
+                assert!(s.get(key).is_some(), "stats has {key}");
+            }
+        }
+        results.push((std::fs::read(&od).unwrap(), std::fs::read(&ov).unwrap()));
+    }
+    assert!(results[0] == results[1], "GPU and CPU outputs are identical files");
+}
+
+#[test]
+fn simulate_runs_scenes() {
+    let d = dir("scene");
+    let out = loam().args(["simulate", "--scene", "blob", "--steps", "5", "--out-density"]).arg(d.join("b.npy")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let file = d.join("mine.toml");
+    std::fs::write(&file, "size = [8, 8, 8]\n[params]\npasses = 0\n[[shape]]\nkind = \"box\"\nmin = [2, 2, 2]\nmax = [5, 5, 5]\n").unwrap();
+    let out = loam().args(["simulate", "--scene"]).arg(&file).args(["--steps", "3", "--backend", "cpu"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn bad_input_gets_one_clear_line_and_no_output() {
+    let d = dir("bad");
+    let good = d.join("good.npy");
+    write(&good, &encode_npy(&[4, 4, 4], &pile(4, 4, 4)));
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>, &str)> = vec![
+        ("text.npy", b"not numpy at all".to_vec(), vec![], "not a .npy file"),
+        ("int.npy", int32_npy(), vec![], "dtype '<i4'"),
+        ("shape2.npy", encode_npy(&[8, 8], &[0.0; 64]), vec![], "shape (X, Y, Z)"),
+        ("nan.npy", encode_npy(&[2, 2, 2], &[0.0, 1.0, f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]), vec![], "not finite"),
+        ("inf.npy", encode_npy(&[2, 2, 2], &[0.0, 1.0, f32::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0]), vec![], "not finite"),
+        ("neg.npy", encode_npy(&[2, 2, 2], &[0.0, -0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]), vec![], "negative"),
+        ("empty.npy", encode_npy(&[0, 4, 4], &[]), vec![], "empty"),
+        ("huge.npy", encode_npy(&[1, 1, 9000], &[0.0; 9000]), vec![], "exceeds the adapter"),
+        ("k.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--k", "4"], "K = 4"),
+        ("h.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--heuristic", "5"], "heuristic 5"),
+        ("hs.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--heuristic", "2,x"], "heuristic 'x'"),
+        ("dt.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--dt", "-0.1"], "dt"),
+        ("dtnan.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--dt", "NaN"], "dt"),
+        ("dtinf.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--dt", "inf"], "dt"),
+        ("wind.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--wind", "1,2"], "three numbers"),
+    ];
+    for (name, bytes, extra, expect) in cases {
+        let input = d.join(name);
+        write(&input, &bytes);
+        let out_file = d.join(format!("out-{name}"));
+        let out = loam().args(["simulate", "--density"]).arg(&input).args(["--steps", "2"]).args(&extra).arg("--out-density").arg(&out_file).output().unwrap();
+        one_line_error(&out, expect);
+        assert!(!out_file.exists(), "{name}: no partial output");
+    }
+    // Unreadable input, wrong velocity shape, missing output folder, missing input.
+    let out = loam().args(["simulate", "--density"]).arg(d.join("missing.npy")).output().unwrap();
+    one_line_error(&out, "cannot read");
+    let vel = d.join("vel.npy");
+    write(&vel, &encode_npy(&[4, 4, 4], &[0.0; 64]));
+    let out = loam().args(["simulate", "--density"]).arg(&good).arg("--velocity").arg(&vel).output().unwrap();
+    one_line_error(&out, "velocity must have shape");
+    let out = loam().args(["simulate", "--density"]).arg(&good).arg("--out-density").arg(d.join("nope/x.npy")).output().unwrap();
+    one_line_error(&out, "does not exist");
+    let out = loam().args(["simulate"]).output().unwrap();
+    one_line_error(&out, "--density");
+    let out = loam().args(["simulate", "--density"]).arg(&good).args(["--steps", "many"]).output().unwrap();
+    one_line_error(&out, "many");
+}
