@@ -44,3 +44,28 @@ impl Kernel {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_pays_only_for_what_it_uses() {
+        let calm = SimParams { passes: 0, ..Default::default() };
+        assert_eq!(step_plan(&calm), vec![Kernel::Advect { k: 1 }], "no wind, no passes: advection only");
+        let windy = SimParams { k: 3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..Default::default() };
+        assert_eq!(
+            step_plan(&windy),
+            vec![
+                Kernel::Advect { k: 3 },
+                Kernel::Wind,
+                Kernel::Overflow(Heuristic::Spread),
+                Kernel::Overflow(Heuristic::PushUp),
+                Kernel::Overflow(Heuristic::Spread)
+            ]
+        );
+        // A wind too weak to change a velocity unit in one step dispatches nothing.
+        let whisper = SimParams { wind: [1e-9, 0.0, 0.0], passes: 0, ..Default::default() };
+        assert_eq!(step_plan(&whisper).len(), 1);
+    }
+}

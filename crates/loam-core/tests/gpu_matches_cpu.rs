@@ -106,3 +106,23 @@ fn gpu_mass_is_exact_under_violent_steps() {
         assert_eq!(s.total_mass(), start, "after {} steps", world.steps());
     }
 }
+
+#[test]
+fn gpu_runs_are_repeatable_and_a_settled_layer_rests() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let state = random_state([10, 12, 9], 21, 0.5, 60.0);
+    let params = SimParams { k: 2, wind: [10.0, 0.0, 5.0], ..Default::default() };
+    let run = || {
+        let mut w = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
+        w.step(device, queue, 30);
+        w.read_state(device, queue).unwrap()
+    };
+    assert_eq!(run(), run(), "same input, same bits");
+
+    let mut layer = loam_core::State::new([16, 16, 16]).unwrap();
+    layer.add_box([0.0, 0.0, 0.0], [15.0, 3.0, 15.0], 1.0).unwrap();
+    let mut w = World::new(device, queue, g.pipelines.clone(), &layer, SimParams::default()).unwrap();
+    w.step(device, queue, 500);
+    assert_eq!(w.read_state(device, queue).unwrap().mass, layer.mass, "a settled layer rests for 500 steps");
+}
