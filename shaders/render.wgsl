@@ -46,7 +46,7 @@ fn sky_vs(@builtin(vertex_index) i: u32) -> SkyOut {
 fn sky_fs(in: SkyOut) -> @location(0) vec4<f32> {
     let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
     let dir = normalize(far.xyz / far.w - frame.eye.xyz);
-    let t = clamp(dir.y * 1.4 + 0.1, 0.0, 1.0);
+    let t = clamp((dir.y + 0.02) * 2.5, 0.0, 1.0);
     let c = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, sqrt(t));
     return vec4<f32>(c, 1.0);
 }
@@ -91,7 +91,7 @@ fn ground_fs(in: GroundOut) -> @location(0) vec4<f32> {
     if inside {
         base = vec3<f32>(0.10, 0.10, 0.11);
     }
-    let lines = frame.shading.z * max(grid_line(xz, 8.0) * 0.6, grid_line(xz, 1.0) * 0.15);
+    let lines = frame.shading.z * max(grid_line(xz, 8.0) * 0.6, grid_line(xz, 1.0) * 0.07);
     var c = mix(base, vec3<f32>(0.42, 0.44, 0.48), lines);
     // Fade into the horizon colour far from the domain.
     let centre = frame.grid.xz * 0.5;

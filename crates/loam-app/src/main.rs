@@ -1,6 +1,7 @@
 //! `loam`: the desktop sandbox (no arguments) and the command line.
 
 mod error;
+mod render;
 mod scene;
 mod sim;
 mod simulate;
@@ -21,6 +22,8 @@ struct Cli {
 enum Command {
     /// Run a simulation from a .npy density or a scene; write fields and statistics.
     Simulate(simulate::SimulateArgs),
+    /// Simulate, then draw one frame of the soil surface headlessly and write it as PNG.
+    Render(render::RenderArgs),
 }
 
 fn main() {
@@ -45,6 +48,7 @@ fn main() {
     };
     let result: Result<(), AppError> = match cli.command {
         Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Render(args)) => render::run(args),
         None => Err(AppError::run("the desktop sandbox is not built yet; use `loam simulate`")),
     };
     if let Err(e) = result {

@@ -1,0 +1,186 @@
+//! `loam render`: runs a simulation from a `.npy` density or a scene, then draws one frame of
+//! its soil surface headlessly (offscreen `Rgba8UnormSrgb` texture) and writes it as a PNG.
+
+use std::path::PathBuf;
+
+use loam_render::{Frame, GpuMesh, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
+
+use crate::error::{AppError, AppResult};
+use crate::sim::{Backend, Gpu, Sim};
+use crate::simulate::{check_writable, initial, SimulateArgs};
+
+/// Largest side of a rendered frame accepted before the adapter is asked.
+pub const MAX_FRAME_SIDE: u32 = 8192;
+
+/// Arguments of `loam render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Initial density, float32/float64 .npy of shape (X, Y, Z), fractions of capacity.
+    #[arg(long, conflicts_with = "scene")]
+    pub density: Option<PathBuf>,
+    /// A built-in scene (drop, column, dunes, blob) or a scene .toml file.
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Steps to simulate before the frame (default: the scene's, or 100).
+    #[arg(long)]
+    pub steps: Option<u32>,
+    /// The frame, as PNG (required).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Frame size WIDTHxHEIGHT in pixels.
+    #[arg(long, default_value = "960x600")]
+    pub size: String,
+    /// Camera yaw around the vertical axis, degrees [default 35].
+    #[arg(long, allow_negative_numbers = true)]
+    pub yaw: Option<f32>,
+    /// Camera elevation above the horizon, degrees, within ±89 [default 28].
+    #[arg(long, allow_negative_numbers = true)]
+    pub pitch: Option<f32>,
+    /// Camera distance from the domain's lower middle, voxels [default: fits the grid].
+    #[arg(long, allow_negative_numbers = true)]
+    pub distance: Option<f32>,
+    /// Iso value of the drawn surface, as a fraction of capacity.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub iso: f32,
+}
+
+/// Parses "WIDTHxHEIGHT".
+pub fn parse_size(text: &str) -> AppResult<[u32; 2]> {
+    let bad = || AppError::input(format!("--size '{text}' must be WIDTHxHEIGHT, e.g. 960x600"));
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w == 0 || h == 0 || w > MAX_FRAME_SIDE || h > MAX_FRAME_SIDE {
+        return Err(AppError::input(format!("--size {w}x{h}: each side must be 1..={MAX_FRAME_SIDE} pixels")));
+    }
+    Ok([w, h])
+}
+
+/// The camera for a grid of `size` with the flags' overrides, checked.
+pub fn camera(size: [u32; 3], yaw: Option<f32>, pitch: Option<f32>, distance: Option<f32>) -> AppResult<OrbitCamera> {
+    let mut cam = OrbitCamera::framing(size);
+    if let Some(y) = yaw {
+        if !y.is_finite() {
+            return Err(AppError::input(format!("--yaw {y} is not finite")));
+        }
+        cam.yaw = y.to_radians();
+    }
+    if let Some(p) = pitch {
+        if !(p.is_finite() && p.to_radians().abs() <= MAX_PITCH) {
+            return Err(AppError::input(format!("--pitch {p} must be within -89..=89 degrees")));
+        }
+        cam.pitch = p.to_radians();
+    }
+    if let Some(d) = distance {
+        if !(d.is_finite() && d > 0.0 && d <= 1.0e5) {
+            return Err(AppError::input(format!("--distance {d} must be above 0 and at most 100000 voxels")));
+        }
+        cam.distance = d;
+    }
+    Ok(cam)
+}
+
+/// Checks an iso value: finite, above 0, at most 16 (capacities).
+pub fn check_iso(iso: f32) -> AppResult<f32> {
+    if !(iso.is_finite() && iso > 0.0 && iso <= 16.0) {
+        return Err(AppError::input(format!("--iso {iso} must be above 0 and at most 16")));
+    }
+    Ok(iso)
+}
+
+/// Encodes RGBA8 rows (top first) as a PNG.
+pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = enc.write_header().map_err(AppError::run)?;
+        writer.write_image_data(rgba).map_err(AppError::run)?;
+        writer.finish().map_err(AppError::run)?;
+    }
+    Ok(bytes)
+}
+
+/// Runs `loam render`.
+pub fn run(args: RenderArgs) -> AppResult<()> {
+    let out = args.out.clone().ok_or_else(|| AppError::input("give --out FRAME.png"))?;
+    check_writable("out", &out)?;
+    let frame_size = parse_size(&args.size)?;
+    let iso = check_iso(args.iso)?;
+    let sim_args = SimulateArgs {
+        density: args.density.clone(),
+        velocity: None,
+        scene: args.scene.clone(),
+        steps: args.steps,
+        dt: None,
+        gravity: None,
+        k: None,
+        heuristic: None,
+        passes: None,
+        wind: None,
+        backend: Backend::Gpu,
+        out_density: None,
+        out_velocity: None,
+        stats: None,
+    };
+    let (state, params, steps) = initial(&sim_args)?;
+    let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
+    let gpu = Gpu::open()?;
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    let limit = device.limits().max_texture_dimension_2d;
+    if frame_size.iter().any(|&s| s > limit) {
+        return Err(AppError::input(format!("--size {}x{}: this adapter allows at most {limit} per side", frame_size[0], frame_size[1])));
+    }
+    let mut sim = Sim::new(Some(&gpu), &state, params)?;
+    sim.step(steps);
+    let last = sim.state()?;
+    let vertices = loam_render::cpu_surface(last.size(), &last.densities(), iso);
+    let mesh = GpuMesh::from_vertices(device, queue, &vertices);
+    let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
+    let target = OffscreenTarget::new(device, frame_size);
+    let frame = Frame::new(last.size(), cam);
+    let mut encoder = device.create_command_encoder(&loam_core::wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
+    let scope = device.push_error_scope(loam_core::wgpu::ErrorFilter::Validation);
+    renderer
+        .render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()))
+        .map_err(AppError::run)?;
+    queue.submit([encoder.finish()]);
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(AppError::run(format!("wgpu validation: {e}")));
+    }
+    let rgba = target.read_rgba(device, queue).map_err(AppError::run)?;
+    let png = encode_png(&rgba, frame_size[0], frame_size[1])?;
+    loam_core::npy::write_atomic(&out, &png).map_err(AppError::run)?;
+    let s = last.stats();
+    eprintln!(
+        "loam: {steps} steps on {} | {} triangles at iso {iso} | mass {:.4} voxels | {}x{} frame -> {}",
+        sim.adapter(),
+        vertices.len() / 3,
+        s.mass,
+        frame_size[0],
+        frame_size[1],
+        out.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_camera_flags_are_checked() {
+        assert_eq!(parse_size("320x200").unwrap(), [320, 200]);
+        assert_eq!(parse_size("64X48").unwrap(), [64, 48]);
+        for bad in ["", "320", "0x10", "10x0", "axb", "99999x10", "-1x5"] {
+            assert!(matches!(parse_size(bad), Err(AppError::Input(_))), "{bad}");
+        }
+        assert!(camera([8, 8, 8], Some(10.0), Some(89.0), Some(50.0)).is_ok());
+        assert!(camera([8, 8, 8], None, Some(90.5), None).is_err());
+        assert!(camera([8, 8, 8], Some(f32::NAN), None, None).is_err());
+        assert!(camera([8, 8, 8], None, None, Some(0.0)).is_err());
+        assert!(check_iso(0.0).is_err() && check_iso(f32::INFINITY).is_err() && check_iso(0.5).is_ok());
+    }
+}
