@@ -1,9 +1,11 @@
 //! `loam render`: runs a simulation from a `.npy` density or a scene, then draws one frame of
-//! its soil surface headlessly (offscreen `Rgba8UnormSrgb` texture) and writes it as a PNG.
+//! its soil surface headlessly (offscreen `Rgba8UnormSrgb` texture) and writes it as a PNG. The
+//! surface is extracted by GPU marching cubes (`loam_core::surface`) and drawn by indirect draw.
 
 use std::path::PathBuf;
 
-use loam_render::{Frame, GpuMesh, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
+use loam_core::surface::{Surface, SurfacePipelines};
+use loam_render::{Frame, MeshBuffers, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
 
 use crate::error::{AppError, AppResult};
 use crate::sim::{Backend, Gpu, Sim};
@@ -135,16 +137,22 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     }
     let mut sim = Sim::new(Some(&gpu), &state, params)?;
     sim.step(steps);
+    let world = match &sim {
+        Sim::Gpu(_, w) => w,
+        Sim::Cpu(_) => unreachable!("render simulates on the GPU"),
+    };
+    // The surface is extracted on the GPU and drawn from its buffers; only its counts come back.
+    let surface_pipelines = SurfacePipelines::new(device, world.texture_layout());
+    let mut surface = Surface::new(device, world.size(), 1 << 16)?;
+    let counts = surface.extract_checked(&surface_pipelines, device, queue, world.mass_view(), iso)?;
     let last = sim.state()?;
-    let vertices = loam_render::cpu_surface(last.size(), &last.densities(), iso);
-    let mesh = GpuMesh::from_vertices(device, queue, &vertices);
     let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
     let target = OffscreenTarget::new(device, frame_size);
     let frame = Frame::new(last.size(), cam);
     let mut encoder = device.create_command_encoder(&loam_core::wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
     let scope = device.push_error_scope(loam_core::wgpu::ErrorFilter::Validation);
     renderer
-        .render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()))
+        .render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(MeshBuffers { vertices: surface.vertex_buffer(), indirect: surface.indirect_buffer(), indirect_offset: 0 }))
         .map_err(AppError::run)?;
     queue.submit([encoder.finish()]);
     if let Some(e) = pollster::block_on(scope.pop()) {
@@ -157,7 +165,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     eprintln!(
         "loam: {steps} steps on {} | {} triangles at iso {iso} | mass {:.4} voxels | {}x{} frame -> {}",
         sim.adapter(),
-        vertices.len() / 3,
+        counts.drawn_triangles,
         s.mass,
         frame_size[0],
         frame_size[1],

@@ -196,6 +196,10 @@ mod tests {
     fn vertex_matches_the_surface_contract() {
         assert_eq!(std::mem::size_of::<Vertex>(), 32);
         assert_eq!(std::mem::offset_of!(Vertex, normal), 16);
+        use loam_core::surface::SurfaceVertex;
+        assert_eq!(std::mem::size_of::<SurfaceVertex>(), std::mem::size_of::<Vertex>());
+        assert_eq!(std::mem::offset_of!(SurfaceVertex, position), std::mem::offset_of!(Vertex, position));
+        assert_eq!(std::mem::offset_of!(SurfaceVertex, normal), std::mem::offset_of!(Vertex, normal));
     }
 
     #[test]
