@@ -2,7 +2,7 @@
 // corner and edge numbering). CPU reference: crates/loam-core/src/surface/cpu.rs.
 // Preceded by the layout prelude (load_u); loam-core dispatches, in order:
 //   classify          one invocation per cell, cells -1..size per axis (samples outside are 0):
-//                     appends each cell that holds surface to `active`
+//                     appends each cell that holds surface to `active_cells`
 //   prepare_generate  one invocation: the indirect dispatch of `generate`
 //   generate          one invocation per active cell: reserves its triangles with an atomic and
 //                     writes those that fit the vertex buffer
@@ -45,10 +45,11 @@ struct SurfaceVertex {
 // [0] active cells needed, [1] triangles needed.
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>, 2>;
 // Active cell: (x | y << 16, z | case << 16), cell coordinates + 1.
-@group(0) @binding(4) var<storage, read_write> active: array<vec2<u32>>;
-@group(0) @binding(5) var<storage, read_write> dispatch_args: array<u32, 3>;
+@group(0) @binding(4) var<storage, read_write> active_cells: array<vec2<u32>>;
 @group(0) @binding(6) var<storage, read_write> vertices: array<SurfaceVertex>;
 @group(0) @binding(7) var<storage, read_write> draw_args: array<u32, 4>;
+// In its own group, bound only for prepare_generate: generate reads it as its indirect arguments.
+@group(1) @binding(0) var<storage, read_write> dispatch_args: array<u32, 3>;
 
 fn density(p: vec3<i32>) -> f32 {
     if any(p < vec3<i32>(0)) || any(p >= vec3<i32>(u.size)) {
@@ -99,7 +100,7 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let slot = atomicAdd(&counters[0], 1u);
     if slot < u.active_capacity {
-        active[slot] = vec2<u32>(gid.x | (gid.y << 16u), gid.z | (case_index << 16u));
+        active_cells[slot] = vec2<u32>(gid.x | (gid.y << 16u), gid.z | (case_index << 16u));
     }
 }
 
@@ -150,7 +151,7 @@ fn generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
     if i >= min(atomicLoad(&counters[0]), u.active_capacity) {
         return;
     }
-    let cell = active[i];
+    let cell = active_cells[i];
     let c = vec3<i32>(vec3<u32>(cell.x & 0xFFFFu, cell.x >> 16u, cell.y & 0xFFFFu)) - vec3<i32>(1);
     let entry = tables.cases[cell.y >> 16u];
     let count = entry.x;

@@ -68,6 +68,7 @@ pub fn source(layout: TextureLayout) -> String {
 pub struct SurfacePipelines {
     layout: TextureLayout,
     bind_group_layout: wgpu::BindGroupLayout,
+    dispatch_layout: wgpu::BindGroupLayout,
     tables: wgpu::Buffer,
     pipelines: [wgpu::ComputePipeline; 4],
 }
@@ -100,10 +101,13 @@ impl SurfacePipelines {
                 },
                 storage(3),
                 storage(4),
-                storage(5),
                 storage(6),
                 storage(7),
             ],
+        });
+        let dispatch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("loam.surface.dispatch_layout"),
+            entries: &[storage(0)],
         });
         let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.surface.tables"),
@@ -114,22 +118,26 @@ impl SurfacePipelines {
             label: Some("loam.marching_cubes"),
             source: wgpu::ShaderSource::Wgsl(source(layout).into()),
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("loam.surface.pipeline_layout"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let pipeline_layout = |groups: &[Option<&wgpu::BindGroupLayout>]| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("loam.surface.pipeline_layout"),
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            })
+        };
+        let main_layout = pipeline_layout(&[Some(&bind_group_layout)]);
+        let prepare_layout = pipeline_layout(&[Some(&bind_group_layout), Some(&dispatch_layout)]);
         let pipelines = ENTRY_POINTS.map(|entry| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(&format!("loam.surface.{entry}")),
-                layout: Some(&pipeline_layout),
+                layout: Some(if entry == "prepare_generate" { &prepare_layout } else { &main_layout }),
                 module: &module,
                 entry_point: Some(entry),
                 compilation_options: Default::default(),
                 cache: None,
             })
         });
-        Self { layout, bind_group_layout, tables, pipelines }
+        Self { layout, bind_group_layout, dispatch_layout, tables, pipelines }
     }
 
     /// The texture layout the kernels read.
@@ -181,6 +189,8 @@ struct Cache {
     uniforms: Option<(u32, wgpu::Buffer)>,
     /// Bind groups for recently used mass views (a world alternates between two).
     groups: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
+    /// Group 1 of `prepare_generate`: the indirect dispatch arguments.
+    dispatch: Option<wgpu::BindGroup>,
 }
 
 /// The surface of one world on the GPU: the active-cell list, the vertex buffer and the
@@ -302,8 +312,24 @@ impl Surface {
         Ok(())
     }
 
-    fn bind_group(&self, pipelines: &SurfacePipelines, device: &wgpu::Device, mass_view: &wgpu::TextureView, iso: f32) -> wgpu::BindGroup {
+    fn bind_groups(
+        &self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+    ) -> (wgpu::BindGroup, wgpu::BindGroup) {
         let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        let dispatch = cache
+            .dispatch
+            .get_or_insert_with(|| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("loam.surface.dispatch_group"),
+                    layout: &pipelines.dispatch_layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.dispatch.as_entire_binding() }],
+                })
+            })
+            .clone();
         if cache.uniforms.as_ref().is_none_or(|(bits, _)| *bits != iso.to_bits()) {
             let uniforms = SurfaceUniforms {
                 size: self.size,
@@ -322,7 +348,7 @@ impl Surface {
             cache.groups.clear();
         }
         if let Some((_, g)) = cache.groups.iter().find(|(v, _)| v == mass_view) {
-            return g.clone();
+            return (g.clone(), dispatch);
         }
         let uniforms = &cache.uniforms.as_ref().expect("uniforms set above").1;
         let entries = [
@@ -331,7 +357,6 @@ impl Surface {
             wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(mass_view) },
             wgpu::BindGroupEntry { binding: 3, resource: self.counters.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 4, resource: self.buffers.active.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 5, resource: self.dispatch.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 6, resource: self.buffers.vertices.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 7, resource: self.draw.as_entire_binding() },
         ];
@@ -344,7 +369,7 @@ impl Surface {
             cache.groups.remove(0);
         }
         cache.groups.push((mass_view.clone(), group.clone()));
-        group
+        (group, dispatch)
     }
 
     /// Records the extraction of the `iso` surface of the mass texture behind `mass_view`
@@ -375,7 +400,7 @@ impl Surface {
     ) {
         const LABELS: [&str; 4] =
             ["loam.surface.classify", "loam.surface.prepare_generate", "loam.surface.generate", "loam.surface.prepare_draw"];
-        let group = self.bind_group(pipelines, device, mass_view, iso);
+        let (group, dispatch_group) = self.bind_groups(pipelines, device, mass_view, iso);
         self.extracted.store(true, Ordering::Relaxed);
         encoder.clear_buffer(&self.counters, 0, None);
         for (i, label) in LABELS.iter().enumerate() {
@@ -383,6 +408,9 @@ impl Surface {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
             pass.set_pipeline(&pipelines.pipelines[i]);
             pass.set_bind_group(0, &group, &[]);
+            if i == 1 {
+                pass.set_bind_group(1, &dispatch_group, &[]);
+            }
             match i {
                 0 => {
                     let g = self.size.map(|d| (d + 1).div_ceil(crate::shaders::BRICK));
