@@ -1,7 +1,11 @@
 //! `loam`: the desktop sandbox (no arguments) and the command line.
 
+mod bench;
 mod error;
+mod mesh;
 mod render;
+mod sandbox;
+mod report;
 mod scene;
 mod sim;
 mod simulate;
@@ -24,6 +28,12 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Simulate, then draw one frame of the soil surface headlessly and write it as PNG.
     Render(render::RenderArgs),
+    /// The soil surface of a .npy density by marching cubes, as OBJ or PLY.
+    Mesh(mesh::MeshArgs),
+    /// Reproducible reports: thesis tables, accuracy against cost, stability under extreme input.
+    Report(report::ReportArgs),
+    /// Per-kernel time and fraction of copy bandwidth on the current adapter.
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
@@ -49,7 +59,10 @@ fn main() {
     let result: Result<(), AppError> = match cli.command {
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Render(args)) => render::run(args),
-        None => Err(AppError::run("the desktop sandbox is not built yet; use `loam simulate`")),
+        Some(Command::Mesh(args)) => mesh::run(args),
+        Some(Command::Report(args)) => report::run(args),
+        Some(Command::Bench(args)) => bench::run(args),
+        None => sandbox::run(),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -445,7 +445,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Times the copy, advection for K = 1, 2, 3, wind, each overflow heuristic (per pass, from a
 /// step of four passes) and a default step (K = 1, four passes of heuristic 1) on a
-/// [`bench_state`] grid of `size`, `reps` times each after two warm-up runs, and reports each
+/// [`bench_state`] grid of `size`, `reps` times each after one warm-up run, and reports each
 /// one's effective bandwidth as a fraction of the copy's. `extra` kernels run after a default
 /// step and are timed as a span (`extract` rows: pass the surface extraction here).
 ///
@@ -466,12 +466,12 @@ pub fn measure_kernels(
     let source = watch.source();
     let gpu = source == TimeSource::GpuTimestamps;
 
-    // Runs `f` 2 + reps times and returns the median of `pick(sample)`.
+    // Runs `f` once untimed (warm-up) and then `reps` times; returns the median of `pick(sample)`.
     let timed = |watch: &mut Stopwatch, f: &mut dyn FnMut(&mut Recorder<'_>), pick: &dyn Fn(&Sample) -> f64| -> Result<f64> {
         let mut v = Vec::new();
-        for i in 0..reps + 2 {
+        for i in 0..reps + 1 {
             let s = watch.run(device, queue, |r| f(r))?;
-            if i >= 2 {
+            if i >= 1 {
                 v.push(pick(&s));
             }
         }
@@ -590,7 +590,7 @@ mod tests {
         })
         .unwrap()
         .unwrap();
-        assert_eq!(calls, 3, "two warm-up runs and one timed run");
+        assert_eq!(calls, 2, "one warm-up run and one timed run");
         let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
         assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
         assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind") && names.contains(&"extra.noop"));

@@ -1,0 +1,92 @@
+//! `loam bench`: per-kernel time and effective bandwidth as a fraction of a plain copy over the
+//! same storage, on the current adapter (the table of `loam_core::gpu::roofline`).
+
+use std::path::PathBuf;
+
+use loam_core::gpu::roofline::{self, KernelReport};
+
+use crate::error::{AppError, AppResult};
+use crate::report::{build_profile, Progress};
+use crate::sim::Gpu;
+use crate::simulate::check_writable;
+
+/// Arguments of `loam bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Grid edge N (an N x N x N grid).
+    #[arg(long, default_value_t = 64)]
+    pub size: u32,
+    /// Timed repetitions per kernel (the median is reported), after one warm-up run.
+    #[arg(long, default_value_t = 5)]
+    pub reps: u32,
+    /// Also write the table as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// The table as text.
+pub fn table(report: &KernelReport, adapter: &str) -> String {
+    let [x, y, z] = report.size;
+    let mut s = format!(
+        "loam bench: {x}x{y}x{z} grid on {adapter}, {} build\ntimes: {}, median of {} runs\n\n",
+        build_profile(),
+        report.source.describe(),
+        report.reps
+    );
+    s.push_str(&format!("{:<22} {:>10} {:>8} {:>8} {:>9}  {}\n", "kernel", "ms", "B/voxel", "GB/s", "of copy", "note"));
+    for r in &report.rows {
+        s.push_str(&format!(
+            "{:<22} {:>10.3} {:>8} {:>8.3} {:>9.3}  {}\n",
+            r.name, r.ms, r.bytes_per_voxel, r.gb_per_s, r.fraction_of_copy, r.note
+        ));
+    }
+    s.push_str("\nbytes/voxel: the least a kernel must read + write per voxel (copy, advect 40; wind 36; overflow 8 per pass; a step the sum).\n");
+    s
+}
+
+/// The table as JSON.
+pub fn json(report: &KernelReport, adapter: &str) -> serde_json::Value {
+    serde_json::json!({
+        "adapter": adapter,
+        "build": build_profile(),
+        "size": report.size,
+        "time_source": report.source.short(),
+        "reps": report.reps,
+        "kernels": report.rows.iter().map(|r| serde_json::json!({
+            "name": r.name,
+            "ms": r.ms,
+            "bytes_per_voxel": r.bytes_per_voxel,
+            "gb_per_s": r.gb_per_s,
+            "fraction_of_copy": r.fraction_of_copy,
+            "note": r.note,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Runs `loam bench`.
+pub fn run(args: BenchArgs) -> AppResult<()> {
+    if !(1..=1024).contains(&args.size) {
+        return Err(AppError::input(format!("--size {} must be in 1..=1024", args.size)));
+    }
+    if !(1..=1000).contains(&args.reps) {
+        return Err(AppError::input(format!("--reps {} must be in 1..=1000", args.reps)));
+    }
+    if let Some(p) = &args.json {
+        check_writable("json", p)?;
+    }
+    let gpu = Gpu::open()?;
+    let adapter = gpu.ctx.adapter_line();
+    let progress = Progress::new("bench", 1);
+    progress.note(&format!("timing {} kernels at {}^3 on {adapter}", 11, args.size));
+    let n = args.size;
+    let report = crate::report::with_extraction(&gpu, |extra| {
+        roofline::measure_kernels(&gpu.ctx.device, &gpu.ctx.queue, &gpu.pipelines, [n, n, n], args.reps, extra)
+    })?;
+    progress.finish();
+    print!("{}", table(&report, &adapter));
+    if let Some(p) = &args.json {
+        let bytes = serde_json::to_vec_pretty(&json(&report, &adapter)).map_err(AppError::run)?;
+        loam_core::npy::write_atomic(p, &bytes).map_err(AppError::run)?;
+    }
+    Ok(())
+}

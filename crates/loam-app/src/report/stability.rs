@@ -1,0 +1,299 @@
+//! `loam report stability`: extreme inputs, each checked after every step for finite values, no
+//! negative density, exact mass and bounded speed, on the GPU and against the CPU reference.
+//!
+//! The state is fixed point (u32 mass, i32 velocity), so NaN, infinities and negative density
+//! cannot be stored; the checks run on the converted floating-point fields all the same, so a
+//! change of representation could not slip past them. Mass and speed are the real tests.
+
+use loam_core::cpu::CpuWorld;
+use loam_core::units::MASS_ONE;
+use loam_core::{Heuristic, SimParams, State, World};
+
+use super::{check_out, header, write_outputs, CommonArgs, Progress};
+use crate::error::{AppError, AppResult};
+use crate::sim::Gpu;
+
+/// One extreme input.
+pub struct Case {
+    /// Short name.
+    pub name: &'static str,
+    /// What it tests.
+    pub what: &'static str,
+    /// Initial state.
+    pub state: State,
+    /// Parameters (K and heuristic are varied on top).
+    pub params: SimParams,
+}
+
+fn sphere_on_floor(size: [u32; 3]) -> State {
+    let mut s = State::new(size).expect("size");
+    let [x, y, z] = size.map(|d| d as f32);
+    s.add_box([0.0, 0.0, 0.0], [x - 1.0, (y / 8.0).floor(), z - 1.0], 1.0).expect("box");
+    s.add_sphere([(x - 1.0) / 2.0, y * 0.6, (z - 1.0) / 2.0], x.min(y).min(z) / 4.0, 1.0).expect("sphere");
+    s
+}
+
+/// The cases of the report (the same as `crates/loam-core/tests/stability.rs`).
+pub fn cases() -> AppResult<Vec<Case>> {
+    let d = SimParams::default();
+    let n = 16u32;
+    let mut v = Vec::new();
+    let mut push = |name, what, state: State, params: SimParams| v.push(Case { name, what, state, params });
+    push("dt 0.5 s", "a sphere dropped on a floor with dt = 0.5 s", sphere_on_floor([n; 3]), SimParams { dt: 0.5, ..d.clone() });
+    push("gravity x100", "gravity 981 voxels/s^2", sphere_on_floor([n; 3]), SimParams { gravity: 981.0, ..d.clone() });
+    push(
+        "wind >> gravity",
+        "wind 2000 voxels/s^2 along x and 500 along z on a pile (gravity 9.81)",
+        sphere_on_floor([n; 3]),
+        SimParams { wind: [2000.0, 0.0, 500.0], ..d.clone() },
+    );
+    let full = State::from_densities([n; 3], &vec![1.0; (n * n * n) as usize])?;
+    push("full grid", "every voxel at capacity (1.0)", full, d.clone());
+    let mut one = State::new([n; 3])?;
+    one.add_box([7.0, 12.0, 7.0], [7.0, 12.0, 7.0], 0.7)?;
+    push("single voxel", "one voxel of density 0.7 in the air", one, d.clone());
+    let mut heavy = State::new([n; 3])?;
+    heavy.add_box([8.0, 8.0, 8.0], [8.0, 8.0, 8.0], 50.0)?;
+    push("50x capacity", "one voxel holding 50 capacities", heavy, d.clone());
+    let checker = |hi: f32, lo: f32| -> AppResult<State> {
+        let dens: Vec<f32> = (0..n * n * n)
+            .map(|i| {
+                let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
+                if (x + y + z) % 2 == 0 {
+                    hi
+                } else {
+                    lo
+                }
+            })
+            .collect();
+        Ok(State::from_densities([n; 3], &dens)?)
+    };
+    push("checkerboard 1/0", "3D checkerboard of full and empty voxels", checker(1.0, 0.0)?, d.clone());
+    push("checkerboard 2/0.5", "3D checkerboard of 2.0 (overflowed) and 0.5", checker(2.0, 0.5)?, d.clone());
+    let mut half = State::new([n; 3])?;
+    half.add_box([0.0, 0.0, 0.0], [15.0, 7.0, 15.0], 0.5)?;
+    push("density 0.5", "a layer of exactly 0.5 (the iso value)", half, d.clone());
+    let mut exact = State::new([n; 3])?;
+    exact.add_box([4.0, 4.0, 4.0], [11.0, 11.0, 11.0], 1.0)?;
+    push("density 1.0", "a block of exactly 1.0 (capacity) in the air", exact, d.clone());
+    let mut fast = sphere_on_floor([n; 3]);
+    let mut rng = 0x2545_F491_4F6C_DD1Du64;
+    let vel: Vec<[f32; 3]> = (0..fast.len())
+        .map(|_| {
+            [0, 1, 2].map(|_| {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                ((rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) as f32 * 10_000.0
+            })
+        })
+        .collect();
+    fast.set_velocities(&vel)?;
+    push("speed >> K/dt", "random velocities up to 10,000 voxels/s (K/dt = 60)", fast, d.clone());
+    let mut single = State::new([1, 1, 1])?;
+    single.mass[0] = 3 * MASS_ONE / 2;
+    single.velocity[0] = [1 << 20, -(1 << 22), 1 << 18, 0];
+    push("grid 1x1x1", "one voxel holding 1.5, moving fast", single, SimParams { wind: [30.0, 0.0, 0.0], ..d.clone() });
+    let mut column = State::new([1, 64, 1])?;
+    column.add_box([0.0, 20.0, 0.0], [0.0, 50.0, 0.0], 1.3)?;
+    push("grid 1x64x1", "a single column, 1.3 from y = 20 to 50", column, d.clone());
+    push("grid 256x2x256", "a flat wide grid with a pile", sphere_on_floor([256, 2, 256]), d.clone());
+    Ok(v)
+}
+
+/// Outcome of one case and variant.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Case name.
+    pub case: &'static str,
+    /// Grid size.
+    pub size: [u32; 3],
+    /// The parameters it ran with, in words.
+    pub params: String,
+    /// Steps run.
+    pub steps: u32,
+    /// Every density and velocity finite at every step.
+    pub finite: bool,
+    /// Smallest density seen.
+    pub min_density: f32,
+    /// Initial and final mass units.
+    pub mass: (u64, u64),
+    /// Largest speed seen, voxels/s.
+    pub max_speed: f32,
+    /// The bound K/dt·√3 + (|g| + |wind|)·dt.
+    pub speed_bound: f32,
+    /// Whether the GPU's final state equals the CPU reference's bit for bit (None: not run).
+    pub gpu_equals_cpu: Option<bool>,
+}
+
+impl Outcome {
+    /// Whether every check passed.
+    pub fn pass(&self) -> bool {
+        self.finite && self.min_density >= 0.0 && self.mass.0 == self.mass.1 && self.max_speed <= self.speed_bound && self.gpu_equals_cpu != Some(false)
+    }
+}
+
+/// The speed bound of `params`: K/dt·√3 + (|g| + |wind|)·dt, plus one velocity unit of rounding.
+pub fn speed_bound(params: &SimParams) -> f32 {
+    let wind = params.wind.iter().map(|w| w * w).sum::<f32>().sqrt();
+    params.max_speed() * 3f32.sqrt() + (params.gravity.abs() + wind) * params.dt + 1e-4
+}
+
+fn check(state: &State, o: &mut Outcome) {
+    for d in state.densities() {
+        o.finite &= d.is_finite();
+        o.min_density = o.min_density.min(d);
+    }
+    for v in state.velocities() {
+        o.finite &= v.iter().all(|c| c.is_finite());
+    }
+    o.max_speed = o.max_speed.max(state.stats().max_speed);
+}
+
+/// Runs one case with `params` for `steps` steps on the GPU (when given) and the CPU.
+pub fn run_case(gpu: Option<&Gpu>, case: &Case, params: SimParams, steps: u32) -> AppResult<Outcome> {
+    let mut o = Outcome {
+        case: case.name,
+        size: case.state.size(),
+        params: format!(
+            "K={} h={} passes={} dt={} g={} wind={:?}",
+            params.k,
+            params.heuristics.iter().map(|h| h.number().to_string()).collect::<Vec<_>>().join(","),
+            params.passes,
+            params.dt,
+            params.gravity,
+            params.wind
+        ),
+        steps,
+        finite: true,
+        min_density: f32::INFINITY,
+        mass: (case.state.total_mass(), 0),
+        max_speed: 0.0,
+        speed_bound: speed_bound(&params),
+        gpu_equals_cpu: None,
+    };
+    let mut cpu = CpuWorld::new(case.state.clone(), params.clone())?;
+    let mut world = match gpu {
+        Some(g) => Some(World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), &case.state, params)?),
+        None => None,
+    };
+    let mut last = case.state.clone();
+    for _ in 0..steps {
+        cpu.step();
+        let s = match (&mut world, gpu) {
+            (Some(w), Some(g)) => {
+                w.step(&g.ctx.device, &g.ctx.queue, 1);
+                w.read_state(&g.ctx.device, &g.ctx.queue)?
+            }
+            _ => cpu.state().clone(),
+        };
+        check(&s, &mut o);
+        last = s;
+    }
+    o.mass.1 = last.total_mass();
+    if world.is_some() {
+        o.gpu_equals_cpu = Some(last == *cpu.state());
+    }
+    Ok(o)
+}
+
+/// The variants each case runs: (K, heuristics).
+pub fn variants(quick: bool) -> Vec<(u32, Vec<Heuristic>)> {
+    if quick {
+        vec![(1, vec![Heuristic::PushUp]), (3, vec![Heuristic::Spread])]
+    } else {
+        let mut v = Vec::new();
+        for k in 1..=3 {
+            for h in Heuristic::ALL {
+                v.push((k, vec![h]));
+            }
+        }
+        v.push((2, Heuristic::parse_sequence("2,1,2,1").expect("sequence")));
+        v
+    }
+}
+
+/// The report as Markdown.
+pub fn markdown(head: &[String], quick: bool, steps: u32, cases: &[Case], rows: &[Outcome]) -> String {
+    let mut s = String::from("# Loam stability report\n\n");
+    for h in head {
+        s.push_str(&format!("- {h}\n"));
+    }
+    s.push_str(&format!(
+        "- mode: {} ({} steps per case; variants {})\n\n",
+        if quick { "--quick" } else { "full" },
+        steps,
+        if quick { "K=1 with heuristic 1, K=3 with heuristic 2" } else { "K = 1, 2, 3 x heuristics 1-4, and K=2 with 2,1,2,1" }
+    ));
+    s.push_str(
+        "Each case runs on the GPU, its state read back after every step, and on the CPU reference. Checks: every \
+         density and velocity finite, no negative density, total mass exactly equal (integer units of 1/65536 of a \
+         capacity), the largest speed of a non-empty voxel within K/dt·√3 + (|g| + |wind|)·dt, and the GPU's final \
+         state equal to the CPU's bit for bit. The state is fixed point, so NaN and negative density cannot be stored; \
+         mass and speed are the checks with teeth.\n\n",
+    );
+    s.push_str("| case | input |\n|---|---|\n");
+    for c in cases {
+        s.push_str(&format!("| {} | {} |\n", c.name, c.what));
+    }
+    s.push('\n');
+    let failed = rows.iter().filter(|r| !r.pass()).count();
+    s.push_str(&format!("**{} of {} runs pass{}.**\n\n", rows.len() - failed, rows.len(), if failed > 0 { "; failures are listed first in bold" } else { "" }));
+    s.push_str("| case | grid | parameters | steps | finite | min density | mass start → end (units) | max speed / bound (voxels/s) | GPU = CPU | outcome |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut ordered: Vec<&Outcome> = rows.iter().filter(|r| !r.pass()).collect();
+    ordered.extend(rows.iter().filter(|r| r.pass()));
+    for r in ordered {
+        let [x, y, z] = r.size;
+        let outcome = if r.pass() { "pass".to_string() } else { "**FAIL**".to_string() };
+        s.push_str(&format!(
+            "| {} | {x}×{y}×{z} | {} | {} | {} | {} | {} → {}{} | {:.3} / {:.3} | {} | {} |\n",
+            r.case,
+            r.params,
+            r.steps,
+            if r.finite { "yes" } else { "**no**" },
+            r.min_density,
+            r.mass.0,
+            r.mass.1,
+            if r.mass.0 == r.mass.1 { " (exact)" } else { " **(changed)**" },
+            r.max_speed,
+            r.speed_bound,
+            match r.gpu_equals_cpu {
+                Some(true) => "yes",
+                Some(false) => "**no**",
+                None => "not run",
+            },
+            outcome
+        ));
+    }
+    s
+}
+
+/// Runs `loam report stability`.
+pub fn run(args: &CommonArgs) -> AppResult<()> {
+    check_out(&args.out)?;
+    let gpu = Gpu::open()?;
+    let cases = cases()?;
+    let variants = variants(args.quick);
+    let steps = if args.quick { 10 } else { 60 };
+    let progress = Progress::new("report stability", cases.len() * variants.len());
+    let mut rows = Vec::new();
+    for case in &cases {
+        for (k, h) in &variants {
+            let params = SimParams { k: *k, heuristics: h.clone(), ..case.params.clone() };
+            let o = run_case(Some(&gpu), case, params, steps)?;
+            progress.tick(&format!("{} K={k}: {}", case.name, if o.pass() { "pass" } else { "FAIL" }));
+            rows.push(o);
+        }
+    }
+    progress.finish();
+    let md = markdown(&header(Some(&gpu), None), args.quick, steps, &cases, &rows);
+    write_outputs(&args.out, &[("stability.md", md.into_bytes())])?;
+    let failed: Vec<String> = rows.iter().filter(|r| !r.pass()).map(|r| format!("{} ({})", r.case, r.params)).collect();
+    if failed.is_empty() {
+        eprintln!("loam report stability: all {} runs pass; wrote {}", rows.len(), args.out.join("stability.md").display());
+        Ok(())
+    } else {
+        Err(AppError::run(format!("{} stability runs failed (see {}): {}", failed.len(), args.out.join("stability.md").display(), failed.join("; "))))
+    }
+}
