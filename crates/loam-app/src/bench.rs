@@ -36,11 +36,12 @@ pub fn table(report: &KernelReport, adapter: &str) -> String {
     s.push_str(&format!("{:<22} {:>10} {:>8} {:>8} {:>9}  {}\n", "kernel", "ms", "B/voxel", "GB/s", "of copy", "note"));
     for r in &report.rows {
         s.push_str(&format!(
-            "{:<22} {:>10.3} {:>8} {:>8.3} {:>9.3}  {}\n",
+            "{:<22} {:>10.3} {:>8.1} {:>8.3} {:>9.3}  {}\n",
             r.name, r.ms, r.bytes_per_voxel, r.gb_per_s, r.fraction_of_copy, r.note
         ));
     }
-    s.push_str("\nbytes/voxel: the least a kernel must read + write per voxel (copy, advect 40; wind 36; overflow 8 per pass; a step the sum).\n");
+    s.push_str("\nbytes/voxel: the least a kernel must read + write per voxel (copy, advect 40; wind 36; overflow 8 per pass;\n\
+         marching cubes 4 + what it wrote: 8 per active cell, 96 per triangle; a step the sum). \"of copy\": effective bandwidth over the copy's.\n");
     s
 }
 
@@ -77,11 +78,9 @@ pub fn run(args: BenchArgs) -> AppResult<()> {
     let gpu = Gpu::open()?;
     let adapter = gpu.ctx.adapter_line();
     let progress = Progress::new("bench", 1);
-    progress.note(&format!("timing {} kernels at {}^3 on {adapter}", 11, args.size));
+    progress.note(&format!("timing copy, advection, wind, overflow, a step and marching cubes at {}^3 on {adapter}", args.size));
     let n = args.size;
-    let report = crate::report::with_extraction(&gpu, |extra| {
-        roofline::measure_kernels(&gpu.ctx.device, &gpu.ctx.queue, &gpu.pipelines, [n, n, n], args.reps, extra)
-    })?;
+    let report = roofline::measure_kernels(&gpu.ctx.device, &gpu.ctx.queue, &gpu.pipelines, [n, n, n], args.reps)?;
     progress.finish();
     print!("{}", table(&report, &adapter));
     if let Some(p) = &args.json {

@@ -11,7 +11,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use loam_core::gpu::roofline::{ExtraKernel, Stopwatch, TimeSource};
+use loam_core::gpu::roofline::{Stopwatch, TimeSource};
 use loam_core::World;
 
 use crate::error::{AppError, AppResult};
@@ -196,15 +196,6 @@ impl StepClock {
         v.sort_by(|a, b| a.total_cmp(b));
         Ok(v[v.len() / 2])
     }
-}
-
-/// Runs `f` with the extra kernels the table can time beyond the simulation's own (surface
-/// extraction once `loam_core::surface` exists; none before).
-pub fn with_extraction<T>(
-    _gpu: &Gpu,
-    f: impl FnOnce(&mut [ExtraKernel<'_>]) -> loam_core::Result<T>,
-) -> AppResult<T> {
-    Ok(f(&mut [])?)
 }
 
 /// Writes a CSV field, quoted when needed.

@@ -1,8 +1,8 @@
 //! Measuring the kernels: a plain copy kernel over the simulation's own storage as the roofline
 //! (the bandwidth any kernel over this state can reach), a stopwatch that takes GPU time from
 //! timestamp queries when the device has them and wall time after waiting for the queue
-//! otherwise, and [`measure_kernels`], the per-kernel table that `loam bench`, the criterion
-//! benchmarks and a plain test share.
+//! otherwise, and [`measure_kernels`], the per-kernel table that `loam bench` and a plain test
+//! share (the criterion benchmarks in `benches/` use the same stopwatch and byte model).
 //!
 //! # Byte model
 //! Effective bandwidth = bytes a kernel must minimally read + write per voxel × voxels / time,
@@ -15,6 +15,7 @@
 //! | `loam.wind` | mass 4 + velocity 16 | velocity 16 | 36 |
 //! | `loam.overflow.hN` | mass 4 | mass 4 | 8 |
 //! | a step | the sum of its kernels' | | |
+//! | marching cubes (4 passes) | mass 4 | 8 per active cell + 3 × 32 per triangle + 16, over the voxels | 4 + written / voxels |
 //!
 //! A kernel's *fraction of copy* is its effective bandwidth divided by the copy's on the same
 //! grid and adapter: 1.0 means it moves its minimal bytes as fast as a copy does.
@@ -239,50 +240,21 @@ impl TimeSource {
     }
 }
 
-/// Encoder-level timestamps around work whose passes we do not create (surface extraction).
-#[derive(Debug)]
-struct Spans {
-    queries: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    capacity: u32,
-    labels: Vec<&'static str>,
-    period_ns: f64,
-}
-
-/// What [`Stopwatch::run`] hands the work it times: the encoder, the pass timer (when the
-/// device has timestamp queries), and [`Recorder::span`] for work recorded in other passes.
+/// What [`Stopwatch::run`] hands the work it times: the encoder and the pass timer (when the
+/// device has timestamp queries).
 pub struct Recorder<'a> {
     /// The encoder to record into.
     pub encoder: &'a mut wgpu::CommandEncoder,
-    /// Give to [`World::encode_step_timed`] or [`CopyGrid::encode`].
+    /// Give to [`World::encode_step_timed`], [`CopyGrid::encode`] or
+    /// [`crate::surface::Surface::encode_extract_timed`].
     pub timer: Option<&'a mut GpuTimer>,
-    spans: Option<&'a mut Spans>,
 }
 
-impl Recorder<'_> {
-    /// Records `f` between two encoder timestamps labelled `label` (when the device can write
-    /// timestamps inside encoders; otherwise just records it).
-    pub fn span<R>(&mut self, label: &'static str, f: impl FnOnce(&mut wgpu::CommandEncoder) -> R) -> R {
-        match self.spans.as_deref_mut() {
-            Some(s) if (s.labels.len() as u32) < s.capacity => {
-                let i = s.labels.len() as u32;
-                s.labels.push(label);
-                self.encoder.write_timestamp(&s.queries, 2 * i);
-                let r = f(self.encoder);
-                self.encoder.write_timestamp(&s.queries, 2 * i + 1);
-                r
-            }
-            _ => f(self.encoder),
-        }
-    }
-}
-
-/// One timed submission: GPU milliseconds per labelled pass or span (empty without
-/// timestamps) and the wall time until the queue was idle.
+/// One timed submission: GPU milliseconds per labelled pass (empty without timestamps) and
+/// the wall time until the queue was idle.
 #[derive(Clone, Debug, Default)]
 pub struct Sample {
-    /// (label, GPU ms) per timed pass or span, in recording order.
+    /// (label, GPU ms) per timed pass, in recording order.
     pub labels: Vec<(&'static str, f64)>,
     /// Wall milliseconds from submission until the device was idle.
     pub wall_ms: f64,
@@ -304,27 +276,12 @@ impl Sample {
 #[derive(Debug)]
 pub struct Stopwatch {
     timer: Option<GpuTimer>,
-    spans: Option<Spans>,
 }
 
 impl Stopwatch {
-    /// A stopwatch for submissions of up to `passes` timed passes (and as many spans).
+    /// A stopwatch for submissions of up to `passes` timed passes.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, passes: u32) -> Self {
-        let timer = GpuTimer::new(device, queue, passes);
-        let spans = (timer.is_some() && device.features().contains(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)).then(|| {
-            let count = passes.max(1) * 2;
-            let bytes = count as u64 * 8;
-            let buffer = |label, usage| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage, mapped_at_creation: false });
-            Spans {
-                queries: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("loam.spans"), ty: wgpu::QueryType::Timestamp, count }),
-                resolve: buffer("loam.spans.resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-                readback: buffer("loam.spans.readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
-                capacity: passes.max(1),
-                labels: Vec::new(),
-                period_ns: queue.get_timestamp_period() as f64,
-            }
-        });
-        Self { timer, spans }
+        Self { timer: GpuTimer::new(device, queue, passes) }
     }
 
     /// Where this stopwatch's times come from.
@@ -336,47 +293,22 @@ impl Stopwatch {
         }
     }
 
-    /// Whether spans ([`Recorder::span`]) are GPU-timed.
-    pub fn has_spans(&self) -> bool {
-        self.spans.is_some()
-    }
-
     /// Records `work` into a new encoder, submits it, waits until the device is idle and returns
     /// the times. Wall time starts at submission.
     pub fn run(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, work: impl FnOnce(&mut Recorder<'_>)) -> Result<Sample> {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.stopwatch") });
-        {
-            let mut rec = Recorder { encoder: &mut encoder, timer: self.timer.as_mut(), spans: self.spans.as_mut() };
-            work(&mut rec);
-        }
+        work(&mut Recorder { encoder: &mut encoder, timer: self.timer.as_mut() });
         if let Some(t) = &self.timer {
             t.resolve(&mut encoder);
-        }
-        if let Some(s) = &self.spans {
-            let n = s.labels.len() as u32 * 2;
-            if n > 0 {
-                encoder.resolve_query_set(&s.queries, 0..n, &s.resolve, 0);
-                encoder.copy_buffer_to_buffer(&s.resolve, 0, &s.readback, 0, n as u64 * 8);
-            }
         }
         let start = Instant::now();
         queue.submit([encoder.finish()]);
         device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-        let mut labels = match self.timer.as_mut() {
+        let labels = match self.timer.as_mut() {
             Some(t) => t.read(device)?,
             None => Vec::new(),
         };
-        if let Some(s) = self.spans.as_mut() {
-            if !s.labels.is_empty() {
-                let bytes = super::world::map_and_read(device, &s.readback)?;
-                let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
-                for (i, l) in s.labels.iter().enumerate() {
-                    labels.push((*l, stamps[2 * i + 1].saturating_sub(stamps[2 * i]) as f64 * s.period_ns / 1e6));
-                }
-                s.labels.clear();
-            }
-        }
         Ok(Sample { labels, wall_ms })
     }
 }
@@ -404,7 +336,7 @@ pub struct KernelRow {
     /// Median milliseconds per dispatch (per pass for overflow).
     pub ms: f64,
     /// Minimal bytes per voxel (the byte model).
-    pub bytes_per_voxel: u64,
+    pub bytes_per_voxel: f64,
     /// Effective bandwidth in GB/s.
     pub gb_per_s: f64,
     /// Effective bandwidth over the copy's.
@@ -426,10 +358,13 @@ pub struct KernelReport {
     pub rows: Vec<KernelRow>,
 }
 
-/// Extra timed work appended to [`measure_kernels`]'s table, e.g. surface extraction:
-/// a name, its bytes per voxel, and a function that records it given the world (after an
-/// untimed step), inside `recorder.span(name, ..)` so that it is GPU-timed.
-pub type ExtraKernel<'a> = (&'static str, u64, &'a mut dyn FnMut(&mut Recorder<'_>, &World));
+/// Bytes per voxel that a marching-cubes extraction must minimally move: the mass read once
+/// (4 per voxel) plus what it wrote — 8 per active cell, 3 vertices of
+/// `size_of::<SurfaceVertex>()` per triangle and the 16-byte indirect arguments — over the voxels.
+pub fn extract_bytes_per_voxel(counts: &crate::surface::SurfaceCounts, voxels: f64) -> f64 {
+    let vertex = std::mem::size_of::<crate::surface::SurfaceVertex>() as f64;
+    4.0 + (8.0 * counts.active_cells as f64 + 3.0 * vertex * counts.triangles as f64 + 16.0) / voxels
+}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -444,21 +379,21 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Times the copy, advection for K = 1, 2, 3, wind, each overflow heuristic (per pass, from a
-/// step of four passes) and a default step (K = 1, four passes of heuristic 1) on a
+/// step of four passes), a default step (K = 1, four passes of heuristic 1), marching cubes
+/// (iso 0.5, after an untimed step) and a step followed by the extraction, on a
 /// [`bench_state`] grid of `size`, `reps` times each after one warm-up run, and reports each
-/// one's effective bandwidth as a fraction of the copy's. `extra` kernels run after a default
-/// step and are timed as a span (`extract` rows: pass the surface extraction here).
+/// one's effective bandwidth as a fraction of the copy's.
 ///
 /// With timestamps every row is the GPU time of its own passes. Without, rows are wall times:
-/// wind and overflow are then the difference to a step without them (noisier).
+/// wind, overflow and extraction are then differences to a run without them (noisier).
 pub fn measure_kernels(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     pipelines: &Arc<SimPipelines>,
     size: [u32; 3],
     reps: u32,
-    extra: &mut [ExtraKernel<'_>],
 ) -> Result<KernelReport> {
+    use crate::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
     let reps = reps.max(1);
     let state = bench_state(size)?;
     let voxels = size.iter().map(|&d| d as f64).product::<f64>();
@@ -482,15 +417,15 @@ pub fn measure_kernels(
     let mut grid = CopyGrid::new(device, queue, &copy_kernel, size, Some(&state))?;
     let copy_ms = timed(&mut watch, &mut |r| grid.encode(&copy_kernel, r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.copy") } else { s.wall_ms })?;
     let copy_rate = COPY_BYTES_PER_VOXEL as f64 * voxels / copy_ms;
-    let row = |name: String, ms: f64, bpv: u64, note: &'static str| KernelRow {
+    let row = |name: String, ms: f64, bpv: f64, note: &'static str| KernelRow {
         name,
         ms,
         bytes_per_voxel: bpv,
-        gb_per_s: bpv as f64 * voxels / (ms * 1e6),
-        fraction_of_copy: bpv as f64 * voxels / ms / copy_rate,
+        gb_per_s: bpv * voxels / (ms * 1e6),
+        fraction_of_copy: bpv * voxels / ms / copy_rate,
         note,
     };
-    let mut rows = vec![row("loam.copy".into(), copy_ms, COPY_BYTES_PER_VOXEL, "")];
+    let mut rows = vec![row("loam.copy".into(), copy_ms, COPY_BYTES_PER_VOXEL as f64, "")];
 
     let world_for = |params: SimParams| World::new(device, queue, pipelines.clone(), &state, params);
     let base = SimParams { passes: 0, ..SimParams::default() };
@@ -499,13 +434,13 @@ pub fn measure_kernels(
         let mut w = world_for(SimParams { k, ..base.clone() })?;
         let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.advect") } else { s.wall_ms })?;
         advect_wall[k as usize - 1] = ms;
-        rows.push(row(Kernel::Advect { k }.label().into(), ms, 40, ""));
+        rows.push(row(Kernel::Advect { k }.label().into(), ms, 40.0, ""));
     }
     {
         let mut w = world_for(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() })?;
         let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.wind") } else { s.wall_ms })?;
         let (ms, note) = if gpu { (ms, "") } else { ((ms - advect_wall[0]).max(1e-6), "wall(step with wind) - wall(advect)") };
-        rows.push(row(Kernel::Wind.label().into(), ms, 36, note));
+        rows.push(row(Kernel::Wind.label().into(), ms, 36.0, note));
     }
     for h in Heuristic::ALL {
         let passes = 4;
@@ -518,27 +453,40 @@ pub fn measure_kernels(
             }
         })?;
         let (ms, note) = if gpu { (ms, "per pass") } else { (((ms - advect_wall[0]) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
-        rows.push(row(Kernel::Overflow(h).label().into(), ms, 8, note));
+        rows.push(row(Kernel::Overflow(h).label().into(), ms, 8.0, note));
     }
     let step_params = SimParams::default();
-    let step_bpv = step_bytes_per_voxel(&step_params);
+    let step_bpv = step_bytes_per_voxel(&step_params) as f64;
     let mut w = world_for(step_params)?;
     let step_ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.") } else { s.wall_ms })?;
     rows.push(row("step (K=1, 4 x h1)".into(), step_ms, step_bpv, "sum of its passes"));
-    for (name, bpv, f) in extra.iter_mut() {
-        let spans = watch.has_spans();
-        let name: &'static str = name;
-        let ms = timed(
-            &mut watch,
-            &mut |r| {
-                // An untimed step first, so the extraction sees a fresh state.
-                w.encode_step(r.encoder);
-                f(r, &w)
-            },
-            &|s| if spans { s.labels.iter().filter(|(l, _)| *l == name).map(|(_, t)| *t).sum() } else { s.wall_ms },
-        )?;
-        rows.push(row(name.into(), ms, *bpv, if spans { "" } else { "wall, includes a step" }));
-    }
+
+    // Marching cubes on the same world: sized once so that the timed runs do not overflow.
+    let surface_pipelines = SurfacePipelines::new(device, pipelines.layout());
+    let mut surface = Surface::new(device, size, 1024)?;
+    let counts = surface.extract_checked(&surface_pipelines, device, queue, w.mass_view(), DEFAULT_ISO)?;
+    surface.reserve(device, counts.active_cells.saturating_mul(2).max(1024), counts.triangles.saturating_mul(2).max(1024))?;
+    let extract_ms = timed(
+        &mut watch,
+        &mut |r| {
+            w.encode_step(r.encoder);
+            surface.encode_extract_timed(&surface_pipelines, device, r.encoder, w.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut());
+        },
+        &|s| if gpu { s.gpu_ms("loam.surface") } else { s.wall_ms },
+    )?;
+    let counts = surface.read_counts(device, queue)?;
+    let mc_bpv = extract_bytes_per_voxel(&counts, voxels);
+    let (mc_ms, mc_note) = if gpu { (extract_ms, "4 passes; bytes from this run's counts") } else { ((extract_ms - step_ms).max(1e-6), "wall(step + extract) - wall(step)") };
+    rows.push(row("loam.surface (MC)".into(), mc_ms, mc_bpv, mc_note));
+    let both_ms = timed(
+        &mut watch,
+        &mut |r| {
+            w.encode_step_timed(r.encoder, r.timer.as_deref_mut());
+            surface.encode_extract_timed(&surface_pipelines, device, r.encoder, w.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut());
+        },
+        &|s| if gpu { s.gpu_ms("loam.") } else { s.wall_ms },
+    )?;
+    rows.push(row("step + extract".into(), both_ms, step_bpv + mc_bpv, "sum of its passes"));
     Ok(KernelReport { size, source, reps, rows })
 }
 
@@ -578,27 +526,20 @@ mod tests {
             Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
         };
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
-        let mut calls = 0;
-        let mut extra = |r: &mut Recorder<'_>, w: &World| {
-            calls += 1;
-            let view = w.mass_view();
-            let _ = view;
-            r.span("extra.noop", |_| ());
-        };
-        let report = crate::gpu::device::validated(&ctx.device, || {
-            measure_kernels(&ctx.device, &ctx.queue, &pipelines, [8, 12, 8], 1, &mut [("extra.noop", 4, &mut extra)])
-        })
-        .unwrap()
-        .unwrap();
-        assert_eq!(calls, 2, "one warm-up run and one timed run");
+        let report = crate::gpu::device::validated(&ctx.device, || measure_kernels(&ctx.device, &ctx.queue, &pipelines, [8, 12, 8], 1))
+            .unwrap()
+            .unwrap();
         let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
         assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
-        assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind") && names.contains(&"extra.noop"));
-        assert_eq!(report.rows.len(), 11);
-        for r in &report.rows[..10] {
+        assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
+        assert_eq!(names[names.len() - 2..], ["loam.surface (MC)", "step + extract"]);
+        assert_eq!(report.rows.len(), 12);
+        for r in &report.rows {
             assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
             assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");
         }
+        // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
+        assert!(report.rows[10].bytes_per_voxel > 4.0, "{:?}", report.rows[10]);
         assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
     }
 
