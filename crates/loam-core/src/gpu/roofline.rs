@@ -490,9 +490,156 @@ pub fn measure_kernels(
     Ok(KernelReport { size, source, reps, rows })
 }
 
+/// One benchmark case: what is dispatched each time it runs, and which of its passes are timed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Case {
+    /// The copy kernel.
+    Copy,
+    /// Advection (with gravity) alone: a step with no wind and no overflow passes.
+    Advect {
+        /// Neighbourhood size.
+        k: u32,
+    },
+    /// `passes` overflow passes of heuristic `h` after a K = 1 advection; only the overflow
+    /// passes are timed.
+    Overflow {
+        /// Heuristic.
+        h: Heuristic,
+        /// Passes per step.
+        passes: u32,
+    },
+    /// A step with `params` (all its passes timed).
+    Step(SimParams),
+    /// Marching cubes at iso 0.5 after an untimed default step.
+    Extract,
+    /// A default step followed by marching cubes, all timed.
+    StepExtract,
+}
+
+impl Case {
+    /// A name for benchmark ids: `copy`, `advect/k2`, `overflow/h3/p17`, `step`, `marching_cubes`, `step_extract`.
+    pub fn name(&self) -> String {
+        match self {
+            Case::Copy => "copy".into(),
+            Case::Advect { k } => format!("advect/k{k}"),
+            Case::Overflow { h, passes } => format!("overflow/h{}/p{passes}", h.number()),
+            Case::Step(_) => "step".into(),
+            Case::Extract => "marching_cubes".into(),
+            Case::StepExtract => "step_extract".into(),
+        }
+    }
+}
+
+/// A [`Case`] set up on a [`bench_state`] grid, ready to run again and again.
+pub struct CaseRunner {
+    case: Case,
+    voxels: f64,
+    copy: Option<(CopyKernel, CopyGrid)>,
+    world: Option<World>,
+    surface: Option<(crate::surface::SurfacePipelines, crate::surface::Surface)>,
+    last_bytes_per_voxel: f64,
+}
+
+impl CaseRunner {
+    /// Builds the textures, world and surface `case` needs on a grid of `size`.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, pipelines: &Arc<SimPipelines>, size: [u32; 3], case: Case) -> Result<Self> {
+        use crate::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
+        let state = bench_state(size)?;
+        let voxels = size.iter().map(|&d| d as f64).product::<f64>();
+        let mut runner = Self { case: case.clone(), voxels, copy: None, world: None, surface: None, last_bytes_per_voxel: 0.0 };
+        let params = match &case {
+            Case::Copy => {
+                let k = CopyKernel::new(device, pipelines.layout());
+                let g = CopyGrid::new(device, queue, &k, size, Some(&state))?;
+                runner.copy = Some((k, g));
+                runner.last_bytes_per_voxel = COPY_BYTES_PER_VOXEL as f64;
+                return Ok(runner);
+            }
+            Case::Advect { k } => SimParams { k: *k, passes: 0, ..SimParams::default() },
+            Case::Overflow { h, passes } => SimParams { heuristics: vec![*h], passes: *passes, ..SimParams::default() },
+            Case::Step(p) => p.clone(),
+            Case::Extract | Case::StepExtract => SimParams::default(),
+        };
+        let world = World::new(device, queue, pipelines.clone(), &state, params.clone())?;
+        runner.last_bytes_per_voxel = match &case {
+            Case::Overflow { passes, .. } => 8.0 * *passes as f64,
+            Case::Advect { .. } => 40.0,
+            _ => step_bytes_per_voxel(&params) as f64,
+        };
+        if matches!(case, Case::Extract | Case::StepExtract) {
+            let sp = SurfacePipelines::new(device, pipelines.layout());
+            let mut surface = Surface::new(device, size, 1024)?;
+            let counts = surface.extract_checked(&sp, device, queue, world.mass_view(), DEFAULT_ISO)?;
+            surface.reserve(device, counts.active_cells.saturating_mul(2).max(1024), counts.triangles.saturating_mul(2).max(1024))?;
+            runner.surface = Some((sp, surface));
+        }
+        runner.world = Some(world);
+        Ok(runner)
+    }
+
+    /// The case.
+    pub fn case(&self) -> &Case {
+        &self.case
+    }
+
+    /// Runs the case once (one submission, waited for) and returns its milliseconds: the GPU
+    /// time of its timed passes with timestamps, else the wall time of the whole submission
+    /// (for `Overflow` and `Extract` that includes the untimed step).
+    pub fn run(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, watch: &mut Stopwatch) -> Result<f64> {
+        use crate::surface::DEFAULT_ISO;
+        let gpu = watch.source() == TimeSource::GpuTimestamps;
+        let (prefix, sample) = match (&self.case, &mut self.copy, &mut self.world, &self.surface) {
+            (Case::Copy, Some((k, g)), _, _) => ("loam.copy", watch.run(device, queue, |r| g.encode(k, r.encoder, r.timer.as_deref_mut()))?),
+            (Case::Extract, _, Some(w), Some((sp, surface))) => (
+                "loam.surface",
+                watch.run(device, queue, |r| {
+                    w.encode_step(r.encoder);
+                    surface.encode_extract_timed(sp, device, r.encoder, w.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut());
+                })?,
+            ),
+            (Case::StepExtract, _, Some(w), Some((sp, surface))) => (
+                "loam.",
+                watch.run(device, queue, |r| {
+                    w.encode_step_timed(r.encoder, r.timer.as_deref_mut());
+                    surface.encode_extract_timed(sp, device, r.encoder, w.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut());
+                })?,
+            ),
+            (case, _, Some(w), _) => {
+                let prefix = match case {
+                    Case::Overflow { .. } => "loam.overflow",
+                    Case::Advect { .. } => "loam.advect",
+                    _ => "loam.",
+                };
+                (prefix, watch.run(device, queue, |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()))?)
+            }
+            _ => return Err(Error::OutOfRange(format!("case {} was not set up", self.case.name()))),
+        };
+        if let Some((_, surface)) = &self.surface {
+            let counts = surface.read_counts(device, queue)?;
+            let mc = extract_bytes_per_voxel(&counts, self.voxels);
+            self.last_bytes_per_voxel = if self.case == Case::Extract { mc } else { step_bytes_per_voxel(&SimParams::default()) as f64 + mc };
+        }
+        Ok(if gpu { sample.gpu_ms(prefix) } else { sample.wall_ms })
+    }
+
+    /// Minimal bytes per voxel of what [`CaseRunner::run`] times (for extraction, from the last
+    /// run's counts).
+    pub fn bytes_per_voxel(&self) -> f64 {
+        self.last_bytes_per_voxel
+    }
+
+    /// Voxels of the grid.
+    pub fn voxels(&self) -> f64 {
+        self.voxels
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// GPU tests in this binary take turns (concurrent device creation has crashed wgpu before).
+    static GPU_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
     #[test]
     fn copy_shader_validates_in_both_layouts() {
@@ -517,6 +664,7 @@ mod tests {
     /// grid (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
     #[test]
     fn measure_kernels_runs_once() {
+        let _turn = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
         let ctx = match crate::create_device_from_env() {
             Ok(c) => c,
             Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
@@ -541,6 +689,35 @@ mod tests {
         // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
         assert!(report.rows[10].bytes_per_voxel > 4.0, "{:?}", report.rows[10]);
         assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
+    }
+
+    /// Every benchmark case of `benches/kernels.rs`, run once (what `cargo bench -- --test`
+    /// does, but under `cargo test`).
+    #[test]
+    fn every_bench_case_runs_once() {
+        let _turn = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
+        let ctx = match crate::create_device_from_env() {
+            Ok(c) => c,
+            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
+                eprintln!("skipping: {e}");
+                return;
+            }
+            Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
+        };
+        let pipelines = Arc::new(SimPipelines::new(&ctx.device));
+        let mut watch = Stopwatch::new(&ctx.device, &ctx.queue, 64);
+        let mut cases = vec![Case::Copy, Case::Extract, Case::StepExtract, Case::Step(SimParams::default())];
+        cases.extend((1..=3).map(|k| Case::Advect { k }));
+        cases.extend(Heuristic::ALL.map(|h| Case::Overflow { h, passes: 17 }));
+        for case in cases {
+            let mut r = CaseRunner::new(&ctx.device, &ctx.queue, &pipelines, [8, 8, 8], case.clone()).unwrap();
+            let ms = crate::gpu::device::validated(&ctx.device, || r.run(&ctx.device, &ctx.queue, &mut watch)).unwrap().unwrap();
+            assert!(ms.is_finite() && ms > 0.0, "{}: {ms}", case.name());
+            assert!(r.bytes_per_voxel() >= 4.0, "{}: {}", case.name(), r.bytes_per_voxel());
+            if let Case::Overflow { passes, .. } = case {
+                assert_eq!(r.bytes_per_voxel(), 8.0 * passes as f64);
+            }
+        }
     }
 
     #[test]
