@@ -2,6 +2,7 @@
 
 mod bench;
 mod error;
+mod render;
 mod mesh;
 mod render;
 mod sandbox;

@@ -1,0 +1,102 @@
+//! The sandbox's egui panel: switches on the left, live figures below them.
+
+use glam::Vec3;
+
+use super::{Overlay, Settings, Tool, GRID_SIZES};
+
+/// Most overflow passes the panel offers.
+pub const MAX_PASSES: u32 = 16;
+
+/// Buttons pressed this frame.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct Actions {
+    /// Reset the scene.
+    pub reset: bool,
+    /// Run one step.
+    pub step: bool,
+    /// Frame the grid again.
+    pub reset_camera: bool,
+}
+
+/// Draws the panel, editing `s`; returns the buttons pressed.
+pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64) -> Actions {
+    let mut a = Actions::default();
+    egui::Panel::left("loam.sandbox.panel").resizable(false).exact_size(300.0).show(ui, |ui| {
+        ui.heading("Loam sandbox");
+        ui.horizontal(|ui| {
+            if ui.button(if s.paused { "▶ Run" } else { "⏸ Pause" }).clicked() {
+                s.paused = !s.paused;
+            }
+            a.step = ui.button("Step").clicked();
+            a.reset = ui.button("Reset").clicked();
+        });
+        ui.separator();
+        ui.label("Tool (left button)");
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut s.tool, Tool::Orbit, "Orbit");
+            ui.selectable_value(&mut s.tool, Tool::Pour, "Pour");
+            ui.selectable_value(&mut s.tool, Tool::Dig, "Dig");
+        });
+        ui.add(egui::Slider::new(&mut s.brush_radius, 1.0..=10.0).text("brush radius"));
+        ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
+        ui.separator();
+        ui.label("Wind");
+        ui.add(egui::Slider::new(&mut s.wind_dir_deg, -180.0..=180.0).text("direction °"));
+        ui.add(egui::Slider::new(&mut s.wind_strength, 0.0..=40.0).text("strength"));
+        ui.separator();
+        ui.label("Simulation");
+        ui.horizontal(|ui| {
+            ui.label("K");
+            for k in 1..=3 {
+                ui.selectable_value(&mut s.k, k, k.to_string());
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("heuristic");
+            egui::ComboBox::from_id_salt("loam.sandbox.heuristic").selected_text(s.heuristic.clone()).show_ui(ui, |ui| {
+                for h in ["1", "2", "3", "4", "2,1,2,1", "3,4"] {
+                    ui.selectable_value(&mut s.heuristic, h.to_string(), h);
+                }
+            });
+        });
+        ui.add(egui::Slider::new(&mut s.passes, 0..=MAX_PASSES).text("overflow passes"));
+        ui.horizontal(|ui| {
+            ui.label("grid");
+            egui::ComboBox::from_id_salt("loam.sandbox.grid").selected_text(format!("{0}³", s.grid)).show_ui(ui, |ui| {
+                for n in GRID_SIZES {
+                    ui.selectable_value(&mut s.grid, n, format!("{n}³"));
+                }
+            });
+        });
+        ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_FRAME).text("max steps/frame"));
+        a.reset_camera = ui.button("Frame the grid").clicked();
+        ui.separator();
+        ui.monospace(format!("{:.1} fps  ({:.1} ms/frame)", o.fps, o.frame_ms));
+        ui.monospace(format!("step {steps}  {:.1} steps/s", o.steps_per_s));
+        ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
+        ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
+        if o.timestamps {
+            ui.monospace(format!("GPU timestamps: step {:.2} ms", o.step_ms));
+            for (label, ms) in &o.passes_ms {
+                ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
+            }
+            ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
+        } else {
+            ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
+        }
+        ui.monospace(format!("mass {:.3} voxels", o.mass));
+        ui.monospace(format!("  drift {} units", o.mass_units as i128 - o.expected_units));
+        ui.monospace(format!("overflowed {} voxels", o.overflowed));
+        ui.monospace(format!("{} triangles", o.triangles));
+        if let Some(p) = hover {
+            ui.monospace(format!("cursor ({:.1}, {:.1}, {:.1})", p.x, p.y, p.z));
+        }
+        if let Some(m) = &o.message {
+            ui.colored_label(egui::Color32::from_rgb(230, 90, 70), m);
+        }
+        ui.separator();
+        ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind\nright drag orbit · wheel zoom · Esc quit");
+        ui.small(&o.adapter);
+    });
+    a
+}
