@@ -2,7 +2,6 @@
 
 mod bench;
 mod error;
-mod render;
 mod mesh;
 mod render;
 mod sandbox;
