@@ -142,8 +142,8 @@ fn tet_surface(tet: &[([f64; 3], f64)], iso: f64) -> Vec<[[f64; 3]; 3]> {
     };
     let mut centre_in = [0.0; 3];
     for &i in &inside {
-        for k in 0..3 {
-            centre_in[k] += tet[i].0[k] / inside.len() as f64;
+        for (c, p) in centre_in.iter_mut().zip(tet[i].0) {
+            *c += p / inside.len() as f64;
         }
     }
     tris.into_iter()
@@ -288,11 +288,15 @@ fn sphere_field() -> Field {
 
 fn noise_field() -> Field {
     // Low-frequency waves in a window that falls to zero before the walls.
-    let waves = [([0.31, 0.17, -0.23], 0.4), ([-0.12, 0.27, 0.19], 2.1), ([0.21, -0.33, 0.08], 4.0), ([0.05, 0.14, 0.36], 5.2)];
-    Field::new([34, 30, 32], move |x, y, z| {
-        let s: f64 = waves.iter().map(|(k, ph): &([f64; 3], f64)| (k[0] * x + k[1] * y + k[2] * z + ph).sin()).sum();
-        let window = |v: f64, n: f64| (std::f64::consts::PI * v / (n - 1.0)).sin();
-        (0.3 + 0.18 * s) * 1.6 * window(x, 34.0) * window(y, 30.0) * window(z, 32.0)
+    // Blobs with handles (genus > 0): wavelengths of 22 to 36 voxels, windowed to zero at the walls.
+    // (The two meshers' areas differ by O(curvature^2): about 0.8% at half this scale.)
+    let waves = [([0.41, 0.27, -0.33], 0.4), ([-0.32, 0.37, 0.29], 2.1), ([0.31, -0.43, 0.18], 4.0), ([0.25, 0.34, 0.46], 5.2)];
+    let (nx, ny, nz) = (72.0, 65.0, 70.0);
+    Field::new([72, 65, 70], move |x, y, z| {
+        let (u, v, w) = (x * 40.0 / nx, y * 36.0 / ny, z * 38.0 / nz);
+        let s: f64 = waves.iter().map(|(k, ph): &([f64; 3], f64)| (k[0] * u + k[1] * v + k[2] * w + ph).sin()).sum();
+        let window = |v: f64, n: f64| (std::f64::consts::PI * v / (n - 1.0)).sin().sqrt();
+        (0.45 + 0.3 * s) * window(x, nx) * window(y, ny) * window(z, nz)
     })
 }
 
@@ -320,6 +324,10 @@ fn obj_and_ply_are_closed_and_match_an_independent_mesher() {
                 );
                 assert!(rel(area, mt_area) < 0.005, "{what}: area {area} vs {mt_area}");
                 assert!(rel(volume, mt_volume) < 0.005, "{what}: volume {volume} vs {mt_volume}");
+                assert_eq!(chi % 2, 0, "{what}: a closed orientable surface has an even Euler characteristic");
+                if name == "noise" {
+                    assert!(chi < 2, "{what}: the noise field has handles (chi {chi})");
+                }
                 if name == "sphere" {
                     assert_eq!(chi, 2, "{what}: Euler characteristic");
                     // Along the array's axes: the centre is where the field put it.

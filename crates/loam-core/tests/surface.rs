@@ -54,7 +54,7 @@ fn noise(size: [u32; 3], seed: u64, wavelength: f64) -> Vec<f32> {
     let waves: Vec<([f64; 3], f64)> = (0..6)
         .map(|_| {
             let k = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)].map(|v| v as f64 * 2.0 * PI / wavelength);
-            (k, rng.range(0.0, 6.28) as f64)
+            (k, rng.range(0.0, std::f32::consts::TAU) as f64)
         })
         .collect();
     field(size, |p| 0.5 + 0.25 * waves.iter().map(|(k, ph)| (k[0] * p[0] + k[1] * p[1] + k[2] * p[2] + ph).sin()).sum::<f64>() / 2.0)

@@ -37,11 +37,16 @@ fn add(p: [i32; 3], q: [i32; 3]) -> [i32; 3] {
     [p[0] + q[0], p[1] + q[1], p[2] + q[2]]
 }
 
+/// Inside the soil iff `d > iso`: a tie (or NaN) is outside, in every cell.
+fn inside(d: f32, iso: f32) -> bool {
+    d > iso
+}
+
 /// The case index of the cell whose lowest corner is `c` (bit set: corner outside).
 fn case_of(f: &Field, c: [i32; 3], iso: f32) -> usize {
     let mut case = 0;
     for (i, o) in CORNERS.iter().enumerate() {
-        if !(f.at(add(c, *o)) > iso) {
+        if !inside(f.at(add(c, *o)), iso) {
             case |= 1 << i;
         }
     }
@@ -74,7 +79,7 @@ fn edge_vertex(f: &Field, c: [i32; 3], e: usize, iso: f32) -> SurfaceVertex {
         }
     } else {
         // No gradient: the edge's direction from the soil corner to the empty one.
-        normal[axis] = if d_hi > iso { -1.0 } else { 1.0 };
+        normal[axis] = if inside(d_hi, iso) { -1.0 } else { 1.0 };
     }
     SurfaceVertex { position, normal }
 }

@@ -246,7 +246,7 @@ impl Surface {
 
     fn allocate(device: &wgpu::Device, active_capacity: u32, triangle_capacity: u32) -> Result<Buffers> {
         let limits = device.limits();
-        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         let active_bytes = active_capacity as u64 * ACTIVE_BYTES;
         let vertex_bytes = triangle_capacity as u64 * 3 * VERTEX_BYTES;
         if active_bytes > max || vertex_bytes > max {
