@@ -329,6 +329,36 @@ fn overflow_is_reported_and_growth_gives_the_full_mesh() {
     assert!(!surface.ensure_capacity(device, queue).unwrap());
     assert_same(&cpu_mesh, &surface.read_mesh(device, queue).unwrap(), "after growing");
 
+    // The renderer's non-blocking path: poll_counts never waits; its counts lead to grow_for.
+    let mut small = Surface::new(device, size, 8).unwrap();
+    let extract = |s: &Surface| {
+        validated(device, || {
+            let mut encoder = device.create_command_encoder(&Default::default());
+            s.encode_extract(mc, device, &mut encoder, w.mass_view(), ISO);
+            queue.submit([encoder.finish()]);
+        })
+        .unwrap()
+    };
+    extract(&small);
+    let poll = |s: &Surface| {
+        for _ in 0..10 {
+            if let Some(c) = s.poll_counts(device, queue) {
+                return c;
+            }
+            device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+        }
+        panic!("poll_counts never delivered");
+    };
+    let c = poll(&small);
+    assert!(c.overflowed() && c.triangles as usize == cpu_mesh.triangle_count(), "{c:?}");
+    assert!(small.grow_for(device, &c).unwrap());
+    assert!(!small.grow_for(device, &c).unwrap(), "already large enough");
+    extract(&small);
+    // Counts may come from before the growth (dropped) or after it.
+    let c = (0..3).map(|_| poll(&small)).find(|c| c.triangle_capacity == small.triangle_capacity()).unwrap();
+    assert!(!c.overflowed(), "{c:?}");
+    assert_same(&cpu_mesh, &small.read_mesh(device, queue).unwrap(), "after poll_counts and grow_for");
+
     // Both lists overflowing (a rough field activates most cells), fixed by extract_checked.
     let rough: Vec<f32> = {
         let mut rng = Rng::new(77);

@@ -10,11 +10,17 @@
 //! extracts, checks, grows and extracts again.
 //!
 //! A renderer records [`Surface::encode_extract`] into its frame's encoder and draws with
-//! `draw_indirect(surface.indirect_buffer(), 0)`. Every N frames (say 30), or after the state
-//! changed a lot, it calls [`Surface::ensure_capacity`] after submitting (a blocking read of 8
-//! bytes); when that returns `true` the buffers were replaced — fetch
-//! [`Surface::vertex_buffer`] again and extract again before drawing. Tools and tests call
-//! [`Surface::extract_checked`] and then [`Surface::read_mesh`].
+//! `draw_indirect(surface.indirect_buffer(), 0)`. To learn about overflow it either
+//! - calls [`Surface::poll_counts`] once a frame after submitting (never blocks; the counts
+//!   arrive a frame or two late) and passes what it returns to [`Surface::grow_for`], or
+//! - every N frames (say 30) calls [`Surface::ensure_capacity`] after submitting (a blocking
+//!   read of 24 bytes).
+//!
+//! When either grows the buffers (returns `true`) they were replaced: fetch
+//! [`Surface::vertex_buffer`] again and extract again before drawing. Until then an overflowed
+//! extraction draws a valid part of the surface. Tools and tests call
+//! [`Surface::extract_checked`] and then [`Surface::read_mesh`]. Use one [`SurfacePipelines`]
+//! per surface (bind groups are cached per mass view).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -205,8 +211,22 @@ pub struct Surface {
     readback: wgpu::Buffer,
     buffers: Buffers,
     cache: Mutex<Cache>,
+    /// Incremented whenever the buffers are replaced.
+    generation: u64,
     /// Set by an extraction, cleared when the buffers are replaced (the counts are then stale).
     extracted: AtomicBool,
+    /// Non-blocking readback of the counts ([`Surface::poll_counts`]).
+    poll: Poll,
+}
+
+/// State of the non-blocking counts readback.
+#[derive(Debug)]
+struct Poll {
+    buffer: wgpu::Buffer,
+    /// None: idle; Some(None): copy submitted, map pending; Some(Some(ok)): map finished.
+    state: std::sync::Arc<Mutex<Option<Option<bool>>>>,
+    /// The buffers' generation when the pending copy was recorded.
+    generation: std::sync::atomic::AtomicU64,
 }
 
 fn cells_of(size: [u32; 3]) -> u64 {
@@ -237,11 +257,21 @@ impl Surface {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let poll = Poll {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("loam.surface.poll_readback"),
+                size: 24,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            state: Default::default(),
+            generation: Default::default(),
+        };
         let triangles = initial_capacity_triangles.max(1);
         // Active cells are about half the triangles on smooth surfaces.
         let active = (triangles as u64).max(4096).min(cells) as u32;
         let buffers = Self::allocate(device, active, triangles)?;
-        Ok(Self { size, cells, counters, dispatch, draw, readback, buffers, cache: Mutex::new(Cache::default()), extracted: AtomicBool::new(false) })
+        Ok(Self { size, cells, counters, dispatch, draw, readback, buffers, cache: Mutex::new(Cache::default()), extracted: AtomicBool::new(false), poll, generation: 0 })
     }
 
     fn allocate(device: &wgpu::Device, active_capacity: u32, triangle_capacity: u32) -> Result<Buffers> {
@@ -309,6 +339,7 @@ impl Surface {
         self.buffers = Self::allocate(device, active, triangles)?;
         *self.cache.lock().unwrap_or_else(|p| p.into_inner()) = Cache::default();
         self.extracted.store(false, Ordering::Relaxed);
+        self.generation += 1;
         Ok(())
     }
 
@@ -450,17 +481,78 @@ impl Surface {
         Ok(self.read_counts(device, queue)?.triangles)
     }
 
-    /// Reads the counts of the last extraction and, when it overflowed, grows the buffers
-    /// (by a quarter more than needed). Returns true when it grew them: the buffers are new and
-    /// empty, so extract again (and re-fetch [`Surface::vertex_buffer`]) before drawing.
+    /// Reads the counts of the last extraction (blocking) and, when it overflowed, grows the
+    /// buffers (see [`Surface::grow_for`]). Returns true when it grew them: the buffers are new
+    /// and empty, so extract again (and re-fetch [`Surface::vertex_buffer`]) before drawing.
     pub fn ensure_capacity(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<bool> {
         let counts = self.read_counts(device, queue)?;
-        if !counts.overflowed() {
+        self.grow_for(device, &counts)
+    }
+
+    /// Grows the buffers when `counts` overflowed them, to a quarter more than was needed.
+    /// Returns true when it grew them (new, empty buffers: extract again before drawing).
+    pub fn grow_for(&mut self, device: &wgpu::Device, counts: &SurfaceCounts) -> Result<bool> {
+        // Compared with the current capacities, so counts read before an earlier growth are
+        // harmless.
+        if counts.active_cells <= self.active_capacity() && counts.triangles <= self.triangle_capacity() {
             return Ok(false);
         }
         let grow = |n: u32| n.saturating_add(n / 4).saturating_add(64);
         self.reserve(device, grow(counts.active_cells), grow(counts.triangles))?;
         Ok(true)
+    }
+
+    /// The non-blocking check, for a renderer that must never wait on the GPU: call it once a
+    /// frame after submitting the frame's extraction. When no readback is in flight it records a
+    /// copy of the counters (of the extraction submitted last) and starts mapping it; once that
+    /// map has finished, a later call returns those counts (then starts the next copy). It never
+    /// blocks (it polls the device without waiting). Counts from before the buffers were replaced
+    /// are dropped. Pass `Some` counts to [`Surface::grow_for`].
+    pub fn poll_counts(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<SurfaceCounts> {
+        let _ = device.poll(wgpu::PollType::Poll);
+        let ready = {
+            let state = self.poll.state.lock().unwrap_or_else(|p| p.into_inner());
+            match *state {
+                Some(None) => return None,
+                Some(Some(ok)) => Some(ok),
+                None => None,
+            }
+        };
+        let mut out = None;
+        if let Some(ok) = ready {
+            if ok {
+                let words: Option<Vec<u32>> =
+                    self.poll.buffer.get_mapped_range(..).ok().map(|view| bytemuck::pod_collect_to_vec(&view));
+                self.poll.buffer.unmap();
+                if let Some(w) = words.filter(|_| self.poll.generation.load(Ordering::Relaxed) == self.generation) {
+                    out = Some(SurfaceCounts {
+                        active_cells: w[0],
+                        active_capacity: self.buffers.active_capacity,
+                        triangles: w[1],
+                        triangle_capacity: self.buffers.triangle_capacity,
+                        drawn_triangles: w[2] / 3,
+                        cells: self.cells,
+                    });
+                }
+            }
+            *self.poll.state.lock().unwrap_or_else(|p| p.into_inner()) = None;
+        }
+        if !self.extracted.load(Ordering::Relaxed) {
+            return out;
+        }
+        // Start the next readback.
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.poll_counts") });
+        encoder.copy_buffer_to_buffer(&self.counters, 0, &self.poll.buffer, 0, 8);
+        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.poll.buffer, 8, 16);
+        queue.submit([encoder.finish()]);
+        self.poll.generation.store(self.generation, Ordering::Relaxed);
+        *self.poll.state.lock().unwrap_or_else(|p| p.into_inner()) = Some(None);
+        let state = self.poll.state.clone();
+        self.poll.buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+            *state.lock().unwrap_or_else(|p| p.into_inner()) = Some(Some(r.is_ok()));
+        });
+        let _ = device.poll(wgpu::PollType::Poll);
+        out
     }
 
     /// Extracts, submits, checks the counts and, until everything fits, grows and extracts
