@@ -254,7 +254,13 @@ fn gpu_matches_cpu() {
         if what == "ties" {
             assert_ties_leave_no_holes(&gpu_mesh, "ties (gpu)");
         } else {
-            assert!(gpu_mesh.weld(0.0).is_watertight(), "{what}: GPU mesh {:?}", gpu_mesh.weld(0.0).edge_report());
+            let chi = assert_closed(&gpu_mesh, &format!("{what} (gpu)"));
+            if what.starts_with("sphere") {
+                assert_eq!(chi, 2, "{what}: Euler characteristic");
+            }
+            if what.starts_with("torus") {
+                assert_eq!(chi, 0, "{what}: Euler characteristic");
+            }
         }
         assert_eq!(gpu_mesh.invalid_vertices(), 0, "{what}");
     }
