@@ -29,7 +29,9 @@ struct Frame {
 
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) ndc: vec2<f32>,
+    // The far-plane point under this pixel, homogeneous: linear in screen space, so it is
+    // interpolated here and divided per pixel instead of multiplying a matrix per pixel.
+    @location(0) far: vec4<f32>,
 }
 
 @vertex
@@ -38,14 +40,13 @@ fn sky_vs(@builtin(vertex_index) i: u32) -> SkyOut {
     let ndc = uv * 2.0 - 1.0;
     var out: SkyOut;
     out.clip = vec4<f32>(ndc, 0.0, 1.0);
-    out.ndc = ndc;
+    out.far = frame.inv_view_proj * vec4<f32>(ndc, 1.0, 1.0);
     return out;
 }
 
 @fragment
 fn sky_fs(in: SkyOut) -> @location(0) vec4<f32> {
-    let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
-    let dir = normalize(far.xyz / far.w - frame.eye.xyz);
+    let dir = normalize(in.far.xyz / in.far.w - frame.eye.xyz);
     let t = clamp((dir.y + 0.02) * 2.5, 0.0, 1.0);
     let c = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, sqrt(t));
     return vec4<f32>(c, 1.0);

@@ -135,7 +135,7 @@ pub fn default_scene(n: u32) -> State {
     let mut s = State::new([n, n, n]).expect("grid sizes offered are valid");
     let f = n as f32;
     s.add_box([0.0, 0.0, 0.0], [f - 1.0, 3.0, f - 1.0], 1.0).expect("box in range");
-    s.add_sphere([f * 0.5 - 0.5, f * 0.62, f * 0.5 - 0.5], f / 7.0, 1.0).expect("sphere in range");
+    s.add_sphere([f * 0.5 - 0.5, f * 0.45, f * 0.5 - 0.5], f / 7.0, 1.0).expect("sphere in range");
     s
 }
 
@@ -758,7 +758,7 @@ mod tests {
         let full = loam_core::units::MASS_ONE;
         assert_eq!(s.mass[s.index([5, 2, 5])], full);
         assert_eq!(s.mass[s.index([5, 10, 5])], 0);
-        assert_eq!(s.mass[s.index([15, 20, 15])], full);
+        assert_eq!(s.mass[s.index([15, 14, 15])], full);
         assert!(s.total_mass() > 32 * 32 * 4 * full as u64);
     }
 }

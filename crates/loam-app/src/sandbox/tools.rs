@@ -176,3 +176,25 @@ mod tests {
         assert_eq!(pour(&mut s, Vec3::new(-50.0, 8.0, 8.0), 2.0, 1.0), 0);
     }
 }
+
+#[cfg(test)]
+mod pick_tests {
+    use super::*;
+    use loam_render::OrbitCamera;
+
+    #[test]
+    fn the_cursor_over_the_floor_picks_the_floor_top() {
+        let mut s = State::new([64, 64, 64]).unwrap();
+        s.add_box([0.0, 0.0, 0.0], [63.0, 3.0, 63.0], 1.0).unwrap();
+        let h = HeightField::from_state(&s, 0.5);
+        let cam = OrbitCamera::framing([64, 64, 64]);
+        // The pixel where a point of the floor's top projects, and back: the same point.
+        let target = Vec3::new(40.0, 3.5, 20.0);
+        let ndc = cam.view_proj(1280.0 / 800.0).project_point3(target);
+        let (px, py) = ((ndc.x + 1.0) * 0.5 * 1280.0, (1.0 - ndc.y) * 0.5 * 800.0);
+        let (o, d) = cam.ray(px, py, 1280.0, 800.0);
+        let hit = h.ray_hit(o, d).unwrap();
+        assert!(hit.distance(target) < 0.5, "{hit} vs {target}");
+        assert!((hit.y - 3.5).abs() < 0.25, "{hit}");
+    }
+}
