@@ -1,0 +1,191 @@
+//! `loam report stability|thesis|accuracy --quick` and `loam bench` as a user runs them: the
+//! files exist, parse, name the adapter and build, and hold what the reports promise; bad input
+//! is one line, exit 2, and writes nothing. The reports run one at a time (each is about a
+//! minute on lavapipe in a debug build).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::Mutex;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn loam(args: &[&str]) -> Output {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let out = Command::new(env!("CARGO_BIN_EXE_loam")).args(args).env("XDG_RUNTIME_DIR", "/tmp").output().expect("run loam");
+    out
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("loam-report-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn ok(out: &Output) {
+    assert!(out.status.success(), "exit {:?}\nstdout: {}\nstderr: {}", out.status.code(), String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+}
+
+fn read(p: PathBuf) -> String {
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Parses a CSV with quoted fields; returns the header and the rows, each as many fields as the header.
+fn csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let parse = |line: &str| {
+        let (mut fields, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match (c, quoted) {
+                ('"', true) if chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                ('"', _) => quoted = !quoted,
+                (',', false) => fields.push(std::mem::take(&mut cur)),
+                _ => cur.push(c),
+            }
+        }
+        fields.push(cur);
+        fields
+    };
+    let mut lines = text.lines();
+    let header = parse(lines.next().expect("a header"));
+    let rows: Vec<Vec<String>> = lines.map(parse).collect();
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "row {r:?}");
+    }
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+fn names_adapter_and_build(md: &str) {
+    assert!(md.contains("- adapter: "), "{md}");
+    assert!(md.contains("- backend: "), "{md}");
+    assert!(md.contains("- build: debug") || md.contains("- build: release"), "{md}");
+}
+
+#[test]
+fn stability_quick_passes_every_case_and_writes_a_row_each() {
+    let d = dir("stability");
+    let out = loam(&["report", "stability", "--quick", "--out", d.to_str().unwrap()]);
+    ok(&out);
+    let md = read(d.join("stability.md"));
+    names_adapter_and_build(&md);
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|') && l.ends_with("| pass |")).collect();
+    // 14 cases x 2 variants, all passing, with exact mass and GPU = CPU.
+    assert_eq!(rows.len(), 28, "{md}");
+    assert!(rows.iter().all(|r| r.contains("(exact)") && r.contains("| yes | pass |")));
+    for case in ["dt 0.5 s", "gravity x100", "wind >> gravity", "full grid", "single voxel", "50x capacity", "checkerboard 1/0", "density 0.5", "density 1.0", "speed >> K/dt", "grid 1x1x1", "grid 1x64x1", "grid 256x2x256"] {
+        assert!(rows.iter().any(|r| r.starts_with(&format!("| {case} |"))), "no row for {case}");
+    }
+    assert!(md.contains("**28 of 28 runs pass.**"));
+}
+
+#[test]
+fn thesis_quick_writes_all_six_tables_beside_the_thesis_numbers() {
+    let d = dir("thesis");
+    let out = loam(&["report", "thesis", "--quick", "--out", d.to_str().unwrap()]);
+    ok(&out);
+    let md = read(d.join("thesis.md"));
+    names_adapter_and_build(&md);
+    assert!(md.contains("vsync-capped at 60"));
+    for t in ["4.1", "4.2", "4.3", "4.4", "4.5", "4.6"] {
+        assert!(md.contains(&format!("## Table {t}")), "table {t}");
+    }
+    let (h, rows) = csv(&read(d.join("thesis.csv")));
+    // 9 (K x radius) + 4 heuristics x 5 pass counts + grids 16, 32, 64 in quick mode.
+    assert_eq!(rows.len(), 9 + 20 + 3);
+    let (ms, sps, fps, table) = (col(&h, "ms_per_step"), col(&h, "steps_per_s"), col(&h, "thesis_fps"), col(&h, "table"));
+    for r in &rows {
+        let m: f64 = r[ms].parse().unwrap();
+        let s: f64 = r[sps].parse().unwrap();
+        assert!(m > 0.0 && (s * m / 1e3 - 1.0).abs() < 1e-2, "{r:?}");
+        assert!(r[col(&h, "time_source")] == "gpu" || r[col(&h, "time_source")] == "wall");
+    }
+    // The thesis's own numbers, copied from the seed.
+    assert_eq!(rows[0][fps], "60.06");
+    assert_eq!(rows.iter().filter(|r| r[table] == "4.3").map(|r| r[fps].as_str()).collect::<Vec<_>>(), ["60.03", "60.01", "59.8", "56.52", "53.31"]);
+    // More overflow passes cost more (17 against 1 pass, every heuristic): a 5x difference in work.
+    for t in ["4.2", "4.3", "4.4", "4.5"] {
+        let m: Vec<f64> = rows.iter().filter(|r| r[table] == t).map(|r| r[ms].parse().unwrap()).collect();
+        assert!(m[4] > m[0], "table {t}: {m:?}");
+    }
+}
+
+#[test]
+fn accuracy_quick_writes_csv_png_and_a_recommendation() {
+    let d = dir("accuracy");
+    let out = loam(&["report", "accuracy", "--quick", "--out", d.to_str().unwrap()]);
+    ok(&out);
+    let md = read(d.join("accuracy.md"));
+    names_adapter_and_build(&md);
+    assert!(md.contains("## Recommendation") && md.contains("**Balanced"), "{md}");
+    assert!(md.contains("**Reference**"));
+    let (h, rows) = csv(&read(d.join("accuracy.csv")));
+    assert_eq!(rows.len(), 4 * 18, "4 scenes x 17 configurations + the reference");
+    let (err, mass, ms, front, scene) = (col(&h, "error_m"), col(&h, "mass_error_units"), col(&h, "ms_per_step"), col(&h, "pareto"), col(&h, "scene"));
+    for r in &rows {
+        assert_eq!(r[mass], "0", "mass must be exact: {r:?}");
+        let e: f64 = r[err].parse().unwrap();
+        assert!(e.is_finite() && e >= 0.0, "{r:?}");
+        assert!(r[ms].parse::<f64>().unwrap() > 0.0);
+    }
+    for s in ["free_fall", "column", "wind_pile", "drop"] {
+        assert!(rows.iter().any(|r| r[scene] == s && r[front] == "true"), "{s} has a Pareto front");
+    }
+    // The reference of the height-field scenes has zero error by definition.
+    assert!(rows.iter().filter(|r| r[scene] == "column" && r[col(&h, "group")] == "reference").all(|r| r[err].parse::<f64>().unwrap() == 0.0));
+    let png = std::fs::read(d.join("accuracy.png")).unwrap();
+    let reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
+    assert!(reader.info().width >= 800 && reader.info().height >= 600);
+}
+
+#[test]
+fn bench_prints_the_roofline_table_and_writes_json() {
+    let d = dir("bench");
+    std::fs::create_dir_all(&d).unwrap();
+    let json = d.join("bench.json");
+    let out = loam(&["bench", "--size", "8", "--reps", "1", "--json", json.to_str().unwrap()]);
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy"] {
+        assert!(text.contains(k), "{k} missing from\n{text}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();
+    let kernels = v["kernels"].as_array().unwrap();
+    assert_eq!(kernels.len(), 12);
+    assert_eq!(kernels[0]["name"], "loam.copy");
+    assert_eq!(kernels[0]["fraction_of_copy"], 1.0);
+    assert!(kernels.iter().all(|k| k["ms"].as_f64().unwrap() > 0.0 && k["fraction_of_copy"].as_f64().unwrap() > 0.0));
+    assert!(v["adapter"].as_str().unwrap().len() > 3 && (v["build"] == "debug" || v["build"] == "release"));
+}
+
+#[test]
+fn bad_input_is_one_line_exit_2_and_writes_nothing() {
+    let d = dir("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let missing_parent = d.join("no").join("such").join("dir");
+    let cases: Vec<Vec<String>> = vec![
+        vec!["report".into(), "thesis".into(), "--quick".into(), "--out".into(), missing_parent.display().to_string()],
+        vec!["report".into(), "accuracy".into(), "--out".into(), file.display().to_string()],
+        vec!["report".into(), "stability".into(), "--quick".into()],
+        vec!["report".into(), "nonsense".into(), "--out".into(), d.display().to_string()],
+        vec!["bench".into(), "--size".into(), "0".into()],
+        vec!["bench".into(), "--size".into(), "64".into(), "--json".into(), missing_parent.join("b.json").display().to_string()],
+    ];
+    for args in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = loam(&a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{a:?}: {err}");
+        assert_eq!(err.trim_end().lines().filter(|l| l.starts_with("error:")).count(), 1, "{a:?}: {err}");
+        assert!(!err.contains("panicked"), "{a:?}: {err}");
+    }
+    assert!(!d.join("no").exists(), "nothing was created");
+    assert_eq!(std::fs::read(&file).unwrap(), b"x");
+}
