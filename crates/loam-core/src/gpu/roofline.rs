@@ -279,9 +279,18 @@ pub struct Stopwatch {
 }
 
 impl Stopwatch {
-    /// A stopwatch for submissions of up to `passes` timed passes.
+    /// A stopwatch for submissions of up to `passes` timed passes: GPU timestamps when the
+    /// device has them, unless `LOAM_WALL_CLOCK=1` asks for wall time.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, passes: u32) -> Self {
+        if std::env::var("LOAM_WALL_CLOCK").as_deref() == Ok("1") {
+            return Self::wall_clock();
+        }
         Self { timer: GpuTimer::new(device, queue, passes) }
+    }
+
+    /// A stopwatch that always takes wall time (what a device without timestamps gets).
+    pub fn wall_clock() -> Self {
+        Self { timer: None }
     }
 
     /// Where this stopwatch's times come from.
@@ -393,11 +402,22 @@ pub fn measure_kernels(
     size: [u32; 3],
     reps: u32,
 ) -> Result<KernelReport> {
+    measure_kernels_with(device, queue, pipelines, size, reps, Stopwatch::new(device, queue, 64))
+}
+
+/// [`measure_kernels`] with a given stopwatch (e.g. [`Stopwatch::wall_clock`]).
+pub fn measure_kernels_with(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipelines: &Arc<SimPipelines>,
+    size: [u32; 3],
+    reps: u32,
+    mut watch: Stopwatch,
+) -> Result<KernelReport> {
     use crate::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
     let reps = reps.max(1);
     let state = bench_state(size)?;
     let voxels = size.iter().map(|&d| d as f64).product::<f64>();
-    let mut watch = Stopwatch::new(device, queue, 64);
     let source = watch.source();
     let gpu = source == TimeSource::GpuTimestamps;
 
@@ -674,6 +694,11 @@ mod tests {
             Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
         };
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
+        // The wall-clock path (adapters without timestamps) as well as the adapter's own.
+        let wall = measure_kernels_with(&ctx.device, &ctx.queue, &pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
+        assert_eq!(wall.source, TimeSource::WallClock);
+        assert_eq!(wall.rows.len(), 12);
+        assert!(wall.rows.iter().all(|r| r.ms > 0.0 && r.fraction_of_copy > 0.0), "{:?}", wall.rows);
         let report = crate::gpu::device::validated(&ctx.device, || measure_kernels(&ctx.device, &ctx.queue, &pipelines, [8, 12, 8], 1))
             .unwrap()
             .unwrap();
@@ -706,6 +731,7 @@ mod tests {
         };
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
         let mut watch = Stopwatch::new(&ctx.device, &ctx.queue, 64);
+        let mut wall = Stopwatch::wall_clock();
         let mut cases = vec![Case::Copy, Case::Extract, Case::StepExtract, Case::Step(SimParams::default())];
         cases.extend((1..=3).map(|k| Case::Advect { k }));
         cases.extend(Heuristic::ALL.map(|h| Case::Overflow { h, passes: 17 }));
@@ -713,6 +739,8 @@ mod tests {
             let mut r = CaseRunner::new(&ctx.device, &ctx.queue, &pipelines, [8, 8, 8], case.clone()).unwrap();
             let ms = crate::gpu::device::validated(&ctx.device, || r.run(&ctx.device, &ctx.queue, &mut watch)).unwrap().unwrap();
             assert!(ms.is_finite() && ms > 0.0, "{}: {ms}", case.name());
+            let wall_ms = r.run(&ctx.device, &ctx.queue, &mut wall).unwrap();
+            assert!(wall_ms.is_finite() && wall_ms > 0.0, "{} (wall): {wall_ms}", case.name());
             assert!(r.bytes_per_voxel() >= 4.0, "{}: {}", case.name(), r.bytes_per_voxel());
             if let Case::Overflow { passes, .. } = case {
                 assert_eq!(r.bytes_per_voxel(), 8.0 * passes as f64);
