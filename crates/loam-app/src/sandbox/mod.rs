@@ -580,11 +580,11 @@ impl Running {
             self.last_step = Instant::now();
             self.steps_since_readback += steps as u64;
             self.dirty = true;
-            if timed {
-                // Timed frames also measure wall time per stage: submit, wait, next stage.
-                let ms = flush(&self.device, &self.queue, &mut encoder)?;
-                self.overlay.step_wall_ms = ms / steps as f64;
-            }
+            // Steps are submitted alone and waited for: the wall time per step drives the
+            // budget above (the frame would wait for them at the next present anyway).
+            let ms = flush(&self.device, &self.queue, &mut encoder)? / steps as f64;
+            let o = &mut self.overlay;
+            o.step_wall_ms = if o.step_wall_ms > 0.0 { 0.5 * (o.step_wall_ms + ms) } else { ms };
         }
         if self.dirty {
             let mass_view = self.sim.world.mass_view().clone();
