@@ -238,7 +238,7 @@ pub struct Run {
     pub config: Config,
     /// Steps run.
     pub steps: u32,
-    /// Median ms per step.
+    /// Fastest ms per step of the run (other work on a shared machine only adds time).
     pub ms: f64,
     /// Final column heights (m), N×N, x fastest.
     pub heights: Vec<f64>,
@@ -329,14 +329,14 @@ pub fn run_one(gpu: &Gpu, clock: &mut StepClock, scene: SceneKind, config: &Conf
             sq += ((com - analytic) * h).powi(2);
         }
     }
-    times.sort_by(|a, b| a.total_cmp(b));
+    let fastest = times.iter().copied().fold(f64::INFINITY, f64::min);
     let last = world.read_state(&gpu.ctx.device, &gpu.ctx.queue)?;
     let mass_error = last.total_mass() as i64 - state.total_mass() as i64;
     Ok(Run {
         scene,
         config: config.clone(),
         steps,
-        ms: times[times.len() / 2],
+        ms: fastest,
         heights: column_heights(&last),
         ballistic_error: (scene == SceneKind::FreeFall).then(|| (sq / steps as f64).sqrt()),
         mass_error,
@@ -562,7 +562,7 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, runs: &[Run], seconds
         s.push('\n');
     }
     s.push_str(
-        "Reading notes: the plot's time axis is time per step and each scene's front above is taken on it; a smaller dt \
+        "Reading notes: a run's time per step is its fastest step (other work on a shared machine only adds time). The plot's time axis is time per step and each scene's front above is taken on it; a smaller dt \
          costs the same per step but needs more steps per simulated second (column `ms_per_sim_second` of \
          accuracy.csv), which is why the recommendation uses the cost per simulated second. On a software adapter \
          shared with other work the times carry a few per cent of noise; errors are exact. K only changes the result once \

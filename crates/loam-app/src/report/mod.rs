@@ -184,8 +184,10 @@ impl StepClock {
         Ok(if gpu_time { s.gpu_ms("loam.") } else { s.wall_ms })
     }
 
-    /// Runs `warm` untimed steps, then `timed` steps, and returns the median milliseconds.
-    pub fn median_step(&mut self, gpu: &Gpu, world: &mut World, warm: u32, timed: u32) -> AppResult<f64> {
+    /// Runs `warm` untimed steps, then `timed` steps, and returns the fastest one's milliseconds
+    /// (other work on a shared machine only ever adds time, so the minimum is the steadiest
+    /// estimate of the step's own cost).
+    pub fn fastest_step(&mut self, gpu: &Gpu, world: &mut World, warm: u32, timed: u32) -> AppResult<f64> {
         if warm > 0 {
             world.step(&gpu.ctx.device, &gpu.ctx.queue, warm);
         }
@@ -193,8 +195,7 @@ impl StepClock {
         for _ in 0..timed.max(1) {
             v.push(self.step(gpu, world)?);
         }
-        v.sort_by(|a, b| a.total_cmp(b));
-        Ok(v[v.len() / 2])
+        Ok(v.into_iter().fold(f64::INFINITY, f64::min))
     }
 }
 

@@ -156,13 +156,16 @@ pub fn run_case(gpu: Option<&Gpu>, case: &Case, params: SimParams, steps: u32) -
         case: case.name,
         size: case.state.size(),
         params: format!(
-            "K={} h={} passes={} dt={} g={} wind={:?}",
+            "K={} h={} passes={} dt={} g={} wind={}",
             params.k,
             params.heuristics.iter().map(|h| h.number().to_string()).collect::<Vec<_>>().join(","),
             params.passes,
-            params.dt,
+            {
+                let inv = 1.0 / params.dt as f64;
+                if (inv - inv.round()).abs() < 1e-3 && inv >= 1.5 { format!("1/{}", inv.round()) } else { format!("{}", params.dt) }
+            },
             params.gravity,
-            params.wind
+            if params.wind == [0.0; 3] { "0".to_string() } else { format!("({}, {}, {})", params.wind[0], params.wind[1], params.wind[2]) }
         ),
         steps,
         finite: true,

@@ -40,7 +40,7 @@ pub struct Row {
     pub passes: u32,
     /// Grid edge.
     pub grid: u32,
-    /// Median ms per step.
+    /// Fastest ms per step.
     pub ms: f64,
     /// The thesis's frames per second.
     pub thesis_fps: f64,
@@ -56,7 +56,7 @@ pub struct Plan {
     pub grids: Vec<u32>,
     /// Untimed steps before timing.
     pub warm: u32,
-    /// Timed steps (median reported).
+    /// Timed steps (the fastest is reported).
     pub timed: u32,
 }
 
@@ -90,7 +90,7 @@ pub fn measure(gpu: &Gpu, plan: &Plan, progress: &Progress) -> AppResult<(Vec<Ro
     let mut rows = Vec::new();
     let time = |clock: &mut StepClock, n: u32, radius: f32, params: SimParams| -> AppResult<f64> {
         let mut w = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &sphere(n, radius)?, params)?;
-        clock.median_step(gpu, &mut w, plan.warm, plan.timed)
+        clock.fastest_step(gpu, &mut w, plan.warm, plan.timed)
     };
     for (k, r, fps) in TABLE_4_1 {
         let radius = r as f32 * plan.radius_scale;
@@ -158,7 +158,7 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, rows: &[Row]) -> Stri
     }
     s.push_str(&format!(
         "- mode: {}: Tables 4.1–4.5 on a {g}³ grid{}, a sand sphere (density 1.0) at the centre; Table 4.6 on grids {}; \
-         {} untimed warm-up step(s), then the median of {} timed steps\n\n",
+         {} untimed warm-up step(s), then the fastest of {} timed steps (other work on a shared machine only adds time)\n\n",
         if quick { "--quick" } else { "full" },
         if quick { " with the thesis's radii halved (8, 16, 32 → 4, 8, 16) to fit it" } else { " with the thesis's radii 8, 16, 32" },
         plan.grids.iter().map(|g| g.to_string()).collect::<Vec<_>>().join(", "),
