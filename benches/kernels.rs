@@ -41,19 +41,22 @@ impl Bench {
         for case in cases {
             let mut runner = CaseRunner::new(&self.ctx.device, &self.ctx.queue, &self.pipelines, [size; 3], case.clone())
                 .unwrap_or_else(|e| panic!("{} at {size}^3: {e}", case.name()));
-            // One untimed run: pipelines JIT-compile on first use (criterion's --test mode runs
-            // each case once and needs no warm-up).
-            if !self.smoke {
-                runner.run(&self.ctx.device, &self.ctx.queue, &mut self.watch).expect("warm-up");
-            }
             self.order.push((size, case.name()));
             let (device, queue, watch, totals) = (&self.ctx.device, &self.ctx.queue, &mut self.watch, &mut self.totals);
+            // One untimed run before the first timed one (pipelines JIT-compile on first use),
+            // done lazily so that cases a filter skips cost nothing; criterion's --test mode runs
+            // each case once and needs none.
+            let mut warm = self.smoke;
             let name = case.name();
             let variant = if name == group { "" } else { name.strip_prefix(&format!("{group}/")).unwrap_or(&name) };
             let variant = if variant.is_empty() { source.to_string() } else { format!("{variant}/{source}") };
             let id = BenchmarkId::new(variant, format!("{size}^3"));
             g.bench_function(id, |b| {
                 b.iter_custom(|iters| {
+                    if !warm {
+                        runner.run(device, queue, watch).expect("warm-up");
+                        warm = true;
+                    }
                     let mut ms = 0.0;
                     for _ in 0..iters {
                         ms += runner.run(device, queue, watch).expect("run");
