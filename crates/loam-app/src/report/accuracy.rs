@@ -61,8 +61,9 @@ impl SceneKind {
                  difference of final column heights to the reference run (m)"
             }
             Self::Drop => {
-                "floor 2 m deep (density 1.0) and a sphere r = 3 m centred 9 m up (density 0.9); error: RMS difference \
-                 of the final surface height per column to the reference run (m)"
+                "floor 2 m deep (density 1.0) and a sphere r = 3 m (density 0.9) centred 5.5 m up, 0.5 m above the \
+                 floor, so it lands after about 0.3 s; error: RMS difference of the final surface height per column to \
+                 the reference run (m)"
             }
         }
     }
@@ -91,7 +92,7 @@ impl SceneKind {
                 raster(n, |p| {
                     if boxed([0.0, 0.0, 0.0], [16.0, 2.0, 16.0])(p) {
                         1.0
-                    } else if sphere([8.0, 9.0, 8.0], 3.0)(p) {
+                    } else if sphere([8.0, 5.5, 8.0], 3.0)(p) {
                         0.9
                     } else {
                         0.0
@@ -463,7 +464,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             points: f.iter().map(|(r, on)| (r.ms, r.error, *on)).collect(),
         });
     }
-    let png = render(&panels, 2, 560, 420, "loam accuracy: error against ms per step, log axes; red rings and line: pareto front")
+    let png = render(&panels, 2, 560, 420, "loam accuracy: error against ms per step, log axes; red rings and line: pareto front; zero error sits on the bottom axis")
         .map_err(AppError::run)?;
     let csv = csv(&runs, &fronts, clock.source().short(), &adapter);
     let md = markdown(&head, &plan, args.quick, &runs, elapsed);
