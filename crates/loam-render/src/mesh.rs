@@ -205,7 +205,7 @@ mod tests {
     #[test]
     fn one_full_voxel_gives_a_closed_outward_surface_around_it() {
         let tris = cpu_surface([1, 1, 1], &[1.0], 0.5);
-        assert!(!tris.is_empty() && tris.len() % 3 == 0);
+        assert!(!tris.is_empty() && tris.len().is_multiple_of(3));
         let centre = Vec3::ZERO;
         let mut signed_volume = 0.0;
         for t in tris.chunks_exact(3) {

@@ -352,17 +352,15 @@ impl Running {
         let egui_keys = self.egui_ctx.egui_wants_keyboard_input();
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                if size.width > 0 && size.height > 0 {
-                    self.config.width = size.width;
-                    self.config.height = size.height;
-                    self.surface.configure(&self.device, &self.config);
-                }
+            WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
+                self.config.width = size.width;
+                self.config.height = size.height;
+                self.surface.configure(&self.device, &self.config);
             }
-            WindowEvent::KeyboardInput { event, .. } if !egui_keys && !response.consumed => {
-                if event.state == ElementState::Pressed && !event.repeat {
-                    self.key(event_loop, &event.logical_key);
-                }
+            WindowEvent::KeyboardInput { event, .. }
+                if !egui_keys && !response.consumed && event.state == ElementState::Pressed && !event.repeat =>
+            {
+                self.key(event_loop, &event.logical_key);
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 let down = state == ElementState::Pressed;
@@ -629,7 +627,7 @@ impl Running {
         for id in std::mem::take(&mut textures.free) {
             self.egui_renderer.free_texture(&id);
         }
-        if let Some(t) = timer.as_deref_mut() {
+        if let Some(t) = timer {
             t.resolve(&mut encoder);
         }
         let submitted = Instant::now();
