@@ -566,7 +566,8 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, runs: &[Run], seconds
         "Reading notes: a run's time per step is its fastest step (other work on a shared machine only adds time). The plot's time axis is time per step and each scene's front above is taken on it; a smaller dt \
          costs the same per step but needs more steps per simulated second (column `ms_per_sim_second` of \
          accuracy.csv), which is why the recommendation uses the cost per simulated second. On a software adapter \
-         shared with other work the times carry a few per cent of noise; errors are exact. K only changes the result once \
+         the times move with whatever else shares the CPU (up to about 2× between runs on a busy machine; the fastest \
+         step damps it, ratios within one run hold better); the errors are exact and reproducible. K only changes the result once \
          speeds approach K/dt voxels per second (the `K at dt=1/8` rows); below that it costs time for nothing. These \
          numbers are from one adapter and one build; the ranking of errors does not depend on the adapter (the \
          simulation is bit-identical everywhere), the times do.\n",
