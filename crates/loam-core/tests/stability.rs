@@ -27,7 +27,7 @@ fn sphere_on_floor(size: [u32; 3]) -> State {
 }
 
 fn checkerboard(n: u32, hi: f32, lo: f32) -> State {
-    let d: Vec<f32> = (0..n * n * n).map(|i| if (i % n + (i / n) % n + i / (n * n)) % 2 == 0 { hi } else { lo }).collect();
+    let d: Vec<f32> = (0..n * n * n).map(|i| if (i % n + (i / n) % n + i / (n * n)) & 1 == 0 { hi } else { lo }).collect();
     State::from_densities([n; 3], &d).unwrap()
 }
 
