@@ -25,7 +25,8 @@ struct Frame {
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
-// ---- sky: one full-screen triangle at the far plane -------------------------------------------
+// ---- sky: one full-screen triangle at the far plane, drawn last (depth 1, LessEqual), so
+// only pixels nothing else covered run its fragment shader -------------------------------------
 
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
@@ -39,7 +40,7 @@ fn sky_vs(@builtin(vertex_index) i: u32) -> SkyOut {
     let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
     let ndc = uv * 2.0 - 1.0;
     var out: SkyOut;
-    out.clip = vec4<f32>(ndc, 0.0, 1.0);
+    out.clip = vec4<f32>(ndc, 1.0, 1.0);
     out.far = frame.inv_view_proj * vec4<f32>(ndc, 1.0, 1.0);
     return out;
 }

@@ -262,9 +262,9 @@ impl Renderer {
                 cache: None,
             })
         };
-        use wgpu::CompareFunction::{Always, LessEqual};
+        use wgpu::CompareFunction::LessEqual;
         use wgpu::PrimitiveTopology::{LineList, TriangleList};
-        let sky = pipeline("loam.render.sky", "sky_vs", "sky_fs", &[], TriangleList, false, Always);
+        let sky = pipeline("loam.render.sky", "sky_vs", "sky_fs", &[], TriangleList, false, LessEqual);
         let ground = pipeline("loam.render.ground", "ground_vs", "ground_fs", &[], TriangleList, true, LessEqual);
         let bounding_box = pipeline("loam.render.box", "box_vs", "box_fs", &[], LineList, false, LessEqual);
         let surface =
@@ -352,18 +352,20 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        // Front to back, so the depth test spares the fragment shaders of what is hidden.
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_pipeline(&self.sky);
-        pass.draw(0..3, 0..1);
-        if frame.ground {
-            pass.set_pipeline(&self.ground);
-            pass.draw(0..6, 0..1);
-        }
         if let Some(m) = mesh {
             pass.set_pipeline(&self.surface);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.draw_indirect(m.indirect, m.indirect_offset);
         }
+        if frame.ground {
+            pass.set_pipeline(&self.ground);
+            pass.draw(0..6, 0..1);
+        }
+        pass.set_pipeline(&self.sky);
+        pass.draw(0..3, 0..1);
+        // The box writes no depth, so it goes after the sky (which fills depth-1 pixels).
         if frame.bounding_box {
             pass.set_pipeline(&self.bounding_box);
             pass.draw(0..24, 0..1);
