@@ -1,6 +1,6 @@
 //! An orbit camera around a target point, in voxel units (y up).
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 
 /// A camera on a sphere around `target`: `yaw` turns around the vertical axis, `pitch` lifts it
 /// above the horizon, `distance` is the sphere's radius. Angles in radians.
@@ -16,6 +16,9 @@ pub struct OrbitCamera {
     pub target: Vec3,
     /// Vertical field of view, radians.
     pub fov_y: f32,
+    /// Lens shift in normalised device coordinates (a viewport spans 2): moves the picture's
+    /// centre, e.g. right of a side panel drawn over the frame. Zero by default.
+    pub shift: Vec2,
 }
 
 /// Largest |pitch| the camera accepts, radians (just under 90°, so the view never flips).
@@ -30,7 +33,7 @@ impl OrbitCamera {
         let fov_y = 45f32.to_radians();
         let radius = 0.5 * s.length();
         let distance = radius / (fov_y * 0.5).sin() * 1.05;
-        Self { yaw: 35f32.to_radians(), pitch: 28f32.to_radians(), distance, target, fov_y }
+        Self { yaw: 35f32.to_radians(), pitch: 28f32.to_radians(), distance, target, fov_y, shift: Vec2::ZERO }
     }
 
     /// Camera position.
@@ -54,7 +57,7 @@ impl OrbitCamera {
     /// View-to-clip matrix for an aspect ratio width/height (wgpu depth range 0..1).
     pub fn projection(&self, aspect: f32) -> Mat4 {
         let (near, far) = self.clip_planes();
-        Mat4::perspective_rh(self.fov_y, aspect.max(1e-3), near, far)
+        Mat4::from_translation(self.shift.extend(0.0)) * Mat4::perspective_rh(self.fov_y, aspect.max(1e-3), near, far)
     }
 
     /// World-to-clip matrix.
@@ -121,5 +124,11 @@ mod tests {
         assert_eq!(cam.distance, 1.0);
         cam.zoom(f32::NAN);
         assert_eq!(cam.distance, 1.0);
+        // A lens shift moves the target's pixel, and the ray through that pixel still hits it.
+        cam.shift = glam::Vec2::new(0.25, 0.0);
+        let ndc = cam.view_proj(1.25).project_point3(cam.target);
+        assert!((ndc.x - 0.25).abs() < 1e-4 && ndc.y.abs() < 1e-4, "{ndc}");
+        let (o, d) = cam.ray(62.5, 40.0, 100.0, 80.0);
+        assert!(d.dot((cam.target - o).normalize()) > 0.9999);
     }
 }

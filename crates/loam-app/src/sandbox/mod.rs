@@ -555,8 +555,12 @@ impl Running {
         self.egui_state.handle_platform_output(&self.window, output.platform_output);
         self.apply_settings()?;
 
-        // The point under the cursor.
+        // The picture is centred in the part of the window right of the panel.
         let (w, h) = (self.config.width, self.config.height);
+        let panel_px = ui::PANEL_WIDTH * output.pixels_per_point;
+        self.camera.shift = glam::Vec2::new((panel_px / w as f32).min(0.5), 0.0);
+
+        // The point under the cursor.
         self.hover = match (self.cursor, &self.heights) {
             (Some((x, y)), Some(hf)) => {
                 let (o, d) = self.camera.ray(x, y, w as f32, h as f32);

@@ -4,6 +4,9 @@ use glam::Vec3;
 
 use super::{Overlay, Settings, Tool, GRID_SIZES};
 
+/// Width of the panel, points.
+pub const PANEL_WIDTH: f32 = 300.0;
+
 /// Most overflow passes the panel offers.
 pub const MAX_PASSES: u32 = 16;
 
@@ -21,7 +24,7 @@ pub struct Actions {
 /// Draws the panel, editing `s`; returns the buttons pressed.
 pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64) -> Actions {
     let mut a = Actions::default();
-    egui::Panel::left("loam.sandbox.panel").resizable(false).exact_size(300.0).show(ui, |ui| {
+    egui::Panel::left("loam.sandbox.panel").resizable(false).exact_size(PANEL_WIDTH).show(ui, |ui| {
         ui.heading("Loam sandbox");
         ui.horizontal(|ui| {
             if ui.button(if s.paused { "▶ Run" } else { "⏸ Pause" }).clicked() {
