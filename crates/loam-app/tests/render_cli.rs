@@ -202,3 +202,14 @@ fn bad_input_exits_2_with_one_line_and_no_output() {
     assert!(leftovers.is_empty(), "partial files: {leftovers:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn the_sandbox_without_a_display_points_to_loam_render_in_one_line() {
+    let out = loam().env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.contains("wgpu_hal")).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(lines[0].starts_with("error: ") && lines[0].contains("loam render"), "{}", lines[0]);
+    assert!(!err.contains("panicked"), "{err}");
+}
