@@ -311,7 +311,8 @@ pub fn rms(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Runs one scene with one configuration for `duration` simulated seconds.
-pub fn run_one(gpu: &Gpu, clock: &mut StepClock, scene: SceneKind, config: &Config, duration: f32) -> AppResult<Run> {
+/// Long runs show their step count on the progress line every few seconds.
+pub fn run_one(gpu: &Gpu, clock: &mut StepClock, scene: SceneKind, config: &Config, duration: f32, progress: &Progress) -> AppResult<Run> {
     let (state, wind) = scene.build(config.grid)?;
     let params = config.params(wind)?;
     let steps = (duration / config.dt).round().max(1.0) as u32;
@@ -320,8 +321,13 @@ pub fn run_one(gpu: &Gpu, clock: &mut StepClock, scene: SceneKind, config: &Conf
     let y0 = state.centre_of_mass().map(|c| c[1]).unwrap_or(0.0);
     let mut times = Vec::with_capacity(steps as usize);
     let mut sq = 0.0;
+    let mut shown = std::time::Instant::now();
     for n in 1..=steps {
         times.push(clock.step(gpu, &mut world)?);
+        if shown.elapsed().as_secs_f64() > 3.0 {
+            progress.note(&format!("{} {}: step {n}/{steps}", scene.name(), config.label()));
+            shown = std::time::Instant::now();
+        }
         if scene == SceneKind::FreeFall {
             let s = world.read_state(&gpu.ctx.device, &gpu.ctx.queue)?;
             let (g, dt) = (params.gravity as f64, params.dt as f64);
@@ -353,11 +359,11 @@ pub fn measure(gpu: &Gpu, plan: &Plan, progress: &Progress) -> AppResult<(Vec<Ru
     for scene in SceneKind::ALL {
         let mut scene_runs = Vec::new();
         // The reference first, so a progress line can show each run's error as it goes.
-        let reference = run_one(gpu, &mut clock, scene, plan.reference(), plan.duration_for(scene))?;
+        let reference = run_one(gpu, &mut clock, scene, plan.reference(), plan.duration_for(scene), progress)?;
         let ref_heights = resample(&reference.heights, reference.config.grid, m);
         progress.tick(&format!("{} reference: {:.2} ms/step", scene.name(), reference.ms));
         for config in &plan.configs[..plan.configs.len() - 1] {
-            let mut r = run_one(gpu, &mut clock, scene, config, plan.duration_for(scene))?;
+            let mut r = run_one(gpu, &mut clock, scene, config, plan.duration_for(scene), progress)?;
             r.error = r.ballistic_error.unwrap_or_else(|| rms(&resample(&r.heights, config.grid, m), &ref_heights));
             progress.tick(&format!("{} {}: error {:.4} m, {:.2} ms/step", scene.name(), config.label(), r.error, r.ms));
             scene_runs.push(r);

@@ -284,6 +284,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     for case in &cases {
         for (k, h) in &variants {
             let params = SimParams { k: *k, heuristics: h.clone(), ..case.params.clone() };
+            progress.note(&format!("{} K={k}: running {steps} steps", case.name));
             let o = run_case(Some(&gpu), case, params, steps)?;
             progress.tick(&format!("{} K={k}: {}", case.name, if o.pass() { "pass" } else { "FAIL" }));
             rows.push(o);

@@ -56,23 +56,25 @@ pub struct Plan {
     pub grids: Vec<u32>,
     /// Untimed steps before timing.
     pub warm: u32,
-    /// Timed steps (the fastest is reported).
+    /// Timed steps per round (the fastest over all rounds is reported).
     pub timed: u32,
+    /// Passes over all rows.
+    pub rounds: u32,
 }
 
 impl Plan {
     /// The full or `--quick` plan.
     pub fn new(quick: bool) -> Self {
         if quick {
-            Plan { grid: 32, radius_scale: 0.5, grids: TABLE_4_6.iter().map(|t| t.0).filter(|&g| g <= 64).collect(), warm: 1, timed: 3 }
+            Plan { grid: 32, radius_scale: 0.5, grids: TABLE_4_6.iter().map(|t| t.0).filter(|&g| g <= 64).collect(), warm: 1, timed: 2, rounds: 2 }
         } else {
-            Plan { grid: 64, radius_scale: 1.0, grids: TABLE_4_6.iter().map(|t| t.0).collect(), warm: 1, timed: 5 }
+            Plan { grid: 64, radius_scale: 1.0, grids: TABLE_4_6.iter().map(|t| t.0).collect(), warm: 1, timed: 3, rounds: 2 }
         }
     }
 
-    /// Measurements this plan makes.
+    /// Measurements this plan makes (rows × rounds).
     pub fn count(&self) -> usize {
-        TABLE_4_1.len() + 4 * PASSES.len() + self.grids.len()
+        (TABLE_4_1.len() + 4 * PASSES.len() + self.grids.len()) * self.rounds as usize
     }
 }
 
@@ -84,37 +86,44 @@ pub fn sphere(n: u32, radius: f32) -> AppResult<State> {
     Ok(s)
 }
 
-/// Measures every row of the plan.
+/// Measures every row of the plan: `plan.rounds` passes over all rows (each with a fresh world,
+/// a warm-up and the timed steps), keeping each row's fastest step, so a burst of other work
+/// on the machine lands on one round of a row rather than on the whole row.
 pub fn measure(gpu: &Gpu, plan: &Plan, progress: &Progress) -> AppResult<(Vec<Row>, StepClock)> {
     let mut clock = StepClock::new(gpu);
-    let mut rows = Vec::new();
-    let time = |clock: &mut StepClock, n: u32, radius: f32, params: SimParams| -> AppResult<f64> {
-        let mut w = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &sphere(n, radius)?, params)?;
-        clock.fastest_step(gpu, &mut w, plan.warm, plan.timed)
-    };
+    let mut todo: Vec<(Row, SimParams)> = Vec::new();
     for (k, r, fps) in TABLE_4_1 {
         let radius = r as f32 * plan.radius_scale;
-        let ms = time(&mut clock, plan.grid, radius, SimParams { k, ..SimParams::default() })?;
-        progress.tick(&format!("table 4.1 K={k} r={radius}: {ms:.2} ms"));
-        rows.push(Row { table: "4.1", k, thesis_radius: Some(r), radius, heuristic: 1, passes: 4, grid: plan.grid, ms, thesis_fps: fps });
+        let row = Row { table: "4.1", k, thesis_radius: Some(r), radius, heuristic: 1, passes: 4, grid: plan.grid, ms: f64::INFINITY, thesis_fps: fps };
+        todo.push((row, SimParams { k, ..SimParams::default() }));
     }
     let radius = plan.grid as f32 / 4.0;
     for (hi, h) in Heuristic::ALL.into_iter().enumerate() {
         for (pi, &passes) in PASSES.iter().enumerate() {
-            let ms = time(&mut clock, plan.grid, radius, SimParams { heuristics: vec![h], passes, ..SimParams::default() })?;
             let table = ["4.2", "4.3", "4.4", "4.5"][hi];
-            progress.tick(&format!("table {table} heuristic {} x{passes}: {ms:.2} ms", h.number()));
-            rows.push(Row { table, k: 1, thesis_radius: None, radius, heuristic: h.number(), passes, grid: plan.grid, ms, thesis_fps: TABLES_4_2_TO_4_5[hi][pi] });
+            let row = Row { table, k: 1, thesis_radius: None, radius, heuristic: h.number(), passes, grid: plan.grid, ms: f64::INFINITY, thesis_fps: TABLES_4_2_TO_4_5[hi][pi] };
+            todo.push((row, SimParams { heuristics: vec![h], passes, ..SimParams::default() }));
         }
     }
     for &n in &plan.grids {
         let fps = TABLE_4_6.iter().find(|t| t.0 == n).map(|t| t.1).unwrap_or(f64::NAN);
-        let radius = n as f32 / 4.0;
-        let ms = time(&mut clock, n, radius, SimParams::default())?;
-        progress.tick(&format!("table 4.6 grid {n}^3: {ms:.2} ms"));
-        rows.push(Row { table: "4.6", k: 1, thesis_radius: None, radius, heuristic: 1, passes: 4, grid: n, ms, thesis_fps: fps });
+        let row = Row { table: "4.6", k: 1, thesis_radius: None, radius: n as f32 / 4.0, heuristic: 1, passes: 4, grid: n, ms: f64::INFINITY, thesis_fps: fps };
+        todo.push((row, SimParams::default()));
     }
-    Ok((rows, clock))
+    for round in 1..=plan.rounds {
+        for (row, params) in todo.iter_mut() {
+            progress.note(&format!("round {round}/{}: table {} K={} h{} x{} {}^3 ...", plan.rounds, row.table, row.k, row.heuristic, row.passes, row.grid));
+            let state = sphere(row.grid, row.radius)?;
+            let mut w = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &state, params.clone())?;
+            let ms = clock.fastest_step(gpu, &mut w, plan.warm, plan.timed)?;
+            row.ms = row.ms.min(ms);
+            progress.tick(&format!(
+                "round {round}/{}: table {} K={} h{} x{} r={} {}^3: {ms:.2} ms",
+                plan.rounds, row.table, row.k, row.heuristic, row.passes, row.radius, row.grid
+            ));
+        }
+    }
+    Ok((todo.into_iter().map(|(r, _)| r).collect(), clock))
 }
 
 /// CSV: one row per measurement.
@@ -158,10 +167,11 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, rows: &[Row]) -> Stri
     }
     s.push_str(&format!(
         "- mode: {}: Tables 4.1–4.5 on a {g}³ grid{}, a sand sphere (density 1.0) at the centre; Table 4.6 on grids {}; \
-         {} untimed warm-up step(s), then the fastest of {} timed steps (other work on a shared machine only adds time)\n\n",
+         {} rounds over all rows, each with a fresh world, {} untimed warm-up step(s) and {} timed steps; a row reports its fastest timed step (other work on a shared machine only adds time)\n\n",
         if quick { "--quick" } else { "full" },
         if quick { " with the thesis's radii halved (8, 16, 32 → 4, 8, 16) to fit it" } else { " with the thesis's radii 8, 16, 32" },
         plan.grids.iter().map(|g| g.to_string()).collect::<Vec<_>>().join(", "),
+        plan.rounds,
         plan.warm,
         plan.timed,
         g = plan.grid
