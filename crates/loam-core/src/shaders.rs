@@ -61,6 +61,18 @@ impl TextureLayout {
         }
     }
 
+    /// The size to allocate for a grid of `size` voxels. On GL (`Layers`) wgpu-hal 30 guesses the
+    /// GL target from the layer count: one layer makes a plain 2D texture and a multiple of six
+    /// layers on a square base a cube-map array, and either breaks a 2D-array view (the data
+    /// silently reads back as zero). One spare layer avoids both; kernels never touch it.
+    pub fn texture_extent(self, size: [u32; 3]) -> wgpu::Extent3d {
+        let mut layers = size[2];
+        if self == Self::Layers && (layers == 1 || (layers % 6 == 0 && size[0] == size[1])) {
+            layers += 1;
+        }
+        wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: layers }
+    }
+
     /// The WGSL that defines `load_u` / `load_i` for this layout.
     pub fn prelude(self) -> &'static str {
         match self {

@@ -126,3 +126,23 @@ fn gpu_runs_are_repeatable_and_a_settled_layer_rests() {
     w.step(device, queue, 500);
     assert_eq!(w.read_state(device, queue).unwrap().mass, layer.mass, "a settled layer rests for 500 steps");
 }
+
+#[test]
+fn awkward_grid_shapes_round_trip_and_match() {
+    // 24^3 and 48^3 (six-multiple layers on a square base) and Z = 1 once broke GL's layout;
+    // lines, slabs and single voxels must hold their state and step like the CPU.
+    if gpu().is_none() {
+        return;
+    }
+    for size in [[24, 24, 24], [48, 48, 12], [12, 12, 6], [7, 5, 1], [1, 1, 1], [1, 9, 1], [16, 3, 12]] {
+        let state = random_state(size, 2, 0.6, 30.0);
+        {
+            let (g, _lock) = gpu().unwrap();
+            let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+            let world = World::new(device, queue, g.pipelines.clone(), &state, SimParams::default()).unwrap();
+            assert_eq!(world.read_state(device, queue).unwrap(), state, "{size:?}: upload and readback");
+        }
+        let (c, gs) = run_both(&state, &SimParams { wind: [5.0, 0.0, 0.0], ..Default::default() }, 5);
+        assert_identical(&c, &gs, &format!("{size:?}: 5 steps"));
+    }
+}

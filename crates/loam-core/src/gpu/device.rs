@@ -36,6 +36,16 @@ pub fn create_device_from_env() -> Result<GpuContext> {
 
 /// Async form of [`create_device_from_env`].
 pub async fn create_device_from_env_async() -> Result<GpuContext> {
+    // Without WGPU_BACKEND the primary backends are tried first, and GL (whose EGL probe prints
+    // driver errors on machines without it) only when they offer nothing.
+    let primary_first = wgpu::Backends::from_env().is_none() && std::env::var_os("WGPU_ADAPTER_NAME").is_none();
+    if primary_first {
+        let primary = wgpu::Instance::new(backend_descriptor(wgpu::Backends::PRIMARY));
+        if let Ok(adapter) = select_adapter_in(&primary, wgpu::Backends::PRIMARY, None).await {
+            let (device, queue) = request_device(&adapter).await?;
+            return Ok(GpuContext { adapter, device, queue });
+        }
+    }
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = select_adapter(&instance, None).await?;
     let (device, queue) = request_device(&adapter).await?;

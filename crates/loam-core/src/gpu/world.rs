@@ -46,12 +46,12 @@ impl World {
             TextureLayout::Volume => size.iter().any(|&d| d > limits.max_texture_dimension_3d).then_some(limits.max_texture_dimension_3d),
             TextureLayout::Layers => (size[0] > limits.max_texture_dimension_2d || size[1] > limits.max_texture_dimension_2d)
                 .then_some(limits.max_texture_dimension_2d)
-                .or((size[2] > limits.max_texture_array_layers).then_some(limits.max_texture_array_layers)),
+                .or((size[2] >= limits.max_texture_array_layers).then_some(limits.max_texture_array_layers - 1)),
         };
         if let Some(limit) = too_large {
             return Err(Error::GridTooLarge { size, limit });
         }
-        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+        let extent = pipelines.layout().texture_extent(size);
         let texture = |label, format| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
