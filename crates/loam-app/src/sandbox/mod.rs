@@ -8,12 +8,14 @@ mod tools;
 mod ui;
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use loam_core::surface::{Surface, SurfacePipelines};
 use loam_core::wgpu;
+use loam_core::units::MASS_ONE;
 use loam_core::{FixedStep, GpuTimer, Heuristic, SimParams, SimPipelines, State, World};
 use loam_render::{Frame, MeshBuffers, OrbitCamera, Renderer};
 use winit::application::ApplicationHandler;
@@ -33,10 +35,10 @@ pub const DEFAULT_GRID: u32 = 64;
 const READBACK_PERIOD: f64 = 0.5;
 /// How often a held pour/dig tool edits the state, seconds.
 const TOOL_PERIOD: f64 = 0.1;
-/// Most wall time per frame the simulation may take before steps are spread over frames, ms.
-const SIM_BUDGET_MS: f64 = 40.0;
 /// Most simulation steps in one frame.
 const MAX_STEPS_PER_FRAME: u32 = 8;
+/// A batch of steps slower than this is followed by as long without steps.
+const SLOW_BATCH: Duration = Duration::from_millis(40);
 /// Iso value of the drawn surface.
 const ISO: f32 = 0.5;
 
@@ -216,10 +218,19 @@ impl ApplicationHandler for App {
     }
 }
 
-/// A world with its surface on the GPU.
+/// A world (on the simulation's device) and what the window's device draws of it: a copy of
+/// its mass texture, refreshed after each batch of steps, and the surface extracted from it.
 struct Sim {
     world: World,
     surface: Surface,
+    /// The window device's copy of the world's mass (R32Uint, the world's texture layout).
+    mass: wgpu::Texture,
+    mass_view: wgpu::TextureView,
+    /// On the simulation's device: where each batch of steps copies the mass to.
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    /// The mass of the latest batch, for statistics and picking.
+    last_mass: Vec<u32>,
     start_units: u64,
     /// Net mass the tools added (poured minus dug), units.
     tool_units: i128,
@@ -233,6 +244,15 @@ struct Running {
     config: wgpu::SurfaceConfiguration,
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// The simulation's own device (the window's when a second one cannot be had): its steps
+    /// run beside the frames instead of in front of them on one queue.
+    sim_device: wgpu::Device,
+    sim_queue: wgpu::Queue,
+    in_flight: Option<InFlight>,
+    pending_steps: u32,
+    /// No batch is launched before this: after a batch slower than `SLOW_BATCH`, as long again
+    /// is left to the frames (on a software adapter the two share the same CPU cores).
+    next_launch: Instant,
     pipelines: Arc<SimPipelines>,
     surface_pipelines: SurfacePipelines,
     renderer: Renderer,
@@ -285,7 +305,14 @@ impl Running {
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&device, &config);
 
-        let pipelines = Arc::new(SimPipelines::new(&device));
+        let (sim_device, sim_queue) = match pollster::block_on(loam_core::gpu::device::request_device(&adapter)) {
+            Ok(dq) => dq,
+            Err(e) => {
+                log::warn!("no second device for the simulation ({e}); sharing the window's");
+                (device.clone(), queue.clone())
+            }
+        };
+        let pipelines = Arc::new(SimPipelines::new(&sim_device));
         let surface_pipelines = SurfacePipelines::new(&device, pipelines.layout());
         let renderer = Renderer::new(&device, config.format).map_err(AppError::run)?;
         let egui_ctx = egui::Context::default();
@@ -300,8 +327,8 @@ impl Running {
         let egui_renderer = egui_wgpu::Renderer::new(&device, config.format, egui_wgpu::RendererOptions::default());
         let settings = Settings::default();
         let params = settings.params().map_err(AppError::run)?;
-        let sim = make_sim(&device, &queue, &pipelines, settings.grid, params.clone())?;
-        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_FRAME * (2 + ui::MAX_PASSES));
+        let sim = make_sim(&device, &queue, &sim_device, &sim_queue, &pipelines, settings.grid, params.clone())?;
+        let timer = GpuTimer::new(&sim_device, &sim_queue, 4 + MAX_STEPS_PER_FRAME * (2 + ui::MAX_PASSES));
         let overlay = Overlay {
             adapter: loam_core::adapter_line(&adapter.get_info()),
             timestamps: timer.is_some(),
@@ -319,6 +346,11 @@ impl Running {
             config,
             device,
             queue,
+            sim_device,
+            sim_queue,
+            in_flight: None,
+            pending_steps: 0,
+            next_launch: now,
             pipelines,
             surface_pipelines,
             renderer,
@@ -436,7 +468,8 @@ impl Running {
         self.overlay.message = None;
         if self.settings.grid != self.applied.grid || self.reset {
             let new_grid = self.settings.grid != self.applied.grid;
-            self.sim = make_sim(&self.device, &self.queue, &self.pipelines, self.settings.grid, params.clone())?;
+            self.wait_for_steps()?;
+            self.sim = make_sim(&self.device, &self.queue, &self.sim_device, &self.sim_queue, &self.pipelines, self.settings.grid, params.clone())?;
             if new_grid {
                 self.camera = OrbitCamera::framing([self.settings.grid; 3]);
             }
@@ -445,16 +478,14 @@ impl Running {
             self.reset = false;
             self.last_readback = Instant::now() - Duration::from_secs(1);
         } else if params != *self.sim.world.params() {
-            self.sim.world.set_params(&self.queue, params.clone())?;
+            self.sim.world.set_params(&self.sim_queue, params.clone())?;
         }
         self.fixed = FixedStep::new(params.dt as f64, self.settings.max_steps.clamp(1, MAX_STEPS_PER_FRAME));
         self.applied = self.settings.clone();
         Ok(())
     }
 
-    /// How many steps to run this frame: the fixed step's count, capped so the simulation takes
-    /// at most about `SIM_BUDGET_MS` of a frame; when one step alone is over budget, one step
-    /// every few frames so that at most half the wall time goes to the simulation.
+    /// How many steps the fixed step asks for this frame (one after a single-step request).
     fn steps_this_frame(&mut self, frame_s: f64) -> u32 {
         if self.single_step {
             self.single_step = false;
@@ -463,23 +494,91 @@ impl Running {
         if self.settings.paused {
             return 0;
         }
-        let wanted = self.fixed.advance(frame_s);
-        // Wall time is what the user waits for (on software adapters timestamps can read low).
-        let step_ms = self.overlay.step_wall_ms.max(self.overlay.step_ms);
-        if step_ms <= 0.0 || wanted == 0 {
-            return wanted;
+        self.fixed.advance(frame_s)
+    }
+
+    /// Records `steps` steps and the copy of the mass after them on the simulation's device,
+    /// submits them and asks for the copy to be mapped; [`Running::collect`] picks it up.
+    fn launch(&mut self, steps: u32) {
+        // Timed from before the submission: on GL, submitting runs the work.
+        let started = Instant::now();
+        let mut enc = self.sim_device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.steps") });
+        let mut timer = self.timer.as_mut();
+        for _ in 0..steps {
+            self.sim.world.encode_step_timed(&mut enc, timer.as_deref_mut());
         }
-        let fit = (SIM_BUDGET_MS / step_ms).floor() as u32;
-        if fit >= 1 {
-            return wanted.min(fit);
+        if let Some(t) = timer {
+            t.resolve(&mut enc);
         }
-        // One step takes longer than a frame may: one step, then at least as long again of
-        // frames without a step, so the view stays interactive half the time.
-        if self.last_step.elapsed().as_secs_f64() * 1e3 >= 2.0 * step_ms {
-            1
-        } else {
-            0
+        let size = self.sim.world.size();
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: self.sim.world.mass_texture(),
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.sim.readback,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.sim.padded_row), rows_per_image: Some(size[1]) },
+            },
+            wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+        );
+        self.sim_queue.submit([enc.finish()]);
+        let mapped = Arc::new(AtomicBool::new(false));
+        let flag = mapped.clone();
+        self.sim.readback.map_async(wgpu::MapMode::Read, .., move |_| flag.store(true, Ordering::Release));
+        self.in_flight = Some(InFlight { steps, submitted: started, mapped });
+    }
+
+    /// When the batch in flight is done: copies its mass to the window's device, marks the
+    /// surface for extraction and reads the batch's timings. Never waits.
+    fn collect(&mut self) -> AppResult<()> {
+        let Some(f) = &self.in_flight else { return Ok(()) };
+        let _ = self.sim_device.poll(wgpu::PollType::Poll);
+        if !f.mapped.load(Ordering::Acquire) {
+            return Ok(());
         }
+        let f = self.in_flight.take().expect("checked above");
+        let bytes = self.sim.readback.get_mapped_range(..).map_err(|e| AppError::run(format!("mass readback: {e}")))?.to_vec();
+        self.sim.readback.unmap();
+        let size = self.sim.world.size();
+        let row = (size[0] * 4) as usize;
+        let mut mass = Vec::with_capacity((size[0] * size[1] * size[2]) as usize);
+        for chunk in bytes.chunks_exact(self.sim.padded_row as usize) {
+            mass.extend(bytemuck::pod_collect_to_vec::<u8, u32>(&chunk[..row]));
+        }
+        self.sim.upload(&self.queue, &mass);
+        self.sim.last_mass = mass;
+        self.dirty = true;
+        self.steps_since_readback += f.steps as u64;
+        let wall = f.submitted.elapsed();
+        if wall > SLOW_BATCH {
+            self.next_launch = Instant::now() + wall;
+        }
+        let ms = wall.as_secs_f64() * 1e3 / f.steps.max(1) as f64;
+        let o = &mut self.overlay;
+        o.step_wall_ms = if o.step_wall_ms > 0.0 { 0.5 * (o.step_wall_ms + ms) } else { ms };
+        if let Some(t) = self.timer.as_mut() {
+            let passes = t.read(&self.sim_device)?;
+            let mut by_label: BTreeMap<&'static str, f64> = BTreeMap::new();
+            for (label, ms) in &passes {
+                *by_label.entry(label).or_default() += ms;
+            }
+            let n = f.steps.max(1) as f64;
+            self.overlay.step_ms = by_label.values().sum::<f64>() / n;
+            self.overlay.passes_ms = by_label.iter().map(|(l, ms)| (*l, ms / n)).collect();
+        }
+        Ok(())
+    }
+
+    /// Waits for the batch in flight, if any, and collects it.
+    fn wait_for_steps(&mut self) -> AppResult<()> {
+        if self.in_flight.is_some() {
+            self.sim_device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
+            self.collect()?;
+        }
+        Ok(())
     }
 
     /// Pours or digs under the cursor while the left button is held with a tool selected.
@@ -491,8 +590,13 @@ impl Running {
             return Ok(());
         }
         let Some(hit) = self.hover else { return Ok(()) };
+        // No steps are launched while a tool is held: edit once the batch in flight lands.
+        self.collect()?;
+        if self.in_flight.is_some() {
+            return Ok(());
+        }
         self.last_tool = Instant::now();
-        let mut state = self.sim.world.read_state(&self.device, &self.queue)?;
+        let mut state = self.sim.world.read_state(&self.sim_device, &self.sim_queue)?;
         let r = self.settings.brush_radius;
         let top = self.sim.world.size()[1] as f32 - 1.0;
         match self.settings.tool {
@@ -509,8 +613,10 @@ impl Running {
             }
             Tool::Orbit => {}
         }
-        self.sim.world.set_state(&self.queue, &state)?;
+        self.sim.world.set_state(&self.sim_queue, &state)?;
+        self.sim.upload(&self.queue, &state.mass);
         self.heights = Some(HeightField::from_state(&state, ISO));
+        self.sim.last_mass = state.mass;
         self.dirty = true;
         Ok(())
     }
@@ -570,27 +676,25 @@ impl Running {
         };
         self.use_tool()?;
 
-        let steps = self.steps_this_frame(frame_s);
+        // The simulation: collect the batch in flight when it is done, launch the next one.
+        self.collect()?;
+        // When one step is slower than a batch may be, batches are single steps, so the
+        // stretches where frames share the cores with the simulation stay short.
+        let slow = self.overlay.step_wall_ms > SLOW_BATCH.as_secs_f64() * 1e3;
+        let cap = if slow { 1 } else { self.settings.max_steps.clamp(1, MAX_STEPS_PER_FRAME) };
+        self.pending_steps = (self.pending_steps + self.steps_this_frame(frame_s)).min(cap);
+        let tool_held = self.left_down && self.settings.tool != Tool::Orbit;
+        if self.in_flight.is_none() && self.pending_steps > 0 && !tool_held && Instant::now() >= self.next_launch {
+            let n = std::mem::take(&mut self.pending_steps);
+            self.launch(n);
+            self.last_step = Instant::now();
+        }
+
         let timed = self.last_readback.elapsed().as_secs_f64() >= READBACK_PERIOD;
         let view = frame_tex.texture.create_view(&Default::default());
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.frame") });
-        let mut timer = if timed { self.timer.as_mut() } else { None };
-        for _ in 0..steps {
-            self.sim.world.encode_step_timed(&mut encoder, timer.as_deref_mut());
-        }
-        if steps > 0 {
-            self.last_step = Instant::now();
-            self.steps_since_readback += steps as u64;
-            self.dirty = true;
-            // Steps are submitted alone and waited for: the wall time per step drives the
-            // budget above (the frame would wait for them at the next present anyway).
-            let ms = flush(&self.device, &self.queue, &mut encoder)? / steps as f64;
-            let o = &mut self.overlay;
-            o.step_wall_ms = if o.step_wall_ms > 0.0 { 0.5 * (o.step_wall_ms + ms) } else { ms };
-        }
         if self.dirty {
-            let mass_view = self.sim.world.mass_view().clone();
-            self.sim.surface.encode_extract_timed(&self.surface_pipelines, &self.device, &mut encoder, &mass_view, ISO, timer.as_deref_mut());
+            self.sim.surface.encode_extract(&self.surface_pipelines, &self.device, &mut encoder, &self.sim.mass_view, ISO);
             self.dirty = false;
             if timed {
                 self.overlay.surface_wall_ms = flush(&self.device, &self.queue, &mut encoder)?;
@@ -631,51 +735,26 @@ impl Running {
         for id in std::mem::take(&mut textures.free) {
             self.egui_renderer.free_texture(&id);
         }
-        if let Some(t) = timer {
-            t.resolve(&mut encoder);
-        }
         let submitted = Instant::now();
         self.queue.submit(extra.into_iter().chain([encoder.finish()]));
         self.window.pre_present_notify();
         self.queue.present(frame_tex);
         if timed {
-            self.readback(steps, submitted)?;
+            self.readback(submitted)?;
         }
         Ok(())
     }
 
     /// Twice a second: timings, mass and overflow, the height field for picking, and whether
     /// the surface outgrew its buffers.
-    fn readback(&mut self, steps: u32, submitted: Instant) -> AppResult<()> {
+    fn readback(&mut self, submitted: Instant) -> AppResult<()> {
         self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
         self.overlay.submit_to_idle_ms = submitted.elapsed().as_secs_f64() * 1e3;
-        if let Some(t) = self.timer.as_mut() {
-            let passes = t.read(&self.device)?;
-            let mut by_label: BTreeMap<&'static str, f64> = BTreeMap::new();
-            let mut sim_ms = 0.0;
-            let mut surface_ms = 0.0;
-            for (label, ms) in &passes {
-                *by_label.entry(label).or_default() += ms;
-                if label.starts_with("loam.surface") {
-                    surface_ms += ms;
-                } else {
-                    sim_ms += ms;
-                }
-            }
-            if steps > 0 {
-                self.overlay.step_ms = sim_ms / steps as f64;
-                let per_step: Vec<(&'static str, f64)> =
-                    by_label.iter().filter(|(l, _)| !l.starts_with("loam.surface")).map(|(l, ms)| (*l, ms / steps as f64)).collect();
-                self.overlay.passes_ms = per_step;
-            }
-            if surface_ms > 0.0 {
-                self.overlay.surface_ms = surface_ms;
-            }
-        }
         let t = Instant::now();
-        let state = self.sim.world.read_state(&self.device, &self.queue)?;
-        let stats = state.stats();
-        self.heights = Some(HeightField::from_state(&state, ISO));
+        let mass = &self.sim.last_mass;
+        let mass_units: u64 = mass.iter().map(|&m| m as u64).sum();
+        let overflowed = mass.iter().filter(|&&m| m > MASS_ONE).count() as u64;
+        self.heights = Some(HeightField::from_mass(self.sim.world.size(), mass, ISO));
         self.overlay.readback_ms = t.elapsed().as_secs_f64() * 1e3;
         if self.sim.surface.ensure_capacity(&self.device, &self.queue)? {
             self.dirty = true;
@@ -686,10 +765,10 @@ impl Running {
         o.fps = self.frames_since_readback as f64 / elapsed;
         o.frame_ms = 1e3 / o.fps.max(1e-6);
         o.steps_per_s = self.steps_since_readback as f64 / elapsed;
-        o.mass = stats.mass;
-        o.mass_units = stats.mass_units;
+        o.mass = mass_units as f64 / MASS_ONE as f64;
+        o.mass_units = mass_units;
         o.expected_units = self.sim.start_units as i128 + self.sim.tool_units;
-        o.overflowed = stats.overflowed_voxels;
+        o.overflowed = overflowed;
         o.triangles = counts.map(|c| c.drawn_triangles).unwrap_or(0);
         o.steps = self.sim.world.steps();
         log::info!(
@@ -728,11 +807,73 @@ fn flush(device: &wgpu::Device, queue: &wgpu::Queue, encoder: &mut wgpu::Command
     Ok(t.elapsed().as_secs_f64() * 1e3)
 }
 
-fn make_sim(device: &wgpu::Device, queue: &wgpu::Queue, pipelines: &Arc<SimPipelines>, n: u32, params: SimParams) -> AppResult<Sim> {
+/// A batch of steps submitted on the simulation's device, with the copy of the mass after it.
+struct InFlight {
+    steps: u32,
+    submitted: Instant,
+    mapped: Arc<AtomicBool>,
+}
+
+impl Sim {
+    /// Writes `mass` into the window device's copy of the mass texture.
+    fn upload(&self, queue: &wgpu::Queue, mass: &[u32]) {
+        let size = self.world.size();
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture: &self.mass, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            bytemuck::cast_slice(mass),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * 4), rows_per_image: Some(size[1]) },
+            wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+        );
+    }
+}
+
+fn make_sim(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sim_device: &wgpu::Device,
+    sim_queue: &wgpu::Queue,
+    pipelines: &Arc<SimPipelines>,
+    n: u32,
+    params: SimParams,
+) -> AppResult<Sim> {
     let state = default_scene(n);
-    let world = World::new(device, queue, pipelines.clone(), &state, params)?;
-    let surface = Surface::new(device, world.size(), 1 << 16)?;
-    Ok(Sim { world, surface, start_units: state.total_mass(), tool_units: 0, poured_units: 0, dug_units: 0 })
+    let world = World::new(sim_device, sim_queue, pipelines.clone(), &state, params)?;
+    let size = world.size();
+    let layout = world.texture_layout();
+    let surface = Surface::new(device, size, 1 << 16)?;
+    let mass = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("loam.sandbox.mass"),
+        size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: layout.dimension(),
+        format: wgpu::TextureFormat::R32Uint,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mass_view = mass.create_view(&wgpu::TextureViewDescriptor { dimension: Some(layout.view_dimension()), ..Default::default() });
+    let padded_row = (size[0] * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let readback = sim_device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("loam.sandbox.mass_readback"),
+        size: padded_row as u64 * size[1] as u64 * size[2] as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let sim = Sim {
+        world,
+        surface,
+        mass,
+        mass_view,
+        readback,
+        padded_row,
+        last_mass: state.mass.clone(),
+        start_units: state.total_mass(),
+        tool_units: 0,
+        poured_units: 0,
+        dug_units: 0,
+    };
+    sim.upload(queue, &state.mass);
+    Ok(sim)
 }
 
 #[cfg(test)]

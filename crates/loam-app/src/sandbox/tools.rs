@@ -17,13 +17,18 @@ pub struct HeightField {
 impl HeightField {
     /// The height field of `state` at density `iso`.
     pub fn from_state(state: &State, iso: f32) -> Self {
-        let size = state.size();
+        Self::from_mass(state.size(), &state.mass, iso)
+    }
+
+    /// The height field of a mass field (`MASS_ONE` per capacity, x fastest) at density `iso`.
+    pub fn from_mass(size: [u32; 3], mass: &[u32], iso: f32) -> Self {
         let threshold = (iso.max(0.0) as f64 * MASS_ONE as f64) as u64;
+        let at = |x: u32, y: u32, z: u32| mass[(x + size[0] * (y + size[1] * z)) as usize] as u64;
         let mut top = vec![-0.5f32; (size[0] * size[2]) as usize];
         for z in 0..size[2] {
             for x in 0..size[0] {
                 for y in (0..size[1]).rev() {
-                    if state.mass[state.index([x, y, z])] as u64 > threshold {
+                    if at(x, y, z) > threshold {
                         top[(x + size[0] * z) as usize] = y as f32 + 0.5;
                         break;
                     }
