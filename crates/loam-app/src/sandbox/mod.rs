@@ -154,7 +154,7 @@ pub struct Overlay {
     pub passes_ms: Vec<(&'static str, f64)>,
     /// GPU time of one step (sum of its passes), ms.
     pub step_ms: f64,
-    /// GPU time of one surface extraction, ms.
+    /// GPU time of one surface extraction, ms (0: not timed; the timer lives on the simulation's device).
     pub surface_ms: f64,
     /// Wall time of drawing the last timed frame (3D + egui), submit to GPU idle, ms.
     pub submit_to_idle_ms: f64,

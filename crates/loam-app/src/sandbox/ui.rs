@@ -83,7 +83,9 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
             for (label, ms) in &o.passes_ms {
                 ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
             }
-            ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
+            if o.surface_ms > 0.0 {
+                ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
+            }
         } else {
             ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
         }
