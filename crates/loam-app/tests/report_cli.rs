@@ -122,7 +122,7 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
     ok(&out);
     let md = read(d.join("accuracy.md"));
     names_adapter_and_build(&md);
-    assert!(md.contains("## Recommendation") && md.contains("**Balanced"), "{md}");
+    assert!(md.contains("## Recommendation") && md.contains("**Recommended"), "{md}");
     assert!(md.contains("**Reference**"));
     let (h, rows) = csv(&read(d.join("accuracy.csv")));
     assert_eq!(rows.len(), 4 * 18, "4 scenes x 17 configurations + the reference");

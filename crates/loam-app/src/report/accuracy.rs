@@ -388,28 +388,31 @@ pub fn scene_front(runs: &[Run], scene: SceneKind) -> Vec<(&Run, bool)> {
     rs.into_iter().zip(pareto(&pts)).collect()
 }
 
-/// Per configuration (the reference excluded): (config, geometric-mean ms per step, geometric-mean
-/// ms per simulated second, mean over the scenes of the error relative to the base
-/// configuration's). Scenes where the base's error is zero are left out of the mean.
+/// Errors below this (0.1 mm) count as this in ratios: a floor that keeps an exact match with
+/// the reference from dividing by zero.
+pub const ERROR_FLOOR: f64 = 1e-4;
+
+/// Per configuration (the reference excluded), over the three height-field scenes (free fall
+/// is measured against the scheme's own discrete path, not a converged run, so it stays out of
+/// the aggregate): (config, geometric-mean ms per step,
+/// geometric-mean ms per simulated second, geometric mean over the scenes of the error relative
+/// to the base configuration's, each error held to at least [`ERROR_FLOOR`]).
 pub fn aggregate(runs: &[Run], plan: &Plan) -> Vec<(Config, f64, f64, f64)> {
     let base = &plan.configs[0];
     plan.configs[..plan.configs.len() - 1]
         .iter()
         .map(|c| {
-            let (mut lt, mut ls, mut n, mut e, mut ne) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for scene in SceneKind::ALL {
+            let (mut lt, mut ls, mut le, mut n) = (0.0, 0.0, 0.0, 0.0);
+            for scene in SceneKind::ALL.into_iter().filter(|s| *s != SceneKind::FreeFall) {
                 let find = |cfg: &Config| runs.iter().find(|r| r.scene == scene && r.config == *cfg);
                 if let (Some(r), Some(b)) = (find(c), find(base)) {
                     lt += r.ms.max(1e-9).ln();
                     ls += (r.ms / r.config.dt as f64).max(1e-9).ln();
+                    le += (r.error.max(ERROR_FLOOR) / b.error.max(ERROR_FLOOR)).ln();
                     n += 1.0;
-                    if b.error > 0.0 {
-                        e += r.error / b.error;
-                        ne += 1.0;
-                    }
                 }
             }
-            (c.clone(), (lt / n).exp(), (ls / n).exp(), if ne > 0.0 { e / ne } else { f64::NAN })
+            (c.clone(), (lt / n).exp(), (ls / n).exp(), (le / n).exp())
         })
         .collect()
 }
@@ -534,9 +537,12 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, runs: &[Run], seconds
     let pts: Vec<(f64, f64)> = agg.iter().map(|a| (a.2, a.3)).collect();
     let front = pareto(&pts);
     s.push_str(
-        "## All scenes together\n\nPer configuration: geometric mean over the four scenes of ms per step and of ms per \
-         simulated second (ms per step / dt, the real-time cost), and the mean over the scenes of the error relative to \
-         the base configuration's (1.0 = as accurate as the base; lower is better). The front here is taken on ms per \
+        "## The height-field scenes together\n\nPer configuration: geometric mean over the three height-field scenes (column, \
+         wind pile, drop; free fall measures the scheme against its own discrete path, so it is left to its own front \
+         above) of ms per step and of ms per \
+         simulated second (ms per step / dt, the real-time cost), and the geometric mean over the scenes of the error \
+         relative to the base configuration's (1.0 = as accurate as the base; lower is better; errors under 0.1 mm \
+         count as 0.1 mm). The front here is taken on ms per \
          simulated second against relative error.\n\n\
          | configuration | varies | ms per step | ms per simulated s | relative error | on the front |\n|---|---|---|---|---|---|\n",
     );
@@ -546,11 +552,16 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, runs: &[Run], seconds
         let (c, t, ts, e) = &agg[i];
         s.push_str(&format!("| `{}` | {} | {:.3} | {:.1} | {:.3} | {} |\n", c.label(), c.group, t, ts, e, if front[i] { "yes" } else { "" }));
     }
-    // Recommendations on that front: the most accurate, the knee (least cost × relative error,
-    // the best trade in log-log terms) and the cheapest.
+    // Recommendations on that front: the most accurate, the cheapest that is at least as
+    // accurate as the base configuration, and the cheapest of all.
     let on: Vec<usize> = (0..agg.len()).filter(|&i| front[i] && agg[i].3.is_finite()).collect();
     let best = on.iter().copied().min_by(|&a, &b| agg[a].3.total_cmp(&agg[b].3));
-    let knee = on.iter().copied().min_by(|&a, &b| (agg[a].2 * agg[a].3).total_cmp(&(agg[b].2 * agg[b].3)));
+    let knee = on
+        .iter()
+        .copied()
+        .filter(|&i| agg[i].3 <= 1.0 + 1e-9)
+        .min_by(|&a, &b| agg[a].2.total_cmp(&agg[b].2))
+        .or(best);
     let fastest = on.iter().copied().min_by(|&a, &b| agg[a].2.total_cmp(&agg[b].2));
     s.push_str("\n## Recommendation\n\n");
     if let (Some(b), Some(k), Some(f)) = (best, knee, fastest) {
@@ -563,7 +574,7 @@ pub fn markdown(head: &[String], plan: &Plan, quick: bool, runs: &[Run], seconds
                 agg[i].3
             )
         };
-        s.push_str(&line("Balanced (the front's knee: least cost × relative error)", k));
+        s.push_str(&line("Recommended (the cheapest on the front that is at least as accurate as the base)", k));
         s.push_str(&line("Most accurate on the front", b));
         s.push_str(&line("Cheapest on the front", f));
         s.push('\n');
