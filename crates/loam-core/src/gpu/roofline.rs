@@ -25,6 +25,7 @@ use std::time::Instant;
 
 use super::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
 use super::timer::GpuTimer;
+use super::world::{grid_texture, write_grid_texture};
 use crate::plan::Kernel;
 use crate::shaders::{TextureLayout, BRICK, LAYOUT_LAYERS, LAYOUT_VOLUME};
 use crate::{Error, Heuristic, Result, SimParams, SimPipelines, State, World};
@@ -139,19 +140,7 @@ impl CopyGrid {
     /// Textures of `size` voxels for `kernel`, filled from `state` when given (else zero).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, kernel: &CopyKernel, size: [u32; 3], state: Option<&State>) -> Result<Self> {
         crate::state::check_size(size)?;
-        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
-        let texture = |label, format| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: kernel.layout.dimension(),
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            })
-        };
+        let texture = |label, format| grid_texture(device, kernel.layout, size, label, format);
         let textures = vec![
             texture("loam.copy.mass.0", MASS_FORMAT),
             texture("loam.copy.velocity.0", VELOCITY_FORMAT),
@@ -162,14 +151,7 @@ impl CopyGrid {
             if s.size() != size {
                 return Err(Error::OutOfRange(format!("state size {:?} differs from {size:?}", s.size())));
             }
-            let write = |t: &wgpu::Texture, bytes: &[u8], texel: u32| {
-                queue.write_texture(
-                    wgpu::TexelCopyTextureInfo { texture: t, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                    bytes,
-                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * texel), rows_per_image: Some(size[1]) },
-                    extent,
-                );
-            };
+            let write = |t: &wgpu::Texture, bytes: &[u8], texel: u32| write_grid_texture(queue, t, size, bytes, texel);
             write(&textures[0], bytemuck::cast_slice(&s.mass), 4);
             write(&textures[1], bytemuck::cast_slice(&s.velocity), 16);
         }

@@ -51,22 +51,8 @@ impl World {
         if let Some(limit) = too_large {
             return Err(Error::GridTooLarge { size, limit });
         }
-        let extent = pipelines.layout().texture_extent(size);
-        let texture = |label, format| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: pipelines.layout().dimension(),
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::STORAGE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            })
-        };
+        let layout = pipelines.layout();
+        let texture = |label, format| grid_texture(device, layout, size, label, format);
         let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
         let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
         let view_dimension = Some(pipelines.layout().view_dimension());
@@ -119,21 +105,8 @@ impl World {
     }
 
     fn write_state_textures(&self, queue: &wgpu::Queue, state: &State) {
-        let extent = wgpu::Extent3d { width: self.size[0], height: self.size[1], depth_or_array_layers: self.size[2] };
-        let write = |texture: &wgpu::Texture, bytes: &[u8], texel: u32| {
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                bytes,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.size[0] * texel),
-                    rows_per_image: Some(self.size[1]),
-                },
-                extent,
-            );
-        };
-        write(&self.mass[self.current_mass], bytemuck::cast_slice(&state.mass), 4);
-        write(&self.velocity[self.current_velocity], bytemuck::cast_slice(&state.velocity), 16);
+        write_grid_texture(queue, &self.mass[self.current_mass], self.size, bytemuck::cast_slice(&state.mass), 4);
+        write_grid_texture(queue, &self.velocity[self.current_velocity], self.size, bytemuck::cast_slice(&state.velocity), 16);
     }
 
     /// Replaces the parameters of later steps. Steps recorded but not yet submitted also see the
@@ -246,6 +219,40 @@ impl World {
         state.velocity = velocity;
         Ok(state)
     }
+}
+
+/// A grid texture of `size` voxels in `layout` (3D, or a 2D array on GL), usable as a sampled
+/// and a storage texture and for copies both ways.
+pub(crate) fn grid_texture(
+    device: &wgpu::Device,
+    layout: TextureLayout,
+    size: [u32; 3],
+    label: &str,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: layout.texture_extent(size),
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: layout.dimension(),
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
+/// Uploads a whole field (x fastest, `texel` bytes per voxel) into a grid texture.
+pub(crate) fn write_grid_texture(queue: &wgpu::Queue, texture: &wgpu::Texture, size: [u32; 3], bytes: &[u8], texel: u32) {
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        bytes,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * texel), rows_per_image: Some(size[1]) },
+        wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+    );
 }
 
 /// Copies a whole 3D texture into host memory, x fastest, without row padding.
