@@ -127,7 +127,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
         out_velocity: None,
         stats: None,
     };
-    let (state, params, steps) = initial(&sim_args)?;
+    let (state, params, steps, _scene) = initial(&sim_args)?;
     let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
     let gpu = Gpu::open()?;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);

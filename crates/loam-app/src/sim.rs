@@ -5,7 +5,7 @@ use std::sync::Arc;
 use loam_core::cpu::CpuWorld;
 use loam_core::{GpuContext, SimParams, SimPipelines, State, World};
 
-use crate::error::{AppError, AppResult};
+use crate::error::AppResult;
 
 /// Where a simulation runs.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -64,14 +64,6 @@ impl<'g> Sim<'g> {
             Self::Gpu(g, w) => Ok(w.read_state(&g.ctx.device, &g.ctx.queue)?),
             Self::Cpu(w) => Ok(w.state().clone()),
         }
-    }
-
-    /// Waits until submitted GPU work is done (no-op on the CPU).
-    pub fn wait(&self) -> AppResult<()> {
-        if let Self::Gpu(g, _) = self {
-            g.ctx.device.poll(loam_core::wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
-        }
-        Ok(())
     }
 
     /// The adapter line, or "cpu reference".

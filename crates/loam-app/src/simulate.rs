@@ -73,9 +73,9 @@ pub fn parse_vec3(flag: &str, text: &str) -> AppResult<[f32; 3]> {
     Ok(out)
 }
 
-/// The initial state, parameters and default steps from the arguments.
-pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32)> {
-    let (state, mut params, default_steps) = match (&args.density, &args.scene) {
+/// The initial state, parameters, steps and scene name (when from a scene) from the arguments.
+pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32, Option<String>)> {
+    let (state, mut params, default_steps, scene_name) = match (&args.density, &args.scene) {
         (Some(path), _) => {
             let a = npy::read_npy(path)?;
             let (size, density) = npy::density_from_npy(path, &a)?;
@@ -85,11 +85,11 @@ pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32)> {
                 let vel = npy::velocity_from_npy(vpath, &v, size)?;
                 state.set_velocities(&vel).map_err(|e| AppError::input(format!("{}: {e}", vpath.display())))?;
             }
-            (state, SimParams::default(), 100)
+            (state, SimParams::default(), 100, None)
         }
         (None, Some(name)) => {
             let s = scene::load(name)?;
-            (s.state, s.params, s.steps)
+            (s.state, s.params, s.steps, Some(s.name))
         }
         (None, None) => return Err(AppError::input("give --density IN.npy or --scene NAME|FILE")),
     };
@@ -112,7 +112,7 @@ pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32)> {
         params.wind = parse_vec3("wind", v)?;
     }
     params.validate()?;
-    Ok((state, params, args.steps.unwrap_or(default_steps)))
+    Ok((state, params, args.steps.unwrap_or(default_steps), scene_name))
 }
 
 /// Runs `loam simulate`.
@@ -122,7 +122,7 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             check_writable(flag, p)?;
         }
     }
-    let (state, params, steps) = initial(&args)?;
+    let (state, params, steps, scene_name) = initial(&args)?;
     let gpu = match args.backend {
         Backend::Gpu => Some(Gpu::open()?),
         Backend::Cpu => None,
@@ -161,6 +161,7 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
         let doc = serde_json::json!({
             "adapter": sim.adapter(),
             "backend": sim.backend_name(),
+            "scene": scene_name,
             "mass_units_per_voxel": loam_core::units::MASS_ONE,
             "initial_mass_units": state.total_mass(),
             "steps": rows,

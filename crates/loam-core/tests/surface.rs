@@ -377,54 +377,6 @@ fn overflow_is_reported_and_growth_gives_the_full_mesh() {
     assert_same(&cpu::marching_cubes(&d, size, ISO), &gpu_rough, "rough field from capacity 1");
 }
 
-/// Wall time of the extraction at 64^3 and 128^3 after warm-up, and GPU time per pass when the
-/// adapter has timestamps. `cargo test -p loam-core --test surface -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn extraction_timing() {
-    let Some((g, _lock)) = gpu() else { return };
-    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
-    for n in [64u32, 128] {
-        let size = [n; 3];
-        let c = (n - 1) as f64 / 2.0;
-        for (what, density) in [("sphere r=0.3n", sphere(size, [c + 0.13, c - 0.21, c + 0.07], 0.3 * n as f64)), ("noise", noise(size, 4, n as f64 / 4.0))] {
-            let (state, _) = quantised(size, &density);
-            let w = world(g, &state);
-            let mc = pipelines(g);
-            let mut surface = Surface::new(device, size, 1 << 10).unwrap();
-            let counts = surface.extract_checked(mc, device, queue, w.mass_view(), ISO).unwrap();
-            let runs = 5;
-            let t0 = std::time::Instant::now();
-            for _ in 0..runs {
-                let mut encoder = device.create_command_encoder(&Default::default());
-                surface.encode_extract(mc, device, &mut encoder, w.mass_view(), ISO);
-                queue.submit([encoder.finish()]);
-                device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-            }
-            let wall = t0.elapsed().as_secs_f64() * 1e3 / runs as f64;
-            let mut passes = String::new();
-            if let Some(mut timer) = loam_core::GpuTimer::new(device, queue, 4) {
-                let mut encoder = device.create_command_encoder(&Default::default());
-                surface.encode_extract_timed(mc, device, &mut encoder, w.mass_view(), ISO, Some(&mut timer));
-                timer.resolve(&mut encoder);
-                queue.submit([encoder.finish()]);
-                for (label, ms) in timer.read(device).unwrap() {
-                    passes.push_str(&format!(" {}={ms:.2}ms", label.trim_start_matches("loam.surface.")));
-                }
-            }
-            eprintln!(
-                "timing {n}^3 {what}: {:.1} ms wall per extraction, {} triangles, {} of {} cells active ({:.2}%) |{passes} | {}",
-                wall,
-                counts.triangles,
-                counts.active_cells,
-                counts.cells,
-                counts.active_fraction() * 100.0,
-                g.ctx.adapter_line()
-            );
-        }
-    }
-}
-
 /// The renderer's loop: the world steps (its current mass texture alternates), the surface is
 /// extracted from `mass_view()` each time and matches the CPU on the read-back state.
 #[test]
