@@ -176,9 +176,9 @@ fn add_shape(state: &mut State, s: &ShapeFile) -> Result<(), String> {
             return Err("velocity is not finite".into());
         }
         let units = v.map(loam_core::units::speed_to_units);
-        for i in 0..state.len() {
-            if state.mass[i] != before[i] {
-                state.velocity[i] = [units[0], units[1], units[2], 0];
+        for ((m, old), vel) in state.mass.iter().zip(&before).zip(state.velocity.iter_mut()) {
+            if m != old {
+                *vel = [units[0], units[1], units[2], 0];
             }
         }
     }

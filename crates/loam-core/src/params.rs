@@ -106,13 +106,13 @@ impl SimParams {
             return Err(Error::NonFinite(format!("dt ({})", self.dt)));
         }
         if !(self.dt > 0.0 && self.dt <= MAX_DT) {
-            return Err(Error::OutOfRange(format!("dt {} s must be above 0 and at most {MAX_DT}", self.dt)));
+            return Err(Error::OutOfRange(format!("dt {:?} s must be above 0 and at most {MAX_DT}", self.dt)));
         }
         if !self.gravity.is_finite() {
             return Err(Error::NonFinite(format!("gravity ({})", self.gravity)));
         }
         if self.gravity.abs() > MAX_ACCELERATION {
-            return Err(Error::OutOfRange(format!("gravity {} exceeds {MAX_ACCELERATION:e}", self.gravity)));
+            return Err(Error::OutOfRange(format!("gravity {:?} exceeds {MAX_ACCELERATION:e}", self.gravity)));
         }
         if !(1..=3).contains(&self.k) {
             return Err(Error::OutOfRange(format!("K = {} is not one of 1, 2, 3", self.k)));
@@ -128,7 +128,7 @@ impl SimParams {
                 return Err(Error::NonFinite(format!("wind {axis} ({w})")));
             }
             if w.abs() > MAX_ACCELERATION {
-                return Err(Error::OutOfRange(format!("wind {axis} {w} exceeds {MAX_ACCELERATION:e}")));
+                return Err(Error::OutOfRange(format!("wind {axis} {w:?} exceeds {MAX_ACCELERATION:e}")));
             }
         }
         Ok(())

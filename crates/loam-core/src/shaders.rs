@@ -67,7 +67,7 @@ impl TextureLayout {
     /// silently reads back as zero). One spare layer avoids both; kernels never touch it.
     pub fn texture_extent(self, size: [u32; 3]) -> wgpu::Extent3d {
         let mut layers = size[2];
-        if self == Self::Layers && (layers == 1 || (layers % 6 == 0 && size[0] == size[1])) {
+        if self == Self::Layers && (layers == 1 || (layers.is_multiple_of(6) && size[0] == size[1])) {
             layers += 1;
         }
         wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: layers }

@@ -67,7 +67,7 @@ fn one_step_matches_the_seed_equations() {
     for seed in 0..6u64 {
         let size = [10, 9, 8];
         // Speeds below K/dt so no displacement reaches past the neighbourhood.
-        let state = random_state(size, seed, 0.55, 0.95 / dt as f32);
+        let state = random_state(size, seed, 0.55, 0.95 / dt);
         let rho: Vec<f64> = state.mass.iter().map(|&m| m as f64 / MASS_ONE as f64).collect();
         let u: Vec<[f64; 3]> = state.velocity.iter().map(|v| [0, 1, 2].map(|a| v[a] as f64 / VEL_ONE as f64)).collect();
         assert!(rho.iter().filter(|&&r| r >= 1.0).count() > 20, "the state has locked voxels");

@@ -8,12 +8,8 @@ fn excess_at(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
     if !in_grid(p, u.size) {
         return 0;
     }
-    let m = mass_in[index(p, u.size)];
-    if m > MASS_ONE {
-        m - MASS_ONE
-    } else {
-        0
-    }
+    // select(0u, m - MASS_ONE, m > MASS_ONE) in the shader.
+    mass_in[index(p, u.size)].saturating_sub(MASS_ONE)
 }
 
 /// What a voxel with excess `e` sends to its receiver at offset `o` under `heuristic` (1..=4).
@@ -60,7 +56,7 @@ pub(crate) fn overflow_share(heuristic: u32, e: u32, o: V3) -> u32 {
 pub fn overflow(u: &StepUniforms, heuristic: u32, mass_in: &[u32], mass_out: &mut [u32]) {
     for_each_voxel(u, |x| {
         let mut m = mass_in[index(x, u.size)];
-        let e_self = if m > MASS_ONE { m - MASS_ONE } else { 0 };
+        let e_self = m.saturating_sub(MASS_ONE);
         for k in 0..27 {
             let o = [k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1];
             if o == [0, 0, 0] {
