@@ -1,22 +1,15 @@
 //! `loam render` as a user runs it: a PNG of the asked size showing sand where the soil
 //! projects, sky elsewhere, colour rising with altitude; one clear line for bad input.
 
+mod common;
+
+use common::{loam, one_line_error};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use loam_render::{Frame, OrbitCamera};
 
-fn loam() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_loam"));
-    c.env("XDG_RUNTIME_DIR", "/tmp");
-    c
-}
-
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("loam-render-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::dir("render", name)
 }
 
 struct Image {
@@ -60,15 +53,6 @@ fn luma(c: [f32; 3]) -> f32 {
 fn project(frame: &Frame, w: u32, h: u32, p: glam::Vec3) -> (u32, u32) {
     let ndc = loam_render::view_proj(frame, w, h).project_point3(p);
     (((ndc.x + 1.0) * 0.5 * w as f32) as u32, ((1.0 - ndc.y) * 0.5 * h as f32) as u32)
-}
-
-fn one_line_error(out: &std::process::Output, expect: &str) {
-    assert_eq!(out.status.code(), Some(2), "exit code; stderr: {}", String::from_utf8_lossy(&out.stderr));
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.contains("wgpu_hal")).collect();
-    assert_eq!(lines.len(), 1, "one line: {err}");
-    assert!(lines[0].starts_with("error: ") && lines[0].contains(expect), "'{}' should mention '{expect}'", lines[0]);
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

@@ -1,21 +1,14 @@
 //! `loam simulate` as a user runs it: outputs, statistics, and one clear line for bad input.
 
+mod common;
+
+use common::{loam, one_line_error};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use loam_core::npy::{encode_npy, parse_npy};
 
-fn loam() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_loam"));
-    c.env("XDG_RUNTIME_DIR", "/tmp");
-    c
-}
-
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("loam-simulate-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::dir("simulate", name)
 }
 
 fn write(path: &Path, bytes: &[u8]) {
@@ -42,15 +35,6 @@ fn int32_npy() -> Vec<u8> {
     let at = b.windows(3).position(|w| w == b"<f4").unwrap();
     b[at..at + 3].copy_from_slice(b"<i4");
     b
-}
-
-fn one_line_error(out: &std::process::Output, expect: &str) {
-    assert_eq!(out.status.code(), Some(2), "exit code; stderr: {}", String::from_utf8_lossy(&out.stderr));
-    let err = String::from_utf8_lossy(&out.stderr);
-    let lines: Vec<&str> = err.lines().filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.contains("wgpu_hal")).collect();
-    assert_eq!(lines.len(), 1, "one line: {err}");
-    assert!(lines[0].starts_with("error: ") && lines[0].contains(expect), "'{}' should mention '{expect}'", lines[0]);
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]
