@@ -44,7 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let blown = windy.read_state(&device, &queue)?;
     for (name, s, w) in [("calm", &calm, &world), ("windy", &blown, &windy)] {
         let st = s.stats();
-        let com = s.centre_of_mass().unwrap_or_default();
+        let com = s.centre_of_mass().expect("the grid holds soil");
         println!(
             "{name}: {} steps, mass {} units (start {}), centre of mass ({:.2}, {:.2}, {:.2}), max speed {:.2} voxels/s",
             w.steps(),

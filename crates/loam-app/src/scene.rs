@@ -50,20 +50,53 @@ struct SceneFile {
     size: [u32; 3],
     steps: Option<u32>,
     #[serde(default)]
-    params: ParamsFile,
+    params: ParamOverrides,
     #[serde(default)]
     shape: Vec<ShapeFile>,
 }
 
+/// Simulation parameters a scene file's `[params]` or the command line may set; unset ones keep
+/// their value.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ParamsFile {
-    dt: Option<f32>,
-    gravity: Option<f32>,
-    k: Option<u32>,
-    heuristic: Option<String>,
-    passes: Option<u32>,
-    wind: Option<[f32; 3]>,
+pub struct ParamOverrides {
+    /// Time step, seconds.
+    pub dt: Option<f32>,
+    /// Gravity, voxels/s^2.
+    pub gravity: Option<f32>,
+    /// Neighbourhood size.
+    pub k: Option<u32>,
+    /// Heuristic or per-pass sequence, e.g. "2,1,2,1".
+    pub heuristic: Option<String>,
+    /// Overflow passes per step.
+    pub passes: Option<u32>,
+    /// Wind acceleration, voxels/s^2.
+    pub wind: Option<[f32; 3]>,
+}
+
+impl ParamOverrides {
+    /// Applies the set fields to `params` and validates the result.
+    pub fn apply(&self, params: &mut SimParams) -> Result<(), loam_core::Error> {
+        if let Some(v) = self.dt {
+            params.dt = v;
+        }
+        if let Some(v) = self.gravity {
+            params.gravity = v;
+        }
+        if let Some(v) = self.k {
+            params.k = v;
+        }
+        if let Some(v) = &self.heuristic {
+            params.heuristics = Heuristic::parse_sequence(v)?;
+        }
+        if let Some(v) = self.passes {
+            params.passes = v;
+        }
+        if let Some(v) = self.wind {
+            params.wind = v;
+        }
+        params.validate()
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -116,26 +149,7 @@ pub fn parse(origin: &str, text: &str) -> AppResult<Scene> {
     let file: SceneFile = toml::from_str(text).map_err(|e| AppError::input(format!("{origin}: {}", e.message())))?;
     let mut state = State::new(file.size).map_err(|e| AppError::input(format!("{origin}: {e}")))?;
     let mut params = SimParams::default();
-    let p = &file.params;
-    if let Some(v) = p.dt {
-        params.dt = v;
-    }
-    if let Some(v) = p.gravity {
-        params.gravity = v;
-    }
-    if let Some(v) = p.k {
-        params.k = v;
-    }
-    if let Some(v) = &p.heuristic {
-        params.heuristics = Heuristic::parse_sequence(v).map_err(|e| AppError::input(format!("{origin}: {e}")))?;
-    }
-    if let Some(v) = p.passes {
-        params.passes = v;
-    }
-    if let Some(v) = p.wind {
-        params.wind = v;
-    }
-    params.validate().map_err(|e| AppError::input(format!("{origin}: {e}")))?;
+    file.params.apply(&mut params).map_err(|e| AppError::input(format!("{origin}: {e}")))?;
     for (i, s) in file.shape.iter().enumerate() {
         add_shape(&mut state, s).map_err(|e| AppError::input(format!("{origin}: shape {}: {e}", i + 1)))?;
     }

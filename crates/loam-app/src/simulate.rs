@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use loam_core::npy;
-use loam_core::{Heuristic, SimParams, State};
+use loam_core::{SimParams, State};
 
 use crate::error::{AppError, AppResult};
 use crate::scene;
@@ -93,25 +93,16 @@ pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32, Option<
         }
         (None, None) => return Err(AppError::input("give --density IN.npy or --scene NAME|FILE")),
     };
-    if let Some(v) = args.dt {
-        params.dt = v;
-    }
-    if let Some(v) = args.gravity {
-        params.gravity = v;
-    }
-    if let Some(v) = args.k {
-        params.k = v;
-    }
-    if let Some(v) = &args.heuristic {
-        params.heuristics = Heuristic::parse_sequence(v)?;
-    }
-    if let Some(v) = args.passes {
-        params.passes = v;
-    }
-    if let Some(v) = &args.wind {
-        params.wind = parse_vec3("wind", v)?;
-    }
-    params.validate()?;
+    let wind = args.wind.as_deref().map(|w| parse_vec3("wind", w)).transpose()?;
+    let overrides = scene::ParamOverrides {
+        dt: args.dt,
+        gravity: args.gravity,
+        k: args.k,
+        heuristic: args.heuristic.clone(),
+        passes: args.passes,
+        wind,
+    };
+    overrides.apply(&mut params)?;
     Ok((state, params, args.steps.unwrap_or(default_steps), scene_name))
 }
 

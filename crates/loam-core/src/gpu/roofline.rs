@@ -662,19 +662,24 @@ mod tests {
         assert_eq!(step_bytes_per_voxel(&p), 40 + 36 + 2 * 8);
     }
 
+    /// The test device; `None` (skip) only with LOAM_SKIP_GPU_TESTS=1, else a missing adapter fails.
+    fn test_device() -> Option<crate::GpuContext> {
+        match crate::create_device_from_env() {
+            Ok(c) => Some(c),
+            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
+                eprintln!("skipping: {e}");
+                None
+            }
+            Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
+        }
+    }
+
     /// The measuring code behind `loam bench` and the criterion benchmarks, run once on a small
     /// grid (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
     #[test]
     fn measure_kernels_runs_once() {
         let _turn = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
-        let ctx = match crate::create_device_from_env() {
-            Ok(c) => c,
-            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
-                eprintln!("skipping: {e}");
-                return;
-            }
-            Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
-        };
+        let Some(ctx) = test_device() else { return };
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
         // The wall-clock path (adapters without timestamps) as well as the adapter's own.
         let wall = measure_kernels_with(&ctx.device, &ctx.queue, &pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
@@ -703,14 +708,7 @@ mod tests {
     #[test]
     fn every_bench_case_runs_once() {
         let _turn = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
-        let ctx = match crate::create_device_from_env() {
-            Ok(c) => c,
-            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
-                eprintln!("skipping: {e}");
-                return;
-            }
-            Err(e) => panic!("no adapter: {e} (set LOAM_SKIP_GPU_TESTS=1 to skip)"),
-        };
+        let Some(ctx) = test_device() else { return };
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
         let mut watch = Stopwatch::new(&ctx.device, &ctx.queue, 64);
         let mut wall = Stopwatch::wall_clock();
