@@ -62,7 +62,7 @@ impl OffscreenTarget {
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
         queue.submit([encoder.finish()]);
-        let bytes = loam_core::gpu::world::map_and_read(device, &buffer).map_err(|e| RenderError::Readback(e.to_string()))?;
+        let bytes = loam_core::gpu::resources::map_and_read(device, &buffer).map_err(|e| RenderError::Readback(e.to_string()))?;
         let mut out = Vec::with_capacity((row * h) as usize);
         for chunk in bytes.chunks_exact(padded as usize) {
             out.extend_from_slice(&chunk[..row as usize]);

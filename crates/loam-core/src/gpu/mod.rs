@@ -2,6 +2,7 @@
 
 pub mod device;
 pub mod pipelines;
+pub mod resources;
 pub mod roofline;
 pub mod timer;
 pub mod world;

@@ -25,7 +25,7 @@ use std::time::Instant;
 
 use super::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
 use super::timer::GpuTimer;
-use super::world::{grid_texture, write_grid_texture};
+use super::resources::{grid_texture, write_grid_texture};
 use crate::plan::Kernel;
 use crate::shaders::{TextureLayout, BRICK, LAYOUT_LAYERS, LAYOUT_VOLUME};
 use crate::{Error, Heuristic, Result, SimParams, SimPipelines, State, World};

@@ -71,7 +71,7 @@ impl GpuTimer {
         if self.labels.is_empty() {
             return Ok(Vec::new());
         }
-        let bytes = super::world::map_and_read(device, &self.readback)?;
+        let bytes = super::resources::map_and_read(device, &self.readback)?;
         let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&bytes);
         let out = self
             .labels

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
+use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
 use crate::plan::{step_plan, Kernel};
 use crate::shaders::{TextureLayout, BRICK};
@@ -219,90 +220,4 @@ impl World {
         state.velocity = velocity;
         Ok(state)
     }
-}
-
-/// A grid texture of `size` voxels in `layout` (3D, or a 2D array on GL), usable as a sampled
-/// and a storage texture and for copies both ways.
-pub(crate) fn grid_texture(
-    device: &wgpu::Device,
-    layout: TextureLayout,
-    size: [u32; 3],
-    label: &str,
-    format: wgpu::TextureFormat,
-) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: layout.texture_extent(size),
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: layout.dimension(),
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::COPY_SRC
-            | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    })
-}
-
-/// Uploads a whole field (x fastest, `texel` bytes per voxel) into a grid texture.
-pub(crate) fn write_grid_texture(queue: &wgpu::Queue, texture: &wgpu::Texture, size: [u32; 3], bytes: &[u8], texel: u32) {
-    queue.write_texture(
-        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        bytes,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * texel), rows_per_image: Some(size[1]) },
-        wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
-    );
-}
-
-/// Copies a whole 3D texture into host memory, x fastest, without row padding.
-pub fn read_texture<T: bytemuck::Pod>(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    texture: &wgpu::Texture,
-    size: [u32; 3],
-    texel_bytes: u32,
-) -> Result<Vec<T>> {
-    let row = size[0] * texel_bytes;
-    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let rows = size[1] as u64 * size[2] as u64;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("loam.readback"),
-        size: padded as u64 * rows,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.readback") });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(size[1]) },
-        },
-        wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
-    );
-    queue.submit([encoder.finish()]);
-    let bytes = map_and_read(device, &buffer)?;
-    let mut out = Vec::with_capacity(bytes.len() / padded as usize * row as usize / texel_bytes as usize);
-    for chunk in bytes.chunks_exact(padded as usize) {
-        out.extend(bytemuck::pod_collect_to_vec::<u8, T>(&chunk[..row as usize]));
-    }
-    Ok(out)
-}
-
-/// Maps a MAP_READ buffer, waits, and copies its bytes out.
-pub fn map_and_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
-    match rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(Error::Readback(e.to_string())),
-        Err(e) => return Err(Error::Readback(e.to_string())),
-    }
-    let data = buffer.get_mapped_range(..).map_err(|e| Error::Readback(e.to_string()))?.to_vec();
-    buffer.unmap();
-    Ok(data)
 }

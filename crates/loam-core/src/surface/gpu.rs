@@ -30,7 +30,7 @@ use wgpu::util::DeviceExt;
 use super::tables::tables;
 use super::{Mesh, SurfaceVertex};
 use crate::gpu::timer::GpuTimer;
-use crate::gpu::world::map_and_read;
+use crate::gpu::resources::map_and_read;
 use crate::shaders::TextureLayout;
 use crate::{Error, Result};
 
