@@ -27,7 +27,7 @@ fn is_locked(p: vec3<i32>) -> bool {
     return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
 }
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(BRICK, BRICK, BRICK)
 fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.size) {
         return;
@@ -79,7 +79,7 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
     let m_self = load_mass(x);
     if m_self != 0u {
         let d = displacement(load_i(velocity_in, x).xyz);
-        let lo = d >> vec3<u32>(16u);
+        let lo = d >> vec3<u32>(FRAC_BITS);
         for (var k = 0; k < 8; k++) {
             let o = lo + vec3<i32>(k & 1, (k >> 1u) & 1, (k >> 2u) & 1);
             if all(o == vec3<i32>(0)) {

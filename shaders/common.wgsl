@@ -1,15 +1,11 @@
 // loam: shared definitions for every simulation kernel.
-// Prepended to each kernel's source by loam-core (WGSL has no #include).
+// Prepended to each kernel's source by loam-core (WGSL has no #include), after the constants
+// prelude that loam-core generates from its Rust constants (shaders::constants_prelude):
 //
 // All state is integer so that the GPU kernels and the CPU reference agree bit for bit:
 //   mass      u32, MASS_ONE units = one voxel's capacity (density 1.0)
 //   velocity  i32 per axis, VEL_ONE units = one voxel per second
-//   displacement i32 per axis, FRAC_ONE units = one voxel
-
-const MASS_ONE: u32 = 65536u;
-const VEL_ONE: i32 = 65536;
-const FRAC_ONE: i32 = 65536;
-const FRAC_HALF: u32 = 32768u;
+//   displacement i32 per axis, FRAC_ONE = 1 << FRAC_BITS units = one voxel
 
 // Per-step constants, computed once on the host from `SimParams` (see params.rs).
 struct StepUniforms {
@@ -31,9 +27,10 @@ fn in_grid(p: vec3<i32>, size: vec3<u32>) -> bool {
     return all(p >= vec3<i32>(0)) && all(vec3<u32>(p) < size);
 }
 
-// floor(m * w / 65536) for w <= 65536, without 64-bit integers.
+// floor(m * w / FRAC_ONE) for w <= FRAC_ONE, without 64-bit integers (m split in 16-bit halves,
+// which is why FRAC_BITS must be 16).
 fn mul_frac(m: u32, w: u32) -> u32 {
-    return (m >> 16u) * w + (((m & 0xFFFFu) * w) >> 16u);
+    return (m >> FRAC_BITS) * w + (((m & FRAC_MASK) * w) >> FRAC_BITS);
 }
 
 // The share of mass m that goes to the upper cell (offset lo + 1) of one axis, when the displaced
@@ -58,8 +55,8 @@ fn split_hi(m: u32, lo: i32, frac: u32) -> u32 {
 
 // The part of mass m that a displacement d (one axis) puts into the cell at offset o.
 fn axis_share(m: u32, d: i32, o: i32) -> u32 {
-    let lo = d >> 16u;
-    let frac = u32(d & 0xFFFF);
+    let lo = d >> FRAC_BITS;
+    let frac = u32(d) & FRAC_MASK;
     let hi = split_hi(m, lo, frac);
     if o == lo {
         return m - hi;

@@ -9,9 +9,8 @@
 //   prepare_draw      one invocation: the indirect draw arguments
 // Both lists count what they needed (counters) and never write past their capacity.
 
-const MASS_ONE_F: f32 = 65536.0;
-const GENERATE_GROUP: u32 = 64u;
-const MAX_GROUPS: u32 = 65535u;
+// MASS_ONE, BRICK, LIST_GROUP and MAX_GROUPS come from the generated constants prelude.
+const MASS_ONE_F: f32 = f32(MASS_ONE);
 
 // Mirrors surface::gpu::SurfaceUniforms.
 struct SurfaceUniforms {
@@ -83,7 +82,7 @@ fn inside(d: f32) -> bool {
     return d > u.iso;
 }
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(BRICK, BRICK, BRICK)
 fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.cells) {
         return;
@@ -107,7 +106,7 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(1)
 fn prepare_generate() {
     let n = min(atomicLoad(&counters[0]), u.active_capacity);
-    let groups = (n + GENERATE_GROUP - 1u) / GENERATE_GROUP;
+    let groups = (n + LIST_GROUP - 1u) / LIST_GROUP;
     dispatch_args[0] = min(groups, MAX_GROUPS);
     dispatch_args[1] = max(1u, (groups + MAX_GROUPS - 1u) / MAX_GROUPS);
     dispatch_args[2] = 1u;
@@ -145,9 +144,9 @@ fn list_edge(entry: vec4<u32>, n: u32) -> u32 {
     return (entry.w >> (4u * (n - 8u))) & 15u;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(LIST_GROUP)
 fn generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = gid.x + gid.y * groups.x * GENERATE_GROUP;
+    let i = gid.x + gid.y * groups.x * LIST_GROUP;
     if i >= min(atomicLoad(&counters[0]), u.active_capacity) {
         return;
     }

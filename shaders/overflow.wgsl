@@ -63,7 +63,7 @@ fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
     }
 }
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(BRICK, BRICK, BRICK)
 fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.size) {
         return;

@@ -12,7 +12,7 @@ fn is_empty(p: vec3<i32>) -> bool {
     return in_grid(p, u.size) && load_u(mass_in, p).x == 0u;
 }
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(BRICK, BRICK, BRICK)
 fn wind(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.size) {
         return;

@@ -41,7 +41,9 @@ impl From<loam_core::Error> for AppError {
     fn from(e: loam_core::Error) -> Self {
         use loam_core::Error as E;
         match e {
-            E::NoAdapter(_) | E::RequestDevice(_) | E::Readback(_) | E::Validation(_) | E::MissingFeature(_) => Self::Run(e.to_string()),
+            E::NoAdapter(_) | E::RequestDevice(_) | E::Map(_) | E::MapRange(_) | E::Poll(_) | E::Validation(_) | E::MissingFeature(_) => {
+                Self::Run(e.to_string())
+            }
             _ => Self::Input(e.to_string()),
         }
     }

@@ -84,7 +84,7 @@ impl ParamOverrides {
             params.gravity = v;
         }
         if let Some(v) = self.k {
-            params.k = v;
+            params.k = loam_core::Reach::new(v)?;
         }
         if let Some(v) = &self.heuristic {
             params.heuristics = Heuristic::parse_sequence(v)?;

@@ -1,18 +1,35 @@
 //! The one error type of loam-core.
 
-/// Everything that can go wrong in loam-core. Each variant's message is one line.
+use std::path::PathBuf;
+
+/// Everything that can go wrong in loam-core. Each variant's message is one line; I/O, device
+/// and readback failures keep their cause as [`std::error::Error::source`].
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A grid dimension is zero.
-    #[error("grid size {0}x{1}x{2} is empty: every dimension must be at least 1")]
-    EmptyGrid(u32, u32, u32),
-    /// The grid is larger than the adapter's 3D textures allow.
-    #[error("grid size {size:?} exceeds the adapter's largest 3D texture ({limit} per dimension)")]
+    #[error("grid size {}x{}x{} is empty: every dimension must be at least 1", size[0], size[1], size[2])]
+    EmptyGrid {
+        /// The requested size.
+        size: [u32; 3],
+    },
+    /// The grid is larger than Loam or the adapter allows.
+    #[error("grid size {size:?} exceeds {what} ({limit})")]
     GridTooLarge {
         /// The requested size.
         size: [u32; 3],
-        /// The adapter's `max_texture_dimension_3d`.
-        limit: u32,
+        /// The limit, e.g. "the adapter's largest 3D texture per dimension".
+        what: &'static str,
+        /// Its value.
+        limit: u64,
+    },
+    /// A state does not have the size of the world it is given to.
+    #[error("state size {got:?} differs from the world's {expected:?}")]
+    SizeMismatch {
+        /// The state's size.
+        got: [u32; 3],
+        /// The world's size.
+        expected: [u32; 3],
     },
     /// A field has the wrong number of values for the grid.
     #[error("{field} has {got} values but the grid needs {expected}")]
@@ -27,21 +44,60 @@ pub enum Error {
     /// A parameter or field value is NaN or infinite.
     #[error("{0} is not finite")]
     NonFinite(String),
-    /// A parameter or field value is outside its allowed range.
+    /// A parameter or field value is outside its allowed range (the message says which and why).
     #[error("{0}")]
     OutOfRange(String),
+    /// The neighbourhood size K is outside `1..=max`.
+    #[error("K = {k} is not within 1..={max}")]
+    KOutOfRange {
+        /// The K asked for.
+        k: u32,
+        /// The largest K accepted.
+        max: u32,
+    },
+    /// An overflow heuristic (or an element of a sequence) is not one of 1, 2, 3, 4.
+    #[error("heuristic {0} is not one of 1, 2, 3, 4")]
+    Heuristic(String),
+    /// A heuristic sequence has no element.
+    #[error("the heuristic sequence is empty")]
+    EmptyHeuristicSequence,
+    /// A `.npy` file is malformed or holds what Loam cannot use.
+    #[error("{}: {problem}", path.display())]
+    Npy {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: cannot {action}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// "read", "write".
+        action: &'static str,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
     /// No adapter could be found.
     #[error("no wgpu adapter found ({0})")]
     NoAdapter(String),
     /// The adapter refused to create a device.
     #[error("could not create a wgpu device: {0}")]
-    RequestDevice(String),
+    RequestDevice(#[source] wgpu::RequestDeviceError),
     /// The device lacks a feature or limit Loam needs.
     #[error("the adapter lacks {0}")]
     MissingFeature(String),
-    /// Reading a result back from the GPU failed.
+    /// Mapping a buffer for readback failed.
     #[error("GPU readback failed: {0}")]
-    Readback(String),
+    Map(#[source] wgpu::BufferAsyncError),
+    /// A mapped buffer's range could not be viewed.
+    #[error("GPU readback failed: {0}")]
+    MapRange(#[source] wgpu::MapRangeError),
+    /// Waiting for the GPU failed.
+    #[error("waiting for the GPU failed: {0}")]
+    Poll(#[source] wgpu::PollError),
     /// A GPU validation error was caught.
     #[error("GPU validation error: {0}")]
     Validation(String),

@@ -27,6 +27,7 @@
 pub mod cpu;
 mod error;
 pub mod gpu;
+pub mod kernels;
 pub mod npy;
 pub mod params;
 pub mod plan;
@@ -41,7 +42,7 @@ pub use gpu::device::{adapter_line, create_device_from_env, GpuContext};
 pub use gpu::pipelines::SimPipelines;
 pub use gpu::timer::GpuTimer;
 pub use gpu::world::World;
-pub use params::{Heuristic, SimParams, StepUniforms};
+pub use params::{Heuristic, Reach, SimParams, StepUniforms};
 pub use state::{State, Stats};
 pub use step::FixedStep;
 pub use wgpu;

@@ -16,6 +16,62 @@ pub const MAX_DT: f32 = 10.0;
 /// Largest |gravity| or |wind| component accepted, in voxels per second squared.
 pub const MAX_ACCELERATION: f32 = 1.0e6;
 
+/// Largest neighbourhood size K the simulation accepts.
+pub const MAX_K: u32 = 3;
+
+/// The neighbourhood size K of the seed's advection (eq. 3.2): each voxel gathers from its
+/// (2K+1)³ neighbourhood and speeds are held to K/dt per axis. Always within `1..=MAX_K`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Reach(u32);
+
+impl Reach {
+    /// K = 1, the seed's default.
+    pub const ONE: Reach = Reach(1);
+
+    /// K, checked to lie within `1..=MAX_K`.
+    pub fn new(k: u32) -> Result<Self> {
+        if (1..=MAX_K).contains(&k) {
+            Ok(Self(k))
+        } else {
+            Err(Error::KOutOfRange { k, max: MAX_K })
+        }
+    }
+
+    /// Every accepted K, smallest first.
+    pub fn all() -> impl Iterator<Item = Reach> {
+        (1..=MAX_K).map(Reach)
+    }
+
+    /// K as a number.
+    pub fn get(self) -> u32 {
+        self.0
+    }
+
+    /// K - 1: the index of this K among [`Reach::all`].
+    pub fn index(self) -> usize {
+        (self.0 - 1) as usize
+    }
+}
+
+impl Default for Reach {
+    fn default() -> Self {
+        Self::ONE
+    }
+}
+
+impl TryFrom<u32> for Reach {
+    type Error = Error;
+    fn try_from(k: u32) -> Result<Self> {
+        Self::new(k)
+    }
+}
+
+impl std::fmt::Display for Reach {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// One of the seed's four overflow heuristics (section 3.1.1). See `shaders/overflow.wgsl` for
 /// exactly which neighbours each one feeds.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
@@ -41,7 +97,7 @@ impl Heuristic {
             2 => Ok(Self::Spread),
             3 => Ok(Self::SpreadAbove),
             4 => Ok(Self::SpreadLevel),
-            _ => Err(Error::OutOfRange(format!("heuristic {n} is not one of 1, 2, 3, 4"))),
+            _ => Err(Error::Heuristic(n.to_string())),
         }
     }
 
@@ -57,13 +113,13 @@ impl Heuristic {
             .map(|t| {
                 let t = t.trim();
                 t.parse::<u32>()
-                    .map_err(|_| Error::OutOfRange(format!("heuristic '{t}' is not one of 1, 2, 3, 4")))
+                    .map_err(|_| Error::Heuristic(format!("'{t}'")))
                     .and_then(Self::from_number)
             })
             .collect();
         let seq = seq?;
         if seq.is_empty() {
-            return Err(Error::OutOfRange("the heuristic sequence is empty".into()));
+            return Err(Error::EmptyHeuristicSequence);
         }
         Ok(seq)
     }
@@ -76,8 +132,8 @@ pub struct SimParams {
     pub dt: f32,
     /// Gravity in voxels per second squared, acting along -y.
     pub gravity: f32,
-    /// Neighbourhood size K (eq. 3.2): 1, 2 or 3. Speeds are held to K/dt voxels per second.
-    pub k: u32,
+    /// Neighbourhood size K (eq. 3.2). Speeds are held to K/dt voxels per second.
+    pub k: Reach,
     /// Overflow heuristic per pass; pass `i` uses `heuristics[i % len]`.
     pub heuristics: Vec<Heuristic>,
     /// Overflow passes per step (0 turns overflow management off).
@@ -91,7 +147,7 @@ impl Default for SimParams {
         Self {
             dt: DEFAULT_DT,
             gravity: DEFAULT_GRAVITY,
-            k: 1,
+            k: Reach::ONE,
             heuristics: vec![Heuristic::PushUp],
             passes: DEFAULT_PASSES,
             wind: [0.0; 3],
@@ -114,14 +170,11 @@ impl SimParams {
         if self.gravity.abs() > MAX_ACCELERATION {
             return Err(Error::OutOfRange(format!("gravity {:?} exceeds {MAX_ACCELERATION:e}", self.gravity)));
         }
-        if !(1..=3).contains(&self.k) {
-            return Err(Error::OutOfRange(format!("K = {} is not one of 1, 2, 3", self.k)));
-        }
         if self.passes > MAX_PASSES {
             return Err(Error::OutOfRange(format!("{} overflow passes exceed {MAX_PASSES}", self.passes)));
         }
         if self.passes > 0 && self.heuristics.is_empty() {
-            return Err(Error::OutOfRange("the heuristic sequence is empty".into()));
+            return Err(Error::EmptyHeuristicSequence);
         }
         for (axis, w) in ["x", "y", "z"].iter().zip(self.wind) {
             if !w.is_finite() {
@@ -153,7 +206,7 @@ impl SimParams {
     /// The integer per-step constants the kernels read (for a valid `self`).
     pub fn uniforms(&self, size: [u32; 3]) -> StepUniforms {
         let limit = 1i64 << 30;
-        let max_speed = ((self.k as f64 / self.dt as f64) * VEL_ONE as f64).floor().min(limit as f64) as i32;
+        let max_speed = ((self.k.get() as f64 / self.dt as f64) * VEL_ONE as f64).floor().min(limit as f64) as i32;
         StepUniforms {
             size,
             dt: self.dt,

@@ -1,7 +1,7 @@
 //! What one step dispatches, decided once for the GPU world and the CPU reference alike, so that
 //! a scene that does not use a feature does not pay for it.
 
-use crate::params::{Heuristic, SimParams};
+use crate::params::{Heuristic, Reach, SimParams};
 
 /// One kernel dispatch of a step.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -9,7 +9,7 @@ pub enum Kernel {
     /// `loam.advect` with neighbourhood K (includes gravity).
     Advect {
         /// Neighbourhood size.
-        k: u32,
+        k: Reach,
     },
     /// `loam.wind`: only when the wind is non-zero.
     Wind,
@@ -29,13 +29,14 @@ pub fn step_plan(params: &SimParams) -> Vec<Kernel> {
     plan
 }
 
+/// `loam.advect.kN` for every accepted K.
+const ADVECT_LABELS: [&str; crate::params::MAX_K as usize] = ["loam.advect.k1", "loam.advect.k2", "loam.advect.k3"];
+
 impl Kernel {
     /// The kernel's label (`loam.advect`, `loam.wind`, `loam.overflow.h2`).
     pub fn label(&self) -> &'static str {
         match self {
-            Kernel::Advect { k: 1 } => "loam.advect.k1",
-            Kernel::Advect { k: 2 } => "loam.advect.k2",
-            Kernel::Advect { .. } => "loam.advect.k3",
+            Kernel::Advect { k } => ADVECT_LABELS[k.index()],
             Kernel::Wind => "loam.wind",
             Kernel::Overflow(Heuristic::PushUp) => "loam.overflow.h1",
             Kernel::Overflow(Heuristic::Spread) => "loam.overflow.h2",
@@ -52,12 +53,13 @@ mod tests {
     #[test]
     fn a_scene_pays_only_for_what_it_uses() {
         let calm = SimParams { passes: 0, ..Default::default() };
-        assert_eq!(step_plan(&calm), vec![Kernel::Advect { k: 1 }], "no wind, no passes: advection only");
-        let windy = SimParams { k: 3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..Default::default() };
+        assert_eq!(step_plan(&calm), vec![Kernel::Advect { k: Reach::ONE }], "no wind, no passes: advection only");
+        let k3 = Reach::new(3).unwrap();
+        let windy = SimParams { k: k3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..Default::default() };
         assert_eq!(
             step_plan(&windy),
             vec![
-                Kernel::Advect { k: 3 },
+                Kernel::Advect { k: k3 },
                 Kernel::Wind,
                 Kernel::Overflow(Heuristic::Spread),
                 Kernel::Overflow(Heuristic::PushUp),

@@ -241,13 +241,13 @@ fn check_shape_value(shape: &str, coords: &[f32], density: f32) -> Result<()> {
 /// Checks a grid size for zero and for [`MAX_GRID_DIMENSION`].
 pub fn check_size(size: [u32; 3]) -> Result<()> {
     if size.contains(&0) {
-        return Err(Error::EmptyGrid(size[0], size[1], size[2]));
+        return Err(Error::EmptyGrid { size });
     }
     if size.iter().any(|&d| d > MAX_GRID_DIMENSION) {
-        return Err(Error::OutOfRange(format!("grid size {size:?} exceeds Loam's limit of {MAX_GRID_DIMENSION} per dimension")));
+        return Err(Error::GridTooLarge { size, what: "Loam's largest dimension", limit: MAX_GRID_DIMENSION as u64 });
     }
     if size.iter().map(|&d| d as u64).product::<u64>() > 1 << 30 {
-        return Err(Error::OutOfRange(format!("grid size {size:?} holds more than 2^30 voxels")));
+        return Err(Error::GridTooLarge { size, what: "Loam's voxel limit", limit: 1 << 30 });
     }
     Ok(())
 }

@@ -5,7 +5,7 @@ mod common;
 
 use common::{gpu, random_state};
 use loam_core::cpu::CpuWorld;
-use loam_core::{Heuristic, SimParams, World};
+use loam_core::{Heuristic, Reach, SimParams, World};
 
 fn run_both(state: &loam_core::State, params: &SimParams, steps: u32) -> (loam_core::State, loam_core::State) {
     let (g, _lock) = gpu().expect("GPU");
@@ -42,7 +42,7 @@ fn one_step_of_each_kernel_is_bit_identical() {
         return;
     }
     let state = random_state([9, 7, 6], 11, 0.6, 90.0);
-    for k in 1..=3 {
+    for k in Reach::all() {
         let params = SimParams { k, passes: 0, gravity: 0.0, ..Default::default() };
         let (c, g) = run_both(&state, &params, 1);
         assert_identical(&c, &g, &format!("advect K={k}"));
@@ -63,7 +63,7 @@ fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
         return;
     }
     let state = random_state([12, 14, 10], 5, 0.45, 40.0);
-    for k in 1..=3 {
+    for k in Reach::all() {
         for h in Heuristic::ALL {
             let params = SimParams {
                 k,
@@ -79,7 +79,7 @@ fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
         }
     }
     let params = SimParams {
-        k: 2,
+        k: Reach::new(2).unwrap(),
         heuristics: Heuristic::parse_sequence("2,1,2,1").unwrap(),
         passes: 8,
         wind: [0.0, 0.0, 40.0],
@@ -98,7 +98,7 @@ fn gpu_mass_is_exact_under_violent_steps() {
     let centre = state.index([8, 8, 8]);
     state.mass[centre] = 50 * loam_core::units::MASS_ONE;
     let start = state.total_mass();
-    let params = SimParams { k: 1, gravity: 9.81 * 50.0, wind: [400.0, 0.0, -300.0], dt: 0.05, ..Default::default() };
+    let params = SimParams { k: Reach::new(1).unwrap(), gravity: 9.81 * 50.0, wind: [400.0, 0.0, -300.0], dt: 0.05, ..Default::default() };
     let mut world = World::new(device, queue, g.pipelines.clone(), &state, params).unwrap();
     for _ in 0..10 {
         world.step(device, queue, 200);
@@ -112,7 +112,7 @@ fn gpu_runs_are_repeatable_and_a_settled_layer_rests() {
     let Some((g, _lock)) = gpu() else { return };
     let (device, queue) = (&g.ctx.device, &g.ctx.queue);
     let state = random_state([10, 12, 9], 21, 0.5, 60.0);
-    let params = SimParams { k: 2, wind: [10.0, 0.0, 5.0], ..Default::default() };
+    let params = SimParams { k: Reach::new(2).unwrap(), wind: [10.0, 0.0, 5.0], ..Default::default() };
     let run = || {
         let mut w = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
         w.step(device, queue, 30);

@@ -7,7 +7,7 @@ mod common;
 use common::random_state;
 use loam_core::cpu::CpuWorld;
 use loam_core::units::{MASS_ONE, VEL_ONE};
-use loam_core::{Heuristic, SimParams, State};
+use loam_core::{Heuristic, Reach, SimParams, State};
 
 /// Eq. 2.2.
 fn omega(x1: f64, x2: f64) -> f64 {
@@ -74,7 +74,7 @@ fn one_step_matches_the_seed_equations() {
         let (want_rho, want_u) = seed_advection(size, &rho, &u, dt as f64, 1);
         let max_speed = u.iter().flat_map(|v| v.iter().map(|c| c.abs())).fold(1.0, f64::max);
 
-        let params = SimParams { k: 1, gravity: 0.0, passes: 0, wind: [0.0; 3], dt, ..Default::default() };
+        let params = SimParams { k: Reach::new(1).unwrap(), gravity: 0.0, passes: 0, wind: [0.0; 3], dt, ..Default::default() };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         world.step();
         let got = world.state();
@@ -105,7 +105,7 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
     let start = state.total_mass();
     for (k, heuristics) in [(1, "1"), (2, "2,1,2,1"), (3, "4,3")] {
         let params = SimParams {
-            k,
+            k: Reach::new(k).unwrap(),
             dt: 0.05,
             gravity: 9.81 * 50.0,
             wind: [600.0, 0.0, -450.0],
@@ -129,7 +129,7 @@ fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
     let mut state = State::new([24, 64, 24]).unwrap();
     state.add_sphere([11.5, 52.0, 11.5], 5.0, 0.6).unwrap();
     let y0 = state.centre_of_mass().unwrap()[1];
-    let params = SimParams { k: 2, dt: dt as f32, gravity: g as f32, passes: 4, ..Default::default() };
+    let params = SimParams { k: Reach::new(2).unwrap(), dt: dt as f32, gravity: g as f32, passes: 4, ..Default::default() };
     let mut world = CpuWorld::new(state.clone(), params).unwrap();
     let mut checked = 0;
     for n in 1..=200u32 {
@@ -209,7 +209,7 @@ fn mirror_symmetric_scenes_stay_symmetric() {
     }
     assert!(mirrored(&state, 0) && mirrored(&state, 2));
     for (k, seq) in [(1, "1"), (2, "2"), (1, "3"), (3, "4"), (2, "2,1,2,1")] {
-        let params = SimParams { k, heuristics: Heuristic::parse_sequence(seq).unwrap(), ..Default::default() };
+        let params = SimParams { k: Reach::new(k).unwrap(), heuristics: Heuristic::parse_sequence(seq).unwrap(), ..Default::default() };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         world.step_n(60);
         assert!(mirrored(world.state(), 0), "K={k} heuristics {seq}: x mirror broken");

@@ -1,9 +1,11 @@
-//! Every WGSL kernel is validated by naga without a GPU, and the uniform struct's layout is
-//! checked against `#[repr(C)] StepUniforms`.
+//! Every kernel of the registry is validated by naga without a GPU, and its declaration
+//! (bindings and their types, entry points and workgroup sizes, overrides) is checked against
+//! naga's reflection of the assembled WGSL; the uniform structs' layouts against `#[repr(C)]`;
+//! the shared constants against the Rust ones.
 
-use loam_core::shaders::{TextureLayout, KERNELS};
-
-const LAYOUTS: [TextureLayout; 2] = [TextureLayout::Volume, TextureLayout::Layers];
+use loam_core::kernels::{self, BindingKind, KernelDef};
+use loam_core::shaders::{self, TextureLayout};
+use loam_core::{Heuristic, Reach};
 
 fn parse(label: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(src)));
@@ -13,38 +15,176 @@ fn parse(label: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     (module, info)
 }
 
-#[test]
-fn every_kernel_validates() {
-    for (k, layout) in KERNELS.iter().flat_map(|k| LAYOUTS.map(|l| (k, l))) {
-        let (module, _) = parse(k.label, &k.source(layout));
-        assert!(
-            module.entry_points.iter().any(|e| e.name == k.entry_point && e.workgroup_size == [4, 4, 4]),
-            "{}: entry point {} with workgroup 4x4x4",
-            k.label,
-            k.entry_point
-        );
+fn each_kernel_and_layout() -> impl Iterator<Item = (&'static KernelDef, TextureLayout)> {
+    kernels::ALL.into_iter().flat_map(|k| TextureLayout::ALL.map(|l| (k, l)))
+}
+
+/// The registry's kind of a naga global, if it is one the registry can declare.
+fn reflected_kind(module: &naga::Module, var: &naga::GlobalVariable, layout: TextureLayout) -> Option<BindingKind> {
+    use naga::{AddressSpace, ImageClass, ImageDimension, ScalarKind, StorageAccess, TypeInner};
+    match var.space {
+        AddressSpace::Uniform => Some(BindingKind::Uniform),
+        AddressSpace::Storage { access } => Some(BindingKind::Storage { read_only: !access.contains(StorageAccess::STORE) }),
+        AddressSpace::Handle => {
+            let TypeInner::Image { dim, arrayed, class } = module.types[var.ty].inner else { return None };
+            let grid_dim = match layout {
+                TextureLayout::Volume => dim == ImageDimension::D3 && !arrayed,
+                TextureLayout::Layers => dim == ImageDimension::D2 && arrayed,
+            };
+            if !grid_dim {
+                return None;
+            }
+            match class {
+                ImageClass::Sampled { kind: ScalarKind::Uint, multi: false } => {
+                    Some(BindingKind::GridRead(wgpu::TextureSampleType::Uint))
+                }
+                ImageClass::Sampled { kind: ScalarKind::Sint, multi: false } => {
+                    Some(BindingKind::GridRead(wgpu::TextureSampleType::Sint))
+                }
+                ImageClass::Storage { format, access } if !access.contains(StorageAccess::LOAD) => {
+                    let format = match format {
+                        naga::StorageFormat::R32Uint => wgpu::TextureFormat::R32Uint,
+                        naga::StorageFormat::Rgba32Sint => wgpu::TextureFormat::Rgba32Sint,
+                        _ => return None,
+                    };
+                    Some(BindingKind::GridWrite(format))
+                }
+                _ => None,
+            }
+        }
+        _ => None,
     }
 }
 
 #[test]
-fn kernels_validate_with_every_override_value() {
-    let cases: &[(&str, &str, &[f64])] = &[("loam.advect", "K", &[1.0, 2.0, 3.0]), ("loam.overflow", "HEURISTIC", &[1.0, 2.0, 3.0, 4.0])];
-    for (label, name, values) in cases {
-        let k = KERNELS.iter().find(|k| k.label == *label).unwrap();
-        for (v, layout) in values.iter().flat_map(|v| LAYOUTS.map(|l| (v, l))) {
-            let src = k.source(layout);
-            let (module, info) = parse(label, &src);
-            let constants: naga::back::PipelineConstants = [(name.to_string(), *v)].into_iter().collect();
-            let (module, _info) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
-                .unwrap_or_else(|e| panic!("{label} with {name}={v}: {e:?}"));
-            assert!(module.overrides.iter().all(|(_, o)| o.init.is_some()), "{label}: every override resolved");
+fn every_kernel_validates_and_matches_its_declaration() {
+    for (k, layout) in each_kernel_and_layout() {
+        let (module, _) = parse(k.label, &k.source(layout));
+        // Bindings: the same set, with the same names and kinds, as declared.
+        let mut reflected: Vec<(u32, u32, String, Option<BindingKind>)> = module
+            .global_variables
+            .iter()
+            .filter_map(|(_, v)| v.binding.as_ref().map(|b| (b.group, b.binding, v.name.clone().unwrap_or_default(), reflected_kind(&module, v, layout))))
+            .collect();
+        reflected.sort_by_key(|r| (r.0, r.1));
+        let declared: Vec<(u32, u32, String, Option<BindingKind>)> = k
+            .groups
+            .iter()
+            .enumerate()
+            .flat_map(|(g, bs)| bs.iter().map(move |b| (g as u32, b.binding, b.name.to_string(), Some(b.kind))))
+            .collect();
+        assert_eq!(reflected, declared, "{} ({layout:?}): bindings", k.label);
+        // Entry points: the declared ones, with their workgroup sizes, and no others.
+        let mut names: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
+        names.sort();
+        let mut wanted: Vec<&str> = k.entry_points.iter().map(|e| e.name).collect();
+        wanted.sort();
+        assert_eq!(names, wanted, "{}: entry points", k.label);
+        for e in k.entry_points {
+            let ep = module.entry_points.iter().find(|m| m.name == e.name).unwrap();
+            assert_eq!(ep.workgroup_size, e.workgroup, "{}::{}: workgroup size", k.label, e.name);
+            assert!(e.groups >= 1 && e.groups <= k.groups.len(), "{}::{}: groups", k.label, e.name);
+        }
+        // Overrides: exactly the declared names.
+        let overrides: Vec<String> = module.overrides.iter().filter_map(|(_, o)| o.name.clone()).collect();
+        assert_eq!(overrides, k.overrides.iter().map(|s| s.to_string()).collect::<Vec<_>>(), "{}: overrides", k.label);
+    }
+}
+
+#[test]
+fn entry_points_use_only_the_groups_they_declare() {
+    // An entry point declared with `groups: n` must not touch a binding of group n or above,
+    // or its pipeline layout would lack that group.
+    for (k, layout) in each_kernel_and_layout() {
+        let (module, info) = parse(k.label, &k.source(layout));
+        for (i, ep) in module.entry_points.iter().enumerate() {
+            let groups = k.entry(&ep.name).unwrap().groups as u32;
+            let ep_info = info.get_entry_point(i);
+            for (handle, var) in module.global_variables.iter() {
+                let Some(b) = &var.binding else { continue };
+                if b.group >= groups {
+                    assert!(ep_info[handle].is_empty(), "{}::{} uses group {} but declares {groups}", k.label, ep.name, b.group);
+                }
+            }
         }
     }
 }
 
 #[test]
+fn kernels_validate_with_every_override_value() {
+    let cases: [(&KernelDef, &str, Vec<f64>); 2] = [
+        (&kernels::ADVECT, "K", Reach::all().map(|k| k.get() as f64).collect()),
+        (&kernels::OVERFLOW, "HEURISTIC", Heuristic::ALL.iter().map(|h| h.number() as f64).collect()),
+    ];
+    for (k, name, values) in cases {
+        for (v, layout) in values.iter().flat_map(|v| TextureLayout::ALL.map(|l| (v, l))) {
+            let src = k.source(layout);
+            let (module, info) = parse(k.label, &src);
+            let constants: naga::back::PipelineConstants = [(name.to_string(), *v)].into_iter().collect();
+            let (module, _info) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
+                .unwrap_or_else(|e| panic!("{} with {name}={v}: {e:?}", k.label));
+            assert!(module.overrides.iter().all(|(_, o)| o.init.is_some()), "{}: every override resolved", k.label);
+        }
+    }
+}
+
+/// The value of a WGSL `const` of a scalar literal in `module`.
+fn const_value(module: &naga::Module, name: &str) -> Option<i64> {
+    let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name))?;
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => Some(v as i64),
+        naga::Expression::Literal(naga::Literal::I32(v)) => Some(v as i64),
+        _ => None,
+    }
+}
+
+#[test]
+fn shared_constants_reach_every_kernel_with_the_rust_values() {
+    // The prelude is generated from the Rust constants; this checks that every kernel sees the
+    // values Rust uses (a WGSL file that redefined one would fail to parse: naga rejects
+    // redefinitions) and that the values are the ones the fixed-point arithmetic assumes.
+    use loam_core::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
+    let rust: [(&str, i64); 9] = [
+        ("MASS_ONE", MASS_ONE as i64),
+        ("VEL_ONE", VEL_ONE as i64),
+        ("FRAC_BITS", FRAC_BITS as i64),
+        ("FRAC_ONE", FRAC_ONE as i64),
+        ("FRAC_HALF", FRAC_HALF as i64),
+        ("FRAC_MASK", FRAC_MASK as i64),
+        ("BRICK", shaders::BRICK as i64),
+        ("LIST_GROUP", shaders::LIST_GROUP as i64),
+        ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
+    ];
+    assert_eq!(shaders::shared_constants().len(), rust.len(), "every shared constant is checked here");
+    for (k, layout) in each_kernel_and_layout() {
+        let (module, _) = parse(k.label, &k.source(layout));
+        for (name, value) in rust {
+            assert_eq!(const_value(&module, name), Some(value), "{}: {name}", k.label);
+        }
+    }
+    assert_eq!(FRAC_ONE, 1 << FRAC_BITS);
+    assert_eq!(FRAC_HALF * 2, FRAC_ONE as u32);
+    assert_eq!(FRAC_MASK + 1, FRAC_ONE as u32);
+}
+
+#[test]
+fn no_kernel_writes_a_shared_constant_as_a_literal() {
+    // The shifts and masks of the fixed-point split depend on FRAC_BITS: the kernels must use
+    // the name, so changing the Rust constant changes them too.
+    for src in [shaders::COMMON, shaders::ADVECT, shaders::WIND, shaders::OVERFLOW, shaders::MARCHING_CUBES] {
+        for line in src.lines().filter(|l| !l.trim_start().starts_with("//")) {
+            for literal in ["65536", "32768", "@workgroup_size(4", "@workgroup_size(64"] {
+                assert!(!line.contains(literal), "literal {literal} in: {line}");
+            }
+        }
+    }
+    let axis_share = shaders::COMMON.split("fn axis_share").nth(1).unwrap().split("\n}").next().unwrap();
+    assert!(axis_share.contains("FRAC_BITS") && axis_share.contains("FRAC_MASK") && !axis_share.contains("16u"), "{axis_share}");
+}
+
+#[test]
 fn uniform_struct_layout_matches_rust() {
-    let k = &KERNELS[0];
+    let k = &kernels::ADVECT;
     let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
     let ty = module
         .types

@@ -10,7 +10,7 @@ mod common;
 use common::Rng;
 use loam_core::cpu::CpuWorld;
 use loam_core::units::MASS_ONE;
-use loam_core::{Heuristic, SimParams, State, World};
+use loam_core::{Heuristic, Reach, SimParams, State, World};
 
 struct Case {
     name: &'static str,
@@ -97,7 +97,7 @@ fn every_case_stays_finite_exact_and_bounded_on_the_cpu_for_every_k_and_heuristi
         let mut variants: Vec<(u32, Vec<Heuristic>)> = (1..=3).flat_map(|k| Heuristic::ALL.map(|h| (k, vec![h]))).collect();
         variants.push((2, Heuristic::parse_sequence("2,1,2,1").unwrap()));
         for (k, h) in variants {
-            let params = SimParams { k, heuristics: h.clone(), ..case.params.clone() };
+            let params = SimParams { k: Reach::new(k).unwrap(), heuristics: h.clone(), ..case.params.clone() };
             let what = format!("{} (K={k}, h={h:?})", case.name);
             let bound = speed_bound(&params);
             // The big grid with K = 3 is slow on the CPU: fewer steps there.
@@ -119,7 +119,7 @@ fn speeds_far_beyond_k_over_dt_are_held_after_one_step() {
     let before = case.state.stats().max_speed;
     assert!(before > 5_000.0, "the case starts fast ({before})");
     for k in 1..=3 {
-        let params = SimParams { k, ..case.params.clone() };
+        let params = SimParams { k: Reach::new(k).unwrap(), ..case.params.clone() };
         let bound = speed_bound(&params);
         let mut w = CpuWorld::new(case.state.clone(), params).unwrap();
         w.step();
@@ -133,7 +133,7 @@ fn every_case_on_the_gpu_matches_the_cpu_bit_for_bit() {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     for case in cases() {
         for (k, h) in [(1, Heuristic::PushUp), (3, Heuristic::Spread)] {
-            let params = SimParams { k, heuristics: vec![h], ..case.params.clone() };
+            let params = SimParams { k: Reach::new(k).unwrap(), heuristics: vec![h], ..case.params.clone() };
             let what = format!("{} (K={k}, h{})", case.name, h.number());
             let bound = speed_bound(&params);
             let mass0 = case.state.total_mass();

@@ -161,7 +161,7 @@ impl Config {
         let p = SimParams {
             dt: self.dt,
             gravity: GRAVITY * per_m,
-            k: self.k,
+            k: loam_core::Reach::new(self.k).expect("the accuracy grid uses K = 1..=3"),
             heuristics: Heuristic::parse_sequence(&self.heuristic)?,
             passes: self.passes,
             wind: wind_m.map(|w| w * per_m),

@@ -283,7 +283,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let mut rows = Vec::new();
     for case in &cases {
         for (k, h) in &variants {
-            let params = SimParams { k: *k, heuristics: h.clone(), ..case.params.clone() };
+            let params = SimParams { k: loam_core::Reach::new(*k)?, heuristics: h.clone(), ..case.params.clone() };
             progress.note(&format!("{} K={k}: running {steps} steps", case.name));
             let o = run_case(Some(&gpu), case, params, steps)?;
             progress.tick(&format!("{} K={k}: {}", case.name, if o.pass() { "pass" } else { "FAIL" }));

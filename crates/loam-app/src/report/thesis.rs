@@ -95,7 +95,7 @@ pub fn measure(gpu: &Gpu, plan: &Plan, progress: &Progress) -> AppResult<(Vec<Ro
     for (k, r, fps) in TABLE_4_1 {
         let radius = r as f32 * plan.radius_scale;
         let row = Row { table: "4.1", k, thesis_radius: Some(r), radius, heuristic: 1, passes: 4, grid: plan.grid, ms: f64::INFINITY, thesis_fps: fps };
-        todo.push((row, SimParams { k, ..SimParams::default() }));
+        todo.push((row, SimParams { k: loam_core::Reach::new(k)?, ..SimParams::default() }));
     }
     let radius = plan.grid as f32 / 4.0;
     for (hi, h) in Heuristic::ALL.into_iter().enumerate() {

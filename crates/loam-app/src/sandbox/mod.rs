@@ -120,7 +120,7 @@ impl Settings {
         let heuristics = Heuristic::parse_sequence(&self.heuristic).map_err(|e| e.to_string())?;
         let (s, c) = self.wind_dir_deg.to_radians().sin_cos();
         let p = SimParams {
-            k: self.k,
+            k: loam_core::Reach::new(self.k).map_err(|e| e.to_string())?,
             heuristics,
             passes: self.passes,
             wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
@@ -884,7 +884,7 @@ mod tests {
     fn settings_map_to_valid_parameters_or_name_the_problem() {
         let mut s = Settings::default();
         let p = s.params().unwrap();
-        assert_eq!((p.k, p.passes, p.wind), (1, 4, [0.0, 0.0, 0.0]));
+        assert_eq!((p.k.get(), p.passes, p.wind), (1, 4, [0.0, 0.0, 0.0]));
         s.wind_dir_deg = 90.0;
         s.wind_strength = 10.0;
         s.heuristic = "2,1".into();

@@ -62,7 +62,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
     if m_self != 0 {
         let vt = velocity_in[index(x, u.size)];
         let d = displacement(u, k, [vt[0], vt[1], vt[2]]);
-        let lo = d.map(|c| c >> 16);
+        let lo = d.map(|c| c >> crate::units::FRAC_BITS);
         for kk in 0..8 {
             let o = [lo[0] + (kk & 1), lo[1] + ((kk >> 1) & 1), lo[2] + ((kk >> 2) & 1)];
             if o == [0, 0, 0] {

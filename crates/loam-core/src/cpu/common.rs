@@ -1,6 +1,6 @@
 //! CPU port of `shaders/common.wgsl`: the same functions under the same names, in the same order.
 
-use crate::units::{FRAC_HALF, FRAC_ONE, MASS_ONE};
+use crate::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE};
 use crate::StepUniforms;
 
 pub(crate) type V3 = [i32; 3];
@@ -9,9 +9,9 @@ pub(crate) fn in_grid(p: V3, size: [u32; 3]) -> bool {
     (0..3).all(|a| p[a] >= 0 && (p[a] as u32) < size[a])
 }
 
-/// floor(m * w / 65536) for w <= 65536, computed as the shader does.
+/// floor(m * w / FRAC_ONE) for w <= FRAC_ONE, computed as the shader does.
 pub(crate) fn mul_frac(m: u32, w: u32) -> u32 {
-    (m >> 16).wrapping_mul(w).wrapping_add(((m & 0xFFFF).wrapping_mul(w)) >> 16)
+    (m >> FRAC_BITS).wrapping_mul(w).wrapping_add(((m & FRAC_MASK).wrapping_mul(w)) >> FRAC_BITS)
 }
 
 pub(crate) fn split_hi(m: u32, lo: i32, frac: u32) -> u32 {
@@ -31,8 +31,8 @@ pub(crate) fn split_hi(m: u32, lo: i32, frac: u32) -> u32 {
 }
 
 pub(crate) fn axis_share(m: u32, d: i32, o: i32) -> u32 {
-    let lo = d >> 16;
-    let frac = (d & 0xFFFF) as u32;
+    let lo = d >> FRAC_BITS;
+    let frac = d as u32 & FRAC_MASK;
     let hi = split_hi(m, lo, frac);
     if o == lo {
         return m - hi;
@@ -110,9 +110,6 @@ pub(crate) fn for_each_voxel(u: &StepUniforms, mut f: impl FnMut(V3)) {
         }
     }
 }
-
-#[allow(dead_code)]
-const _: () = assert!(MASS_ONE == 65536);
 
 #[cfg(test)]
 mod tests {

@@ -54,7 +54,7 @@ impl CpuWorld {
             let s = &mut self.state;
             match kernel {
                 Kernel::Advect { k } => {
-                    advect(&u, k, &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
+                    advect(&u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
                     std::mem::swap(&mut s.mass, &mut self.spare_mass);
                     std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
                 }

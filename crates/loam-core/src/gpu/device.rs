@@ -114,7 +114,7 @@ pub async fn request_device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wg
         required_limits: adapter.limits(),
         ..Default::default()
     };
-    adapter.request_device(&desc).await.map_err(|e| Error::RequestDevice(e.to_string()))
+    adapter.request_device(&desc).await.map_err(Error::RequestDevice)
 }
 
 /// Runs `f` inside a validation error scope and turns a caught error into [`Error::Validation`].

@@ -80,13 +80,10 @@ pub fn map_and_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
-    match rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(Error::Readback(e.to_string())),
-        Err(e) => return Err(Error::Readback(e.to_string())),
-    }
-    let data = buffer.get_mapped_range(..).map_err(|e| Error::Readback(e.to_string()))?.to_vec();
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(Error::Poll)?;
+    // The callback has run once the wait returns; a dropped sender means the map was abandoned.
+    rx.recv().unwrap_or(Err(wgpu::BufferAsyncError)).map_err(Error::Map)?;
+    let data = buffer.get_mapped_range(..).map_err(Error::MapRange)?.to_vec();
     buffer.unmap();
     Ok(data)
 }

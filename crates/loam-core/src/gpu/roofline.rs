@@ -27,7 +27,7 @@ use super::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
 use super::timer::GpuTimer;
 use super::resources::{grid_texture, write_grid_texture};
 use crate::plan::Kernel;
-use crate::shaders::{TextureLayout, BRICK, LAYOUT_LAYERS, LAYOUT_VOLUME};
+use crate::shaders::{TextureLayout, BRICK};
 use crate::{Error, Heuristic, Result, SimParams, SimPipelines, State, World};
 
 /// WGSL of `loam.copy` (before the layout prelude and rewrite).
@@ -51,11 +51,7 @@ pub fn step_bytes_per_voxel(params: &SimParams) -> u64 {
 
 /// The full WGSL source of the copy kernel for `layout`.
 pub fn copy_source(layout: TextureLayout) -> String {
-    let prelude = match layout {
-        TextureLayout::Volume => LAYOUT_VOLUME,
-        TextureLayout::Layers => LAYOUT_LAYERS,
-    };
-    layout.rewrite(&format!("{prelude}{COPY}"))
+    crate::shaders::assemble(layout, &[COPY])
 }
 
 /// The copy pipeline for one device.
@@ -294,7 +290,7 @@ impl Stopwatch {
         }
         let start = Instant::now();
         queue.submit([encoder.finish()]);
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Readback(e.to_string()))?;
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(Error::Poll)?;
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
         let labels = match self.timer.as_mut() {
             Some(t) => t.read(device)?,
@@ -433,10 +429,10 @@ pub fn measure_kernels_with(
     let base = SimParams { passes: 0, ..SimParams::default() };
     let mut advect_wall = [0.0; 3];
     for k in 1..=3u32 {
-        let mut w = world_for(SimParams { k, ..base.clone() })?;
+        let mut w = world_for(SimParams { k: crate::Reach::new(k)?, ..base.clone() })?;
         let ms = timed(&mut watch, &mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| if gpu { s.gpu_ms("loam.advect") } else { s.wall_ms })?;
         advect_wall[k as usize - 1] = ms;
-        rows.push(row(Kernel::Advect { k }.label().into(), ms, 40.0, ""));
+        rows.push(row(Kernel::Advect { k: crate::Reach::new(k)? }.label().into(), ms, 40.0, ""));
     }
     {
         let mut w = world_for(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() })?;
@@ -557,7 +553,7 @@ impl CaseRunner {
                 runner.last_bytes_per_voxel = COPY_BYTES_PER_VOXEL as f64;
                 return Ok(runner);
             }
-            Case::Advect { k } => SimParams { k: *k, passes: 0, ..SimParams::default() },
+            Case::Advect { k } => SimParams { k: crate::Reach::new(*k)?, passes: 0, ..SimParams::default() },
             Case::Overflow { h, passes } => SimParams { heuristics: vec![*h], passes: *passes, ..SimParams::default() },
             Case::Step(p) => p.clone(),
             Case::Extract | Case::StepExtract => SimParams::default(),

@@ -44,13 +44,15 @@ impl World {
         let size = state.size();
         let limits = device.limits();
         let too_large = match pipelines.layout() {
-            TextureLayout::Volume => size.iter().any(|&d| d > limits.max_texture_dimension_3d).then_some(limits.max_texture_dimension_3d),
+            TextureLayout::Volume => (size.iter().any(|&d| d > limits.max_texture_dimension_3d))
+                .then_some(("the adapter's largest 3D texture per dimension", limits.max_texture_dimension_3d)),
             TextureLayout::Layers => (size[0] > limits.max_texture_dimension_2d || size[1] > limits.max_texture_dimension_2d)
-                .then_some(limits.max_texture_dimension_2d)
-                .or((size[2] >= limits.max_texture_array_layers).then_some(limits.max_texture_array_layers - 1)),
+                .then_some(("the adapter's largest 2D texture per dimension", limits.max_texture_dimension_2d))
+                .or((size[2] >= limits.max_texture_array_layers)
+                    .then_some(("the adapter's most texture layers", limits.max_texture_array_layers - 1))),
         };
-        if let Some(limit) = too_large {
-            return Err(Error::GridTooLarge { size, limit });
+        if let Some((what, limit)) = too_large {
+            return Err(Error::GridTooLarge { size, what, limit: limit as u64 });
         }
         let layout = pipelines.layout();
         let texture = |label, format| grid_texture(device, layout, size, label, format);
@@ -122,7 +124,7 @@ impl World {
     /// Replaces the state (same grid size).
     pub fn set_state(&mut self, queue: &wgpu::Queue, state: &State) -> Result<()> {
         if state.size() != self.size {
-            return Err(Error::OutOfRange(format!("state size {:?} differs from the world's {:?}", state.size(), self.size)));
+            return Err(Error::SizeMismatch { got: state.size(), expected: self.size });
         }
         self.write_state_textures(queue, state);
         Ok(())

@@ -31,17 +31,15 @@ use super::tables::tables;
 use super::{Mesh, SurfaceVertex};
 use crate::gpu::timer::GpuTimer;
 use crate::gpu::resources::map_and_read;
+use crate::kernels::SURFACE;
 use crate::shaders::TextureLayout;
 use crate::{Error, Result};
-
-/// WGSL source of the marching cubes kernels (`shaders/marching_cubes.wgsl`).
-pub const MARCHING_CUBES: &str = include_str!("../../../../shaders/marching_cubes.wgsl");
 
 /// Entry points of the kernel, in dispatch order.
 pub const ENTRY_POINTS: [&str; 4] = ["classify", "prepare_generate", "generate", "prepare_draw"];
 
-/// Workgroup of `generate` (1D); `classify` uses 4x4x4 like the simulation kernels.
-pub const GENERATE_GROUP: u32 = 64;
+/// Workgroup of `generate` (1D); `classify` uses BRICK³ like the simulation kernels.
+pub const GENERATE_GROUP: u32 = crate::shaders::LIST_GROUP;
 
 const VERTEX_BYTES: u64 = std::mem::size_of::<SurfaceVertex>() as u64;
 const ACTIVE_BYTES: u64 = 8;
@@ -64,9 +62,9 @@ pub struct SurfaceUniforms {
     pub _pad: [u32; 3],
 }
 
-/// The full WGSL for a texture layout (the layout prelude, then the kernel, rewritten).
+/// The full WGSL for a texture layout (see [`crate::kernels::SURFACE`]).
 pub fn source(layout: TextureLayout) -> String {
-    layout.rewrite(&format!("{}{}", layout.prelude(), MARCHING_CUBES))
+    SURFACE.source(layout)
 }
 
 /// The marching cubes pipelines and case table for one device and texture layout.
@@ -83,66 +81,18 @@ impl SurfacePipelines {
     /// Compiles the kernels for `device`, reading mass textures in `layout`
     /// (`World::texture_layout()`), and uploads the case table.
     pub fn new(device: &wgpu::Device, layout: TextureLayout) -> Self {
-        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
-        let storage = |binding| buffer(binding, wgpu::BufferBindingType::Storage { read_only: false });
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("loam.surface.layout"),
-            entries: &[
-                buffer(0, wgpu::BufferBindingType::Uniform),
-                buffer(1, wgpu::BufferBindingType::Uniform),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Uint,
-                        view_dimension: layout.view_dimension(),
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                storage(3),
-                storage(4),
-                storage(6),
-                storage(7),
-            ],
-        });
-        let dispatch_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("loam.surface.dispatch_layout"),
-            entries: &[storage(0)],
-        });
+        let layouts = SURFACE.bind_group_layouts(device, layout);
         let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.surface.tables"),
             contents: bytemuck::cast_slice(&tables().gpu_words()),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("loam.marching_cubes"),
-            source: wgpu::ShaderSource::Wgsl(source(layout).into()),
-        });
-        let pipeline_layout = |groups: &[Option<&wgpu::BindGroupLayout>]| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("loam.surface.pipeline_layout"),
-                bind_group_layouts: groups,
-                immediate_size: 0,
-            })
-        };
-        let main_layout = pipeline_layout(&[Some(&bind_group_layout)]);
-        let prepare_layout = pipeline_layout(&[Some(&bind_group_layout), Some(&dispatch_layout)]);
+        let module = SURFACE.module(device, layout);
         let pipelines = ENTRY_POINTS.map(|entry| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(&format!("loam.surface.{entry}")),
-                layout: Some(if entry == "prepare_generate" { &prepare_layout } else { &main_layout }),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+            SURFACE.pipeline(device, &module, &layouts, entry, &format!("loam.surface.{entry}"), &[])
         });
+        let [bind_group_layout, dispatch_layout]: [wgpu::BindGroupLayout; 2] =
+            layouts.try_into().expect("the registry declares two surface groups");
         Self { layout, bind_group_layout, dispatch_layout, tables, pipelines }
     }
 

@@ -1,0 +1,227 @@
+//! The kernel registry: every compute kernel Loam compiles is declared here once — its label,
+//! WGSL parts, entry points with their workgroup sizes, override constants and bindings — and
+//! its bind-group layouts and pipelines are built from that declaration. `tests/shaders.rs`
+//! checks each declaration against naga's reflection of the assembled WGSL (bindings, their
+//! types, workgroup sizes, overrides), so a kernel and its table cannot drift apart.
+
+use crate::shaders::{self, TextureLayout, BRICK, LIST_GROUP};
+
+/// What a binding holds, as the host sees it.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// A uniform buffer.
+    Uniform,
+    /// A grid texture read with `textureLoad` (3D, or a 2D array on GL).
+    GridRead(wgpu::TextureSampleType),
+    /// A write-only grid storage texture of this format.
+    GridWrite(wgpu::TextureFormat),
+    /// A storage buffer.
+    Storage {
+        /// Read-only in the shader.
+        read_only: bool,
+    },
+}
+
+/// One binding of a kernel's bind group.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    /// `@binding(n)`.
+    pub binding: u32,
+    /// The WGSL variable's name.
+    pub name: &'static str,
+    /// What it holds.
+    pub kind: BindingKind,
+}
+
+/// One entry point of a kernel module.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct EntryPoint {
+    /// The WGSL function (the CPU reference has the same name).
+    pub name: &'static str,
+    /// `@workgroup_size`.
+    pub workgroup: [u32; 3],
+    /// Bind groups the entry point uses: groups `0..groups` of the kernel.
+    pub groups: usize,
+}
+
+/// A compute kernel: one WGSL module and everything needed to build its pipelines.
+#[derive(Copy, Clone, Debug)]
+pub struct KernelDef {
+    /// Label prefix of the module, layouts and pipelines (`loam.advect`).
+    pub label: &'static str,
+    /// WGSL parts after the generated preludes, concatenated in order.
+    pub parts: &'static [&'static str],
+    /// Entry points.
+    pub entry_points: &'static [EntryPoint],
+    /// Pipeline-overridable constants (`override NAME`).
+    pub overrides: &'static [&'static str],
+    /// Bindings of each bind group, group 0 first.
+    pub groups: &'static [&'static [Binding]],
+}
+
+const fn b(binding: u32, name: &'static str, kind: BindingKind) -> Binding {
+    Binding { binding, name, kind }
+}
+
+const BRICK_GROUP: [u32; 3] = [BRICK, BRICK, BRICK];
+const MASS_READ: BindingKind = BindingKind::GridRead(wgpu::TextureSampleType::Uint);
+const VELOCITY_READ: BindingKind = BindingKind::GridRead(wgpu::TextureSampleType::Sint);
+const MASS_WRITE: BindingKind = BindingKind::GridWrite(MASS_FORMAT);
+const VELOCITY_WRITE: BindingKind = BindingKind::GridWrite(VELOCITY_FORMAT);
+const READ_WRITE: BindingKind = BindingKind::Storage { read_only: false };
+
+/// Texture format of the mass field.
+pub const MASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+/// Texture format of the velocity field.
+pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint;
+
+/// `loam.advect`: soil advection and gravity (override `K`, the neighbourhood).
+pub const ADVECT: KernelDef = KernelDef {
+    label: "loam.advect",
+    parts: &[shaders::COMMON, shaders::ADVECT],
+    entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 1 }],
+    overrides: &["K"],
+    groups: &[&[
+        b(0, "u", BindingKind::Uniform),
+        b(1, "mass_in", MASS_READ),
+        b(2, "velocity_in", VELOCITY_READ),
+        b(3, "mass_out", MASS_WRITE),
+        b(4, "velocity_out", VELOCITY_WRITE),
+    ]],
+};
+
+/// `loam.wind`: wind on exposed voxels.
+pub const WIND: KernelDef = KernelDef {
+    label: "loam.wind",
+    parts: &[shaders::COMMON, shaders::WIND],
+    entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 1 }],
+    overrides: &[],
+    groups: &[&[
+        b(0, "u", BindingKind::Uniform),
+        b(1, "mass_in", MASS_READ),
+        b(2, "velocity_in", VELOCITY_READ),
+        b(3, "velocity_out", VELOCITY_WRITE),
+    ]],
+};
+
+/// `loam.overflow`: one overflow pass (override `HEURISTIC`).
+pub const OVERFLOW: KernelDef = KernelDef {
+    label: "loam.overflow",
+    parts: &[shaders::COMMON, shaders::OVERFLOW],
+    entry_points: &[EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 1 }],
+    overrides: &["HEURISTIC"],
+    groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "mass_out", MASS_WRITE)]],
+};
+
+/// `loam.surface`: marching cubes (classify → prepare_generate → generate → prepare_draw).
+pub const SURFACE: KernelDef = KernelDef {
+    label: "loam.surface",
+    parts: &[shaders::MARCHING_CUBES],
+    entry_points: &[
+        EntryPoint { name: "classify", workgroup: BRICK_GROUP, groups: 1 },
+        EntryPoint { name: "prepare_generate", workgroup: [1, 1, 1], groups: 2 },
+        EntryPoint { name: "generate", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_draw", workgroup: [1, 1, 1], groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "tables", BindingKind::Uniform),
+            b(2, "mass", MASS_READ),
+            b(3, "counters", READ_WRITE),
+            b(4, "active_cells", READ_WRITE),
+            b(6, "vertices", READ_WRITE),
+            b(7, "draw_args", READ_WRITE),
+        ],
+        &[b(0, "dispatch_args", READ_WRITE)],
+    ],
+};
+
+/// Every kernel of loam-core (the naga test walks this list).
+pub const ALL: [&KernelDef; 4] = [&ADVECT, &WIND, &OVERFLOW, &SURFACE];
+
+impl Binding {
+    /// The wgpu layout entry of this binding for grids in `layout`.
+    pub fn layout_entry(&self, layout: TextureLayout) -> wgpu::BindGroupLayoutEntry {
+        let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
+        let ty = match self.kind {
+            BindingKind::Uniform => buffer(wgpu::BufferBindingType::Uniform),
+            BindingKind::Storage { read_only } => buffer(wgpu::BufferBindingType::Storage { read_only }),
+            BindingKind::GridRead(sample_type) => {
+                wgpu::BindingType::Texture { sample_type, view_dimension: layout.view_dimension(), multisampled: false }
+            }
+            BindingKind::GridWrite(format) => wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: layout.view_dimension(),
+            },
+        };
+        wgpu::BindGroupLayoutEntry { binding: self.binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
+    }
+}
+
+impl KernelDef {
+    /// The kernel's full WGSL for `layout` (see [`shaders::assemble`]).
+    pub fn source(&self, layout: TextureLayout) -> String {
+        shaders::assemble(layout, self.parts)
+    }
+
+    /// The entry point called `name`.
+    pub fn entry(&self, name: &str) -> Option<&EntryPoint> {
+        self.entry_points.iter().find(|e| e.name == name)
+    }
+
+    /// The kernel's bind-group layouts for grids in `layout`, group 0 first.
+    pub fn bind_group_layouts(&self, device: &wgpu::Device, layout: TextureLayout) -> Vec<wgpu::BindGroupLayout> {
+        self.groups
+            .iter()
+            .enumerate()
+            .map(|(g, bindings)| {
+                let entries: Vec<_> = bindings.iter().map(|b| b.layout_entry(layout)).collect();
+                let label = format!("{}.group{g}", self.label);
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(&label), entries: &entries })
+            })
+            .collect()
+    }
+
+    /// Compiles the module for `layout`.
+    pub fn module(&self, device: &wgpu::Device, layout: TextureLayout) -> wgpu::ShaderModule {
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(self.label),
+            source: wgpu::ShaderSource::Wgsl(self.source(layout).into()),
+        })
+    }
+
+    /// A pipeline of entry point `entry` labelled `label`, with override `constants`, over the
+    /// kernel's first `groups` bind-group layouts (`layouts` from [`KernelDef::bind_group_layouts`]).
+    ///
+    /// # Panics
+    /// If `entry` is not one of the kernel's entry points: the registry is static, so that is a
+    /// bug in Loam, not bad input.
+    pub fn pipeline(
+        &self,
+        device: &wgpu::Device,
+        module: &wgpu::ShaderModule,
+        layouts: &[wgpu::BindGroupLayout],
+        entry: &str,
+        label: &str,
+        constants: &[(&str, f64)],
+    ) -> wgpu::ComputePipeline {
+        let groups = self.entry(entry).unwrap_or_else(|| panic!("{}: no entry point {entry}", self.label)).groups;
+        let groups: Vec<Option<&wgpu::BindGroupLayout>> = layouts[..groups].iter().map(Some).collect();
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &groups,
+            immediate_size: 0,
+        });
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(&pipeline_layout),
+            module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+            cache: None,
+        })
+    }
+}
