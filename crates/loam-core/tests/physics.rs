@@ -85,9 +85,9 @@ fn one_step_matches_the_seed_equations() {
             assert!((d - want_rho[i]).abs() <= 2e-3, "seed {seed} voxel {:?}: density {d} vs seed {}", got.position(i), want_rho[i]);
             // Velocity is compared as momentum (density x velocity): a voxel holding a sliver of
             // soil has a velocity resolved only to the quantum of its mass.
-            for a in 0..3 {
+            for (a, want_axis) in want_u[i].iter().enumerate() {
                 let p = d * got.velocity[i][a] as f64 / VEL_ONE as f64;
-                let want = want_rho[i] * want_u[i][a];
+                let want = want_rho[i] * want_axis;
                 assert!((p - want).abs() <= 2e-3 * max_speed, "seed {seed} voxel {:?} axis {a}: momentum {p} vs seed {want}", got.position(i));
             }
         }
