@@ -80,6 +80,26 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The host could not allocate a field of the grid.
+    #[error("not enough host memory for {what}: it needs {} MiB{}", bytes.div_ceil(1 << 20), available.map(|a| format!(", about {} MiB is available", a >> 20)).unwrap_or_default())]
+    HostMemory {
+        /// What was being allocated.
+        what: &'static str,
+        /// Bytes it needed.
+        bytes: u64,
+        /// Bytes the host had available (free memory or the address-space limit), when known.
+        available: Option<u64>,
+    },
+    /// The device could not allocate the world's textures or buffers.
+    #[error("the GPU could not allocate {what} ({} MiB needed): {message}", bytes.div_ceil(1 << 20))]
+    DeviceMemory {
+        /// What was being allocated.
+        what: &'static str,
+        /// Bytes it needed.
+        bytes: u64,
+        /// What the device said.
+        message: String,
+    },
     /// No adapter could be found.
     #[error("no wgpu adapter found ({0})")]
     NoAdapter(String),

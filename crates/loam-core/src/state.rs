@@ -42,7 +42,21 @@ impl State {
     pub fn new(size: [u32; 3]) -> Result<Self> {
         check_size(size)?;
         let n = voxel_count(size);
-        Ok(Self { size, mass: vec![0; n], velocity: vec![[0; 4]; n] })
+        Ok(Self { size, mass: filled(n, 0, "the mass field")?, velocity: filled(n, [0; 4], "the velocity field")? })
+    }
+
+    /// Host bytes per voxel of a state: mass (u32) and velocity (4 × i32).
+    pub const BYTES_PER_VOXEL: u64 = (std::mem::size_of::<u32>() + std::mem::size_of::<[i32; 4]>()) as u64;
+
+    /// A copy of this state, or an error when the host cannot hold another one.
+    pub fn try_clone(&self) -> Result<Self> {
+        let mut mass = filled(0, 0, "the mass field")?;
+        reserve(&mut mass, self.mass.len(), "the mass field")?;
+        mass.extend_from_slice(&self.mass);
+        let mut velocity = filled(0, [0; 4], "the velocity field")?;
+        reserve(&mut velocity, self.velocity.len(), "the velocity field")?;
+        velocity.extend_from_slice(&self.velocity);
+        Ok(Self { size: self.size, mass, velocity })
     }
 
     /// A grid from densities (fractions of capacity), x fastest. Rejects NaN, infinities,
@@ -252,6 +266,53 @@ pub fn check_size(size: [u32; 3]) -> Result<()> {
     Ok(())
 }
 
+/// `n` copies of `value` in a vector allocated fallibly: a grid too large for the host is an
+/// error naming what it needed, never an abort.
+pub(crate) fn filled<T: Clone>(n: usize, value: T, what: &'static str) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    reserve(&mut v, n, what)?;
+    v.resize(n, value);
+    Ok(v)
+}
+
+fn reserve<T>(v: &mut Vec<T>, n: usize, what: &'static str) -> Result<()> {
+    v.try_reserve_exact(n).map_err(|_| Error::HostMemory {
+        what,
+        bytes: (n as u64).saturating_mul(std::mem::size_of::<T>() as u64),
+        available: available_host_memory(),
+    })
+}
+
+/// Free host memory, or the process's address-space limit when lower (Linux; None elsewhere).
+fn available_host_memory() -> Option<u64> {
+    let kib_field = |text: &str, key: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        line[key.len()..].split_whitespace().next()?.parse::<u64>().ok()
+    };
+    let free = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| kib_field(&t, "MemAvailable:")).map(|k| k * 1024);
+    let limit = std::fs::read_to_string("/proc/self/limits").ok().and_then(|t| kib_field(&t, "Max address space"));
+    match (free, limit) {
+        (Some(f), Some(l)) => Some(f.min(l)),
+        (f, l) => f.or(l),
+    }
+}
+
 pub(crate) fn voxel_count(size: [u32; 3]) -> usize {
     size.iter().map(|&d| d as usize).product()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_allocation_the_host_cannot_make_is_an_error_not_an_abort() {
+        let e = filled(usize::MAX / 4, 0u64, "a field").unwrap_err();
+        assert!(matches!(e, Error::HostMemory { what: "a field", .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains("not enough host memory for a field") && msg.contains("MiB") && !msg.contains('\n'), "{msg}");
+        let s = State::new([3, 4, 5]).unwrap();
+        assert_eq!(s.try_clone().unwrap(), s);
+        assert_eq!(State::BYTES_PER_VOXEL, 20);
+    }
 }

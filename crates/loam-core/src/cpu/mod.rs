@@ -27,7 +27,9 @@ impl CpuWorld {
     pub fn new(state: State, params: SimParams) -> Result<Self> {
         params.validate()?;
         let n = state.len();
-        Ok(Self { state, params, spare_mass: vec![0; n], spare_velocity: vec![[0; 4]; n] })
+        let spare_mass = crate::state::filled(n, 0, "the CPU world's spare mass field")?;
+        let spare_velocity = crate::state::filled(n, [0; 4], "the CPU world's spare velocity field")?;
+        Ok(Self { state, params, spare_mass, spare_velocity })
     }
 
     /// Replaces the parameters of later steps.

@@ -31,6 +31,9 @@ pub struct World {
 }
 
 impl World {
+    /// Device bytes per voxel of a world's state: mass and velocity, twice (ping-pong).
+    pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL;
+
     /// Creates a world holding `state` on `device`. Fails if the grid exceeds the device's 3D
     /// texture limit or the parameters are invalid.
     pub fn new(
@@ -56,8 +59,20 @@ impl World {
         }
         let layout = pipelines.layout();
         let texture = |label, format| grid_texture(device, layout, size, label, format);
+        // A grid the device cannot hold is an error naming what it needed, never an abort.
+        let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
         let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
+        let invalid = pollster::block_on(invalid.pop());
+        if let Some(e) = pollster::block_on(out_of_memory.pop()).or(invalid) {
+            let voxels: u64 = size.iter().map(|&d| d as u64).product();
+            return Err(Error::DeviceMemory {
+                what: "the world's state textures",
+                bytes: Self::DEVICE_BYTES_PER_VOXEL * voxels,
+                message: e.to_string().lines().next().unwrap_or_default().to_string(),
+            });
+        }
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
