@@ -6,19 +6,19 @@
 //! GPU time from timestamp queries when the adapter has them, else wall time after waiting for
 //! the queue, fed to criterion through `iter_custom`. The benchmark id says which (`gpu`/`wall`).
 //! After the benchmarks a roofline table gives every case's effective bandwidth as a fraction
-//! of the copy's at the same size (byte model: `loam_core::gpu::roofline`).
+//! of the copy's at the same size (byte model: `loam_bench::bytes`).
 //!
 //! Sizes: 32³ and 64³ by default (overflow at 32³ only, to keep a lavapipe run to minutes);
 //! `LOAM_BENCH_SIZES=32,64,128` sets the sizes of every group, overflow included.
 //! Smoke test (each case once, on a 16³ grid unless LOAM_BENCH_SIZES is set):
-//! `cargo bench -p loam-core --bench kernels -- --test`.
+//! `cargo bench -- --test` (from the workspace root; the benchmarks are loam-bench's).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, SamplingMode};
-use loam_core::gpu::roofline::{Case, CaseRunner, Stopwatch, TimeSource};
+use loam_bench::{Case, CaseRunner, Stopwatch, TimeSource};
 use loam_core::{GpuContext, Heuristic, SimParams, SimPipelines};
 
 struct Bench {

@@ -1,9 +1,9 @@
 //! `loam bench`: per-kernel time and effective bandwidth as a fraction of a plain copy over the
-//! same storage, on the current adapter (the table of `loam_core::gpu::roofline`).
+//! same storage, on the current adapter (the table of `loam_bench::measure_kernels`).
 
 use std::path::PathBuf;
 
-use loam_core::gpu::roofline::{self, KernelReport};
+use loam_bench::KernelReport;
 
 use crate::error::{AppError, AppResult};
 use crate::report::{build_profile, Progress};
@@ -40,9 +40,25 @@ pub fn table(report: &KernelReport, adapter: &str) -> String {
             r.name, r.ms, r.bytes_per_voxel, r.gb_per_s, r.fraction_of_copy, r.note
         ));
     }
-    s.push_str("\nbytes/voxel: the least a kernel must read + write per voxel (copy, advect 40; wind 36; overflow 8 per pass;\n\
-         marching cubes 4 + what it wrote: 8 per active cell, 96 per triangle; a step the sum). \"of copy\": effective bandwidth over the copy's.\n");
+    s.push_str(&byte_model_note());
     s
+}
+
+/// The closing note on the byte model, with the numbers from `loam_bench::bytes`.
+fn byte_model_note() -> String {
+    use loam_core::plan::Kernel;
+    let bpv = loam_bench::bytes_per_voxel;
+    let vertex = std::mem::size_of::<loam_core::surface::SurfaceVertex>();
+    format!(
+        "\nbytes/voxel: the least a kernel must read + write per voxel (copy {}, advect {}; wind {}; overflow {} per pass;\n\
+         marching cubes {} + what it wrote: 8 per active cell, {} per triangle; a step the sum). \"of copy\": effective bandwidth over the copy's.\n",
+        loam_bench::copy_bytes_per_voxel(),
+        bpv(Kernel::Advect { k: 1 }),
+        bpv(Kernel::Wind),
+        bpv(Kernel::Overflow(loam_core::Heuristic::PushUp)),
+        loam_bench::bytes::mass_bytes(),
+        3 * vertex,
+    )
 }
 
 /// The table as JSON.
@@ -80,7 +96,7 @@ pub fn run(args: BenchArgs) -> AppResult<()> {
     let progress = Progress::new("bench", 1);
     progress.note(&format!("timing copy, advection, wind, overflow, a step and marching cubes at {}^3 on {adapter}", args.size));
     let n = args.size;
-    let report = roofline::measure_kernels(&gpu.ctx.device, &gpu.ctx.queue, &gpu.pipelines, [n, n, n], args.reps)?;
+    let report = loam_bench::measure_kernels(&gpu.ctx.device, &gpu.ctx.queue, &gpu.pipelines, [n, n, n], args.reps)?;
     progress.finish();
     print!("{}", table(&report, &adapter));
     if let Some(p) = &args.json {

@@ -11,7 +11,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use loam_core::gpu::roofline::{Stopwatch, TimeSource};
+use loam_bench::{Stopwatch, TimeSource};
 use loam_core::World;
 
 use crate::error::{AppError, AppResult};

@@ -5,101 +5,13 @@
 //! cannot be stored; the checks run on the converted floating-point fields all the same, so a
 //! change of representation could not slip past them. Mass and speed are the real tests.
 
+use loam_bench::stability::{cases, speed_bound, variants, Case};
 use loam_core::cpu::CpuWorld;
-use loam_core::units::MASS_ONE;
-use loam_core::{Heuristic, SimParams, State, World};
+use loam_core::{SimParams, State, World};
 
 use super::{check_out, header, write_outputs, CommonArgs, Progress};
 use crate::error::{AppError, AppResult};
 use crate::sim::Gpu;
-
-/// One extreme input.
-pub struct Case {
-    /// Short name.
-    pub name: &'static str,
-    /// What it tests.
-    pub what: &'static str,
-    /// Initial state.
-    pub state: State,
-    /// Parameters (K and heuristic are varied on top).
-    pub params: SimParams,
-}
-
-fn sphere_on_floor(size: [u32; 3]) -> State {
-    let mut s = State::new(size).expect("size");
-    let [x, y, z] = size.map(|d| d as f32);
-    s.add_box([0.0, 0.0, 0.0], [x - 1.0, (y / 8.0).floor(), z - 1.0], 1.0).expect("box");
-    s.add_sphere([(x - 1.0) / 2.0, y * 0.6, (z - 1.0) / 2.0], x.min(y).min(z) / 4.0, 1.0).expect("sphere");
-    s
-}
-
-/// The cases of the report (the same as `crates/loam-core/tests/stability.rs`).
-pub fn cases() -> AppResult<Vec<Case>> {
-    let d = SimParams::default();
-    let n = 16u32;
-    let mut v = Vec::new();
-    let mut push = |name, what, state: State, params: SimParams| v.push(Case { name, what, state, params });
-    push("dt 0.5 s", "a sphere dropped on a floor with dt = 0.5 s", sphere_on_floor([n; 3]), SimParams { dt: 0.5, ..d.clone() });
-    push("gravity x100", "gravity 981 voxels/s^2", sphere_on_floor([n; 3]), SimParams { gravity: 981.0, ..d.clone() });
-    push(
-        "wind >> gravity",
-        "wind 2000 voxels/s^2 along x and 500 along z on a pile (gravity 9.81)",
-        sphere_on_floor([n; 3]),
-        SimParams { wind: [2000.0, 0.0, 500.0], ..d.clone() },
-    );
-    let full = State::from_densities([n; 3], &vec![1.0; (n * n * n) as usize])?;
-    push("full grid", "every voxel at capacity (1.0)", full, d.clone());
-    let mut one = State::new([n; 3])?;
-    one.add_box([7.0, 12.0, 7.0], [7.0, 12.0, 7.0], 0.7)?;
-    push("single voxel", "one voxel of density 0.7 in the air", one, d.clone());
-    let mut heavy = State::new([n; 3])?;
-    heavy.add_box([8.0, 8.0, 8.0], [8.0, 8.0, 8.0], 50.0)?;
-    push("50x capacity", "one voxel holding 50 capacities", heavy, d.clone());
-    let checker = |hi: f32, lo: f32| -> AppResult<State> {
-        let dens: Vec<f32> = (0..n * n * n)
-            .map(|i| {
-                let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
-                if (x + y + z) % 2 == 0 {
-                    hi
-                } else {
-                    lo
-                }
-            })
-            .collect();
-        Ok(State::from_densities([n; 3], &dens)?)
-    };
-    push("checkerboard 1/0", "3D checkerboard of full and empty voxels", checker(1.0, 0.0)?, d.clone());
-    push("checkerboard 2/0.5", "3D checkerboard of 2.0 (overflowed) and 0.5", checker(2.0, 0.5)?, d.clone());
-    let mut half = State::new([n; 3])?;
-    half.add_box([0.0, 0.0, 0.0], [15.0, 7.0, 15.0], 0.5)?;
-    push("density 0.5", "a layer of exactly 0.5 (the iso value)", half, d.clone());
-    let mut exact = State::new([n; 3])?;
-    exact.add_box([4.0, 4.0, 4.0], [11.0, 11.0, 11.0], 1.0)?;
-    push("density 1.0", "a block of exactly 1.0 (capacity) in the air", exact, d.clone());
-    let mut fast = sphere_on_floor([n; 3]);
-    let mut rng = 0x2545_F491_4F6C_DD1Du64;
-    let vel: Vec<[f32; 3]> = (0..fast.len())
-        .map(|_| {
-            [0, 1, 2].map(|_| {
-                rng ^= rng << 13;
-                rng ^= rng >> 7;
-                rng ^= rng << 17;
-                ((rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) as f32 * 10_000.0
-            })
-        })
-        .collect();
-    fast.set_velocities(&vel)?;
-    push("speed >> K/dt", "random velocities up to 10,000 voxels/s (K/dt = 60)", fast, d.clone());
-    let mut single = State::new([1, 1, 1])?;
-    single.mass[0] = 3 * MASS_ONE / 2;
-    single.velocity[0] = [1 << 20, -(1 << 22), 1 << 18, 0];
-    push("grid 1x1x1", "one voxel holding 1.5, moving fast", single, SimParams { wind: [30.0, 0.0, 0.0], ..d.clone() });
-    let mut column = State::new([1, 64, 1])?;
-    column.add_box([0.0, 20.0, 0.0], [0.0, 50.0, 0.0], 1.3)?;
-    push("grid 1x64x1", "a single column, 1.3 from y = 20 to 50", column, d.clone());
-    push("grid 256x2x256", "a flat wide grid with a pile", sphere_on_floor([256, 2, 256]), d.clone());
-    Ok(v)
-}
 
 /// Outcome of one case and variant.
 #[derive(Clone, Debug)]
@@ -131,12 +43,6 @@ impl Outcome {
     pub fn pass(&self) -> bool {
         self.finite && self.min_density >= 0.0 && self.mass.0 == self.mass.1 && self.max_speed <= self.speed_bound && self.gpu_equals_cpu != Some(false)
     }
-}
-
-/// The speed bound of `params`: K/dt·√3 + (|g| + |wind|)·dt, plus one velocity unit of rounding.
-pub fn speed_bound(params: &SimParams) -> f32 {
-    let wind = params.wind.iter().map(|w| w * w).sum::<f32>().sqrt();
-    params.max_speed() * 3f32.sqrt() + (params.gravity.abs() + wind) * params.dt + 1e-4
 }
 
 fn check(state: &State, o: &mut Outcome) {
@@ -198,22 +104,6 @@ pub fn run_case(gpu: Option<&Gpu>, case: &Case, params: SimParams, steps: u32) -
         o.gpu_equals_cpu = Some(last == *cpu.state());
     }
     Ok(o)
-}
-
-/// The variants each case runs: (K, heuristics).
-pub fn variants(quick: bool) -> Vec<(u32, Vec<Heuristic>)> {
-    if quick {
-        vec![(1, vec![Heuristic::PushUp]), (3, vec![Heuristic::Spread])]
-    } else {
-        let mut v = Vec::new();
-        for k in 1..=3 {
-            for h in Heuristic::ALL {
-                v.push((k, vec![h]));
-            }
-        }
-        v.push((2, Heuristic::parse_sequence("2,1,2,1").expect("sequence")));
-        v
-    }
 }
 
 /// The report as Markdown.

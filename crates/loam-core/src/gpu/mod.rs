@@ -3,6 +3,5 @@
 pub mod device;
 pub mod pipelines;
 pub mod resources;
-pub mod roofline;
 pub mod timer;
 pub mod world;

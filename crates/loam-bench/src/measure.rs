@@ -1,0 +1,228 @@
+//! [`measure_kernels`]: the per-kernel table that `loam bench` prints and a plain test runs
+//! once.
+
+use std::sync::Arc;
+
+use loam_core::plan::Kernel;
+use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
+use loam_core::{Heuristic, Result, SimParams, SimPipelines, State, World};
+
+use crate::bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
+use crate::copy::{CopyGrid, CopyKernel};
+use crate::stopwatch::{Recorder, Sample, Stopwatch, TimeSource};
+
+/// The state the benchmarks and `loam bench` run on: a floor one eighth of the height deep and a
+/// sphere of radius N/4 (N the smallest dimension) above the centre, both at density 1.0, so the
+/// sphere falls, piles up and overflows.
+pub fn bench_state(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    let floor = (y / 8.0).floor() - 1.0;
+    if floor >= 0.0 {
+        s.add_box([0.0, 0.0, 0.0], [x - 1.0, floor, z - 1.0], 1.0)?;
+    }
+    let n = x.min(y).min(z);
+    s.add_sphere([(x - 1.0) / 2.0, (y - 1.0) * 0.625, (z - 1.0) / 2.0], (n / 4.0).max(0.5), 1.0)?;
+    Ok(s)
+}
+
+/// One row of [`measure_kernels`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct KernelRow {
+    /// Kernel or composite name (`loam.copy`, `loam.advect.k2`, `step`, ...).
+    pub name: String,
+    /// Median milliseconds per dispatch (per pass for overflow).
+    pub ms: f64,
+    /// Minimal bytes per voxel (the byte model, [`crate::bytes`]).
+    pub bytes_per_voxel: f64,
+    /// Effective bandwidth in GB/s.
+    pub gb_per_s: f64,
+    /// Effective bandwidth over the copy's.
+    pub fraction_of_copy: f64,
+    /// How `ms` was obtained, when it is not a plain timed dispatch.
+    pub note: &'static str,
+}
+
+/// The result of [`measure_kernels`].
+#[derive(Clone, Debug)]
+pub struct KernelReport {
+    /// Grid size.
+    pub size: [u32; 3],
+    /// Where the times come from.
+    pub source: TimeSource,
+    /// Timed repetitions per row (after warm-up).
+    pub reps: u32,
+    /// One row per kernel, the copy first.
+    pub rows: Vec<KernelRow>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Times the copy, advection for K = 1, 2, 3, wind, each overflow heuristic (per pass, from a
+/// step of four passes), a default step (K = 1, four passes of heuristic 1), marching cubes
+/// (iso 0.5, after an untimed step) and a step followed by the extraction, on a
+/// [`bench_state`] grid of `size`, `reps` times each after one warm-up run, and reports each
+/// one's effective bandwidth as a fraction of the copy's.
+///
+/// With timestamps every row is the GPU time of its own passes. Without, rows are wall times:
+/// wind, overflow and extraction are then differences to a run without them (noisier).
+pub fn measure_kernels(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipelines: &Arc<SimPipelines>,
+    size: [u32; 3],
+    reps: u32,
+) -> Result<KernelReport> {
+    measure_kernels_with(device, queue, pipelines, size, reps, Stopwatch::new(device, queue, 64))
+}
+
+/// What every row of [`measure_kernels_with`] shares: the device, the stopwatch, the grid and
+/// the copy's rate.
+struct Meter<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    pipelines: &'a Arc<SimPipelines>,
+    state: State,
+    reps: u32,
+    watch: Stopwatch,
+    gpu: bool,
+    voxels: f64,
+    /// Copy bytes per millisecond (set by the first row).
+    copy_rate: f64,
+    rows: Vec<KernelRow>,
+}
+
+impl Meter<'_> {
+    /// Runs `f` once untimed (warm-up) and then `reps` times; the median of `gpu_time(sample)`
+    /// with timestamps, of the wall time without.
+    fn timed(&mut self, f: &mut dyn FnMut(&mut Recorder<'_>), gpu_time: &dyn Fn(&Sample) -> f64) -> Result<f64> {
+        let mut v = Vec::new();
+        for i in 0..self.reps + 1 {
+            let s = self.watch.run(self.device, self.queue, |r| f(r))?;
+            if i >= 1 {
+                v.push(if self.gpu { gpu_time(&s) } else { s.wall_ms });
+            }
+        }
+        Ok(median(&mut v))
+    }
+
+    /// Times one step of a world with `params`, picking the GPU time of labels with `prefix`.
+    fn step(&mut self, params: SimParams, prefix: &str) -> Result<f64> {
+        let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.state, params)?;
+        self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms(prefix))
+    }
+
+    fn row(&mut self, name: String, ms: f64, bpv: f64, note: &'static str) {
+        let rate = bpv * self.voxels / ms;
+        self.rows.push(KernelRow { name, ms, bytes_per_voxel: bpv, gb_per_s: rate / 1e6, fraction_of_copy: rate / self.copy_rate, note });
+    }
+
+    fn copy(&mut self, size: [u32; 3]) -> Result<()> {
+        let kernel = CopyKernel::new(self.device, self.pipelines.layout());
+        let mut grid = CopyGrid::new(self.device, self.queue, &kernel, size, Some(&self.state))?;
+        let ms = self.timed(&mut |r| grid.encode(&kernel, r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms("loam.copy"))?;
+        let bpv = copy_bytes_per_voxel() as f64;
+        self.copy_rate = bpv * self.voxels / ms;
+        self.row("loam.copy".into(), ms, bpv, "");
+        Ok(())
+    }
+
+    /// Advection, wind and overflow rows (without timestamps, wind and overflow are differences
+    /// to the K = 1 advection's wall time).
+    fn kernels(&mut self) -> Result<()> {
+        let base = SimParams { passes: 0, ..SimParams::default() };
+        let mut advect1 = 0.0;
+        for k in 1..=3u32 {
+            let ms = self.step(SimParams { k, ..base.clone() }, "loam.advect")?;
+            if k == 1 {
+                advect1 = ms;
+            }
+            let kernel = Kernel::Advect { k };
+            self.row(kernel.label().into(), ms, bytes_per_voxel(kernel) as f64, "");
+        }
+        let ms = self.step(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() }, "loam.wind")?;
+        let (ms, note) = if self.gpu { (ms, "") } else { ((ms - advect1).max(1e-6), "wall(step with wind) - wall(advect)") };
+        self.row(Kernel::Wind.label().into(), ms, bytes_per_voxel(Kernel::Wind) as f64, note);
+        for h in Heuristic::ALL {
+            let passes = 4;
+            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.state, SimParams { heuristics: vec![h], passes, ..base.clone() })?;
+            let per_pass = |s: &Sample| s.gpu_ms("loam.overflow") / s.count("loam.overflow").max(1) as f64;
+            let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &per_pass)?;
+            let (ms, note) = if self.gpu { (ms, "per pass") } else { (((ms - advect1) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
+            let kernel = Kernel::Overflow(h);
+            self.row(kernel.label().into(), ms, bytes_per_voxel(kernel) as f64, note);
+        }
+        Ok(())
+    }
+
+    /// The step, marching cubes and step + extraction rows.
+    fn step_and_surface(&mut self, size: [u32; 3]) -> Result<()> {
+        let (device, queue) = (self.device, self.queue);
+        let step_params = SimParams::default();
+        let step_bpv = step_bytes_per_voxel(&step_params) as f64;
+        let mut w = World::new(device, queue, self.pipelines.clone(), &self.state, step_params)?;
+        let step_ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms("loam."))?;
+        self.row("step (K=1, 4 x h1)".into(), step_ms, step_bpv, "sum of its passes");
+
+        // Marching cubes on the same world: sized once so that the timed runs do not overflow.
+        let sp = SurfacePipelines::new(device, self.pipelines.layout());
+        let mut surface = Surface::new(device, size, 1024)?;
+        let counts = surface.extract_checked(&sp, device, queue, w.mass_view(), DEFAULT_ISO)?;
+        surface.reserve(device, counts.active_cells.saturating_mul(2).max(1024), counts.triangles.saturating_mul(2).max(1024))?;
+        let mut extract = |r: &mut Recorder<'_>, time_step: bool| {
+            w.encode_step_timed(r.encoder, if time_step { r.timer.as_deref_mut() } else { None });
+            surface.encode_extract_timed(&sp, device, r.encoder, w.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut());
+        };
+        let extract_ms = self.timed(&mut |r| extract(r, false), &|s| s.gpu_ms("loam.surface"))?;
+        let both_ms = self.timed(&mut |r| extract(r, true), &|s| s.gpu_ms("loam."))?;
+        let counts = surface.read_counts(device, queue)?;
+        let mc_bpv = extract_bytes_per_voxel(&counts, self.voxels);
+        let (mc_ms, mc_note) = if self.gpu { (extract_ms, "4 passes; bytes from this run's counts") } else { ((extract_ms - step_ms).max(1e-6), "wall(step + extract) - wall(step)") };
+        self.row("loam.surface (MC)".into(), mc_ms, mc_bpv, mc_note);
+        self.row("step + extract".into(), both_ms, step_bpv + mc_bpv, "sum of its passes");
+        Ok(())
+    }
+}
+
+/// [`measure_kernels`] with a given stopwatch (e.g. [`Stopwatch::wall_clock`]).
+pub fn measure_kernels_with(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipelines: &Arc<SimPipelines>,
+    size: [u32; 3],
+    reps: u32,
+    watch: Stopwatch,
+) -> Result<KernelReport> {
+    let reps = reps.max(1);
+    let source = watch.source();
+    let voxels = size.iter().map(|&d| d as f64).product::<f64>();
+    let state = bench_state(size)?;
+    let gpu = source == TimeSource::GpuTimestamps;
+    let mut m = Meter { device, queue, pipelines, state, reps, watch, gpu, voxels, copy_rate: 0.0, rows: Vec::new() };
+    m.copy(size)?;
+    m.kernels()?;
+    m.step_and_surface(size)?;
+    Ok(KernelReport { size, source, reps, rows: m.rows })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bench_state_holds_a_floor_and_a_sphere() {
+        let s = bench_state([32, 32, 32]).unwrap();
+        assert!(s.total_mass() > 32 * 32 * 4 * loam_core::units::MASS_ONE as u64);
+        assert!(bench_state([1, 1, 1]).unwrap().total_mass() > 0);
+    }
+}

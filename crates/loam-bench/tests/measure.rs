@@ -1,0 +1,56 @@
+//! The measuring code behind `loam bench` and the criterion benchmarks, run once on small grids
+//! (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
+
+mod common;
+
+use loam_bench::{measure_kernels, measure_kernels_with, Case, CaseRunner, Stopwatch, TimeSource};
+use loam_core::gpu::device::validated;
+use loam_core::{Heuristic, SimParams};
+
+#[test]
+fn measure_kernels_runs_once() {
+    let Some((gpu, _guard)) = common::gpu() else { return };
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    // The wall-clock path (adapters without timestamps) as well as the adapter's own.
+    let wall = measure_kernels_with(device, queue, &gpu.pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
+    assert_eq!(wall.source, TimeSource::WallClock);
+    assert_eq!(wall.rows.len(), 12);
+    assert!(wall.rows.iter().all(|r| r.ms > 0.0 && r.fraction_of_copy > 0.0), "{:?}", wall.rows);
+    let report = validated(device, || measure_kernels(device, queue, &gpu.pipelines, [8, 12, 8], 1)).unwrap().unwrap();
+    let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
+    assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
+    assert_eq!(names[names.len() - 2..], ["loam.surface (MC)", "step + extract"]);
+    assert_eq!(report.rows.len(), 12);
+    for r in &report.rows {
+        assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
+        assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");
+    }
+    // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
+    assert!(report.rows[10].bytes_per_voxel > 4.0, "{:?}", report.rows[10]);
+    assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
+}
+
+/// Every benchmark case of `benches/kernels.rs`, run once (what `cargo bench -- --test`
+/// does, but under `cargo test`).
+#[test]
+fn every_bench_case_runs_once() {
+    let Some((gpu, _guard)) = common::gpu() else { return };
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    let mut watch = Stopwatch::new(device, queue, 64);
+    let mut wall = Stopwatch::wall_clock();
+    let mut cases = vec![Case::Copy, Case::Extract, Case::StepExtract, Case::Step(SimParams::default())];
+    cases.extend((1..=3).map(|k| Case::Advect { k }));
+    cases.extend(Heuristic::ALL.map(|h| Case::Overflow { h, passes: 17 }));
+    for case in cases {
+        let mut r = CaseRunner::new(device, queue, &gpu.pipelines, [8, 8, 8], case.clone()).unwrap();
+        let ms = validated(device, || r.run(device, queue, &mut watch)).unwrap().unwrap();
+        assert!(ms.is_finite() && ms > 0.0, "{}: {ms}", case.name());
+        let wall_ms = r.run(device, queue, &mut wall).unwrap();
+        assert!(wall_ms.is_finite() && wall_ms > 0.0, "{} (wall): {wall_ms}", case.name());
+        assert!(r.bytes_per_voxel() >= 4.0, "{}: {}", case.name(), r.bytes_per_voxel());
+        if let Case::Overflow { passes, .. } = case {
+            assert_eq!(r.bytes_per_voxel(), 8.0 * passes as f64);
+        }
+    }
+}
