@@ -1,77 +1,131 @@
-//! The sandbox's tools on a host copy of the state: picking a point of the soil under the
-//! cursor (a ray marched through a height field) and pouring or digging sand around it, with
-//! the mass each edit adds or removes counted exactly.
+//! The sandbox's tools on a host copy of the state: pouring or digging sand around a point,
+//! with the mass each edit adds or removes counted exactly, and [`ToolState`], which turns a
+//! held mouse button into edits at a steady rate whether or not the mouse moves.
+
+use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use loam_core::units::MASS_ONE;
 use loam_core::State;
 
-/// The top of the soil per column: for each (x, z), the height of the upper face of the highest
-/// voxel denser than `iso`, or -0.5 (the floor) when the column is empty.
-#[derive(Clone, Debug)]
-pub struct HeightField {
-    size: [u32; 3],
-    top: Vec<f32>,
+use super::Tool;
+
+/// Held time that one dose of the brush stands for: a held button pours or digs ten doses a
+/// second, each at the brush strength.
+pub const TOOL_PERIOD: Duration = Duration::from_millis(100);
+/// Most held time one edit makes up for, when edits had to wait (for a batch of steps to land).
+pub const MAX_CATCH_UP: Duration = Duration::from_millis(500);
+
+/// The brush the panel sets.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Brush {
+    /// Pour or dig (an Orbit tool makes no edits).
+    pub tool: Tool,
+    /// Radius, voxels.
+    pub radius: f32,
+    /// Capacity added or removed at the centre per [`TOOL_PERIOD`] held.
+    pub strength: f32,
 }
 
-impl HeightField {
-    /// The height field of `state` at density `iso`.
-    pub fn from_state(state: &State, iso: f32) -> Self {
-        Self::from_mass(state.size(), &state.mass, iso)
-    }
+/// One edit of the state: `amount` of capacity (at the centre, less towards the rim) poured or
+/// dug within `radius` of `centre`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Edit {
+    /// True to pour, false to dig.
+    pub pour: bool,
+    /// Brush centre, voxels.
+    pub centre: Vec3,
+    /// Brush radius, voxels.
+    pub radius: f32,
+    /// Capacity at the centre.
+    pub amount: f32,
+}
 
-    /// The height field of a mass field (`MASS_ONE` per capacity, x fastest) at density `iso`.
-    pub fn from_mass(size: [u32; 3], mass: &[u32], iso: f32) -> Self {
-        let threshold = (iso.max(0.0) as f64 * MASS_ONE as f64) as u64;
-        let at = |x: u32, y: u32, z: u32| mass[(x + size[0] * (y + size[1] * z)) as usize] as u64;
-        let mut top = vec![-0.5f32; (size[0] * size[2]) as usize];
-        for z in 0..size[2] {
-            for x in 0..size[0] {
-                for y in (0..size[1]).rev() {
-                    if at(x, y, z) > threshold {
-                        top[(x + size[0] * z) as usize] = y as f32 + 0.5;
-                        break;
-                    }
-                }
+/// The mass one edit moved, units.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Moved {
+    /// Added by pouring.
+    pub poured: u64,
+    /// Removed by digging.
+    pub dug: u64,
+}
+
+impl Edit {
+    /// The edit a brush makes at `hit`, the soil point under the cursor, for `doses` doses, in
+    /// a grid `height` voxels high. Sand is poured from a little above the soil (kept inside the
+    /// grid); digging is centred on the soil.
+    pub fn at(brush: Brush, hit: Vec3, doses: f32, height: u32) -> Option<Self> {
+        let r = brush.radius;
+        let amount = brush.strength * doses;
+        match brush.tool {
+            Tool::Orbit => None,
+            Tool::Pour => {
+                let top = height as f32 - 1.0;
+                let centre = Vec3::new(hit.x, (hit.y + r + 1.5).min(top - r.min(top * 0.5)), hit.z);
+                Some(Self { pour: true, centre, radius: r, amount })
             }
+            Tool::Dig => Some(Self { pour: false, centre: hit, radius: r, amount }),
         }
-        Self { size, top }
     }
 
-    /// Height of the soil's top in column (x, z).
-    pub fn top(&self, x: u32, z: u32) -> f32 {
-        self.top[(x + self.size[0] * z) as usize]
-    }
-
-    /// The first point where the ray `origin + t * dir` (t >= 0) meets the soil or the floor of
-    /// the domain, or `None` when it misses the domain.
-    pub fn ray_hit(&self, origin: Vec3, dir: Vec3) -> Option<Vec3> {
-        let lo = Vec3::splat(-0.5);
-        let hi = Vec3::new(self.size[0] as f32, self.size[1] as f32, self.size[2] as f32) - 0.5;
-        let (t0, t1) = ray_box(origin, dir, lo, hi)?;
-        let step = 0.2;
-        let mut t = t0.max(0.0);
-        while t <= t1 + step {
-            let p = origin + dir * t.min(t1);
-            let x = (p.x + 0.5).floor().clamp(0.0, self.size[0] as f32 - 1.0) as u32;
-            let z = (p.z + 0.5).floor().clamp(0.0, self.size[2] as f32 - 1.0) as u32;
-            if p.y <= self.top(x, z) + 1e-4 {
-                return Some(p);
-            }
-            t += step;
+    /// Applies the edit to `state`; returns the mass it moved, exactly.
+    pub fn apply(&self, state: &mut State) -> Moved {
+        if self.pour {
+            Moved { poured: pour(state, self.centre, self.radius, self.amount), dug: 0 }
+        } else {
+            Moved { poured: 0, dug: dig(state, self.centre, self.radius, self.amount) }
         }
-        None
     }
 }
 
-/// Entry and exit parameters of a ray through an axis-aligned box.
-fn ray_box(origin: Vec3, dir: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
-    let inv = dir.recip();
-    let a = (lo - origin) * inv;
-    let b = (hi - origin) * inv;
-    let t0 = a.min(b).max_element();
-    let t1 = a.max(b).min_element();
-    (t1 >= t0.max(0.0)).then_some((t0, t1))
+/// The left button's tool over time, without a window: the held time since the last edit is
+/// owed to the state, and [`ToolState::tick`] turns it into an edit of that many doses. Pressing
+/// owes one dose at once (a click pours one); the cursor only decides where an edit lands.
+#[derive(Clone, Debug, Default)]
+pub struct ToolState {
+    held: Option<Held>,
+}
+
+#[derive(Copy, Clone, Debug)]
+struct Held {
+    /// When the held time was last counted.
+    counted: Instant,
+    /// Held time not yet turned into an edit.
+    owed: Duration,
+}
+
+impl ToolState {
+    /// The button went down at `now`.
+    pub fn press(&mut self, now: Instant) {
+        self.held = Some(Held { counted: now, owed: TOOL_PERIOD });
+    }
+
+    /// The button went up: nothing more is owed.
+    pub fn release(&mut self) {
+        self.held = None;
+    }
+
+    /// Whether the button is held.
+    pub fn is_held(&self) -> bool {
+        self.held.is_some()
+    }
+
+    /// Counts the held time up to `now`; when at least one dose is owed and the cursor is over
+    /// the soil (`hit`), returns the edit for the doses owed (at most [`MAX_CATCH_UP`] worth) and
+    /// starts owing again. `None` with the button up, with nothing over the soil, or under a
+    /// dose owed. Call it when an edit can be applied right away.
+    pub fn tick(&mut self, now: Instant, brush: Brush, hit: Option<Vec3>, height: u32) -> Option<Edit> {
+        let held = self.held.as_mut()?;
+        held.owed += now.saturating_duration_since(held.counted);
+        held.counted = now;
+        held.owed = held.owed.min(MAX_CATCH_UP);
+        if held.owed < TOOL_PERIOD {
+            return None;
+        }
+        let edit = Edit::at(brush, hit?, held.owed.as_nanos() as f32 / TOOL_PERIOD.as_nanos() as f32, height)?;
+        held.owed = Duration::ZERO;
+        Some(edit)
+    }
 }
 
 /// Adds up to `amount` of capacity to each voxel within `radius` of `centre` (less towards
@@ -146,24 +200,6 @@ mod tests {
     }
 
     #[test]
-    fn a_ray_from_above_hits_the_top_of_the_soil() {
-        let s = floor([16, 16, 16], 4);
-        let h = HeightField::from_state(&s, 0.5);
-        assert_eq!(h.top(3, 7), 3.5);
-        let hit = h.ray_hit(Vec3::new(8.0, 40.0, 8.0), Vec3::NEG_Y).unwrap();
-        assert!((hit.y - 3.5).abs() <= 0.21 && (hit.x - 8.0).abs() < 1e-4, "{hit}");
-        // A slanted ray lands on the soil too, not under it.
-        let hit = h.ray_hit(Vec3::new(-20.0, 30.0, 8.0), Vec3::new(1.0, -1.0, 0.0).normalize()).unwrap();
-        assert!(hit.y <= 3.5 + 1e-4 && hit.y >= 3.0, "{hit}");
-        // Missing the domain.
-        assert!(h.ray_hit(Vec3::new(-20.0, 30.0, 8.0), Vec3::new(-1.0, 0.0, 0.0)).is_none());
-        // An empty column: the floor.
-        let empty = HeightField::from_state(&State::new([8, 8, 8]).unwrap(), 0.5);
-        let hit = empty.ray_hit(Vec3::new(4.0, 20.0, 4.0), Vec3::NEG_Y).unwrap();
-        assert!((hit.y + 0.5).abs() <= 0.21, "{hit}");
-    }
-
-    #[test]
     fn pour_and_dig_count_the_mass_they_move_exactly() {
         let mut s = floor([16, 16, 16], 4);
         let before = s.total_mass();
@@ -180,26 +216,79 @@ mod tests {
         assert_eq!(dig(&mut State::new([4, 4, 4]).unwrap(), Vec3::new(2.0, 2.0, 2.0), 3.0, 1.0), 0);
         assert_eq!(pour(&mut s, Vec3::new(-50.0, 8.0, 8.0), 2.0, 1.0), 0);
     }
-}
 
-#[cfg(test)]
-mod pick_tests {
-    use super::*;
-    use loam_render::OrbitCamera;
+    const POUR: Brush = Brush { tool: Tool::Pour, radius: 3.0, strength: 0.04 };
+    const DIG: Brush = Brush { tool: Tool::Dig, radius: 3.0, strength: 0.04 };
+
+    /// Holds the button still over `hit` for `held`, ticking every `frame`, and applies the edits
+    /// to `state`; returns the edits and the mass they moved.
+    fn hold_still(state: &mut State, brush: Brush, hit: Vec3, held: Duration, frame: Duration) -> (Vec<Edit>, Moved) {
+        let t0 = Instant::now();
+        let mut tools = ToolState::default();
+        tools.press(t0);
+        let (mut edits, mut moved) = (Vec::new(), Moved::default());
+        let mut t = Duration::ZERO;
+        while t <= held {
+            if let Some(e) = tools.tick(t0 + t, brush, Some(hit), state.size()[1]) {
+                let m = e.apply(state);
+                moved.poured += m.poured;
+                moved.dug += m.dug;
+                edits.push(e);
+            }
+            t += frame;
+        }
+        tools.release();
+        // Released: nothing more, however long one waits.
+        assert_eq!(tools.tick(t0 + held + Duration::from_secs(5), brush, Some(hit), state.size()[1]), None);
+        (edits, moved)
+    }
 
     #[test]
-    fn the_cursor_over_the_floor_picks_the_floor_top() {
-        let mut s = State::new([64, 64, 64]).unwrap();
-        s.add_box([0.0, 0.0, 0.0], [63.0, 3.0, 63.0], 1.0).unwrap();
-        let h = HeightField::from_state(&s, 0.5);
-        let cam = OrbitCamera::framing([64, 64, 64]);
-        // The pixel where a point of the floor's top projects, and back: the same point.
-        let target = Vec3::new(40.0, 3.5, 20.0);
-        let ndc = cam.view_proj(1280.0 / 800.0).project_point3(target);
-        let (px, py) = ((ndc.x + 1.0) * 0.5 * 1280.0, (1.0 - ndc.y) * 0.5 * 800.0);
-        let (o, d) = cam.ray(px, py, 1280.0, 800.0);
-        let hit = h.ray_hit(o, d).unwrap();
-        assert!(hit.distance(target) < 0.5, "{hit} vs {target}");
-        assert!((hit.y - 3.5).abs() < 0.25, "{hit}");
+    fn a_button_held_still_pours_at_the_brush_strength_for_as_long_as_it_is_held() {
+        let mut s = floor([32, 32, 32], 4);
+        let before = s.total_mass();
+        let hit = Vec3::new(16.0, 3.5, 16.0);
+        let (edits, moved) = hold_still(&mut s, POUR, hit, Duration::from_secs(2), Duration::from_millis(50));
+        // One dose on pressing, then one per 100 ms held: 1 + 20, each at the brush strength.
+        assert_eq!(edits.len(), 21);
+        assert!(edits.iter().all(|e| e.pour && e.amount == POUR.strength && e.centre == edits[0].centre));
+        // Nothing fills up at 21 x 0.04, so each dose pours what the first one poured.
+        let one = Edit::at(POUR, hit, 1.0, 32).unwrap().apply(&mut floor([32, 32, 32], 4)).poured;
+        assert!(one > 0);
+        assert_eq!(moved, Moved { poured: 21 * one, dug: 0 });
+        assert_eq!(s.total_mass(), before + moved.poured);
+    }
+
+    #[test]
+    fn a_button_held_still_digs_at_the_brush_strength_for_as_long_as_it_is_held() {
+        let mut s = floor([32, 32, 32], 12);
+        let before = s.total_mass();
+        let hit = Vec3::new(16.0, 11.5, 16.0);
+        let (edits, moved) = hold_still(&mut s, DIG, hit, Duration::from_secs(1), Duration::from_millis(50));
+        assert_eq!(edits.len(), 11);
+        let one = Edit::at(DIG, hit, 1.0, 32).unwrap().apply(&mut floor([32, 32, 32], 12)).dug;
+        assert!(one > 0);
+        assert_eq!(moved, Moved { poured: 0, dug: 11 * one });
+        assert_eq!(s.total_mass(), before - moved.dug);
+    }
+
+    #[test]
+    fn held_time_turns_into_doses_whatever_the_frame_rate_and_long_waits_are_capped() {
+        // 60 frames a second for 3 s: 1 + 30 doses, give or take the one still owed.
+        let mut s = floor([32, 32, 32], 4);
+        let (edits, _) = hold_still(&mut s, POUR, Vec3::new(16.0, 3.5, 16.0), Duration::from_secs(3), Duration::from_micros(16_667));
+        let doses: f32 = edits.iter().map(|e| e.amount / POUR.strength).sum();
+        assert!((30.0..=31.0 + 1e-3).contains(&doses), "{doses} doses");
+        // An edit that had to wait 3 s makes up for at most MAX_CATCH_UP.
+        let (t0, mut tools) = (Instant::now(), ToolState::default());
+        tools.press(t0);
+        let hit = Some(Vec3::new(16.0, 3.5, 16.0));
+        assert_eq!(tools.tick(t0, POUR, hit, 32).map(|e| e.amount), Some(POUR.strength));
+        assert_eq!(tools.tick(t0 + Duration::from_millis(50), POUR, hit, 32), None);
+        assert_eq!(tools.tick(t0 + Duration::from_secs(3), POUR, hit, 32).map(|e| e.amount), Some(5.0 * POUR.strength));
+        // Off the soil, or with the Orbit tool: no edit.
+        assert_eq!(tools.tick(t0 + Duration::from_secs(4), POUR, None, 32), None);
+        assert_eq!(tools.tick(t0 + Duration::from_secs(5), Brush { tool: Tool::Orbit, ..POUR }, hit, 32), None);
+        assert!(tools.is_held());
     }
 }

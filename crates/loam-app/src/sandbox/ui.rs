@@ -1,8 +1,12 @@
-//! The sandbox's egui panel: switches on the left, live figures below them.
+//! The sandbox's egui panel (switches on the left, live figures below them) and the egui
+//! layer that runs and paints it over the 3D picture.
 
 use glam::Vec3;
+use loam_core::wgpu;
+use winit::window::Window;
 
-use super::{Overlay, Settings, Tool, GRID_SIZES};
+use super::stats::Overlay;
+use super::{Settings, Tool, GRID_SIZES};
 
 /// Width of the panel, points.
 pub const PANEL_WIDTH: f32 = 300.0;
@@ -90,7 +94,11 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
             ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
         }
         ui.monospace(format!("mass {:.3} voxels", o.mass));
-        ui.monospace(format!("  drift {} units", o.mass_units as i128 - o.expected_units));
+        ui.monospace(format!("  drift {} units", o.drift_units()));
+        if o.poured_units > 0 || o.dug_units > 0 {
+            let voxels = |u: u64| u as f64 / loam_core::units::MASS_ONE as f64;
+            ui.monospace(format!("  poured {:.3} dug {:.3}", voxels(o.poured_units), voxels(o.dug_units)));
+        }
         ui.monospace(format!("overflowed {} voxels", o.overflowed));
         ui.monospace(format!("{} triangles", o.triangles));
         if let Some(p) = hover {
@@ -104,4 +112,96 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
         ui.small(&o.adapter);
     });
     a
+}
+
+/// egui's context, its winit glue and its wgpu renderer.
+pub struct EguiLayer {
+    /// The context (asked whether egui wants the pointer or the keys).
+    pub ctx: egui::Context,
+    state: egui_winit::State,
+    renderer: egui_wgpu::Renderer,
+}
+
+/// What one run of the panel gives the frame.
+pub struct PanelRun {
+    /// Buttons pressed.
+    pub actions: Actions,
+    /// Shapes, textures and platform output to paint.
+    pub output: egui::FullOutput,
+}
+
+impl EguiLayer {
+    /// The layer for `window`, painting into `format` targets of `device`.
+    pub fn new(window: &Window, device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        let ctx = egui::Context::default();
+        let state = egui_winit::State::new(
+            ctx.clone(),
+            egui::ViewportId::ROOT,
+            window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(device.limits().max_texture_dimension_2d as usize),
+        );
+        let renderer = egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
+        Self { ctx, state, renderer }
+    }
+
+    /// Hands a window event to egui.
+    pub fn on_window_event(&mut self, window: &Window, event: &winit::event::WindowEvent) -> egui_winit::EventResponse {
+        self.state.on_window_event(window, event)
+    }
+
+    /// Runs the panel for this frame, editing `settings`.
+    pub fn run(&mut self, window: &Window, settings: &mut Settings, overlay: &Overlay, hover: Option<Vec3>, steps: u64) -> PanelRun {
+        let raw = self.state.take_egui_input(window);
+        let mut actions = Actions::default();
+        let mut output = self.ctx.run_ui(raw, |ui| {
+            actions = panel(ui, settings, overlay, hover, steps);
+        });
+        self.state.handle_platform_output(window, std::mem::take(&mut output.platform_output));
+        PanelRun { actions, output }
+    }
+
+    /// Paints the panel over `view` (`size` pixels); returns command buffers egui needs
+    /// submitted before `encoder`.
+    pub fn paint(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        size: [u32; 2],
+        output: egui::FullOutput,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: size, pixels_per_point: output.pixels_per_point };
+        let prims = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+        let mut textures = output.textures_delta;
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                self.renderer.update_texture(device, queue, id, &delta);
+            }
+        }
+        let extra = self.renderer.update_buffers(device, queue, encoder, &prims, &screen);
+        {
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("loam.sandbox.egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let mut pass = pass.forget_lifetime();
+            self.renderer.render(&mut pass, &prims, &screen);
+        }
+        for id in std::mem::take(&mut textures.free) {
+            self.renderer.free_texture(&id);
+        }
+        extra
+    }
 }

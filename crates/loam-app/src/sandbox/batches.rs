@@ -1,0 +1,221 @@
+//! The simulation's batches of steps: on a device of their own, launched on a fixed step,
+//! collected without waiting. Each batch brings the mass after it back to the host.
+
+use std::collections::BTreeMap;
+use std::sync::mpsc;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use loam_core::gpu::resources::read_texture;
+use loam_core::wgpu;
+use loam_core::{FixedStep, GpuTimer, SimParams, SimPipelines, State, World};
+
+use super::MAX_STEPS_PER_FRAME;
+use crate::error::{AppError, AppResult};
+
+/// A batch of steps slower than this per step is followed by as long without steps, and
+/// batches become single steps.
+pub const SLOW_BATCH: Duration = Duration::from_millis(40);
+/// Most passes of one step the timer can hold besides advection and wind.
+const PASSES_PER_STEP: u32 = 2 + super::ui::MAX_PASSES;
+
+/// A batch that landed.
+#[derive(Debug)]
+pub struct Landed {
+    /// Steps it ran.
+    pub steps: u32,
+    /// The mass after it (x fastest).
+    pub mass: Vec<u32>,
+    /// GPU time per pass label, summed over its steps, ms, when the device has timestamps.
+    pub passes_ms: Option<Vec<(&'static str, f64)>>,
+}
+
+/// A batch submitted, and the mass readback that follows it (made on a thread of its own, which
+/// waits for the simulation's device so the frames never do).
+struct InFlight {
+    steps: u32,
+    submitted: Instant,
+    mass: mpsc::Receiver<loam_core::Result<Vec<u32>>>,
+}
+
+/// The simulation's world on its own device, and the batches of steps it runs.
+pub struct Batches {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipelines: Arc<SimPipelines>,
+    world: World,
+    timer: Option<GpuTimer>,
+    fixed: FixedStep,
+    in_flight: Option<InFlight>,
+    /// Steps asked for and not launched yet.
+    pending: u32,
+    single_step: bool,
+    /// No batch is launched before this: after a slow batch, as long again is left to the
+    /// frames (on a software adapter the two share the same CPU cores).
+    next_launch: Instant,
+    /// Wall time per step, smoothed over batches, ms.
+    step_wall_ms: f64,
+}
+
+impl Batches {
+    /// A world of `state` with `params` on `device`, at most `max_steps` steps a batch.
+    pub fn new(device: wgpu::Device, queue: wgpu::Queue, state: &State, params: SimParams, max_steps: u32) -> AppResult<Self> {
+        let pipelines = Arc::new(SimPipelines::new(&device));
+        let world = World::new(&device, &queue, pipelines.clone(), state, params.clone())?;
+        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_FRAME * PASSES_PER_STEP);
+        Ok(Self {
+            device,
+            queue,
+            pipelines,
+            world,
+            timer,
+            fixed: FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_FRAME)),
+            in_flight: None,
+            pending: 0,
+            single_step: false,
+            next_launch: Instant::now(),
+            step_wall_ms: 0.0,
+        })
+    }
+
+    /// The world (its state as of the last batch launched).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Whether the device has GPU timestamps.
+    pub fn timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+
+    /// Wall time of one step, smoothed, ms (0 before the first batch).
+    pub fn step_wall_ms(&self) -> f64 {
+        self.step_wall_ms
+    }
+
+    /// Waits for the batch in flight (and drops it), then starts a new world of `state`.
+    pub fn restart(&mut self, state: &State, params: SimParams) -> AppResult<()> {
+        self.wait()?;
+        self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
+        self.pending = 0;
+        Ok(())
+    }
+
+    /// New parameters and fixed step, kept for the world's later batches.
+    pub fn set_params(&mut self, params: SimParams, max_steps: u32) -> AppResult<()> {
+        if params != *self.world.params() {
+            self.world.set_params(&self.queue, params.clone())?;
+        }
+        self.fixed = FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_FRAME));
+        Ok(())
+    }
+
+    /// Asks for one step with the next frame.
+    pub fn single_step(&mut self) {
+        self.single_step = true;
+    }
+
+    /// Adds the steps a frame of `frame_s` seconds asks for (one after a single-step request,
+    /// none while paused), at most `max_steps` pending; a single step when steps are slow.
+    pub fn schedule(&mut self, frame_s: f64, paused: bool, max_steps: u32) {
+        let steps = if std::mem::take(&mut self.single_step) {
+            1
+        } else if paused {
+            0
+        } else {
+            self.fixed.advance(frame_s)
+        };
+        // When one step is slower than a batch may be, batches are single steps, so the
+        // stretches where frames share the cores with the simulation stay short.
+        let slow = self.step_wall_ms > SLOW_BATCH.as_secs_f64() * 1e3;
+        let cap = if slow { 1 } else { max_steps.clamp(1, MAX_STEPS_PER_FRAME) };
+        self.pending = (self.pending + steps).min(cap);
+    }
+
+    /// Whether no batch is in flight (the world can be read and edited).
+    pub fn idle(&self) -> bool {
+        self.in_flight.is_none()
+    }
+
+    /// Launches the pending steps when nothing is in flight and the pause after a slow batch
+    /// is over.
+    pub fn launch_due(&mut self) {
+        if self.in_flight.is_none() && self.pending > 0 && Instant::now() >= self.next_launch {
+            let n = std::mem::take(&mut self.pending);
+            self.launch(n);
+        }
+    }
+
+    /// Records `steps` steps, submits them, and starts the readback of the mass after them.
+    fn launch(&mut self, steps: u32) {
+        // Timed from before the submission: on GL, submitting runs the work.
+        let submitted = Instant::now();
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.steps") });
+        let mut timer = self.timer.as_mut();
+        for _ in 0..steps {
+            self.world.encode_step_timed(&mut enc, timer.as_deref_mut());
+        }
+        if let Some(t) = timer {
+            t.resolve(&mut enc);
+        }
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = mpsc::channel();
+        let (device, queue) = (self.device.clone(), self.queue.clone());
+        let (texture, size) = (self.world.mass_texture().clone(), self.world.size());
+        std::thread::spawn(move || {
+            let _ = tx.send(read_texture::<u32>(&device, &queue, &texture, size, 4));
+        });
+        self.in_flight = Some(InFlight { steps, submitted, mass: rx });
+    }
+
+    /// The batch in flight, if it has landed; never waits.
+    pub fn collect(&mut self) -> AppResult<Option<Landed>> {
+        let Some(f) = &self.in_flight else { return Ok(None) };
+        match f.mass.try_recv() {
+            Ok(mass) => self.landed(mass),
+            Err(mpsc::TryRecvError::Empty) => Ok(None),
+            Err(mpsc::TryRecvError::Disconnected) => self.landed(Err(loam_core::Error::Readback("the readback thread ended".into()))),
+        }
+    }
+
+    /// Waits for the batch in flight, if any, and collects it.
+    pub fn wait(&mut self) -> AppResult<Option<Landed>> {
+        let Some(f) = &self.in_flight else { return Ok(None) };
+        let mass = f.mass.recv().unwrap_or_else(|_| Err(loam_core::Error::Readback("the readback thread ended".into())));
+        self.landed(mass)
+    }
+
+    fn landed(&mut self, mass: loam_core::Result<Vec<u32>>) -> AppResult<Option<Landed>> {
+        let f = self.in_flight.take().expect("a batch in flight");
+        let mass = mass.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
+        let wall = f.submitted.elapsed();
+        if wall > SLOW_BATCH {
+            self.next_launch = Instant::now() + wall;
+        }
+        let ms = wall.as_secs_f64() * 1e3 / f.steps.max(1) as f64;
+        self.step_wall_ms = if self.step_wall_ms > 0.0 { 0.5 * (self.step_wall_ms + ms) } else { ms };
+        let passes_ms = match self.timer.as_mut() {
+            Some(t) => {
+                let mut by_label: BTreeMap<&'static str, f64> = BTreeMap::new();
+                for (label, ms) in t.read(&self.device)? {
+                    *by_label.entry(label).or_default() += ms;
+                }
+                Some(by_label.into_iter().collect())
+            }
+            None => None,
+        };
+        Ok(Some(Landed { steps: f.steps, mass, passes_ms }))
+    }
+
+    /// The world's state (waits for the GPU); only between batches.
+    pub fn read_state(&self) -> AppResult<State> {
+        debug_assert!(self.idle());
+        Ok(self.world.read_state(&self.device, &self.queue)?)
+    }
+
+    /// Replaces the world's state; only between batches.
+    pub fn set_state(&mut self, state: &State) -> AppResult<()> {
+        debug_assert!(self.idle());
+        Ok(self.world.set_state(&self.queue, state)?)
+    }
+}

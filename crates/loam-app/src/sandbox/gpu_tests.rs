@@ -1,0 +1,72 @@
+//! The sandbox's GPU side without a window: the simulation's batches on one device, the view
+//! (mass copy and surface) on another, for the grid sizes whose layer counts wgpu-hal's GL
+//! backend could mistake for a cube-map array (48³, 96³). Run with `WGPU_BACKEND=gl` and
+//! `WGPU_BACKEND=vulkan`.
+
+use loam_core::gpu::device::{request_device, validated};
+use loam_core::shaders::TextureLayout;
+use loam_core::surface::{cpu, Mesh};
+use loam_core::{wgpu, SimParams};
+
+use super::batches::Batches;
+use super::default_scene;
+use super::view::{GridView, ISO};
+
+/// Extracts until the surface fits (growing it as the sandbox does); returns the mesh.
+fn extract(view: &mut GridView, device: &wgpu::Device, queue: &wgpu::Queue) -> Mesh {
+    loop {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.test.extract") });
+        let Some(times) = view.extract(device, queue, &mut encoder, true).unwrap() else { break };
+        assert!(times.wall_ms > 0.0 && times.gpu_ms >= 0.0, "{times:?}");
+        queue.submit([encoder.finish()]);
+        view.check_capacity(device, queue).unwrap();
+    }
+    view.surface().read_mesh(device, queue).unwrap()
+}
+
+fn same_triangles(cpu: &Mesh, gpu: &Mesh, what: &str) {
+    assert_eq!(cpu.triangle_count(), gpu.triangle_count(), "{what}: triangle counts");
+    assert!(cpu.triangle_count() > 1000, "{what}: {} triangles", cpu.triangle_count());
+    let (a, b) = (cpu.canonical(), gpu.canonical());
+    let dp = a.vertices.iter().zip(&b.vertices).flat_map(|(u, v)| (0..3).map(move |k| (u.position[k] - v.position[k]).abs())).fold(0f32, f32::max);
+    assert!(dp <= 1e-5, "{what}: positions differ by {dp}");
+}
+
+#[test]
+fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
+    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
+        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
+        return;
+    }
+    let ctx = loam_core::create_device_from_env().unwrap();
+    eprintln!("adapter: {}", ctx.adapter_line());
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    // The simulation's own device, as in the sandbox (the same one when a second cannot be had).
+    let (sim_device, sim_queue) = pollster::block_on(request_device(&ctx.adapter)).unwrap_or_else(|_| (device.clone(), queue.clone()));
+    let layout = TextureLayout::for_backend(ctx.adapter.get_info().backend);
+    for n in [48, 96] {
+        let what = format!("{n}³ on {layout:?}");
+        let state = default_scene(n);
+        let mut batches = Batches::new(sim_device.clone(), sim_queue.clone(), &state, SimParams::default(), 1).unwrap();
+        assert_eq!(batches.world().texture_layout(), layout);
+        let mut view = validated(device, || GridView::new(device, queue, layout, state.size(), &state.mass)).unwrap().unwrap();
+        assert_eq!(view.read_mass(device, queue).unwrap(), state.mass, "{what}: the view's copy of the opening mass");
+        let opening = validated(device, || extract(&mut view, device, queue)).unwrap();
+        same_triangles(&cpu::marching_cubes(&state.densities(), state.size(), ISO), &opening, &format!("{what}, opening"));
+
+        // One batch: its mass comes back through the readback thread, equal to the world's.
+        batches.single_step();
+        batches.schedule(0.0, true, 1);
+        batches.launch_due();
+        assert!(!batches.idle());
+        let landed = batches.wait().unwrap().expect("a batch was in flight");
+        assert_eq!(landed.steps, 1);
+        let world = batches.read_state().unwrap();
+        assert_eq!(landed.mass, world.mass, "{what}: the batch's mass readback");
+        assert_eq!(world.total_mass(), state.total_mass(), "{what}: mass conserved");
+        view.upload(queue, &landed.mass);
+        assert_eq!(view.read_mass(device, queue).unwrap(), landed.mass, "{what}: the view's copy after a batch");
+        let stepped = validated(device, || extract(&mut view, device, queue)).unwrap();
+        same_triangles(&cpu::marching_cubes(&world.densities(), world.size(), ISO), &stepped, &format!("{what}, after a step"));
+    }
+}

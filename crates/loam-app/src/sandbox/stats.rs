@@ -1,0 +1,182 @@
+//! The overlay's figures and the statistics behind them: frame and step rates, timings, and the
+//! mass with its drift from what the start and the tools' edits account for.
+
+use std::time::{Duration, Instant};
+
+use loam_core::units::MASS_ONE;
+
+use super::batches::Landed;
+use super::tools::Moved;
+
+/// How often the statistics are refreshed (and the frame timed), seconds.
+pub const READBACK_PERIOD: Duration = Duration::from_millis(500);
+
+/// Live figures for the overlay.
+#[derive(Clone, Debug, Default)]
+pub struct Overlay {
+    /// Frames per second (over the last readback period).
+    pub fps: f64,
+    /// Mean frame time, ms.
+    pub frame_ms: f64,
+    /// Simulation steps per second of wall time.
+    pub steps_per_s: f64,
+    /// GPU time per pass of the last timed batch, ms, by label.
+    pub passes_ms: Vec<(&'static str, f64)>,
+    /// GPU time of one step (sum of its passes), ms.
+    pub step_ms: f64,
+    /// GPU time of one surface extraction on the last timed frame (sum of its passes), ms; 0
+    /// when the window's device has no timestamps.
+    pub surface_ms: f64,
+    /// Wall time of drawing the last timed frame (3D + egui), submit to GPU idle, ms.
+    pub submit_to_idle_ms: f64,
+    /// Wall time of one step (launch to landing of a batch, per step), ms.
+    pub step_wall_ms: f64,
+    /// Wall time of one surface extraction on the last timed frame, ms.
+    pub surface_wall_ms: f64,
+    /// Host time of the last statistics (mass sums, height field), ms.
+    pub readback_ms: f64,
+    /// Total mass, voxels.
+    pub mass: f64,
+    /// Total mass, units.
+    pub mass_units: u64,
+    /// Mass at the start, units.
+    pub start_units: u64,
+    /// Mass the tools poured since the start, units.
+    pub poured_units: u64,
+    /// Mass the tools dug since the start, units.
+    pub dug_units: u64,
+    /// Voxels above capacity.
+    pub overflowed: u64,
+    /// Triangles drawn.
+    pub triangles: u32,
+    /// Steps run.
+    pub steps: u64,
+    /// The adapter.
+    pub adapter: String,
+    /// Whether GPU timestamps are available.
+    pub timestamps: bool,
+    /// A message for the user (bad setting).
+    pub message: Option<String>,
+}
+
+impl Overlay {
+    /// Mass expected from the start and the tools' edits: start + poured − dug, units.
+    pub fn expected_units(&self) -> i128 {
+        self.start_units as i128 + self.poured_units as i128 - self.dug_units as i128
+    }
+
+    /// Measured minus expected mass, units (0: mass is conserved and the tools count exactly).
+    pub fn drift_units(&self) -> i128 {
+        self.mass_units as i128 - self.expected_units()
+    }
+}
+
+/// The figures collected between two refreshes, and the overlay they make.
+#[derive(Debug)]
+pub struct Stats {
+    /// What the panel shows.
+    pub overlay: Overlay,
+    frames: u32,
+    steps: u64,
+    last_refresh: Instant,
+}
+
+impl Stats {
+    /// Statistics for a world that starts with `start_units` of mass.
+    pub fn new(adapter: String, timestamps: bool, start_units: u64) -> Self {
+        let overlay = Overlay { adapter, timestamps, start_units, ..Default::default() };
+        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD }
+    }
+
+    /// A new world (reset or new grid): the mass account starts again, the timings stay.
+    pub fn restart(&mut self, start_units: u64) {
+        let o = &mut self.overlay;
+        (o.start_units, o.poured_units, o.dug_units) = (start_units, 0, 0);
+        self.last_refresh = Instant::now() - READBACK_PERIOD;
+    }
+
+    /// Whether this frame is the timed one that refreshes the figures.
+    pub fn due(&self) -> bool {
+        self.last_refresh.elapsed() >= READBACK_PERIOD
+    }
+
+    /// Counts a frame.
+    pub fn frame(&mut self) {
+        self.frames += 1;
+    }
+
+    /// Counts what an edit moved.
+    pub fn edit(&mut self, moved: Moved) {
+        self.overlay.poured_units += moved.poured;
+        self.overlay.dug_units += moved.dug;
+    }
+
+    /// Counts a batch of steps that landed, with its timings; `step_wall_ms` is the smoothed
+    /// wall time of one step.
+    pub fn batch(&mut self, landed: &Landed, step_wall_ms: f64) {
+        self.steps += landed.steps as u64;
+        let n = landed.steps.max(1) as f64;
+        let o = &mut self.overlay;
+        o.step_wall_ms = step_wall_ms;
+        if let Some(passes) = &landed.passes_ms {
+            o.step_ms = passes.iter().map(|(_, ms)| ms).sum::<f64>() / n;
+            o.passes_ms = passes.iter().map(|(l, ms)| (*l, ms / n)).collect();
+        }
+    }
+
+    /// Refreshes the figures from the latest mass, the steps run and the triangles drawn, and
+    /// logs them; the host time of the statistics is counted from `host_start`.
+    pub fn refresh(&mut self, mass: &[u32], steps: u64, triangles: u32, host_start: Instant) {
+        let elapsed = self.last_refresh.elapsed().as_secs_f64().max(1e-6);
+        let o = &mut self.overlay;
+        o.mass_units = mass.iter().map(|&m| m as u64).sum();
+        o.mass = o.mass_units as f64 / MASS_ONE as f64;
+        o.overflowed = mass.iter().filter(|&&m| m > MASS_ONE).count() as u64;
+        o.fps = self.frames as f64 / elapsed;
+        o.frame_ms = 1e3 / o.fps.max(1e-6);
+        o.steps_per_s = self.steps as f64 / elapsed;
+        o.triangles = triangles;
+        o.steps = steps;
+        o.readback_ms = host_start.elapsed().as_secs_f64() * 1e3;
+        log::info!(
+            "fps {:.1} | frame {:.1} ms | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}) | overflowed {} | {} triangles",
+            o.fps,
+            o.frame_ms,
+            o.step_wall_ms,
+            o.step_ms,
+            o.steps_per_s,
+            o.surface_wall_ms,
+            o.surface_ms,
+            o.submit_to_idle_ms,
+            o.readback_ms,
+            o.mass,
+            o.drift_units(),
+            o.poured_units,
+            o.dug_units,
+            o.overflowed,
+            o.triangles
+        );
+        self.frames = 0;
+        self.steps = 0;
+        self.last_refresh = Instant::now();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_drift_is_measured_minus_start_plus_poured_minus_dug() {
+        let mut s = Stats::new("test".into(), false, 1000);
+        s.edit(Moved { poured: 300, dug: 0 });
+        s.edit(Moved { poured: 0, dug: 100 });
+        assert_eq!(s.overlay.expected_units(), 1200);
+        s.refresh(&[700, 500], 0, 0, Instant::now());
+        assert_eq!((s.overlay.mass_units, s.overlay.drift_units()), (1200, 0));
+        s.refresh(&[700, 501], 0, 0, Instant::now());
+        assert_eq!(s.overlay.drift_units(), 1);
+        s.restart(1201);
+        assert_eq!((s.overlay.poured_units, s.overlay.dug_units, s.overlay.drift_units()), (0, 0, 0));
+    }
+}

@@ -1,0 +1,151 @@
+//! What the window's device draws of the world: its own copy of the mass texture, refreshed
+//! when a batch of steps lands or a tool edits the state, and the surface marching cubes
+//! extracts from it.
+
+use std::time::Instant;
+
+use loam_core::gpu::resources::{grid_texture, write_grid_texture};
+use loam_core::shaders::TextureLayout;
+use loam_core::surface::{Surface, SurfacePipelines};
+use loam_core::wgpu;
+use loam_core::GpuTimer;
+use loam_render::MeshBuffers;
+
+use crate::error::{AppError, AppResult};
+
+/// Iso value of the drawn surface.
+pub const ISO: f32 = 0.5;
+/// Triangles the surface holds before it first grows.
+const INITIAL_TRIANGLES: u32 = 1 << 16;
+
+/// Timings of one extraction, measured alone (submitted and waited for).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct ExtractTimes {
+    /// Submit to idle, ms.
+    pub wall_ms: f64,
+    /// Sum of its passes' GPU timestamps, ms (0 without timestamps).
+    pub gpu_ms: f64,
+}
+
+/// The window device's copy of one world's mass and its surface.
+pub struct GridView {
+    pipelines: SurfacePipelines,
+    /// Timestamps of the extraction on timed frames, when the device has them.
+    timer: Option<GpuTimer>,
+    size: [u32; 3],
+    /// R32Uint grid texture in the layout the surface kernels read; the mass is copied in,
+    /// never read back except by tests.
+    mass: wgpu::Texture,
+    mass_view: wgpu::TextureView,
+    surface: Surface,
+    /// The mass changed since the surface was extracted.
+    dirty: bool,
+}
+
+impl GridView {
+    /// A view of a `size` grid holding `mass`, for a world whose textures are in `layout`.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, layout: TextureLayout, size: [u32; 3], mass: &[u32]) -> AppResult<Self> {
+        let pipelines = SurfacePipelines::new(device, layout);
+        let timer = GpuTimer::new(device, queue, 4);
+        let (texture, view, surface) = grid(device, layout, size)?;
+        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true };
+        v.upload(queue, mass);
+        Ok(v)
+    }
+
+    /// Starts over with a grid of `size` holding `mass` (a reset or a new grid size).
+    pub fn restart(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, size: [u32; 3], mass: &[u32]) -> AppResult<()> {
+        (self.mass, self.mass_view, self.surface) = grid(device, self.pipelines.layout(), size)?;
+        self.size = size;
+        self.upload(queue, mass);
+        Ok(())
+    }
+
+    /// Grid size.
+    pub fn size(&self) -> [u32; 3] {
+        self.size
+    }
+
+    /// Writes `mass` (x fastest) into the copy; the surface is extracted again with the next
+    /// frame.
+    pub fn upload(&mut self, queue: &wgpu::Queue, mass: &[u32]) {
+        write_grid_texture(queue, &self.mass, self.size, bytemuck::cast_slice(mass), 4);
+        self.dirty = true;
+    }
+
+    /// Records the extraction into `encoder` when the mass changed. With `timed`, it is
+    /// submitted alone and waited for (a fresh encoder takes its place) and its times returned.
+    pub fn extract(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        timed: bool,
+    ) -> AppResult<Option<ExtractTimes>> {
+        if !std::mem::take(&mut self.dirty) {
+            return Ok(None);
+        }
+        let timer = if timed { self.timer.as_mut() } else { None };
+        self.surface.encode_extract_timed(&self.pipelines, device, encoder, &self.mass_view, ISO, timer);
+        if !timed {
+            return Ok(None);
+        }
+        if let Some(t) = &self.timer {
+            t.resolve(encoder);
+        }
+        let wall_ms = flush(device, queue, encoder)?;
+        let gpu_ms = match self.timer.as_mut() {
+            Some(t) => t.read(device)?.iter().map(|(_, ms)| ms).sum(),
+            None => 0.0,
+        };
+        Ok(Some(ExtractTimes { wall_ms, gpu_ms }))
+    }
+
+    /// Reads what the last extraction needed (waits for the GPU); when it did not fit, grows
+    /// the surface and asks for another extraction. Returns the triangles drawn.
+    pub fn check_capacity(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> AppResult<u32> {
+        let counts = self.surface.read_counts(device, queue)?;
+        if self.surface.grow_for(device, &counts)? {
+            self.dirty = true;
+        }
+        Ok(counts.drawn_triangles)
+    }
+
+    /// The surface's buffers, for drawing.
+    pub fn mesh(&self) -> MeshBuffers<'_> {
+        MeshBuffers { vertices: self.surface.vertex_buffer(), indirect: self.surface.indirect_buffer(), indirect_offset: 0 }
+    }
+
+    /// The surface (for reading it back).
+    #[cfg(test)]
+    pub fn surface(&self) -> &Surface {
+        &self.surface
+    }
+
+    /// The copy of the mass, read back (waits for the GPU).
+    #[cfg(test)]
+    pub fn read_mass(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> AppResult<Vec<u32>> {
+        Ok(loam_core::gpu::resources::read_texture(device, queue, &self.mass, self.size, 4)?)
+    }
+}
+
+/// The mass texture, its view and a surface for a `size` grid.
+fn grid(device: &wgpu::Device, layout: TextureLayout, size: [u32; 3]) -> AppResult<(wgpu::Texture, wgpu::TextureView, Surface)> {
+    let texture = grid_texture(device, layout, size, "loam.sandbox.mass", wgpu::TextureFormat::R32Uint);
+    let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(layout.view_dimension()), ..Default::default() });
+    let surface = Surface::new(device, size, INITIAL_TRIANGLES)?;
+    Ok((texture, view, surface))
+}
+
+/// Submits what `encoder` holds, waits for the GPU, and starts a new encoder; returns the
+/// wall time from submission to idle in ms.
+pub fn flush(device: &wgpu::Device, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder) -> AppResult<f64> {
+    let done = std::mem::replace(
+        encoder,
+        device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.frame") }),
+    );
+    let t = Instant::now();
+    queue.submit([done.finish()]);
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
+    Ok(t.elapsed().as_secs_f64() * 1e3)
+}
