@@ -104,9 +104,18 @@ struct Running {
     last_frame: Instant,
 }
 
+/// A window just opened: its device, the adapter's name, and the simulation's device.
+struct Opened {
+    window: Arc<Window>,
+    gpu: WindowGpu,
+    adapter_line: String,
+    sim_device: wgpu::Device,
+    sim_queue: wgpu::Queue,
+}
+
 /// Opens the window and its device, and a second device on the same adapter for the
 /// simulation.
-fn open_window(event_loop: &ActiveEventLoop) -> AppResult<(Arc<Window>, WindowGpu, wgpu::Adapter, (wgpu::Device, wgpu::Queue))> {
+fn open_window(event_loop: &ActiveEventLoop) -> AppResult<Opened> {
     let attrs = Window::default_attributes().with_title("Loam sandbox").with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
     let window = Arc::new(event_loop.create_window(attrs).map_err(|e| AppError::run(format!("cannot open a window: {e}")))?);
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(window.clone())));
@@ -122,19 +131,20 @@ fn open_window(event_loop: &ActiveEventLoop) -> AppResult<(Arc<Window>, WindowGp
     }
     config.present_mode = wgpu::PresentMode::AutoVsync;
     surface.configure(&device, &config);
-    let sim = match pollster::block_on(loam_core::gpu::device::request_device(&adapter)) {
+    let (sim_device, sim_queue) = match pollster::block_on(loam_core::gpu::device::request_device(&adapter)) {
         Ok(dq) => dq,
         Err(e) => {
             log::warn!("no second device for the simulation ({e}); sharing the window's");
             (device.clone(), queue.clone())
         }
     };
-    Ok((window, WindowGpu { surface, config, device, queue }, adapter, sim))
+    let adapter_line = loam_core::adapter_line(&adapter.get_info());
+    Ok(Opened { window, gpu: WindowGpu { surface, config, device, queue }, adapter_line, sim_device, sim_queue })
 }
 
 impl Running {
     fn new(event_loop: &ActiveEventLoop) -> AppResult<Self> {
-        let (window, gpu, adapter, (sim_device, sim_queue)) = open_window(event_loop)?;
+        let Opened { window, gpu, adapter_line, sim_device, sim_queue } = open_window(event_loop)?;
         let renderer = Renderer::new(&gpu.device, gpu.config.format).map_err(AppError::run)?;
         let egui = ui::EguiLayer::new(&window, &gpu.device, gpu.config.format);
         let settings = Settings::default();
@@ -143,7 +153,6 @@ impl Running {
         let batches = Batches::new(sim_device, sim_queue, &state, params, settings.max_steps)?;
         let layout = batches.world().texture_layout();
         let view = GridView::new(&gpu.device, &gpu.queue, layout, state.size(), &state.mass)?;
-        let adapter_line = loam_core::adapter_line(&adapter.get_info());
         log::info!("sandbox on {adapter_line}");
         let stats = Stats::new(adapter_line, batches.timestamps(), state.total_mass());
         Ok(Self {

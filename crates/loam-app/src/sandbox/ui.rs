@@ -78,40 +78,45 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
         ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_FRAME).text("max steps/frame"));
         a.reset_camera = ui.button("Frame the grid").clicked();
         ui.separator();
-        ui.monospace(format!("{:.1} fps  ({:.1} ms/frame)", o.fps, o.frame_ms));
-        ui.monospace(format!("step {steps}  {:.1} steps/s", o.steps_per_s));
-        ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
-        ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
-        if o.timestamps {
-            ui.monospace(format!("GPU timestamps: step {:.2} ms", o.step_ms));
-            for (label, ms) in &o.passes_ms {
-                ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
-            }
-            if o.surface_ms > 0.0 {
-                ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
-            }
-        } else {
-            ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
-        }
-        ui.monospace(format!("mass {:.3} voxels", o.mass));
-        ui.monospace(format!("  drift {} units", o.drift_units()));
-        if o.poured_units > 0 || o.dug_units > 0 {
-            let voxels = |u: u64| u as f64 / loam_core::units::MASS_ONE as f64;
-            ui.monospace(format!("  poured {:.3} dug {:.3}", voxels(o.poured_units), voxels(o.dug_units)));
-        }
-        ui.monospace(format!("overflowed {} voxels", o.overflowed));
-        ui.monospace(format!("{} triangles", o.triangles));
-        if let Some(p) = hover {
-            ui.monospace(format!("cursor ({:.1}, {:.1}, {:.1})", p.x, p.y, p.z));
-        }
-        if let Some(m) = &o.message {
-            ui.colored_label(egui::Color32::from_rgb(230, 90, 70), m);
-        }
+        figures(ui, o, hover, steps);
         ui.separator();
         ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind\nright drag orbit · wheel zoom · Esc quit");
         ui.small(&o.adapter);
     });
     a
+}
+
+/// The live figures under the switches.
+fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64) {
+    ui.monospace(format!("{:.1} fps  ({:.1} ms/frame)", o.fps, o.frame_ms));
+    ui.monospace(format!("step {steps}  {:.1} steps/s", o.steps_per_s));
+    ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
+    ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
+    if o.timestamps {
+        ui.monospace(format!("GPU timestamps: step {:.2} ms", o.step_ms));
+        for (label, ms) in &o.passes_ms {
+            ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
+        }
+        if o.surface_ms > 0.0 {
+            ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
+        }
+    } else {
+        ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
+    }
+    ui.monospace(format!("mass {:.3} voxels", o.mass));
+    ui.monospace(format!("  drift {} units", o.drift_units()));
+    if o.poured_units > 0 || o.dug_units > 0 {
+        let voxels = |u: u64| u as f64 / loam_core::units::MASS_ONE as f64;
+        ui.monospace(format!("  poured {:.3} dug {:.3}", voxels(o.poured_units), voxels(o.dug_units)));
+    }
+    ui.monospace(format!("overflowed {} voxels", o.overflowed));
+    ui.monospace(format!("{} triangles", o.triangles));
+    if let Some(p) = hover {
+        ui.monospace(format!("cursor ({:.1}, {:.1}, {:.1})", p.x, p.y, p.z));
+    }
+    if let Some(m) = &o.message {
+        ui.colored_label(egui::Color32::from_rgb(230, 90, 70), m);
+    }
 }
 
 /// egui's context, its winit glue and its wgpu renderer.
