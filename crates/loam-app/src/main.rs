@@ -2,7 +2,12 @@
 
 mod bench;
 mod error;
+mod files;
+#[cfg(test)]
+mod fuzz;
 mod mesh;
+mod params;
+mod progress;
 mod render;
 mod sandbox;
 mod report;
@@ -26,7 +31,7 @@ struct Cli {
 enum Command {
     /// Run a simulation from a .npy density or a scene; write fields and statistics.
     Simulate(simulate::SimulateArgs),
-    /// Simulate, then draw one frame of the soil surface headlessly and write it as PNG.
+    /// Draw one frame of the soil surface headlessly as PNG: a --density as given, a scene after its steps.
     Render(render::RenderArgs),
     /// The soil surface of a .npy density by marching cubes, as OBJ or PLY.
     Mesh(mesh::MeshArgs),
@@ -65,7 +70,7 @@ fn main() {
         None => sandbox::run(),
     };
     if let Err(e) = result {
-        eprintln!("error: {e}");
+        eprintln!("error: {}", e.one_line());
         std::process::exit(e.exit_code());
     }
 }

@@ -49,10 +49,10 @@ pub fn run(args: MeshArgs) -> AppResult<()> {
         return Err(AppError::input(format!("--iso {} is not finite", args.iso)));
     }
     let path = &args.density;
-    let a = npy::read_npy(path)?;
+    let a = crate::files::read_npy(path)?;
     let (size, density) = npy::density_from_npy(path, &a)?;
     // The GPU reads mass in fixed point: both backends mesh the same rounded densities.
-    let state = State::from_densities(size, &density).map_err(|e| AppError::input(format!("{}: {e}", path.display())))?;
+    let state = State::from_densities(size, &density).map_err(|e| AppError::core_at(path.display(), e))?;
     let rounded = state.densities();
     let max = rounded.iter().copied().fold(0.0f32, f32::max);
     if max <= 0.0 {
@@ -98,5 +98,5 @@ fn write(mesh: &Mesh, format: Format, out: &Path) -> AppResult<()> {
         Format::Obj => welded.encode_obj(),
         Format::Ply => welded.encode_ply(),
     };
-    npy::write_atomic(out, &bytes).map_err(AppError::run)
+    crate::files::write_atomic(out, &bytes)
 }

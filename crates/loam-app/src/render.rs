@@ -8,8 +8,9 @@ use loam_core::surface::{Surface, SurfacePipelines};
 use loam_render::{Frame, MeshBuffers, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
 
 use crate::error::{AppError, AppResult};
-use crate::sim::{Backend, Gpu, Sim};
-use crate::simulate::{check_writable, initial, SimulateArgs};
+use crate::params::ParamArgs;
+use crate::sim::{Gpu, Sim};
+use crate::simulate::{check_writable, initial, Initial, InputArgs};
 
 /// Largest side of a rendered frame accepted before the adapter is asked.
 pub const MAX_FRAME_SIDE: u32 = 8192;
@@ -17,15 +18,13 @@ pub const MAX_FRAME_SIDE: u32 = 8192;
 /// Arguments of `loam render`.
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// Initial density, float32/float64 .npy of shape (X, Y, Z), fractions of capacity.
-    #[arg(long, conflicts_with = "scene")]
-    pub density: Option<PathBuf>,
-    /// A built-in scene (drop, column, dunes, blob) or a scene .toml file.
-    #[arg(long)]
-    pub scene: Option<String>,
-    /// Steps to simulate before the frame (default: the scene's, or 100).
-    #[arg(long)]
-    pub steps: Option<u32>,
+    /// The state to draw and the steps to simulate first (a --density is drawn as given unless
+    /// --steps asks for steps; a scene runs its own step count).
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Simulation parameters (override the scene's).
+    #[command(flatten)]
+    pub params: ParamArgs,
     /// The frame, as PNG (required).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -98,9 +97,9 @@ pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = enc.write_header().map_err(AppError::run)?;
-        writer.write_image_data(rgba).map_err(AppError::run)?;
-        writer.finish().map_err(AppError::run)?;
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgba)?;
+        writer.finish()?;
     }
     Ok(bytes)
 }
@@ -111,23 +110,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     check_writable("out", &out)?;
     let frame_size = parse_size(&args.size)?;
     let iso = check_iso(args.iso)?;
-    let sim_args = SimulateArgs {
-        density: args.density.clone(),
-        velocity: None,
-        scene: args.scene.clone(),
-        steps: args.steps,
-        dt: None,
-        gravity: None,
-        k: None,
-        heuristic: None,
-        passes: None,
-        wind: None,
-        backend: Backend::Gpu,
-        out_density: None,
-        out_velocity: None,
-        stats: None,
-    };
-    let (state, params, steps, _scene) = initial(&sim_args)?;
+    let Initial { state, params, steps, .. } = initial(&args.input, &args.params, 0)?;
     let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
     let gpu = Gpu::open()?;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
@@ -160,7 +143,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     }
     let rgba = target.read_rgba(device, queue).map_err(AppError::run)?;
     let png = encode_png(&rgba, frame_size[0], frame_size[1])?;
-    loam_core::npy::write_atomic(&out, &png).map_err(AppError::run)?;
+    crate::files::write_atomic(&out, &png)?;
     let s = last.stats();
     eprintln!(
         "loam: {steps} steps on {} | {} triangles at iso {iso} | mass {:.4} voxels | {}x{} frame -> {}",

@@ -2,14 +2,15 @@
 //!
 //! ```toml
 //! name = "drop"
-//! size = [48, 48, 48]          # X, Y, Z voxels; y is up
+//! size = [48, 48, 48]          # X, Y, Z voxels; y is up; at most 2^26 voxels in all
 //! steps = 240                  # default step count for `simulate` / `render`
-//! [params]                     # all optional; defaults as `loam simulate`
+//! [params]                     # all optional; the same names, ranges and defaults as the flags of
+//!                              # `loam simulate` (one definition: `params::ParamArgs`)
 //! dt = 0.0166667               # seconds
 //! gravity = 9.81               # voxels/s^2, along -y
-//! k = 1                        # neighbourhood 1, 2 or 3
-//! heuristic = "1"              # 1..4, or a per-pass sequence "2,1,2,1"
-//! passes = 4
+//! k = 1                        # neighbourhood 1..=3
+//! heuristic = "1"              # 1..4 (a string or a number), or a per-pass sequence "2,1,2,1"
+//! passes = 4                   # 0..=64
 //! wind = [0.0, 0.0, 0.0]       # voxels/s^2
 //! [[shape]]                    # any number, added in order
 //! kind = "sphere"              # sphere: centre, radius
@@ -30,10 +31,16 @@
 
 use std::path::Path;
 
-use loam_core::{Heuristic, SimParams, State};
+use loam_core::{SimParams, State};
 use serde::Deserialize;
 
 use crate::error::{AppError, AppResult};
+use crate::params::ParamArgs;
+
+/// Most voxels a scene file may ask for (2^26, e.g. 400^3: 1.3 GiB of state). A scene is a few
+/// lines of text, so its size is checked before anything is allocated; a `.npy` density pays
+/// for its voxels in bytes and may reach loam-core's own limit.
+pub const MAX_SCENE_VOXELS: u64 = 1 << 26;
 
 /// The scenes built into the binary (also in `examples/scenes/`).
 pub const BUILT_IN: [(&str, &str); 4] = [
@@ -50,53 +57,9 @@ struct SceneFile {
     size: [u32; 3],
     steps: Option<u32>,
     #[serde(default)]
-    params: ParamOverrides,
+    params: ParamArgs,
     #[serde(default)]
     shape: Vec<ShapeFile>,
-}
-
-/// Simulation parameters a scene file's `[params]` or the command line may set; unset ones keep
-/// their value.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParamOverrides {
-    /// Time step, seconds.
-    pub dt: Option<f32>,
-    /// Gravity, voxels/s^2.
-    pub gravity: Option<f32>,
-    /// Neighbourhood size.
-    pub k: Option<u32>,
-    /// Heuristic or per-pass sequence, e.g. "2,1,2,1".
-    pub heuristic: Option<String>,
-    /// Overflow passes per step.
-    pub passes: Option<u32>,
-    /// Wind acceleration, voxels/s^2.
-    pub wind: Option<[f32; 3]>,
-}
-
-impl ParamOverrides {
-    /// Applies the set fields to `params` and validates the result.
-    pub fn apply(&self, params: &mut SimParams) -> Result<(), loam_core::Error> {
-        if let Some(v) = self.dt {
-            params.dt = v;
-        }
-        if let Some(v) = self.gravity {
-            params.gravity = v;
-        }
-        if let Some(v) = self.k {
-            params.k = v;
-        }
-        if let Some(v) = &self.heuristic {
-            params.heuristics = Heuristic::parse_sequence(v)?;
-        }
-        if let Some(v) = self.passes {
-            params.passes = v;
-        }
-        if let Some(v) = self.wind {
-            params.wind = v;
-        }
-        params.validate()
-    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -140,18 +103,23 @@ pub fn load(name_or_path: &str) -> AppResult<Scene> {
             names.join(", ")
         )));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| AppError::input(format!("{}: cannot read: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|source| AppError::Read { path: path.into(), source })?;
     parse(&path.display().to_string(), &text)
 }
 
 /// Parses scene TOML (`origin` names it in errors).
 pub fn parse(origin: &str, text: &str) -> AppResult<Scene> {
-    let file: SceneFile = toml::from_str(text).map_err(|e| AppError::input(format!("{origin}: {}", e.message())))?;
-    let mut state = State::new(file.size).map_err(|e| AppError::input(format!("{origin}: {e}")))?;
+    let file: SceneFile = toml::from_str(text).map_err(|source| AppError::SceneSyntax { origin: origin.into(), source })?;
+    let scene_err = |message: String| AppError::Scene { origin: origin.into(), message };
+    let voxels = file.size.iter().map(|&d| d as u64).product::<u64>();
+    if voxels > MAX_SCENE_VOXELS {
+        return Err(scene_err(format!("size {:?} is {voxels} voxels; a scene may have at most {MAX_SCENE_VOXELS}", file.size)));
+    }
+    let mut state = State::new(file.size).map_err(|e| AppError::core_at(origin, e))?;
     let mut params = SimParams::default();
-    file.params.apply(&mut params).map_err(|e| AppError::input(format!("{origin}: {e}")))?;
+    file.params.apply(&mut params).map_err(|e| AppError::core_at(origin, e))?;
     for (i, s) in file.shape.iter().enumerate() {
-        add_shape(&mut state, s).map_err(|e| AppError::input(format!("{origin}: shape {}: {e}", i + 1)))?;
+        add_shape(&mut state, s).map_err(|e| scene_err(format!("shape {}: {e}", i + 1)))?;
     }
     Ok(Scene { name: file.name.unwrap_or_else(|| origin.to_string()), state, params, steps: file.steps.unwrap_or(240) })
 }
@@ -223,5 +191,9 @@ mod tests {
         let e = parse("t", "size = [4, 4, 4]\nbogus = 1").unwrap_err().to_string();
         assert!(e.contains("bogus"), "{e}");
         assert!(load("no-such-scene").is_err());
+        let e = parse("t", "size = [100000, 100000, 100000]").unwrap_err();
+        assert!(e.to_string().contains("at most") && e.exit_code() == 2, "{e}");
+        let e = parse("t", "size = [4, 4, 4]\n[params]\nheuristic = \"2,7\"").unwrap_err().to_string();
+        assert!(e.contains("heuristic 7"), "{e}");
     }
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use loam_core::cpu::CpuWorld;
 use loam_core::{GpuContext, SimParams, SimPipelines, State, World};
 
-use crate::error::AppResult;
+use crate::error::{AppError, AppResult};
 
 /// Where a simulation runs.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -56,6 +56,14 @@ impl<'g> Sim<'g> {
             Self::Gpu(g, w) => w.step(&g.ctx.device, &g.ctx.queue, n),
             Self::Cpu(w) => w.step_n(n),
         }
+    }
+
+    /// Waits until the submitted steps have run (on the CPU they already have).
+    pub fn wait(&self) -> AppResult<()> {
+        if let Self::Gpu(g, _) = self {
+            g.ctx.device.poll(loam_core::wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(format!("waiting for the GPU: {e}")))?;
+        }
+        Ok(())
     }
 
     /// The current state (on the GPU, read back and waited for).

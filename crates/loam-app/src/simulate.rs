@@ -7,12 +7,15 @@ use loam_core::npy;
 use loam_core::{SimParams, State};
 
 use crate::error::{AppError, AppResult};
+use crate::files;
+use crate::params::ParamArgs;
 use crate::scene;
 use crate::sim::{Backend, Gpu, Sim};
 
-/// Arguments of `loam simulate`.
+/// Where a simulation starts: a `.npy` density (and velocity) or a scene, and how many steps.
+/// Shared by `simulate` and `render`.
 #[derive(Debug, clap::Args)]
-pub struct SimulateArgs {
+pub struct InputArgs {
     /// Initial density, float32/float64 .npy of shape (X, Y, Z), fractions of capacity.
     #[arg(long, conflicts_with = "scene")]
     pub density: Option<PathBuf>,
@@ -22,27 +25,20 @@ pub struct SimulateArgs {
     /// A built-in scene (drop, column, dunes, blob) or a scene .toml file.
     #[arg(long)]
     pub scene: Option<String>,
-    /// Steps to run (default: the scene's, or 100).
+    /// Steps to run (default: the scene's; with --density, 100 for simulate and 0 for render).
     #[arg(long)]
     pub steps: Option<u32>,
-    /// Time step in seconds [default 1/60, or the scene's].
-    #[arg(long, allow_negative_numbers = true)]
-    pub dt: Option<f32>,
-    /// Gravity in voxels/s^2 along -y [default 9.81, or the scene's].
-    #[arg(long, allow_negative_numbers = true)]
-    pub gravity: Option<f32>,
-    /// Neighbourhood size K: 1, 2 or 3 [default 1].
-    #[arg(long)]
-    pub k: Option<u32>,
-    /// Overflow heuristic 1..4, or a per-pass sequence such as 2,1,2,1 [default 1].
-    #[arg(long)]
-    pub heuristic: Option<String>,
-    /// Overflow passes per step [default 4].
-    #[arg(long)]
-    pub passes: Option<u32>,
-    /// Wind acceleration X,Y,Z in voxels/s^2 [default 0,0,0].
-    #[arg(long, allow_negative_numbers = true)]
-    pub wind: Option<String>,
+}
+
+/// Arguments of `loam simulate`.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// The initial state and step count.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Simulation parameters (override the scene's).
+    #[command(flatten)]
+    pub params: ParamArgs,
     /// Where to run.
     #[arg(long, value_enum, default_value = "gpu")]
     pub backend: Backend,
@@ -57,35 +53,32 @@ pub struct SimulateArgs {
     pub stats: Option<PathBuf>,
 }
 
-/// Parses "X,Y,Z" into three finite numbers.
-pub fn parse_vec3(flag: &str, text: &str) -> AppResult<[f32; 3]> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(AppError::input(format!("--{flag} '{text}' must be three numbers X,Y,Z")));
-    }
-    let mut out = [0f32; 3];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse().map_err(|_| AppError::input(format!("--{flag}: '{p}' is not a number")))?;
-        if !o.is_finite() {
-            return Err(AppError::input(format!("--{flag}: '{p}' is not finite")));
-        }
-    }
-    Ok(out)
+/// A starting point: state, parameters, steps and the scene's name (when from a scene).
+pub struct Initial {
+    /// The initial state.
+    pub state: State,
+    /// Parameters, the flags applied.
+    pub params: SimParams,
+    /// Steps to run.
+    pub steps: u32,
+    /// The scene's name, when from a scene.
+    pub scene: Option<String>,
 }
 
-/// The initial state, parameters, steps and scene name (when from a scene) from the arguments.
-pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32, Option<String>)> {
-    let (state, mut params, default_steps, scene_name) = match (&args.density, &args.scene) {
+/// The initial state, parameters and steps; `density_steps` is the step count for a `.npy`
+/// density without `--steps`.
+pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppResult<Initial> {
+    let (state, mut params, default_steps, scene) = match (&input.density, &input.scene) {
         (Some(path), _) => {
-            let a = npy::read_npy(path)?;
+            let a = files::read_npy(path)?;
             let (size, density) = npy::density_from_npy(path, &a)?;
-            let mut state = State::from_densities(size, &density).map_err(|e| AppError::input(format!("{}: {e}", path.display())))?;
-            if let Some(vpath) = &args.velocity {
-                let v = npy::read_npy(vpath)?;
+            let mut state = State::from_densities(size, &density).map_err(|e| AppError::core_at(path.display(), e))?;
+            if let Some(vpath) = &input.velocity {
+                let v = files::read_npy(vpath)?;
                 let vel = npy::velocity_from_npy(vpath, &v, size)?;
-                state.set_velocities(&vel).map_err(|e| AppError::input(format!("{}: {e}", vpath.display())))?;
+                state.set_velocities(&vel).map_err(|e| AppError::core_at(vpath.display(), e))?;
             }
-            (state, SimParams::default(), 100, None)
+            (state, SimParams::default(), density_steps, None)
         }
         (None, Some(name)) => {
             let s = scene::load(name)?;
@@ -93,17 +86,29 @@ pub fn initial(args: &SimulateArgs) -> AppResult<(State, SimParams, u32, Option<
         }
         (None, None) => return Err(AppError::input("give --density IN.npy or --scene NAME|FILE")),
     };
-    let wind = args.wind.as_deref().map(|w| parse_vec3("wind", w)).transpose()?;
-    let overrides = scene::ParamOverrides {
-        dt: args.dt,
-        gravity: args.gravity,
-        k: args.k,
-        heuristic: args.heuristic.clone(),
-        passes: args.passes,
-        wind,
-    };
-    overrides.apply(&mut params)?;
-    Ok((state, params, args.steps.unwrap_or(default_steps), scene_name))
+    flags.apply(&mut params)?;
+    Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene })
+}
+
+/// Runs `steps` steps, one chunk at a time under a progress bar when the run is long and stderr
+/// is a terminal; `each` (when given) runs after every single step.
+fn run_steps(sim: &mut Sim, steps: u32, mut each: Option<&mut dyn FnMut(u32, &Sim) -> AppResult<()>>) -> AppResult<()> {
+    let bar = crate::progress::bar(u64::from(steps), "steps", steps >= 500 || (each.is_some() && steps >= 50));
+    let chunk = if each.is_some() { 1 } else { (steps / 100).max(1) };
+    let mut done = 0;
+    while done < steps {
+        let n = chunk.min(steps - done);
+        sim.step(n);
+        done += n;
+        if let Some(f) = each.as_deref_mut() {
+            f(done, sim)?;
+        } else if !bar.is_hidden() {
+            sim.wait()?;
+        }
+        bar.set_position(u64::from(done));
+    }
+    bar.finish_and_clear();
+    Ok(())
 }
 
 /// Runs `loam simulate`.
@@ -113,29 +118,26 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             check_writable(flag, p)?;
         }
     }
-    let (state, params, steps, scene_name) = initial(&args)?;
+    let Initial { state, params, steps, scene: scene_name } = initial(&args.input, &args.params, 100)?;
     let gpu = match args.backend {
         Backend::Gpu => Some(Gpu::open()?),
         Backend::Cpu => None,
     };
     let mut sim = Sim::new(gpu.as_ref(), &state, params)?;
     let mut rows = Vec::new();
-    if args.stats.is_some() {
-        for step in 1..=steps {
-            sim.step(1);
-            let s = sim.state()?.stats();
-            rows.push(serde_json::json!({
-                "step": step,
-                "mass": s.mass,
-                "mass_units": s.mass_units,
-                "overflowed_voxels": s.overflowed_voxels,
-                "max_density": s.max_density,
-                "max_speed": s.max_speed,
-            }));
-        }
-    } else {
-        sim.step(steps);
-    }
+    let mut record = |step: u32, sim: &Sim| -> AppResult<()> {
+        let s = sim.state()?.stats();
+        rows.push(serde_json::json!({
+            "step": step,
+            "mass": s.mass,
+            "mass_units": s.mass_units,
+            "overflowed_voxels": s.overflowed_voxels,
+            "max_density": s.max_density,
+            "max_speed": s.max_speed,
+        }));
+        Ok(())
+    };
+    run_steps(&mut sim, steps, if args.stats.is_some() { Some(&mut record) } else { None })?;
     let last = sim.state()?;
     let size = last.size();
     let dims = [size[0] as usize, size[1] as usize, size[2] as usize];
@@ -157,10 +159,10 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             "initial_mass_units": state.total_mass(),
             "steps": rows,
         });
-        outputs.push((p.clone(), serde_json::to_vec_pretty(&doc).map_err(AppError::run)?));
+        outputs.push((p.clone(), serde_json::to_vec_pretty(&doc)?));
     }
     for (p, bytes) in outputs {
-        npy::write_atomic(&p, &bytes).map_err(AppError::run)?;
+        files::write_atomic(&p, &bytes)?;
     }
     let s = last.stats();
     eprintln!(

@@ -156,6 +156,31 @@ fn a_simulated_scene_and_a_density_file_render() {
     });
     let (sx, sy) = project(&frame, 160, 100, glam::Vec3::new(7.5, 3.5, 7.5));
     assert!(is_sand(img.at(sx, sy)), "slab top at ({sx}, {sy}) = {:?}", img.at(sx, sy));
+
+    // A density without --steps is drawn as given: a slab floating at y = 8..12 stays there
+    // (100 steps would have dropped it to the floor).
+    let mut floating = vec![0f32; x * y * z];
+    for i in 0..x {
+        for k in 0..z {
+            for j in 8..12 {
+                floating[(i * y + j) * z + k] = 1.0;
+            }
+        }
+    }
+    let npy = d.join("floating.npy");
+    std::fs::write(&npy, loam_core::npy::encode_npy(&[x, y, z], &floating)).unwrap();
+    let out_png = d.join("floating.png");
+    let out = loam()
+        .args(["render", "--density", npy.to_str().unwrap(), "--out", out_png.to_str().unwrap()])
+        .args(["--size", "160x100", "--pitch", "60"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("loam: 0 steps"), "no steps simulated: {err}");
+    let img = Image::read(&out_png);
+    let (fx, fy) = project(&frame, 160, 100, glam::Vec3::new(7.5, 11.5, 7.5));
+    assert!(is_sand(img.at(fx, fy)), "floating slab top at ({fx}, {fy}) = {:?}", img.at(fx, fy));
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -1,6 +1,8 @@
 //! Reading and writing `.npy` arrays (NumPy format 1.0–3.0): little-endian float32 or float64,
-//! C order. Fields use the command line's layout: shape (X, Y, Z) for densities and
-//! (X, Y, Z, 3) for velocities, value at `[x, y, z]`, y up.
+//! C order. The reader works on bytes already read and never trusts the header: the values it
+//! allocates are the values the data holds, and no input makes it panic (fuzzed in
+//! `crates/loam-app/src/fuzz.rs`). Fields use the command line's layout: shape (X, Y, Z) for
+//! densities and (X, Y, Z, 3) for velocities, value at `[x, y, z]`, y up.
 
 use std::io::Write;
 use std::path::Path;
@@ -52,8 +54,11 @@ pub fn parse_npy(path: &Path, bytes: &[u8]) -> Result<NpyArray> {
         "<f8" | "=f8" => 8,
         other => return Err(bad(path, format!("dtype '{other}' is not supported; use float32 or float64"))),
     };
-    if body.len() < count * width {
-        return Err(bad(path, format!("holds {} bytes of data but shape {shape:?} needs {}", body.len(), count * width)));
+    // The header may lie: compare its claim with the bytes actually there before allocating,
+    // so the array is never larger than the file.
+    let needed = count.checked_mul(width).ok_or_else(|| bad(path, format!("shape {shape:?} overflows")))?;
+    if body.len() < needed {
+        return Err(bad(path, format!("holds {} bytes of data but shape {shape:?} needs {needed}", body.len())));
     }
     let data = if width == 4 {
         body[..count * 4].chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()

@@ -8,7 +8,7 @@
 
 use loam_core::{Heuristic, SimParams, State, World};
 
-use super::plot::{pareto, render, Panel};
+use super::plot::{pareto, render, Panel, Point};
 use super::{check_out, csv_field, header, write_outputs, CommonArgs, Progress, StepClock};
 use crate::error::{AppError, AppResult};
 use crate::sim::Gpu;
@@ -153,6 +153,21 @@ impl Config {
         let inv = 1.0 / self.dt as f64;
         let dt = if (inv - inv.round()).abs() < 1e-3 { format!("1/{}", inv.round()) } else { format!("{}", self.dt) };
         format!("dt={dt} K={} p={} h={} N={}", self.k, self.passes, self.heuristic, self.grid)
+    }
+
+    /// The value this configuration varies, for the plot: `dt=1/30`, `K=2`, `p=8`, `h=2,1`,
+    /// `N=12`, or its group (`base`, `reference`).
+    pub fn tag(&self) -> String {
+        let label = self.label();
+        let key = match self.group {
+            "dt" => "dt=",
+            "K" | "K at dt=1/8" => "K=",
+            "passes" => "p=",
+            "heuristic" => "h=",
+            "grid" => "N=",
+            _ => return self.group.to_string(),
+        };
+        label.split(' ').find(|t| t.starts_with(key)).unwrap_or(self.group).to_string()
     }
 
     /// Simulation parameters for this configuration (gravity and wind in voxels/s²).
@@ -470,11 +485,11 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             title: scene.name().replace('_', " "),
             x_label: "ms per step".into(),
             y_label: if scene == SceneKind::FreeFall { "com error vs ballistic (m)".into() } else { "height rms vs reference (m)".into() },
-            points: f.iter().map(|(r, on)| (r.ms, r.error, *on)).collect(),
+            points: f.iter().map(|(r, on)| Point { x: r.ms, y: r.error, front: *on, series: r.config.group.to_string(), tag: r.config.tag() }).collect(),
         });
     }
-    let png = render(&panels, 2, 560, 420, "loam accuracy: error against ms per step, log axes; red rings and line: pareto front; zero error sits on the bottom axis")
-        .map_err(AppError::run)?;
+    let png = render(&panels, 2, 560, 420, "loam accuracy: error against ms per step, log axes; colour: the parameter varied from base; ringed and joined: pareto front; zero error sits on the bottom axis")
+        .map_err(AppError::Plot)?;
     let csv = csv(&runs, &fronts, clock.source().short(), &adapter);
     let md = markdown(&head, &plan, args.quick, &runs, elapsed);
     write_outputs(&args.out, &[("accuracy.csv", csv.into_bytes()), ("accuracy.png", png), ("accuracy.md", md.into_bytes())])?;

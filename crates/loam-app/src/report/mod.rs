@@ -7,7 +7,6 @@ pub mod plot;
 pub mod stability;
 pub mod thesis;
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -82,9 +81,9 @@ pub fn check_out(out: &Path) -> AppResult<()> {
 
 /// Writes every (file name, bytes) into `out`, creating it; each file atomically.
 pub fn write_outputs(out: &Path, files: &[(&str, Vec<u8>)]) -> AppResult<()> {
-    std::fs::create_dir_all(out).map_err(|e| AppError::run(format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out).map_err(|source| AppError::Write { path: out.into(), source })?;
     for (name, bytes) in files {
-        loam_core::npy::write_atomic(&out.join(name), bytes).map_err(AppError::run)?;
+        crate::files::write_atomic(&out.join(name), bytes)?;
     }
     Ok(())
 }
@@ -107,45 +106,31 @@ pub fn header(gpu: Option<&Gpu>, source: Option<TimeSource>) -> Vec<String> {
     v
 }
 
-/// A progress line on stderr: `loam report NAME [i/n] what (elapsed)`, redrawn in place on a
-/// terminal and one line per update otherwise.
+/// A report's progress: an `indicatif` bar `loam report NAME [i/n] what` on stderr when it is
+/// a terminal, nothing in pipes and logs; `finish` prints one summary line either way.
 pub struct Progress {
     name: &'static str,
-    total: usize,
-    done: std::cell::Cell<usize>,
+    bar: indicatif::ProgressBar,
     start: Instant,
-    tty: bool,
 }
 
 impl Progress {
-    /// A progress line for `total` items.
+    /// A progress bar for `total` items.
     pub fn new(name: &'static str, total: usize) -> Self {
-        use std::io::IsTerminal as _;
-        Self { name, total, done: 0.into(), start: Instant::now(), tty: std::io::stderr().is_terminal() }
+        let bar = crate::progress::bar(total as u64, "", true);
+        bar.set_prefix(format!("loam {name} "));
+        Self { name, bar, start: Instant::now() }
     }
 
     /// Marks one item done and shows `what`.
     pub fn tick(&self, what: &str) {
-        self.done.set(self.done.get() + 1);
+        self.bar.inc(1);
         self.note(what);
     }
 
     /// Shows `what` without counting.
     pub fn note(&self, what: &str) {
-        let line = format!(
-            "loam {} [{}/{}] {what} ({:.1} s)",
-            self.name,
-            self.done.get(),
-            self.total,
-            self.start.elapsed().as_secs_f64()
-        );
-        let mut err = std::io::stderr().lock();
-        if self.tty {
-            let _ = write!(err, "\r\x1b[2K{line}");
-        } else {
-            let _ = writeln!(err, "{line}");
-        }
-        let _ = err.flush();
+        self.bar.set_message(what.to_string());
     }
 
     /// Seconds since the start.
@@ -153,10 +138,10 @@ impl Progress {
         self.start.elapsed().as_secs_f64()
     }
 
-    /// Ends the line.
+    /// Clears the bar and prints how long the report took.
     pub fn finish(&self) {
-        let mut err = std::io::stderr().lock();
-        let _ = writeln!(err, "{}loam {}: done in {:.1} s", if self.tty { "\r\x1b[2K" } else { "" }, self.name, self.elapsed());
+        self.bar.finish_and_clear();
+        eprintln!("loam {}: done in {:.1} s", self.name, self.elapsed());
     }
 }
 
