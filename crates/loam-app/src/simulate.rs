@@ -90,9 +90,12 @@ pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppR
     Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene })
 }
 
+/// Called after each step with the step number and the simulation.
+type EachStep<'a> = &'a mut dyn FnMut(u32, &Sim) -> AppResult<()>;
+
 /// Runs `steps` steps, one chunk at a time under a progress bar when the run is long and stderr
 /// is a terminal; `each` (when given) runs after every single step.
-fn run_steps(sim: &mut Sim, steps: u32, mut each: Option<&mut dyn FnMut(u32, &Sim) -> AppResult<()>>) -> AppResult<()> {
+fn run_steps(sim: &mut Sim, steps: u32, mut each: Option<EachStep>) -> AppResult<()> {
     let bar = crate::progress::bar(u64::from(steps), "steps", steps >= 500 || (each.is_some() && steps >= 50));
     let chunk = if each.is_some() { 1 } else { (steps / 100).max(1) };
     let mut done = 0;

@@ -488,7 +488,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             points: f.iter().map(|(r, on)| Point { x: r.ms, y: r.error, front: *on, series: r.config.group.to_string(), tag: r.config.tag() }).collect(),
         });
     }
-    let png = render(&panels, 2, 560, 420, "loam accuracy: error against ms per step, log axes; colour: the parameter varied from base; ringed and joined: pareto front; zero error sits on the bottom axis")
+    let png = render(&panels, 2, 640, 420, "loam accuracy: error against ms per step, log axes; colour: the parameter varied from base; ringed and joined: pareto front; zero error sits on the bottom axis")
         .map_err(AppError::Plot)?;
     let csv = csv(&runs, &fronts, clock.source().short(), &adapter);
     let md = markdown(&head, &plan, args.quick, &runs, elapsed);

@@ -97,45 +97,54 @@ fn draw_panel(area: &Area, p: &Panel, series: &[String]) -> Result<(), String> {
         .configure_mesh()
         .x_desc(&p.x_label)
         .y_desc(&p.y_label)
+        .x_labels(8)
+        .y_labels(8)
         .label_style((FAMILY, 12))
         .axis_desc_style((FAMILY, 14))
-        .x_label_formatter(&|v| format!("{v:.3}"))
+        .x_label_formatter(&|v| format!("{}", (v * 1000.0).round() / 1000.0))
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(err)?;
     let at = |q: &Point| (if q.x > 0.0 { q.x } else { x0 }, if q.y > 0.0 { q.y } else { y0 });
     let mut front: Vec<(f64, f64)> = p.points.iter().filter(|q| q.front).map(at).collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
-    chart.draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1))).map_err(err)?.label("pareto front (ringed)").legend(|(x, y)| {
-        PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK.mix(0.5))
-    });
+    chart.draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1))).map_err(err)?;
     for s in series.iter().filter(|s| p.points.iter().any(|q| &q.series == *s)) {
         let c = colour(series, s);
         let pts: Vec<&Point> = p.points.iter().filter(|q| &q.series == s).collect();
-        chart
-            .draw_series(pts.iter().map(|q| Circle::new(at(q), 5, c.filled())))
-            .map_err(err)?
-            .label(s.as_str())
-            .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
+        chart.draw_series(pts.iter().map(|q| Circle::new(at(q), 5, c.filled()))).map_err(err)?;
         chart.draw_series(pts.iter().filter(|q| q.front).map(|q| Circle::new(at(q), 9, BLACK.stroke_width(2)))).map_err(err)?;
         let font = (FAMILY, 11).into_font().color(&c);
         chart
             .draw_series(pts.iter().map(|q| EmptyElement::at(at(q)) + Text::new(q.tag.clone(), (7, -12), font.clone())))
             .map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, 12))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()
-        .map_err(err)?;
     Ok(())
 }
 
-/// Renders `panels` in a grid of `cols` columns, each `pw` x `ph` pixels, with a caption line
-/// below; points are coloured by series with a legend in every panel.
+/// The legend, in a column right of the panels: one colour per series, then the front's marks.
+fn draw_legend(area: &Area, series: &[String]) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let font = (FAMILY, 13).into_font().color(&BLACK);
+    area.draw_text("legend", &(FAMILY, 14).into_font().color(&BLACK), (12, 36)).map_err(err)?;
+    let row = |i: usize| 62 + 22 * i as i32;
+    for (i, s) in series.iter().enumerate() {
+        area.draw(&Circle::new((20, row(i)), 5, colour(series, s).filled())).map_err(err)?;
+        area.draw_text(s, &font, (32, row(i) - 7)).map_err(err)?;
+    }
+    let y = row(series.len()) + 6;
+    area.draw(&Circle::new((20, y), 9, BLACK.stroke_width(2))).map_err(err)?;
+    area.draw(&PathElement::new(vec![(8, y + 22), (32, y + 22)], BLACK.mix(0.5))).map_err(err)?;
+    area.draw_text("pareto front:", &font, (36, y - 7)).map_err(err)?;
+    area.draw_text("ringed, joined", &font, (36, y + 15)).map_err(err)?;
+    Ok(())
+}
+
+/// Width of the legend column.
+const LEGEND_W: u32 = 150;
+
+/// Renders `panels` in a grid of `cols` columns, each `pw` x `ph` pixels (less a legend column
+/// at the right), with a caption line below; points are coloured by series and labelled.
 pub fn render(panels: &[Panel], cols: usize, pw: usize, ph: usize, caption: &str) -> Result<Vec<u8>, String> {
     register()?;
     let cols = cols.max(1);
@@ -147,7 +156,9 @@ pub fn render(panels: &[Panel], cols: usize, pw: usize, ph: usize, caption: &str
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
-        let (grid, footer) = root.split_vertically((rows * ph) as u32);
+        let (top, footer) = root.split_vertically((rows * ph) as u32);
+        let (grid, legend) = top.split_horizontally(w.saturating_sub(LEGEND_W));
+        draw_legend(&legend, &series)?;
         for (p, area) in panels.iter().zip(grid.split_evenly((rows, cols))) {
             draw_panel(&area, p, &series)?;
         }
@@ -199,6 +210,8 @@ mod tests {
             points: vec![pt(0.5, 0.1, true, "K", "K=2"), pt(5.0, 0.01, true, "dt", "dt=1/30"), pt(2.0, 0.2, false, "K", "K=3"), pt(1.0, 0.0, false, "base", "base")],
         };
         let bytes = render(&[panel], 1, 400, 300, "caption").unwrap();
+        // Left for a look: the temp folder's loam-plot-test.png.
+        let _ = std::fs::write(std::env::temp_dir().join("loam-plot-test.png"), &bytes);
         let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = decoder.read_info().unwrap();
         let (w, h) = (reader.info().width, reader.info().height);
