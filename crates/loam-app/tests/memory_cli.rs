@@ -23,7 +23,7 @@ fn a_grid_beyond_the_hosts_memory_is_a_clear_error() {
         .env("XDG_RUNTIME_DIR", "/tmp")
         .output()
         .unwrap();
-    one_line_error(&out, "not enough host memory for the mass field: it needs 4096 MiB");
+    one_line_error(&out, "not enough host memory for the grid's state: it needs 20480 MiB");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("MiB is available"), "says what there is: {err}");
     assert!(!out_file.exists(), "nothing written");

@@ -42,6 +42,12 @@ impl State {
     pub fn new(size: [u32; 3]) -> Result<Self> {
         check_size(size)?;
         let n = voxel_count(size);
+        // Checked before allocating: on an overcommitting host a too-large allocation would not
+        // fail but be killed later, while touching the pages.
+        let bytes = n as u64 * Self::BYTES_PER_VOXEL;
+        if let Some(available) = available_host_memory().filter(|&a| bytes > a) {
+            return Err(Error::HostMemory { what: "the grid's state", bytes, available: Some(available) });
+        }
         Ok(Self { size, mass: filled(n, 0, "the mass field")?, velocity: filled(n, [0; 4], "the velocity field")? })
     }
 

@@ -174,14 +174,14 @@ impl Batches {
         match f.mass.try_recv() {
             Ok(mass) => self.landed(mass),
             Err(mpsc::TryRecvError::Empty) => Ok(None),
-            Err(mpsc::TryRecvError::Disconnected) => self.landed(Err(loam_core::Error::Readback("the readback thread ended".into()))),
+            Err(mpsc::TryRecvError::Disconnected) => self.landed(Err(loam_core::Error::Map(wgpu::BufferAsyncError))),
         }
     }
 
     /// Waits for the batch in flight, if any, and collects it.
     pub fn wait(&mut self) -> AppResult<Option<Landed>> {
         let Some(f) = &self.in_flight else { return Ok(None) };
-        let mass = f.mass.recv().unwrap_or_else(|_| Err(loam_core::Error::Readback("the readback thread ended".into())));
+        let mass = f.mass.recv().unwrap_or_else(|_| Err(loam_core::Error::Map(wgpu::BufferAsyncError)));
         self.landed(mass)
     }
 
