@@ -30,7 +30,7 @@ fn sphere_on_floor(size: [u32; 3]) -> Result<State> {
 
 /// A 3D checkerboard of `hi` (where x + y + z is even) and `lo` on an `n`³ grid.
 fn checkerboard(n: u32, hi: f32, lo: f32) -> Result<State> {
-    let d: Vec<f32> = (0..n * n * n).map(|i| if (i % n + (i / n) % n + i / (n * n)) % 2 == 0 { hi } else { lo }).collect();
+    let d: Vec<f32> = (0..n * n * n).map(|i| if (i % n + (i / n) % n + i / (n * n)).is_multiple_of(2) { hi } else { lo }).collect();
     State::from_densities([n; 3], &d)
 }
 
