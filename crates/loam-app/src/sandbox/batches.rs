@@ -181,7 +181,7 @@ impl Batches {
     /// Waits for the batch in flight, if any, and collects it.
     pub fn wait(&mut self) -> AppResult<Option<Landed>> {
         let Some(f) = &self.in_flight else { return Ok(None) };
-        let mass = f.mass.recv().unwrap_or_else(|_| Err(loam_core::Error::Map(wgpu::BufferAsyncError)));
+        let mass = f.mass.recv().unwrap_or(Err(loam_core::Error::Map(wgpu::BufferAsyncError)));
         self.landed(mass)
     }
 
