@@ -1,7 +1,7 @@
 // loam.overflow: one pass of overflow management (seed section 3.1.1).
 // A voxel above capacity sends its excess (mass - MASS_ONE) to the receivers of the heuristic;
 // a receiver outside the grid refuses, and that share stays. Each invocation gathers what its
-// neighbours send it, so the pass needs no atomics. Integer shares; the remainder of a division
+// senders send it, so the pass needs no atomics. Integer shares; the remainder of a division
 // goes to the voxel above (heuristics 2 and 3) or stays (heuristic 4), so nothing is ever dropped.
 //
 //   1: all of the excess to the voxel above (0,+1,0).
@@ -9,12 +9,43 @@
 //   3: to the 3x3 voxels of the layer above, weights 4 centre / 2 edge / 1 corner (of 16);
 //      remainder to the centre.
 //   4: evenly to the 4 face neighbours on the same level (+-x, +-z); remainder stays.
+//
+// A voxel's senders are the voxels at minus the receiver offsets, so an invocation loads only
+// the masses of its own senders (1, 6, 9 or 4 of them); its outgoing shares need only in-grid
+// checks of its receivers.
 
 override HEURISTIC: u32 = 1u;
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var mass_out: texture_storage_3d<r32uint, write>;
+
+// The receiver offsets of every heuristic in one table; heuristic h uses a run of it (receivers).
+const RECEIVERS = array<vec3<i32>, 14>(
+    vec3<i32>(0, -1, 0),                                                              // 2
+    vec3<i32>(1, 0, 0), vec3<i32>(-1, 0, 0), vec3<i32>(0, 0, 1), vec3<i32>(0, 0, -1), // 2, 4
+    vec3<i32>(0, 1, 0),                                                               // 1, 2, 3
+    vec3<i32>(1, 1, 0), vec3<i32>(-1, 1, 0), vec3<i32>(0, 1, 1), vec3<i32>(0, 1, -1), // 3
+    vec3<i32>(1, 1, 1), vec3<i32>(-1, 1, 1), vec3<i32>(1, 1, -1), vec3<i32>(-1, 1, -1), // 3
+);
+
+// The run of RECEIVERS that HEURISTIC sends to: (first, count).
+fn receivers() -> vec2<i32> {
+    switch HEURISTIC {
+        case 1u: {
+            return vec2<i32>(5, 1);
+        }
+        case 2u: {
+            return vec2<i32>(0, 6);
+        }
+        case 3u: {
+            return vec2<i32>(5, 9);
+        }
+        default: {
+            return vec2<i32>(1, 4);
+        }
+    }
+}
 
 fn excess_at(p: vec3<i32>) -> u32 {
     if !in_grid(p, u.size) {
@@ -24,26 +55,19 @@ fn excess_at(p: vec3<i32>) -> u32 {
     return select(0u, m - MASS_ONE, m > MASS_ONE);
 }
 
-// What a voxel with excess e sends to its receiver at offset o (zero if o is not a receiver).
+// What a voxel with excess e sends to its receiver at offset o (one of receivers()).
 fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
     switch HEURISTIC {
         case 1u: {
-            return select(0u, e, all(o == vec3<i32>(0, 1, 0)));
+            return e;
         }
         case 2u: {
-            let n = abs(o.x) + abs(o.y) + abs(o.z);
-            if n != 1 {
-                return 0u;
-            }
             if o.y == 1 {
                 return e / 6u + e % 6u;
             }
             return e / 6u;
         }
         case 3u: {
-            if o.y != 1 || abs(o.x) > 1 || abs(o.z) > 1 {
-                return 0u;
-            }
             let base = e >> 4u;
             let ring = abs(o.x) + abs(o.z);
             if ring == 0 {
@@ -55,9 +79,6 @@ fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
             return base;
         }
         default: {
-            if o.y != 0 || abs(o.x) + abs(o.z) != 1 {
-                return 0u;
-            }
             return e / 4u;
         }
     }
@@ -70,18 +91,15 @@ fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let x = vec3<i32>(gid);
     var m = load_u(mass_in, x).x;
-    // Every receiver of every heuristic lies in the 3x3x3 block around the sender.
     let e_self = select(0u, m - MASS_ONE, m > MASS_ONE);
-    for (var k = 0; k < 27; k++) {
-        let o = vec3<i32>(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
-        if all(o == vec3<i32>(0)) {
-            continue;
-        }
-        // Outgoing: only to receivers inside the grid.
+    let r = receivers();
+    for (var k = r.x; k < r.x + r.y; k++) {
+        let o = RECEIVERS[k];
+        // Outgoing: only to receivers inside the grid (no load).
         if e_self != 0u && in_grid(x + o, u.size) {
             m -= overflow_share(e_self, o);
         }
-        // Incoming: from the neighbour for which this voxel sits at offset o.
+        // Incoming: from the sender for which this voxel is the receiver at offset o.
         let e = excess_at(x - o);
         if e != 0u {
             m += overflow_share(e, o);
