@@ -19,7 +19,7 @@ pub struct NpyArray {
 }
 
 fn bad(path: &Path, what: impl std::fmt::Display) -> Error {
-    Error::OutOfRange(format!("{}: {what}", path.display()))
+    Error::Npy { path: path.to_path_buf(), problem: what.to_string() }
 }
 
 /// Parses `.npy` bytes (`path` only names the source in errors).
@@ -86,7 +86,7 @@ fn quoted(text: &str) -> Option<&str> {
 
 /// Reads a `.npy` file.
 pub fn read_npy(path: &Path) -> Result<NpyArray> {
-    let bytes = std::fs::read(path).map_err(|e| bad(path, format!("cannot read: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), action: "read", source })?;
     parse_npy(path, &bytes)
 }
 
@@ -125,7 +125,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .and_then(|_| std::fs::rename(&tmp, path));
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(bad(path, format!("cannot write: {e}")));
+        return Err(Error::Io { path: path.to_path_buf(), action: "write", source: e });
     }
     Ok(())
 }
