@@ -164,5 +164,5 @@ fn the_lies_are_clean_errors() {
     let e = parse_npy(p, &npy_with(1, "<f8", "False", &format!("({}, 4)", u64::MAX), &[])).unwrap_err().to_string();
     assert!(e.contains("overflows"), "{e}");
     let e = parse("t", "size = [100000, 100000, 100000]").unwrap_err().to_string();
-    assert!(e.contains("at most"), "{e}");
+    assert!(e.contains("exceeds Loam's largest dimension"), "{e}");
 }

@@ -183,7 +183,7 @@ mod tests {
         assert!(e.contains("bogus"), "{e}");
         assert!(load("no-such-scene").is_err());
         let e = parse("t", "size = [100000, 100000, 100000]").unwrap_err();
-        assert!(e.to_string().contains("at most") && e.exit_code() == 2, "{e}");
+        assert!(e.to_string().contains("exceeds Loam's largest dimension") && e.exit_code() == 2, "{e}");
         let e = parse("t", "size = [4, 4, 4]\n[params]\nheuristic = \"2,7\"").unwrap_err().to_string();
         assert!(e.contains("heuristic 7"), "{e}");
     }
