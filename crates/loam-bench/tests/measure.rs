@@ -1,6 +1,8 @@
 //! The measuring code behind `loam bench` and the criterion benchmarks, run once on small grids
 //! (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
 
+// The device opener and random states loam-core's tests use: one definition for both crates.
+#[path = "../../loam-core/tests/common/mod.rs"]
 mod common;
 
 use loam_bench::{measure_kernels, measure_kernels_with, Case, CaseRunner, Stopwatch, TimeSource};

@@ -5,6 +5,8 @@
 //! density, mass exact, speed within K/dt·√3 + (|g| + |wind|)·dt. The CPU reference runs every
 //! case for every K and heuristic; the GPU runs each case and must match the CPU bit for bit.
 
+// The device opener and random states loam-core's tests use: one definition for both crates.
+#[path = "../../loam-core/tests/common/mod.rs"]
 mod common;
 
 use loam_bench::stability::{speed_bound, variants};

@@ -76,13 +76,8 @@ fn ray_box(origin: Vec3, dir: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sandbox::tools::tests::floor;
     use loam_render::OrbitCamera;
-
-    fn floor(size: [u32; 3], layers: u32) -> State {
-        let mut s = State::new(size).unwrap();
-        s.add_box([0.0, 0.0, 0.0], [size[0] as f32 - 1.0, layers as f32 - 1.0, size[2] as f32 - 1.0], 1.0).unwrap();
-        s
-    }
 
     #[test]
     fn a_ray_from_above_hits_the_top_of_the_soil() {

@@ -190,10 +190,11 @@ fn each_voxel_in_sphere(size: [u32; 3], centre: Vec3, radius: f32, mut f: impl F
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    fn floor(size: [u32; 3], layers: u32) -> State {
+    /// A grid with `layers` full layers of soil at the bottom (shared with `pick`'s tests).
+    pub(in crate::sandbox) fn floor(size: [u32; 3], layers: u32) -> State {
         let mut s = State::new(size).unwrap();
         s.add_box([0.0, 0.0, 0.0], [size[0] as f32 - 1.0, layers as f32 - 1.0, size[2] as f32 - 1.0], 1.0).unwrap();
         s
