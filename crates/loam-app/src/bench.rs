@@ -33,11 +33,11 @@ pub fn table(report: &KernelReport, adapter: &str) -> String {
         report.source.describe(),
         report.reps
     );
-    s.push_str(&format!("{:<22} {:>10} {:>8} {:>8} {:>9}  {}\n", "kernel", "ms", "B/voxel", "GB/s", "of copy", "note"));
+    s.push_str(&format!("{:<22} {:>10} {:>8} {:>8} {:>9} {:>8}  {}\n", "kernel", "ms", "B/voxel", "GB/s", "of copy", "x copy", "note"));
     for r in &report.rows {
         s.push_str(&format!(
-            "{:<22} {:>10.3} {:>8.1} {:>8.3} {:>9.3}  {}\n",
-            r.name, r.ms, r.bytes_per_voxel, r.gb_per_s, r.fraction_of_copy, r.note
+            "{:<22} {:>10.3} {:>8.1} {:>8.3} {:>9.3} {:>8.2}  {}\n",
+            r.name, r.ms, r.bytes_per_voxel, r.gb_per_s, r.fraction_of_copy, r.copies, r.note
         ));
     }
     s.push_str(&byte_model_note());
@@ -75,6 +75,7 @@ pub fn json(report: &KernelReport, adapter: &str) -> serde_json::Value {
             "bytes_per_voxel": r.bytes_per_voxel,
             "gb_per_s": r.gb_per_s,
             "fraction_of_copy": r.fraction_of_copy,
+            "multiple_of_copy": r.copies,
             "note": r.note,
         })).collect::<Vec<_>>(),
     })

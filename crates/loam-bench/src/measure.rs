@@ -39,6 +39,8 @@ pub struct KernelRow {
     pub gb_per_s: f64,
     /// Effective bandwidth over the copy's.
     pub fraction_of_copy: f64,
+    /// Time over the copy's: how many copies of the grid this row costs.
+    pub copies: f64,
     /// How `ms` was obtained, when it is not a plain timed dispatch.
     pub note: &'static str,
 }
@@ -124,7 +126,8 @@ impl Meter<'_> {
 
     fn row(&mut self, name: String, ms: f64, bpv: f64, note: &'static str) {
         let rate = bpv * self.voxels / ms;
-        self.rows.push(KernelRow { name, ms, bytes_per_voxel: bpv, gb_per_s: rate / 1e6, fraction_of_copy: rate / self.copy_rate, note });
+        let copies = self.copy_rate * ms / (copy_bytes_per_voxel() as f64 * self.voxels);
+        self.rows.push(KernelRow { name, ms, bytes_per_voxel: bpv, gb_per_s: rate / 1e6, fraction_of_copy: rate / self.copy_rate, copies, note });
     }
 
     fn copy(&mut self, size: [u32; 3]) -> Result<()> {
@@ -194,6 +197,36 @@ impl Meter<'_> {
     }
 }
 
+/// The scenes `loam bench` times a whole default step of (ms per step and multiples of a copy):
+/// a settled layer (half the grid full, at rest after 120 untimed steps), a grid in which every
+/// voxel moves (density 0.5 everywhere, moving diagonally), and [`bench_state`]'s drop while the
+/// ball is still in the air (its first steps).
+pub fn scene_states(size: [u32; 3]) -> Result<Vec<(&'static str, State, u32)>> {
+    let [x, y, z] = size.map(|d| d as f32);
+    let mut settled = State::new(size)?;
+    settled.add_box([0.0, 0.0, 0.0], [x - 1.0, (y / 2.0).ceil() - 1.0, z - 1.0], 1.0)?;
+    let n = settled.len();
+    let moving = State::from_densities(size, &vec![0.5; n])?;
+    let mut moving = moving;
+    moving.set_velocities(&vec![[3.0, 2.0, -1.5]; n])?;
+    Ok(vec![("scene: settled", settled, 120), ("scene: all moving", moving, 0), ("scene: drop, falling", bench_state(size)?, 0)])
+}
+
+impl Meter<'_> {
+    /// One row per [`scene_states`] scene: a default step, all its passes timed.
+    fn scenes(&mut self, size: [u32; 3]) -> Result<()> {
+        let params = SimParams::default();
+        let bpv = step_bytes_per_voxel(&params) as f64;
+        for (name, state, settle) in scene_states(size)? {
+            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &state, params.clone())?;
+            w.step(self.device, self.queue, settle);
+            let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms("loam."))?;
+            self.row(name.into(), ms, bpv, "a default step");
+        }
+        Ok(())
+    }
+}
+
 /// [`measure_kernels`] with a given stopwatch (e.g. [`Stopwatch::wall_clock`]).
 pub fn measure_kernels_with(
     device: &wgpu::Device,
@@ -212,6 +245,7 @@ pub fn measure_kernels_with(
     m.copy(size)?;
     m.kernels()?;
     m.step_and_surface(size)?;
+    m.scenes(size)?;
     Ok(KernelReport { size, source, reps, rows: m.rows })
 }
 

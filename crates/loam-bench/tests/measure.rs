@@ -16,14 +16,15 @@ fn measure_kernels_runs_once() {
     // The wall-clock path (adapters without timestamps) as well as the adapter's own.
     let wall = measure_kernels_with(device, queue, &gpu.pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
     assert_eq!(wall.source, TimeSource::WallClock);
-    assert_eq!(wall.rows.len(), 12);
+    assert_eq!(wall.rows.len(), 15);
     assert!(wall.rows.iter().all(|r| r.ms > 0.0 && r.fraction_of_copy > 0.0), "{:?}", wall.rows);
     let report = validated(device, || measure_kernels(device, queue, &gpu.pipelines, [8, 12, 8], 1)).unwrap().unwrap();
     let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
     assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
     assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
-    assert_eq!(names[names.len() - 2..], ["loam.surface (MC)", "step + extract"]);
-    assert_eq!(report.rows.len(), 12);
+    assert_eq!(names[10..12], ["loam.surface (MC)", "step + extract"]);
+    assert_eq!(names[12..], ["scene: settled", "scene: all moving", "scene: drop, falling"]);
+    assert_eq!(report.rows.len(), 15);
     for r in &report.rows {
         assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
         assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");
@@ -31,6 +32,11 @@ fn measure_kernels_runs_once() {
     // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
     assert!(report.rows[10].bytes_per_voxel > 4.0, "{:?}", report.rows[10]);
     assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
+    assert!((report.rows[0].copies - 1.0).abs() < 1e-9);
+    // A scene's multiple of the copy is its time over the copy's.
+    for r in &report.rows[12..] {
+        assert!((r.copies - r.ms / report.rows[0].ms).abs() < 1e-9 * r.copies.max(1.0), "{r:?}");
+    }
 }
 
 /// Every benchmark case of `benches/kernels.rs`, run once (what `cargo bench -- --test`
