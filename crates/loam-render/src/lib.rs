@@ -194,81 +194,26 @@ impl Renderer {
             label: Some("loam.render.shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
         });
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("loam.render.frame.layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniforms>() as u64),
-                },
-                count: None,
-            }],
-        });
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.render.frame"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("loam.render.frame.group"),
-            layout: &bind_group_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
-        });
+        let (bind_group_layout, uniforms, bind_group) = frame_binding(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("loam.render.layout"),
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let pipeline = |label: &str,
-                        vs: &str,
-                        fs: &str,
-                        buffers: &[Option<wgpu::VertexBufferLayout>],
-                        topology: wgpu::PrimitiveTopology,
-                        depth_write: bool,
-                        compare: wgpu::CompareFunction| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(compare),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: target_format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        use wgpu::CompareFunction::LessEqual;
+        let pipeline = |spec| render_pipeline(device, &layout, &module, target_format, spec);
         use wgpu::PrimitiveTopology::{LineList, TriangleList};
-        let sky = pipeline("loam.render.sky", "sky_vs", "sky_fs", &[], TriangleList, false, LessEqual);
-        let ground = pipeline("loam.render.ground", "ground_vs", "ground_fs", &[], TriangleList, true, LessEqual);
-        let bounding_box = pipeline("loam.render.box", "box_vs", "box_fs", &[], LineList, false, LessEqual);
-        let surface =
-            pipeline("loam.render.surface", "surface_vs", "surface_fs", &[Some(Vertex::LAYOUT)], TriangleList, true, LessEqual);
+        let sky = pipeline(PipelineSpec { label: "loam.render.sky", vs: "sky_vs", fs: "sky_fs", buffers: &[], topology: TriangleList, depth_write: false });
+        let ground =
+            pipeline(PipelineSpec { label: "loam.render.ground", vs: "ground_vs", fs: "ground_fs", buffers: &[], topology: TriangleList, depth_write: true });
+        let bounding_box = pipeline(PipelineSpec { label: "loam.render.box", vs: "box_vs", fs: "box_fs", buffers: &[], topology: LineList, depth_write: false });
+        let surface = pipeline(PipelineSpec {
+            label: "loam.render.surface",
+            vs: "surface_vs",
+            fs: "surface_fs",
+            buffers: &[Some(Vertex::LAYOUT)],
+            topology: TriangleList,
+            depth_write: true,
+        });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Validation(e.to_string()));
         }
@@ -372,6 +317,83 @@ impl Renderer {
         }
         Ok(())
     }
+}
+
+/// The frame uniforms' bind group layout, buffer and bind group (binding 0, both stages).
+fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer, wgpu::BindGroup) {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("loam.render.frame.layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniforms>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.render.frame"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("loam.render.frame.group"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
+        });
+    (layout, uniforms, bind_group)
+}
+
+/// One of the renderer's pipelines: label, entry points, vertex buffers, topology and whether
+/// it writes depth (all test depth with `LessEqual`).
+struct PipelineSpec<'a> {
+    label: &'a str,
+    vs: &'a str,
+    fs: &'a str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    topology: wgpu::PrimitiveTopology,
+    depth_write: bool,
+}
+
+/// A render pipeline of `module` drawing into `target_format` with the renderer's depth buffer.
+fn render_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    target_format: wgpu::TextureFormat,
+    spec: PipelineSpec,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(spec.vs),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState { topology: spec.topology, cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(spec.depth_write),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(spec.fs),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// The view-projection matrix [`Renderer::render`] uses for `frame` on a `width` x `height` target.

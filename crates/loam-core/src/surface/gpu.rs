@@ -28,12 +28,16 @@ use std::sync::Mutex;
 use wgpu::util::DeviceExt;
 
 use super::tables::tables;
-use super::{Mesh, SurfaceVertex};
+use super::SurfaceVertex;
 use crate::gpu::timer::GpuTimer;
-use crate::gpu::resources::map_and_read;
 use crate::kernels::SURFACE;
 use crate::shaders::TextureLayout;
 use crate::{Error, Result};
+
+mod readback;
+
+use readback::Poll;
+pub use readback::SurfaceCounts;
 
 /// Entry points of the kernel, in dispatch order.
 pub const ENTRY_POINTS: [&str; 4] = ["classify", "prepare_generate", "generate", "prepare_draw"];
@@ -102,35 +106,6 @@ impl SurfacePipelines {
     }
 }
 
-/// What the last extraction needed, read back from the GPU.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
-pub struct SurfaceCounts {
-    /// Cells that hold surface.
-    pub active_cells: u32,
-    /// Entries the active-cell list holds.
-    pub active_capacity: u32,
-    /// Triangles the surface needed (a lower bound when the active list overflowed).
-    pub triangles: u32,
-    /// Triangles the vertex buffer holds.
-    pub triangle_capacity: u32,
-    /// Triangles the indirect draw covers: min(triangles, triangle_capacity).
-    pub drawn_triangles: u32,
-    /// Cells examined: (X + 1)(Y + 1)(Z + 1).
-    pub cells: u64,
-}
-
-impl SurfaceCounts {
-    /// True when something did not fit: the mesh is incomplete.
-    pub fn overflowed(&self) -> bool {
-        self.active_cells > self.active_capacity || self.triangles > self.triangle_capacity
-    }
-
-    /// Fraction of cells that held surface.
-    pub fn active_fraction(&self) -> f64 {
-        self.active_cells as f64 / self.cells.max(1) as f64
-    }
-}
-
 #[derive(Debug)]
 struct Buffers {
     active: wgpu::Buffer,
@@ -169,16 +144,6 @@ pub struct Surface {
     poll: Poll,
 }
 
-/// State of the non-blocking counts readback.
-#[derive(Debug)]
-struct Poll {
-    buffer: wgpu::Buffer,
-    /// None: idle; Some(None): copy submitted, map pending; Some(Some(ok)): map finished.
-    state: std::sync::Arc<Mutex<Option<Option<bool>>>>,
-    /// The buffers' generation when the pending copy was recorded.
-    generation: std::sync::atomic::AtomicU64,
-}
-
 fn cells_of(size: [u32; 3]) -> u64 {
     size.iter().map(|&d| d as u64 + 1).product()
 }
@@ -207,16 +172,7 @@ impl Surface {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let poll = Poll {
-            buffer: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("loam.surface.poll_readback"),
-                size: 24,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
-            state: Default::default(),
-            generation: Default::default(),
-        };
+        let poll = Poll::new(device);
         let triangles = initial_capacity_triangles.max(1);
         // Active cells are about half the triangles on smooth surfaces.
         let active = (triangles as u64).max(4096).min(cells) as u32;
@@ -403,108 +359,6 @@ impl Surface {
         }
     }
 
-    /// Waits for the GPU and reads what the last extraction needed.
-    pub fn read_counts(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<SurfaceCounts> {
-        if !self.extracted.load(Ordering::Relaxed) {
-            return Err(Error::OutOfRange("the surface has not been extracted since its buffers were made".into()));
-        }
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_counts") });
-        encoder.copy_buffer_to_buffer(&self.counters, 0, &self.readback, 0, 8);
-        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.readback, 8, 16);
-        queue.submit([encoder.finish()]);
-        let bytes = map_and_read(device, &self.readback)?;
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
-        let counts = SurfaceCounts {
-            active_cells: words[0],
-            active_capacity: self.buffers.active_capacity,
-            triangles: words[1],
-            triangle_capacity: self.buffers.triangle_capacity,
-            drawn_triangles: words[2] / 3,
-            cells: self.cells,
-        };
-        Ok(counts)
-    }
-
-    /// Waits for the GPU and returns the triangles the last extraction needed (compare with
-    /// [`Surface::triangle_capacity`]).
-    pub fn read_needed(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32> {
-        Ok(self.read_counts(device, queue)?.triangles)
-    }
-
-    /// Reads the counts of the last extraction (blocking) and, when it overflowed, grows the
-    /// buffers (see [`Surface::grow_for`]). Returns true when it grew them: the buffers are new
-    /// and empty, so extract again (and re-fetch [`Surface::vertex_buffer`]) before drawing.
-    pub fn ensure_capacity(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<bool> {
-        let counts = self.read_counts(device, queue)?;
-        self.grow_for(device, &counts)
-    }
-
-    /// Grows the buffers when `counts` overflowed them, to a quarter more than was needed.
-    /// Returns true when it grew them (new, empty buffers: extract again before drawing).
-    pub fn grow_for(&mut self, device: &wgpu::Device, counts: &SurfaceCounts) -> Result<bool> {
-        // Compared with the current capacities, so counts read before an earlier growth are
-        // harmless.
-        if counts.active_cells <= self.active_capacity() && counts.triangles <= self.triangle_capacity() {
-            return Ok(false);
-        }
-        let grow = |n: u32| n.saturating_add(n / 4).saturating_add(64);
-        self.reserve(device, grow(counts.active_cells), grow(counts.triangles))?;
-        Ok(true)
-    }
-
-    /// The non-blocking check, for a renderer that must never wait on the GPU: call it once a
-    /// frame after submitting the frame's extraction. When no readback is in flight it records a
-    /// copy of the counters (of the extraction submitted last) and starts mapping it; once that
-    /// map has finished, a later call returns those counts (then starts the next copy). It never
-    /// blocks (it polls the device without waiting). Counts from before the buffers were replaced
-    /// are dropped. Pass `Some` counts to [`Surface::grow_for`].
-    pub fn poll_counts(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Option<SurfaceCounts> {
-        let _ = device.poll(wgpu::PollType::Poll);
-        let ready = {
-            let state = self.poll.state.lock().unwrap_or_else(|p| p.into_inner());
-            match *state {
-                Some(None) => return None,
-                Some(Some(ok)) => Some(ok),
-                None => None,
-            }
-        };
-        let mut out = None;
-        if let Some(ok) = ready {
-            if ok {
-                let words: Option<Vec<u32>> =
-                    self.poll.buffer.get_mapped_range(..).ok().map(|view| bytemuck::pod_collect_to_vec(&view));
-                self.poll.buffer.unmap();
-                if let Some(w) = words.filter(|_| self.poll.generation.load(Ordering::Relaxed) == self.generation) {
-                    out = Some(SurfaceCounts {
-                        active_cells: w[0],
-                        active_capacity: self.buffers.active_capacity,
-                        triangles: w[1],
-                        triangle_capacity: self.buffers.triangle_capacity,
-                        drawn_triangles: w[2] / 3,
-                        cells: self.cells,
-                    });
-                }
-            }
-            *self.poll.state.lock().unwrap_or_else(|p| p.into_inner()) = None;
-        }
-        if !self.extracted.load(Ordering::Relaxed) {
-            return out;
-        }
-        // Start the next readback.
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.poll_counts") });
-        encoder.copy_buffer_to_buffer(&self.counters, 0, &self.poll.buffer, 0, 8);
-        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.poll.buffer, 8, 16);
-        queue.submit([encoder.finish()]);
-        self.poll.generation.store(self.generation, Ordering::Relaxed);
-        *self.poll.state.lock().unwrap_or_else(|p| p.into_inner()) = Some(None);
-        let state = self.poll.state.clone();
-        self.poll.buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-            *state.lock().unwrap_or_else(|p| p.into_inner()) = Some(Some(r.is_ok()));
-        });
-        let _ = device.poll(wgpu::PollType::Poll);
-        out
-    }
-
     /// Extracts, submits, checks the counts and, until everything fits, grows and extracts
     /// again. Returns the counts of the complete extraction.
     pub fn extract_checked(
@@ -528,42 +382,5 @@ impl Surface {
             }
         }
         Err(Error::OutOfRange("the surface kept overflowing its buffers after growing them".into()))
-    }
-
-    /// Waits for the GPU and reads the last extraction's triangles. Fails when it overflowed
-    /// (the mesh would be incomplete).
-    pub fn read_mesh(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh> {
-        let counts = self.read_counts(device, queue)?;
-        if counts.overflowed() {
-            return Err(Error::OutOfRange(format!(
-                "the surface needed {} active cells and {} triangles but holds {} and {}: call ensure_capacity or \
-                 extract_checked",
-                counts.active_cells, counts.triangles, counts.active_capacity, counts.triangle_capacity
-            )));
-        }
-        let bytes = counts.triangles as u64 * 3 * VERTEX_BYTES;
-        if bytes == 0 {
-            return Ok(Mesh::default());
-        }
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.surface.mesh_readback"),
-            size: bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_mesh") });
-        encoder.copy_buffer_to_buffer(&self.buffers.vertices, 0, &staging, 0, bytes);
-        queue.submit([encoder.finish()]);
-        let data = map_and_read(device, &staging)?;
-        Ok(Mesh { vertices: bytemuck::pod_collect_to_vec(&data) })
-    }
-
-    /// Reads the indirect draw arguments (for tests: they must match the counts).
-    pub fn read_draw_args(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<wgpu::util::DrawIndirectArgs> {
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_draw") });
-        encoder.copy_buffer_to_buffer(&self.draw, 0, &self.readback, 8, 16);
-        queue.submit([encoder.finish()]);
-        let bytes = map_and_read(device, &self.readback)?;
-        Ok(bytemuck::pod_read_unaligned(&bytes[8..24]))
     }
 }
