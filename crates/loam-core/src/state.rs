@@ -54,15 +54,18 @@ impl State {
     /// Host bytes per voxel of a state: mass (u32) and velocity (4 × i32).
     pub const BYTES_PER_VOXEL: u64 = (std::mem::size_of::<u32>() + std::mem::size_of::<[i32; 4]>()) as u64;
 
-    /// A copy of this state, or an error when the host cannot hold another one.
-    pub fn try_clone(&self) -> Result<Self> {
-        let mut mass = filled(0, 0, "the mass field")?;
-        reserve(&mut mass, self.mass.len(), "the mass field")?;
-        mass.extend_from_slice(&self.mass);
-        let mut velocity = filled(0, [0; 4], "the velocity field")?;
-        reserve(&mut velocity, self.velocity.len(), "the velocity field")?;
-        velocity.extend_from_slice(&self.velocity);
-        Ok(Self { size: self.size, mass, velocity })
+    /// A state from fields already in fixed point (x fastest), e.g. read back from the GPU:
+    /// takes them as they are, without allocating a zeroed grid first.
+    pub fn from_fields(size: [u32; 3], mass: Vec<u32>, velocity: Vec<[i32; 4]>) -> Result<Self> {
+        check_size(size)?;
+        let n = voxel_count(size);
+        if mass.len() != n {
+            return Err(Error::FieldLength { field: "mass", got: mass.len(), expected: n });
+        }
+        if velocity.len() != n {
+            return Err(Error::FieldLength { field: "velocity", got: velocity.len(), expected: n });
+        }
+        Ok(Self { size, mass, velocity })
     }
 
     /// A grid from densities (fractions of capacity), x fastest. Rejects NaN, infinities,
@@ -317,8 +320,11 @@ mod tests {
         assert!(matches!(e, Error::HostMemory { what: "a field", .. }), "{e}");
         let msg = e.to_string();
         assert!(msg.contains("not enough host memory for a field") && msg.contains("MiB") && !msg.contains('\n'), "{msg}");
-        let s = State::new([3, 4, 5]).unwrap();
-        assert_eq!(s.try_clone().unwrap(), s);
+        let mut s = State::new([3, 4, 5]).unwrap();
+        s.mass[7] = 3 * MASS_ONE;
+        assert_eq!(State::from_fields([3, 4, 5], s.mass.clone(), s.velocity.clone()).unwrap(), s);
+        let short = State::from_fields([3, 4, 5], vec![0; 59], s.velocity.clone()).unwrap_err();
+        assert!(matches!(short, Error::FieldLength { field: "mass", got: 59, expected: 60 }), "{short}");
         assert_eq!(State::BYTES_PER_VOXEL, 20);
     }
 }

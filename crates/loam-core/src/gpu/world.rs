@@ -232,9 +232,6 @@ impl World {
     pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
         let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
         let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
-        let mut state = State::new(self.size)?;
-        state.mass = mass;
-        state.velocity = velocity;
-        Ok(state)
+        State::from_fields(self.size, mass, velocity)
     }
 }
