@@ -1,5 +1,5 @@
 // loam.advect: soil advection (Geiger 2015; seed section 3.1.1), then gravity.
-// One invocation per voxel; each gathers the inflow aimed at it from its (2K+1)^3 neighbourhood,
+// One invocation per voxel of the active bricks; each gathers the inflow aimed at it from its (2K+1)^3 neighbourhood,
 // plus the backflow of its own parts that were aimed at a locked voxel or outside the grid.
 
 // Neighbourhood size (eq. 3.2). Pipeline-overridable: 1, 2 or 3.
@@ -28,12 +28,15 @@ fn is_locked(p: vec3<i32>) -> bool {
 }
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
-fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if any(gid >= u.size) {
+fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
         return;
     }
-    let x = vec3<i32>(gid);
-    let locked = load_mass(x) >= MASS_ONE;
+    let x = at.voxel;
+    let m_self = load_mass(x);
+    let v_self = load_i(velocity_in, x).xyz;
+    let locked = m_self >= MASS_ONE;
 
     var total = 0u;
     var pos_x = vec2<u32>(0u);
@@ -76,9 +79,8 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 
     // Backflow: the parts of this voxel aimed at a locked voxel come back with zero velocity.
-    let m_self = load_mass(x);
     if m_self != 0u {
-        let d = displacement(load_i(velocity_in, x).xyz);
+        let d = displacement(v_self);
         let lo = d >> vec3<u32>(FRAC_BITS);
         for (var k = 0; k < 8; k++) {
             let o = lo + vec3<i32>(k & 1, (k >> 1u) & 1, (k >> 2u) & 1);
@@ -104,4 +106,7 @@ fn advect(@builtin(global_invocation_id) gid: vec3<u32>) {
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
     textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
+    if total != m_self || any(v_new != v_self) {
+        mark_changed(at.brick);
+    }
 }

@@ -85,13 +85,15 @@ fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
 }
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
-fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if any(gid >= u.size) {
+fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
         return;
     }
-    let x = vec3<i32>(gid);
-    var m = load_u(mass_in, x).x;
-    let e_self = select(0u, m - MASS_ONE, m > MASS_ONE);
+    let x = at.voxel;
+    let m_in = load_u(mass_in, x).x;
+    var m = m_in;
+    let e_self = select(0u, m_in - MASS_ONE, m_in > MASS_ONE);
     let r = receivers();
     for (var k = r.x; k < r.x + r.y; k++) {
         let o = RECEIVERS[k];
@@ -106,4 +108,7 @@ fn overflow(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     textureStore(mass_out, STORE_AT(x), vec4<u32>(m, 0u, 0u, 0u));
+    if m != m_in {
+        mark_changed(at.brick);
+    }
 }

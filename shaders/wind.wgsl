@@ -13,18 +13,23 @@ fn is_empty(p: vec3<i32>) -> bool {
 }
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
-fn wind(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if any(gid >= u.size) {
+fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
         return;
     }
-    let x = vec3<i32>(gid);
-    var v = load_i(velocity_in, x).xyz;
+    let x = at.voxel;
+    let v_in = load_i(velocity_in, x).xyz;
+    var v = v_in;
     if load_u(mass_in, x).x != 0u {
         let w = u.wind_step;
         if w.x != 0 && is_empty(x - vec3<i32>(sign(w.x), 0, 0)) { v.x += w.x; }
         if w.y != 0 && is_empty(x - vec3<i32>(0, sign(w.y), 0)) { v.y += w.y; }
         if w.z != 0 && is_empty(x - vec3<i32>(0, 0, sign(w.z))) { v.z += w.z; }
         v = clamp(v, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+        if any(v != v_in) {
+            mark_changed(at.brick);
+        }
     }
     textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, 0));
 }

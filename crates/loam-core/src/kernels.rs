@@ -69,6 +69,11 @@ const VELOCITY_READ: BindingKind = BindingKind::GridRead(wgpu::TextureSampleType
 const MASS_WRITE: BindingKind = BindingKind::GridWrite(MASS_FORMAT);
 const VELOCITY_WRITE: BindingKind = BindingKind::GridWrite(VELOCITY_FORMAT);
 const READ_WRITE: BindingKind = BindingKind::Storage { read_only: false };
+const READ_ONLY: BindingKind = BindingKind::Storage { read_only: true };
+
+/// Group 1 of every simulation kernel: the active bricks it runs on (`shaders/brick_list.wgsl`).
+const BRICK_LIST_GROUP: &[Binding] =
+    &[b(0, "bricks", BindingKind::Uniform), b(1, "brick_list", READ_ONLY), b(2, "brick_changed", READ_WRITE)];
 
 /// Texture format of the mass field.
 pub const MASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
@@ -78,39 +83,66 @@ pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint
 /// `loam.advect`: soil advection and gravity (override `K`, the neighbourhood).
 pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
-    parts: &[shaders::COMMON, shaders::ADVECT],
-    entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 1 }],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::ADVECT],
+    entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["K"],
-    groups: &[&[
-        b(0, "u", BindingKind::Uniform),
-        b(1, "mass_in", MASS_READ),
-        b(2, "velocity_in", VELOCITY_READ),
-        b(3, "mass_out", MASS_WRITE),
-        b(4, "velocity_out", VELOCITY_WRITE),
-    ]],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "mass_in", MASS_READ),
+            b(2, "velocity_in", VELOCITY_READ),
+            b(3, "mass_out", MASS_WRITE),
+            b(4, "velocity_out", VELOCITY_WRITE),
+        ],
+        BRICK_LIST_GROUP,
+    ],
 };
 
 /// `loam.wind`: wind on exposed voxels.
 pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
-    parts: &[shaders::COMMON, shaders::WIND],
-    entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 1 }],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::WIND],
+    entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
-    groups: &[&[
-        b(0, "u", BindingKind::Uniform),
-        b(1, "mass_in", MASS_READ),
-        b(2, "velocity_in", VELOCITY_READ),
-        b(3, "velocity_out", VELOCITY_WRITE),
-    ]],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "mass_in", MASS_READ),
+            b(2, "velocity_in", VELOCITY_READ),
+            b(3, "velocity_out", VELOCITY_WRITE),
+        ],
+        BRICK_LIST_GROUP,
+    ],
 };
 
 /// `loam.overflow`: one overflow pass (override `HEURISTIC`).
 pub const OVERFLOW: KernelDef = KernelDef {
     label: "loam.overflow",
-    parts: &[shaders::COMMON, shaders::OVERFLOW],
-    entry_points: &[EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 1 }],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::OVERFLOW],
+    entry_points: &[EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["HEURISTIC"],
-    groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "mass_out", MASS_WRITE)]],
+    groups: &[
+        &[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "mass_out", MASS_WRITE)],
+        BRICK_LIST_GROUP,
+    ],
+};
+
+/// `loam.bricks`: each step's list of active bricks and the indirect arguments over it.
+pub const BRICKS: KernelDef = KernelDef {
+    label: "loam.bricks",
+    parts: &[shaders::BRICK_UNIFORMS, shaders::BRICKS],
+    entry_points: &[
+        EntryPoint { name: "plan_bricks", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_bricks", workgroup: [1, 1, 1], groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[&[
+        b(0, "bricks", BindingKind::Uniform),
+        b(1, "changed_last", READ_ONLY),
+        b(2, "changed_now", READ_WRITE),
+        b(3, "active_list", READ_WRITE),
+        b(4, "dispatch_args", READ_WRITE),
+    ]],
 };
 
 /// `loam.surface`: marching cubes (classify → prepare_generate → generate → prepare_draw).
@@ -139,7 +171,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 4] = [&ADVECT, &WIND, &OVERFLOW, &SURFACE];
+pub const ALL: [&KernelDef; 5] = [&ADVECT, &WIND, &OVERFLOW, &BRICKS, &SURFACE];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

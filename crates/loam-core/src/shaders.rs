@@ -19,6 +19,12 @@ pub const ADVECT: &str = include_str!("../../../shaders/advect.wgsl");
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
 /// `loam.overflow`.
 pub const OVERFLOW: &str = include_str!("../../../shaders/overflow.wgsl");
+/// How the grid is tiled in bricks (`BrickUniforms`).
+pub const BRICK_UNIFORMS: &str = include_str!("../../../shaders/brick_uniforms.wgsl");
+/// The active-brick list as the simulation kernels see it (their group 1).
+pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
+/// `loam.bricks`: builds each step's list of active bricks.
+pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
 /// `loam.surface`: marching cubes.
 pub const MARCHING_CUBES: &str = include_str!("../../../shaders/marching_cubes.wgsl");
 

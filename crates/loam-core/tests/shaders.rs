@@ -205,3 +205,26 @@ fn uniform_struct_layout_matches_rust() {
     assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, wind_step), 16);
     assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, gravity_step), 28);
 }
+
+#[test]
+fn brick_uniform_layout_matches_rust() {
+    use loam_core::gpu::bricks::BrickUniforms;
+    use std::mem::offset_of;
+    let k = &kernels::BRICKS;
+    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
+    let (ty, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BrickUniforms")).expect("BrickUniforms");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    assert_eq!(layouter[ty].size as usize, std::mem::size_of::<BrickUniforms>());
+    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("struct") };
+    let wgsl: Vec<(String, u32)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect();
+    let rust = [
+        ("grid", offset_of!(BrickUniforms, grid)),
+        ("edge", offset_of!(BrickUniforms, edge)),
+        ("groups_edge", offset_of!(BrickUniforms, groups_edge)),
+        ("reach", offset_of!(BrickUniforms, reach)),
+        ("total", offset_of!(BrickUniforms, total)),
+        ("_pad", offset_of!(BrickUniforms, _pad)),
+    ];
+    assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
+}

@@ -2,6 +2,7 @@
 //! oracle of the GPU tests and as the `cpu` backend of the command line.
 
 pub(crate) mod advect;
+pub mod bricks;
 pub(crate) mod common;
 pub(crate) mod overflow;
 pub(crate) mod wind;
@@ -53,23 +54,43 @@ impl CpuWorld {
     pub fn step(&mut self) {
         let u = self.params.uniforms(self.state.size());
         for kernel in step_plan(&self.params) {
-            let s = &mut self.state;
-            match kernel {
-                Kernel::Advect { k } => {
-                    advect(&u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
-                    std::mem::swap(&mut s.mass, &mut self.spare_mass);
-                    std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
-                }
-                Kernel::Wind => {
-                    wind(&u, &s.mass, &s.velocity, &mut self.spare_velocity);
-                    std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
-                }
-                Kernel::Overflow(h) => {
-                    overflow(&u, h.number(), &s.mass, &mut self.spare_mass);
-                    std::mem::swap(&mut s.mass, &mut self.spare_mass);
-                }
+            self.run_kernel(kernel, &u);
+        }
+    }
+
+    fn run_kernel(&mut self, kernel: Kernel, u: &crate::StepUniforms) {
+        let s = &mut self.state;
+        match kernel {
+            Kernel::Advect { k } => {
+                advect(u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
+                std::mem::swap(&mut s.mass, &mut self.spare_mass);
+                std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
+            }
+            Kernel::Wind => {
+                wind(u, &s.mass, &s.velocity, &mut self.spare_velocity);
+                std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
+            }
+            Kernel::Overflow(h) => {
+                overflow(u, h.number(), &s.mass, &mut self.spare_mass);
+                std::mem::swap(&mut s.mass, &mut self.spare_mass);
             }
         }
+    }
+
+    /// [`CpuWorld::step`], also returning the bricks (of `bricks`' tiling) that some kernel of
+    /// the step changed: what the GPU world's kernels flag, so the next step's list is
+    /// [`bricks::plan_bricks`] of it.
+    pub fn step_tracked(&mut self, tiling: &crate::gpu::bricks::BrickUniforms) -> Vec<bool> {
+        let mut changed = vec![false; tiling.total as usize];
+        let u = self.params.uniforms(self.state.size());
+        let size = self.state.size();
+        for kernel in step_plan(&self.params) {
+            let before = self.state.clone();
+            self.run_kernel(kernel, &u);
+            bricks::mark_changed(tiling, size, &before.mass, &self.state.mass, &mut changed);
+            bricks::mark_changed(tiling, size, &before.velocity, &self.state.velocity, &mut changed);
+        }
+        changed
     }
 
     /// Advances `n` steps.

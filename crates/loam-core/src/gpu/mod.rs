@@ -1,5 +1,6 @@
 //! The simulation on wgpu: device creation, pipelines (per device), worlds (per simulation).
 
+pub mod bricks;
 pub mod device;
 pub mod pipelines;
 pub mod resources;

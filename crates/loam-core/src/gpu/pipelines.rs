@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, OVERFLOW, WIND};
+use crate::kernels::{ADVECT, BRICKS, OVERFLOW, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -15,6 +15,11 @@ pub struct SimPipelines {
     pub(crate) advect_layout: wgpu::BindGroupLayout,
     pub(crate) wind_layout: wgpu::BindGroupLayout,
     pub(crate) overflow_layout: wgpu::BindGroupLayout,
+    /// Group 1 of every simulation kernel: the active bricks.
+    pub(crate) brick_list_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_bricks: wgpu::ComputePipeline,
+    pub(crate) prepare_bricks: wgpu::ComputePipeline,
     /// One per K, K = 1 first.
     advect: Vec<wgpu::ComputePipeline>,
     wind: wgpu::ComputePipeline,
@@ -29,7 +34,16 @@ impl SimPipelines {
 
     /// Compiles every simulation kernel for `device` in a given texture layout.
     pub fn with_layout(device: &wgpu::Device, tex: TextureLayout) -> Self {
-        let [advect_layouts, wind_layouts, overflow_layouts] = [&ADVECT, &WIND, &OVERFLOW].map(|k| k.bind_group_layouts(device, tex));
+        let [advect_layouts, mut wind_layouts, mut overflow_layouts] =
+            [&ADVECT, &WIND, &OVERFLOW].map(|k| k.bind_group_layouts(device, tex));
+        // One brick-list layout for all of them, so one bind group serves every kernel.
+        let brick_list_layout = advect_layouts[1].clone();
+        wind_layouts[1] = brick_list_layout.clone();
+        overflow_layouts[1] = brick_list_layout.clone();
+        let plan_layouts = BRICKS.bind_group_layouts(device, tex);
+        let bricks_module = BRICKS.module(device, tex);
+        let plan_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "plan_bricks", "loam.bricks.plan", &[]);
+        let prepare_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "prepare_bricks", "loam.bricks.prepare", &[]);
         let advect_module = ADVECT.module(device, tex);
         let advect = Reach::all()
             .map(|k| {
@@ -49,6 +63,10 @@ impl SimPipelines {
             advect_layout: first(advect_layouts),
             wind_layout: first(wind_layouts),
             overflow_layout: first(overflow_layouts),
+            brick_list_layout,
+            plan_layout: first(plan_layouts),
+            plan_bricks,
+            prepare_bricks,
             advect,
             wind,
             overflow,

@@ -2,14 +2,17 @@
 
 use std::sync::Arc;
 
+use super::bricks::{BrickUniforms, Bricks, DEFAULT_BRICK_EDGE};
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
 use crate::plan::{step_plan, Kernel};
-use crate::shaders::{TextureLayout, BRICK};
+use crate::shaders::TextureLayout;
 use crate::{Error, Result, SimParams, State, StepUniforms};
 
-/// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures.
+/// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures. Each
+/// step runs only on the bricks that can change (see [`super::bricks`]): a settled region sleeps
+/// until sand moves near it, an edit touches it or the parameters change.
 #[derive(Debug)]
 pub struct World {
     pipelines: Arc<SimPipelines>,
@@ -27,6 +30,7 @@ pub struct World {
     overflow_groups: [wgpu::BindGroup; 2],
     current_mass: usize,
     current_velocity: usize,
+    bricks: Bricks,
     steps: u64,
 }
 
@@ -34,8 +38,8 @@ impl World {
     /// Device bytes per voxel of a world's state: mass and velocity, twice (ping-pong).
     pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL;
 
-    /// Creates a world holding `state` on `device`. Fails if the grid exceeds the device's 3D
-    /// texture limit or the parameters are invalid.
+    /// Creates a world holding `state` on `device`, in bricks of [`DEFAULT_BRICK_EDGE`] voxels.
+    /// Fails if the grid exceeds the device's 3D texture limit or the parameters are invalid.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -43,8 +47,22 @@ impl World {
         state: &State,
         params: SimParams,
     ) -> Result<Self> {
+        Self::with_brick_edge(device, queue, pipelines, state, params, DEFAULT_BRICK_EDGE)
+    }
+
+    /// [`World::new`] with bricks of `brick_edge` voxels (a multiple of 4, at most 32). Results
+    /// are the same bits for every brick edge; only the cost differs.
+    pub fn with_brick_edge(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: Arc<SimPipelines>,
+        state: &State,
+        params: SimParams,
+        brick_edge: u32,
+    ) -> Result<Self> {
         params.validate()?;
         let size = state.size();
+        let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
         let limits = device.limits();
         let too_large = match pipelines.layout() {
             TextureLayout::Volume => (size.iter().any(|&d| d > limits.max_texture_dimension_3d))
@@ -98,6 +116,9 @@ impl World {
             [0, 1].map(|m| [0, 1].map(|v| group("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]])));
         let overflow_groups = [0, 1].map(|m| group("loam.overflow.group", &pipelines.overflow_layout, &[&mv[m], &mv[1 - m]]));
 
+        let mut bricks = Bricks::new(device, &pipelines.plan_layout, &pipelines.brick_list_layout, brick_uniforms);
+        bricks.write_uniforms(queue, brick_uniforms);
+        bricks.wake_all(queue);
         let world = Self {
             pipelines,
             size,
@@ -111,6 +132,7 @@ impl World {
             overflow_groups,
             current_mass: 0,
             current_velocity: 0,
+            bricks,
             steps: 0,
         };
         world.write_uniforms(queue);
@@ -129,20 +151,56 @@ impl World {
 
     /// Replaces the parameters of later steps. Steps recorded but not yet submitted also see the
     /// new values (they share one uniform buffer), so change parameters between submissions.
+    /// Wakes every brick: the next step runs on the whole grid under the new parameters.
     pub fn set_params(&mut self, queue: &wgpu::Queue, params: SimParams) -> Result<()> {
         params.validate()?;
+        let bricks = BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)?;
         self.params = params;
         self.write_uniforms(queue);
+        self.bricks.write_uniforms(queue, bricks);
+        self.bricks.wake_all(queue);
         Ok(())
     }
 
-    /// Replaces the state (same grid size).
+    /// Replaces the state (same grid size) and wakes every brick.
     pub fn set_state(&mut self, queue: &wgpu::Queue, state: &State) -> Result<()> {
         if state.size() != self.size {
             return Err(Error::SizeMismatch { got: state.size(), expected: self.size });
         }
         self.write_state_textures(queue, state);
+        self.bricks.wake_all(queue);
         Ok(())
+    }
+
+    /// Wakes the bricks overlapping voxels `lo..hi` (per axis; clamped to the grid). Call it
+    /// after writing into the state textures yourself, or the bricks there may sleep on.
+    pub fn wake_box(&self, queue: &wgpu::Queue, lo: [u32; 3], hi: [u32; 3]) {
+        self.bricks.wake_box(queue, lo, hi);
+    }
+
+    /// How the grid is tiled in bricks.
+    pub fn bricks(&self) -> &BrickUniforms {
+        &self.bricks.uniforms
+    }
+
+    /// The bricks the last submitted step ran on, by id (x fastest), in increasing order; waits
+    /// for the GPU. For statistics and tests: stepping never reads anything back.
+    pub fn active_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
+        let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.bricks.readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.bricks.readback") });
+        encoder.copy_buffer_to_buffer(&self.bricks.list, 0, &staging, 0, bytes);
+        queue.submit([encoder.finish()]);
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
+        let count = (words[0] as usize).min(words.len() - 1);
+        let mut ids = words[1..=count].to_vec();
+        ids.sort_unstable();
+        Ok(ids)
     }
 
     /// The parameters.
@@ -186,15 +244,17 @@ impl World {
         step_plan(&self.params)
     }
 
-    /// Records one step into `encoder`: advection (with gravity), wind if any, then the overflow
-    /// passes, each as its own compute pass labelled after its kernel.
+    /// Records one step into `encoder`: the active-brick list (`loam.bricks`), then advection
+    /// (with gravity), wind if any, and the overflow passes over it, each as its own compute pass
+    /// labelled after its kernel.
     pub fn encode_step(&mut self, encoder: &mut wgpu::CommandEncoder) {
         self.encode_step_timed(encoder, None);
     }
 
     /// [`World::encode_step`], writing a timestamp pair around each kernel into `timer` when given.
     pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, mut timer: Option<&mut GpuTimer>) {
-        let groups = self.size.map(|d| d.div_ceil(BRICK));
+        let plan_writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.bricks"));
+        self.bricks.encode_plan(encoder, &self.pipelines.plan_bricks, &self.pipelines.prepare_bricks, plan_writes);
         for kernel in step_plan(&self.params) {
             let (bind_group, next_mass, next_velocity) = match kernel {
                 Kernel::Advect { .. } => (
@@ -211,11 +271,13 @@ impl World {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label()), timestamp_writes });
             pass.set_pipeline(self.pipelines.pipeline(kernel));
             pass.set_bind_group(0, bind_group, &[]);
-            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+            pass.set_bind_group(1, self.bricks.kernel_group(), &[]);
+            pass.dispatch_workgroups_indirect(&self.bricks.args, 0);
             drop(pass);
             self.current_mass = next_mass;
             self.current_velocity = next_velocity;
         }
+        self.bricks.end_step();
         self.steps += 1;
     }
 

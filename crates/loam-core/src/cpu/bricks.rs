@@ -1,0 +1,70 @@
+//! CPU port of `shaders/bricks.wgsl` and of the change flags the kernels set
+//! (`shaders/brick_list.wgsl`): which bricks a step runs on. The CPU world itself stays dense;
+//! these say what the GPU world's list must be, for the tests.
+
+use crate::gpu::bricks::BrickUniforms;
+
+/// `loam.bricks.plan_bricks`: the bricks within `reach` (Chebyshev, in bricks) of a brick
+/// flagged in `changed_last`, in increasing id (the GPU list holds them in any order).
+pub fn plan_bricks(bricks: &BrickUniforms, changed_last: &[bool]) -> Vec<u32> {
+    let g = bricks.grid.map(|d| d as i64);
+    let r = bricks.reach as i64;
+    (0..bricks.total)
+        .filter(|&b| {
+            let b = b as i64;
+            let c = [b % g[0], (b / g[0]) % g[1], b / (g[0] * g[1])];
+            let lo = c.map(|v| (v - r).max(0));
+            let hi = [0, 1, 2].map(|a| (c[a] + r).min(g[a] - 1));
+            (lo[2]..=hi[2]).any(|z| {
+                (lo[1]..=hi[1]).any(|y| (lo[0]..=hi[0]).any(|x| changed_last[(x + g[0] * (y + g[1] * z)) as usize]))
+            })
+        })
+        .collect()
+}
+
+/// `mark_changed` over a whole kernel: sets the flag of every brick in which `before` and
+/// `after` differ (a field of one kernel's input and output).
+pub fn mark_changed<T: PartialEq>(bricks: &BrickUniforms, size: [u32; 3], before: &[T], after: &[T], changed: &mut [bool]) {
+    let (sx, sy) = (size[0] as usize, size[1] as usize);
+    for (i, (a, b)) in before.iter().zip(after).enumerate() {
+        if a != b {
+            let p = [i % sx, (i / sx) % sy, i / (sx * sy)].map(|v| v as u32 / bricks.edge);
+            changed[(p[0] + bricks.grid[0] * (p[1] + bricks.grid[1] * p[2])) as usize] = true;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::SimParams;
+
+    #[test]
+    fn a_change_reaches_the_bricks_within_reach_and_no_further() {
+        let params = SimParams { passes: 4, ..Default::default() };
+        // K 1 + 4 passes = 5 voxels: one brick of 8, two of 4.
+        let b8 = BrickUniforms::new([40, 16, 24], 8, &params).unwrap();
+        assert_eq!((b8.grid, b8.reach, b8.total), ([5, 2, 3], 1, 30));
+        let b4 = BrickUniforms::new([40, 16, 24], 4, &params).unwrap();
+        assert_eq!(b4.reach, 2);
+        let mut changed = vec![false; b8.total as usize];
+        assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");
+        changed[0] = true;
+        assert_eq!(plan_bricks(&b8, &changed), vec![0, 1, 5, 6, 10, 11, 15, 16], "the corner brick and its neighbours");
+        let mut flags = vec![false; b8.total as usize];
+        let before = vec![0u32; 40 * 16 * 24];
+        let mut after = before.clone();
+        after[39 + 40 * (15 + 16 * 23)] = 1;
+        mark_changed(&b8, [40, 16, 24], &before, &after, &mut flags);
+        assert_eq!(flags.iter().filter(|&&f| f).count(), 1);
+        assert!(flags[29], "the last voxel is in the last brick");
+    }
+
+    #[test]
+    fn bad_brick_edges_are_refused() {
+        let params = SimParams::default();
+        for edge in [0, 2, 6, 36] {
+            assert!(BrickUniforms::new([8, 8, 8], edge, &params).is_err(), "edge {edge}");
+        }
+    }
+}

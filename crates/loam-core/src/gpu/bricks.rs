@@ -1,0 +1,183 @@
+//! Active bricks: the grid tiled in bricks, the change flags the kernels set, and the list of
+//! bricks each step runs on, built on the GPU by `loam.bricks` (see `shaders/bricks.wgsl`) and
+//! dispatched indirectly, so nothing is read back to decide what runs.
+
+use crate::params::SimParams;
+use crate::shaders::{BRICK, LIST_GROUP, MAX_GROUPS};
+use crate::{Error, Result};
+
+/// Brick edge (voxels) of a world made with [`crate::World::new`]; see `docs/performance.md`
+/// for the measurement behind it.
+pub const DEFAULT_BRICK_EDGE: u32 = 8;
+/// Largest brick edge accepted.
+pub const MAX_BRICK_EDGE: u32 = 32;
+
+/// How a grid is tiled in bricks (`BrickUniforms` in `shaders/brick_uniforms.wgsl`).
+#[repr(C)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BrickUniforms {
+    /// Bricks per axis.
+    pub grid: [u32; 3],
+    /// Voxels per brick edge.
+    pub edge: u32,
+    /// Workgroups per brick edge (`edge / BRICK`).
+    pub groups_edge: u32,
+    /// Bricks a change reaches in one step.
+    pub reach: u32,
+    /// Bricks in the grid.
+    pub total: u32,
+    /// Padding to the WGSL struct size.
+    pub _pad: u32,
+}
+
+impl BrickUniforms {
+    /// The tiling of a `size` grid in bricks of `edge` voxels, for steps with `params`.
+    pub fn new(size: [u32; 3], edge: u32, params: &SimParams) -> Result<Self> {
+        if edge < BRICK || !edge.is_multiple_of(BRICK) || edge > MAX_BRICK_EDGE {
+            return Err(Error::OutOfRange(format!(
+                "brick edge {edge} must be a multiple of {BRICK} from {BRICK} to {MAX_BRICK_EDGE}"
+            )));
+        }
+        let grid = size.map(|d| d.div_ceil(edge));
+        let total = grid.iter().map(|&g| g as u64).product::<u64>();
+        let total = u32::try_from(total).map_err(|_| Error::OutOfRange(format!("{total} bricks of {edge} voxels")))?;
+        Ok(Self { grid, edge, groups_edge: edge / BRICK, reach: reach_in_bricks(params, edge), total, _pad: 0 })
+    }
+
+    /// Workgroups of `plan_bricks` (one invocation per brick), as (x, y).
+    pub fn plan_groups(&self) -> (u32, u32) {
+        split_groups(self.total.div_ceil(LIST_GROUP))
+    }
+}
+
+/// How far one step's update reaches, in voxels (Chebyshev): advection gathers from K, wind
+/// looks one voxel upwind, and each overflow pass moves mass one voxel.
+pub fn reach_in_voxels(params: &SimParams) -> u32 {
+    params.k.get() + params.has_wind() as u32 + params.passes
+}
+
+/// [`reach_in_voxels`] in bricks of `edge` voxels, rounded up.
+pub fn reach_in_bricks(params: &SimParams, edge: u32) -> u32 {
+    reach_in_voxels(params).div_ceil(edge)
+}
+
+/// `groups` workgroups in at most `MAX_GROUPS` per dimension, as (x, y) with x * y >= groups.
+pub fn split_groups(groups: u32) -> (u32, u32) {
+    let x = groups.min(MAX_GROUPS);
+    (x, if x == 0 { 1 } else { groups.div_ceil(x) })
+}
+
+/// A world's brick buffers and bind groups.
+#[derive(Debug)]
+pub(crate) struct Bricks {
+    pub uniforms: BrickUniforms,
+    uniform_buffer: wgpu::Buffer,
+    /// Change flags, ping-ponged: a step's plan reads `changed[last]`, its kernels set the other.
+    changed: [wgpu::Buffer; 2],
+    /// [count, ids...].
+    pub list: wgpu::Buffer,
+    /// Indirect dispatch arguments over the list.
+    pub args: wgpu::Buffer,
+    /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
+    plan_groups: [wgpu::BindGroup; 2],
+    /// kernel[last]: the simulation kernels' group 1 (they set `changed[1 - last]`).
+    kernel_groups: [wgpu::BindGroup; 2],
+    last: usize,
+}
+
+impl Bricks {
+    pub fn new(
+        device: &wgpu::Device,
+        plan_layout: &wgpu::BindGroupLayout,
+        kernel_layout: &wgpu::BindGroupLayout,
+        uniforms: BrickUniforms,
+    ) -> Self {
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        use wgpu::BufferUsages as U;
+        let flags = uniforms.total as u64 * 4;
+        let uniform_buffer = buffer("loam.bricks.uniforms", std::mem::size_of::<BrickUniforms>() as u64, U::UNIFORM | U::COPY_DST);
+        let changed = [0, 1].map(|_| buffer("loam.bricks.changed", flags, U::STORAGE | U::COPY_DST));
+        let list = buffer("loam.bricks.list", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let args = buffer("loam.bricks.args", 16, U::STORAGE | U::INDIRECT);
+        let plan_groups = [0, 1].map(|last| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("loam.bricks.plan"),
+                layout: plan_layout,
+                entries: &entries(&[&uniform_buffer, &changed[last], &changed[1 - last], &list, &args]),
+            })
+        });
+        let kernel_groups = [0, 1].map(|last| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("loam.bricks.kernel"),
+                layout: kernel_layout,
+                entries: &entries(&[&uniform_buffer, &list, &changed[1 - last]]),
+            })
+        });
+        Self { uniforms, uniform_buffer, changed, list, args, plan_groups, kernel_groups, last: 0 }
+    }
+
+    /// Writes the tiling (after a parameter change, whose reach may differ).
+    pub fn write_uniforms(&mut self, queue: &wgpu::Queue, uniforms: BrickUniforms) {
+        self.uniforms = uniforms;
+        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(&uniforms));
+    }
+
+    /// Marks every brick changed, so the next step runs on the whole grid.
+    pub fn wake_all(&self, queue: &wgpu::Queue) {
+        let ones = vec![1u32; self.uniforms.total as usize];
+        queue.write_buffer(&self.changed[self.last], 0, bytemuck::cast_slice(&ones));
+    }
+
+    /// Marks the bricks overlapping voxels `lo..hi` (per axis, clamped to the grid) changed.
+    pub fn wake_box(&self, queue: &wgpu::Queue, lo: [u32; 3], hi: [u32; 3]) {
+        let u = &self.uniforms;
+        let first = [0, 1, 2].map(|a| (lo[a] / u.edge).min(u.grid[a]));
+        let end = [0, 1, 2].map(|a| hi[a].div_ceil(u.edge).min(u.grid[a]));
+        let one = [1u32];
+        for z in first[2]..end[2] {
+            for y in first[1]..end[1] {
+                // A run of bricks along x is contiguous in the flags.
+                let start = first[0] + u.grid[0] * (y + u.grid[1] * z);
+                let run = end[0].saturating_sub(first[0]) as usize;
+                if run > 0 {
+                    let ones: Vec<u32> = one.repeat(run);
+                    queue.write_buffer(&self.changed[self.last], start as u64 * 4, bytemuck::cast_slice(&ones));
+                }
+            }
+        }
+    }
+
+    /// Records the planning of one step: the list, then the indirect arguments over it.
+    pub fn encode_plan(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: &wgpu::ComputePipeline,
+        prepare: &wgpu::ComputePipeline,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        encoder.clear_buffer(&self.list, 0, Some(4));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.bricks"), timestamp_writes });
+        pass.set_bind_group(0, &self.plan_groups[self.last], &[]);
+        pass.set_pipeline(plan);
+        let (x, y) = self.uniforms.plan_groups();
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(prepare);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+
+    /// Group 1 of this step's simulation kernels.
+    pub fn kernel_group(&self) -> &wgpu::BindGroup {
+        &self.kernel_groups[self.last]
+    }
+
+    /// Ends a step: its flags become the last step's.
+    pub fn end_step(&mut self) {
+        self.last = 1 - self.last;
+    }
+}
+
+fn entries<'a>(buffers: &[&'a wgpu::Buffer]) -> Vec<wgpu::BindGroupEntry<'a>> {
+    buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect()
+}

@@ -1,0 +1,202 @@
+//! Active bricks: the GPU world runs each step only on the bricks that can change, and that
+//! is exact. The dense CPU reference stays the oracle: GPU == CPU bit for bit while bricks sleep
+//! and wake (a falling ball, edits, parameter changes), for several brick edges; the GPU's list
+//! of bricks equals the CPU port of the planner step by step.
+
+mod common;
+
+use common::gpu;
+use loam_core::cpu::bricks::plan_bricks;
+use loam_core::cpu::CpuWorld;
+use loam_core::{Heuristic, Reach, SimParams, State, World};
+
+fn assert_identical(cpu: &State, gpu: &State, what: &str) {
+    if let Some(i) = (0..cpu.len()).find(|&i| cpu.mass[i] != gpu.mass[i] || cpu.velocity[i] != gpu.velocity[i]) {
+        let diff = (0..cpu.len()).filter(|&i| cpu.mass[i] != gpu.mass[i] || cpu.velocity[i] != gpu.velocity[i]).count();
+        panic!(
+            "{what}: {diff} voxels differ; first at {:?}: cpu {} {:?} gpu {} {:?}",
+            cpu.position(i),
+            cpu.mass[i],
+            cpu.velocity[i],
+            gpu.mass[i],
+            gpu.velocity[i]
+        );
+    }
+}
+
+/// A floor `depth` voxels deep, stepped on the CPU until it is a fixed point.
+fn settled_floor(size: [u32; 3], depth: f32, params: &SimParams) -> State {
+    let mut state = State::new(size).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [size[0] as f32, depth, size[2] as f32], 1.0).unwrap();
+    let mut cpu = CpuWorld::new(state, params.clone()).unwrap();
+    for _ in 0..400 {
+        let before = cpu.state().clone();
+        cpu.step();
+        if cpu.state() == &before {
+            return before;
+        }
+    }
+    panic!("the floor did not settle");
+}
+
+/// Steps the GPU world and the CPU reference in lockstep, checking each step's brick list
+/// against the CPU planner and the states every `check_every` steps. Returns the list sizes.
+fn lockstep(
+    dq: (&wgpu::Device, &wgpu::Queue),
+    world: &mut World,
+    cpu: &mut CpuWorld,
+    steps: u32,
+    check_every: u32,
+    what: &str,
+) -> Vec<usize> {
+    let all = vec![true; world.bricks().total as usize];
+    lockstep_from(dq, world, cpu, all, steps, check_every, what)
+}
+
+/// [`lockstep`] when the bricks flagged for the first step are `woken` (not all of them).
+fn lockstep_from(
+    (device, queue): (&wgpu::Device, &wgpu::Queue),
+    world: &mut World,
+    cpu: &mut CpuWorld,
+    woken: Vec<bool>,
+    steps: u32,
+    check_every: u32,
+    what: &str,
+) -> Vec<usize> {
+    let tiling = *world.bricks();
+    let mut changed = woken;
+    let mut sizes = Vec::new();
+    for step in 1..=steps {
+        world.step(device, queue, 1);
+        let listed = world.active_bricks(device, queue).unwrap();
+        assert_eq!(listed, plan_bricks(&tiling, &changed), "{what}: bricks of step {step}");
+        sizes.push(listed.len());
+        changed = cpu.step_tracked(&tiling);
+        if step % check_every == 0 || step == steps {
+            assert_identical(cpu.state(), &world.read_state(device, queue).unwrap(), &format!("{what}, step {step}"));
+        }
+    }
+    sizes
+}
+
+fn falling_ball_scene(size: [u32; 3], params: &SimParams) -> State {
+    let mut state = settled_floor(size, 4.0, params);
+    state.add_sphere([size[0] as f32 * 0.5, size[1] as f32 - 7.0, size[2] as f32 * 0.5], 4.5, 1.0).unwrap();
+    state
+}
+
+#[test]
+fn a_falling_ball_wakes_the_floor_it_lands_on_bit_for_bit() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let seq = Heuristic::parse_sequence("2,3,1").unwrap();
+    let variants = [
+        ("K1 h1", SimParams { gravity: 9.81 * 4.0, ..Default::default() }, &[4, 8, 16][..]),
+        (
+            "K3 h2,3,1 wind",
+            SimParams { k: Reach::new(3).unwrap(), heuristics: seq, passes: 3, gravity: 9.81 * 4.0, wind: [6.0, 0.0, -3.0], ..Default::default() },
+            &[8][..],
+        ),
+    ];
+    let size = [40, 28, 40];
+    for (name, params, edges) in variants {
+        let state = falling_ball_scene(size, &params);
+        for &edge in edges {
+            let mut world = World::with_brick_edge(dq.0, dq.1, g.pipelines.clone(), &state, params.clone(), edge).unwrap();
+            let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+            let total = world.bricks().total as usize;
+            let what = format!("{name}, bricks of {edge}");
+            let sizes = lockstep(dq, &mut world, &mut cpu, 48, 12, &what);
+            assert_eq!(sizes[0], total, "{what}: the first step runs everywhere");
+            eprintln!("{what}: {total} bricks; listed per step {sizes:?}");
+            // With bricks of 16 every brick of this small grid is within reach of the ball.
+            let fewest = sizes[1..].iter().copied().min().unwrap();
+            assert!(edge == 16 || fewest < total, "{what}: some bricks sleep while the ball falls ({sizes:?})");
+        }
+    }
+}
+
+#[test]
+fn a_settled_floor_sleeps_after_one_step() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+    let state = settled_floor([48, 16, 40], 5.0, &params);
+    let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
+    let mut cpu = CpuWorld::new(state, params).unwrap();
+    let sizes = lockstep(dq, &mut world, &mut cpu, 6, 3, "settled floor");
+    assert_eq!(sizes, vec![world.bricks().total as usize, 0, 0, 0, 0, 0], "woken once at creation, then asleep");
+}
+
+/// A scene that has come to rest on the GPU: every brick asleep.
+fn rested(dq: (&wgpu::Device, &wgpu::Queue), g: &common::Gpu, params: &SimParams) -> (World, CpuWorld) {
+    let state = settled_floor([32, 20, 32], 4.0, params);
+    let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
+    let mut cpu = CpuWorld::new(state, params.clone()).unwrap();
+    lockstep(dq, &mut world, &mut cpu, 2, 2, "rest");
+    assert!(world.active_bricks(dq.0, dq.1).unwrap().is_empty());
+    (world, cpu)
+}
+
+#[test]
+fn edits_wake_the_bricks_they_touch() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+
+    // A whole new state: every brick wakes.
+    let (mut world, cpu) = rested(dq, g, &params);
+    let mut edited = cpu.state().clone();
+    edited.add_sphere([10.0, 12.0, 20.0], 3.0, 1.0).unwrap();
+    world.set_state(dq.1, &edited).unwrap();
+    let mut cpu = CpuWorld::new(edited, params.clone()).unwrap();
+    let sizes = lockstep(dq, &mut world, &mut cpu, 30, 10, "set_state");
+    assert_eq!(sizes[0], world.bricks().total as usize);
+
+    // A box written straight into the mass texture, then woken with wake_box: only the bricks
+    // around it run, and the result is still the CPU's.
+    let (mut world, cpu) = rested(dq, g, &params);
+    let (lo, hi) = ([20u32, 10, 4], [24u32, 14, 8]);
+    let mut edited = cpu.state().clone();
+    let mut block = Vec::new();
+    for z in lo[2]..hi[2] {
+        for y in lo[1]..hi[1] {
+            for x in lo[0]..hi[0] {
+                let i = edited.index([x, y, z]);
+                edited.mass[i] = loam_core::units::MASS_ONE;
+                block.push(loam_core::units::MASS_ONE);
+            }
+        }
+    }
+    dq.1.write_texture(
+        wgpu::TexelCopyTextureInfo { texture: world.mass_texture(), mip_level: 0, origin: wgpu::Origin3d { x: lo[0], y: lo[1], z: lo[2] }, aspect: wgpu::TextureAspect::All },
+        bytemuck::cast_slice(&block),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * 4), rows_per_image: Some(4) },
+        wgpu::Extent3d { width: 4, height: 4, depth_or_array_layers: 4 },
+    );
+    world.wake_box(dq.1, lo, hi);
+    let mut cpu = CpuWorld::new(edited, params.clone()).unwrap();
+    let t = *world.bricks();
+    let woken: Vec<bool> = (0..t.total)
+        .map(|b| {
+            let c = [b % t.grid[0], (b / t.grid[0]) % t.grid[1], b / (t.grid[0] * t.grid[1])];
+            (0..3).all(|a| c[a] * t.edge < hi[a] && (c[a] + 1) * t.edge > lo[a])
+        })
+        .collect();
+    let sizes = lockstep_from(dq, &mut world, &mut cpu, woken, 40, 10, "wake_box");
+    assert!(sizes[0] > 0 && sizes[0] < world.bricks().total as usize, "only the bricks near the edit run: {sizes:?}");
+}
+
+#[test]
+fn new_parameters_wake_every_brick() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+    let (mut world, mut cpu) = rested(dq, g, &params);
+    // Gravity upwards: the whole floor must move, though every brick was asleep.
+    let up = SimParams { gravity: -9.81, heuristics: vec![Heuristic::Spread], ..params };
+    world.set_params(dq.1, up.clone()).unwrap();
+    cpu.set_params(up).unwrap();
+    let sizes = lockstep(dq, &mut world, &mut cpu, 20, 5, "gravity up");
+    assert_eq!(sizes[0], world.bricks().total as usize);
+}

@@ -1,0 +1,45 @@
+// loam: the active bricks a simulation kernel runs on (group 1 of advect, wind and overflow).
+// The grid is tiled in bricks of `bricks.edge` voxels; loam.bricks lists, each step, the bricks
+// that can change (see bricks.wgsl), and every kernel of the step is dispatched indirectly over
+// that list: `bricks.groups_edge`^3 workgroups of BRICK^3 voxels per listed brick. A kernel
+// marks a brick changed when it writes a voxel of it that differs from what the voxel held, so
+// the next step's list follows the sand that moves. Skipping the other bricks is exact: a brick
+// whose neighbourhood did not change in the last step cannot change in this one.
+
+
+@group(1) @binding(0) var<uniform> bricks: BrickUniforms;
+// [count, brick ids...], written by loam.bricks.plan_bricks.
+@group(1) @binding(1) var<storage, read> brick_list: array<u32>;
+// One flag per brick, set when a kernel changes a voxel of it.
+@group(1) @binding(2) var<storage, read_write> brick_changed: array<atomic<u32>>;
+
+struct ListedVoxel {
+    voxel: vec3<i32>,
+    brick: u32,
+    // False for the workgroups past the list's end and for voxels outside the grid.
+    inside: bool,
+};
+
+fn brick_coords(b: u32) -> vec3<u32> {
+    return vec3<u32>(b % bricks.grid.x, (b / bricks.grid.x) % bricks.grid.y, b / (bricks.grid.x * bricks.grid.y));
+}
+
+// The voxel of invocation `lid` in workgroup `wg` of a dispatch of `ng` workgroups over the list.
+fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
+    let w = wg.x + wg.y * ng.x;
+    let ge = bricks.groups_edge;
+    let per_brick = ge * ge * ge;
+    let slot = w / per_brick;
+    if slot >= brick_list[0] {
+        return ListedVoxel(vec3<i32>(0), 0u, false);
+    }
+    let b = brick_list[1u + slot];
+    let s = w % per_brick;
+    let sub = vec3<u32>(s % ge, (s / ge) % ge, s / (ge * ge));
+    let v = brick_coords(b) * bricks.edge + sub * BRICK + lid;
+    return ListedVoxel(vec3<i32>(v), b, all(v < u.size));
+}
+
+fn mark_changed(b: u32) {
+    atomicOr(&brick_changed[b], 1u);
+}
