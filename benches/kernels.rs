@@ -118,13 +118,15 @@ fn main() {
     let (sizes, all_overflow) = sizes(smoke);
     for &n in &sizes {
         bench.group(&mut c, "copy", n, vec![Case::Copy]);
-        bench.group(&mut c, "advect", n, loam_core::Reach::all().map(|k| Case::Advect { k }).collect());
+        bench.group(&mut c, "advect", n, loam_core::Reach::seed().map(|k| Case::Advect { k }).collect());
         if all_overflow || n == sizes[0] {
             let cases = Heuristic::ALL.iter().flat_map(|&h| [1, 5, 9, 13, 17].map(|passes| Case::Overflow { h, passes })).collect();
             bench.group(&mut c, "overflow", n, cases);
         }
         bench.group(&mut c, "marching_cubes", n, vec![Case::Extract]);
         bench.group(&mut c, "step", n, vec![Case::Step(SimParams::default()), Case::StepExtract]);
+        let scenes = loam_bench::scene_states([n; 3]).expect("the scenes fit").iter().map(|s| Case::Scene(s.name)).collect();
+        bench.group(&mut c, "scene", n, scenes);
     }
     c.final_summary();
     bench.roofline();

@@ -10,5 +10,6 @@ struct BrickUniforms {
     reach: u32,
     // Bricks in the grid.
     total: u32,
-    _pad: u32,
+    // How far (in bricks) advection's sources lie from the voxels they reach: ceil(K / edge).
+    source_reach: u32,
 };

@@ -10,10 +10,15 @@
 @group(0) @binding(1) var<storage, read> changed_last: array<u32>;
 // This step's flags: cleared here, set by this step's kernels.
 @group(0) @binding(2) var<storage, read_write> changed_now: array<u32>;
-// [count, brick ids...]; the host clears the count before this pass.
+// The active bricks, [count, brick ids...]; the host clears the count before this pass.
 @group(0) @binding(3) var<storage, read_write> active_list: array<atomic<u32>>;
-// Indirect dispatch arguments of the step's kernels over the list: [x, y, z].
-@group(0) @binding(4) var<storage, read_write> dispatch_args: array<u32>;
+// The active bricks and those within `bricks.source_reach` of them: where scattering advection
+// has sources to run ([count, brick ids...]).
+@group(0) @binding(4) var<storage, read_write> source_list: array<atomic<u32>>;
+// 1 for an active brick, 0 otherwise.
+@group(0) @binding(5) var<storage, read_write> brick_active: array<u32>;
+// Indirect dispatch arguments over the two lists: [x, y, z] of the active list, then the sources'.
+@group(0) @binding(6) var<storage, read_write> dispatch_args: array<u32>;
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
@@ -23,35 +28,47 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     }
     let g = bricks.grid;
     let c = vec3<i32>(vec3<u32>(b % g.x, (b / g.x) % g.y, b / (g.x * g.y)));
-    let r = i32(bricks.reach);
+    let r = i32(bricks.reach + bricks.source_reach);
     let lo = max(c - vec3<i32>(r), vec3<i32>(0));
     let hi = min(c + vec3<i32>(r), vec3<i32>(g) - vec3<i32>(1));
-    var near_change = false;
-    for (var z = lo.z; z <= hi.z && !near_change; z++) {
-        for (var y = lo.y; y <= hi.y && !near_change; y++) {
+    // Chebyshev distance (in bricks) to the nearest brick that changed, up to r + 1.
+    var nearest = r + 1;
+    for (var z = lo.z; z <= hi.z; z++) {
+        for (var y = lo.y; y <= hi.y; y++) {
             for (var x = lo.x; x <= hi.x; x++) {
                 if changed_last[u32(x) + g.x * (u32(y) + g.y * u32(z))] != 0u {
-                    near_change = true;
-                    break;
+                    let d = vec3<i32>(x, y, z) - c;
+                    nearest = min(nearest, max(abs(d.x), max(abs(d.y), abs(d.z))));
                 }
             }
         }
     }
     changed_now[b] = 0u;
-    if near_change {
+    let is_active = nearest <= i32(bricks.reach);
+    brick_active[b] = select(0u, 1u, is_active);
+    if is_active {
         let slot = atomicAdd(&active_list[0], 1u);
         atomicStore(&active_list[1u + slot], b);
     }
+    if nearest <= r {
+        let slot = atomicAdd(&source_list[0], 1u);
+        atomicStore(&source_list[1u + slot], b);
+    }
 }
 
-// One invocation: the list's count, as workgroups (groups_edge^3 per brick) in at most
+fn write_args(at: u32, bricks_listed: u32) {
+    let ge = bricks.groups_edge;
+    let groups = bricks_listed * ge * ge * ge;
+    let x = min(groups, MAX_GROUPS);
+    dispatch_args[at] = x;
+    dispatch_args[at + 1u] = select(1u, (groups + x - 1u) / max(x, 1u), x > 0u);
+    dispatch_args[at + 2u] = 1u;
+}
+
+// One invocation: each list's count as workgroups (groups_edge^3 per brick), at most
 // MAX_GROUPS per dimension.
 @compute @workgroup_size(1)
 fn prepare_bricks() {
-    let ge = bricks.groups_edge;
-    let groups = atomicLoad(&active_list[0]) * ge * ge * ge;
-    let x = min(groups, MAX_GROUPS);
-    dispatch_args[0] = x;
-    dispatch_args[1] = select(1u, (groups + x - 1u) / max(x, 1u), x > 0u);
-    dispatch_args[2] = 1u;
+    write_args(0u, atomicLoad(&active_list[0]));
+    write_args(3u, atomicLoad(&source_list[0]));
 }

@@ -18,7 +18,8 @@ struct StepUniforms {
     gravity_step: i32,
     // Largest speed per axis, in velocity units: K / dt (the neighbourhood bound).
     max_speed: i32,
-    _pad0: u32,
+    // The neighbourhood size K (eq. 3.2): displacements are held to K voxels per axis.
+    k: i32,
     _pad1: u32,
     _pad2: u32,
 };

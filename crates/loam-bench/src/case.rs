@@ -9,7 +9,7 @@ use loam_core::{Error, Heuristic, Reach, Result, SimParams, SimPipelines, World}
 
 use crate::bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
 use crate::copy::{CopyGrid, CopyKernel};
-use crate::measure::bench_state;
+use crate::measure::{bench_state, scene_states};
 use crate::stopwatch::{Stopwatch, TimeSource};
 
 /// One benchmark case: what is dispatched each time it runs, and which of its passes are timed.
@@ -36,6 +36,9 @@ pub enum Case {
     Extract,
     /// A default step followed by marching cubes, all timed.
     StepExtract,
+    /// A whole step of one of [`scene_states`]' scenes (by its row name), after its untimed
+    /// settling steps; each run steps on from the last.
+    Scene(&'static str),
 }
 
 impl Case {
@@ -48,6 +51,7 @@ impl Case {
             Case::Step(_) => "step".into(),
             Case::Extract => "marching_cubes".into(),
             Case::StepExtract => "step_extract".into(),
+            Case::Scene(name) => format!("scene/{}", name.trim_start_matches("scene: ").replace([' ', ','], "_").replace("__", "_")),
         }
     }
 
@@ -59,6 +63,7 @@ impl Case {
             Case::Overflow { h, passes } => Some(SimParams { heuristics: vec![*h], passes: *passes, ..SimParams::default() }),
             Case::Step(p) => Some(p.clone()),
             Case::Extract | Case::StepExtract => Some(SimParams::default()),
+            Case::Scene(_) => None,
         }
     }
 
@@ -69,7 +74,7 @@ impl Case {
             Case::Advect { .. } => "loam.advect",
             Case::Overflow { .. } => "loam.overflow",
             Case::Extract => "loam.surface",
-            Case::Step(_) | Case::StepExtract => "loam.",
+            Case::Step(_) | Case::StepExtract | Case::Scene(_) => "loam.",
         }
     }
 }
@@ -90,6 +95,15 @@ impl CaseRunner {
         let state = bench_state(size)?;
         let voxels = size.iter().map(|&d| d as f64).product::<f64>();
         let mut runner = Self { case: case.clone(), voxels, copy: None, world: None, surface: None, last_bytes_per_voxel: 0.0 };
+        if let Case::Scene(name) = case {
+            let scenes = scene_states(size)?;
+            let scene = scenes.into_iter().find(|s| s.name == name).ok_or_else(|| Error::OutOfRange(format!("no scene called {name}")))?;
+            let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
+            world.step(device, queue, scene.settle);
+            runner.last_bytes_per_voxel = step_bytes_per_voxel(&scene.params) as f64;
+            runner.world = Some(world);
+            return Ok(runner);
+        }
         let Some(params) = case.params() else {
             let k = CopyKernel::new(device, pipelines.layout());
             let g = CopyGrid::new(device, queue, &k, size, Some(&state))?;

@@ -19,5 +19,5 @@ pub mod stopwatch;
 pub use bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
 pub use case::{Case, CaseRunner};
 pub use copy::{CopyGrid, CopyKernel};
-pub use measure::{bench_state, measure_kernels, measure_kernels_with, KernelReport, KernelRow};
+pub use measure::{bench_state, measure_kernels, measure_kernels_with, moving_state, scene_states, KernelReport, KernelRow, Scene};
 pub use stopwatch::{Recorder, Sample, Stopwatch, TimeSource};

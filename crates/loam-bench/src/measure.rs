@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use loam_core::plan::Kernel;
 use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
-use loam_core::{Heuristic, Reach, Result, SimParams, SimPipelines, State, World};
+use loam_core::params::MAX_K;
+use loam_core::{Advection, Heuristic, Reach, Result, SimParams, SimPipelines, State, World};
 
 use crate::bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
 use crate::copy::{CopyGrid, CopyKernel};
@@ -95,6 +96,8 @@ struct Meter<'a> {
     queue: &'a wgpu::Queue,
     pipelines: &'a Arc<SimPipelines>,
     state: State,
+    /// Every voxel moving: the per-kernel rows run on it, all bricks active.
+    moving: State,
     reps: u32,
     watch: Stopwatch,
     gpu: bool,
@@ -118,9 +121,11 @@ impl Meter<'_> {
         Ok(median(&mut v))
     }
 
-    /// Times one step of a world with `params`, picking the GPU time of labels with `prefix`.
-    fn step(&mut self, params: SimParams, prefix: &str) -> Result<f64> {
-        let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.state, params)?;
+    /// Times one step of a world with `params` on the every-voxel-moving state (all bricks
+    /// active), picking the GPU time of labels with `prefix`.
+    fn step(&mut self, params: SimParams, advection: Advection, prefix: &str) -> Result<f64> {
+        let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.moving, params)?;
+        w.set_advection(advection);
         self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms(prefix))
     }
 
@@ -140,25 +145,29 @@ impl Meter<'_> {
         Ok(())
     }
 
-    /// Advection, wind and overflow rows (without timestamps, wind and overflow are differences
-    /// to the K = 1 advection's wall time).
+    /// Advection, wind and overflow rows, on a grid in which every voxel moves (without
+    /// timestamps, wind and overflow are differences to the K = 1 advection's wall time).
     fn kernels(&mut self) -> Result<()> {
         let base = SimParams { passes: 0, ..SimParams::default() };
         let mut advect1 = 0.0;
-        for k in Reach::all() {
-            let ms = self.step(SimParams { k, ..base.clone() }, "loam.advect")?;
+        let large = Reach::new(MAX_K).expect("MAX_K is a valid K");
+        for k in Reach::seed().chain([large]) {
+            let ms = self.step(SimParams { k, ..base.clone() }, Advection::default_for(k), "loam.advect")?;
             if k == Reach::ONE {
                 advect1 = ms;
             }
-            let kernel = Kernel::Advect { k };
-            self.row(kernel.label().into(), ms, bytes_per_voxel(kernel) as f64, "");
+            self.row(Kernel::Advect { k }.label().into(), ms, bytes_per_voxel(Kernel::Advect { k }) as f64, "");
         }
-        let ms = self.step(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() }, "loam.wind")?;
+        for k in Reach::seed() {
+            let ms = self.step(SimParams { k, ..base.clone() }, Advection::Gather, "loam.advect")?;
+            self.row(format!("{} gather", Kernel::Advect { k }.label()), ms, bytes_per_voxel(Kernel::Advect { k }) as f64, "");
+        }
+        let ms = self.step(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() }, Advection::Scatter, "loam.wind")?;
         let (ms, note) = if self.gpu { (ms, "") } else { ((ms - advect1).max(1e-6), "wall(step with wind) - wall(advect)") };
         self.row(Kernel::Wind.label().into(), ms, bytes_per_voxel(Kernel::Wind) as f64, note);
         for h in Heuristic::ALL {
             let passes = 4;
-            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.state, SimParams { heuristics: vec![h], passes, ..base.clone() })?;
+            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.moving, SimParams { heuristics: vec![h], passes, ..base.clone() })?;
             let per_pass = |s: &Sample| s.gpu_ms("loam.overflow") / s.count("loam.overflow").max(1) as f64;
             let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &per_pass)?;
             let (ms, note) = if self.gpu { (ms, "per pass") } else { (((ms - advect1) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
@@ -201,27 +210,51 @@ impl Meter<'_> {
 /// a settled layer (half the grid full, at rest after 120 untimed steps), a grid in which every
 /// voxel moves (density 0.5 everywhere, moving diagonally), and [`bench_state`]'s drop while the
 /// ball is still in the air (its first steps).
-pub fn scene_states(size: [u32; 3]) -> Result<Vec<(&'static str, State, u32)>> {
+pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let [x, y, z] = size.map(|d| d as f32);
     let mut settled = State::new(size)?;
     settled.add_box([0.0, 0.0, 0.0], [x - 1.0, (y / 2.0).ceil() - 1.0, z - 1.0], 1.0)?;
-    let n = settled.len();
-    let moving = State::from_densities(size, &vec![0.5; n])?;
-    let mut moving = moving;
+    let moving = moving_state(size)?;
+    let k3 = SimParams { k: Reach::new(3)?, ..SimParams::default() };
+    Ok(vec![
+        Scene { name: "scene: settled", state: settled, settle: 120, params: SimParams::default() },
+        Scene { name: "scene: all moving", state: moving.clone(), settle: 0, params: SimParams::default() },
+        Scene { name: "scene: all moving, K=3", state: moving, settle: 0, params: k3 },
+        Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: 0, params: SimParams::default() },
+    ])
+}
+
+/// One scene of [`scene_states`]: a state, steps run untimed before timing, and parameters.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Row name (`scene: settled`).
+    pub name: &'static str,
+    /// The starting state.
+    pub state: State,
+    /// Untimed steps before timing (to let the scene come to rest).
+    pub settle: u32,
+    /// Parameters of its steps.
+    pub params: SimParams,
+}
+
+/// A grid in which every voxel moves: density 0.5 everywhere, moving diagonally.
+pub fn moving_state(size: [u32; 3]) -> Result<State> {
+    let n = size.iter().map(|&d| d as usize).product();
+    let mut moving = State::from_densities(size, &vec![0.5; n])?;
     moving.set_velocities(&vec![[3.0, 2.0, -1.5]; n])?;
-    Ok(vec![("scene: settled", settled, 120), ("scene: all moving", moving, 0), ("scene: drop, falling", bench_state(size)?, 0)])
+    Ok(moving)
 }
 
 impl Meter<'_> {
     /// One row per [`scene_states`] scene: a default step, all its passes timed.
     fn scenes(&mut self, size: [u32; 3]) -> Result<()> {
-        let params = SimParams::default();
-        let bpv = step_bytes_per_voxel(&params) as f64;
-        for (name, state, settle) in scene_states(size)? {
-            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &state, params.clone())?;
-            w.step(self.device, self.queue, settle);
+        for scene in scene_states(size)? {
+            let bpv = step_bytes_per_voxel(&scene.params) as f64;
+            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &scene.state, scene.params.clone())?;
+            w.step(self.device, self.queue, scene.settle);
             let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms("loam."))?;
-            self.row(name.into(), ms, bpv, "a default step");
+            let note = if scene.params.k == Reach::ONE { "a default step" } else { "a default step but K" };
+            self.row(scene.name.into(), ms, bpv, note);
         }
         Ok(())
     }
@@ -240,8 +273,9 @@ pub fn measure_kernels_with(
     let source = watch.source();
     let voxels = size.iter().map(|&d| d as f64).product::<f64>();
     let state = bench_state(size)?;
+    let moving = moving_state(size)?;
     let gpu = source == TimeSource::GpuTimestamps;
-    let mut m = Meter { device, queue, pipelines, state, reps, watch, gpu, voxels, copy_rate: 0.0, rows: Vec::new() };
+    let mut m = Meter { device, queue, pipelines, state, moving, reps, watch, gpu, voxels, copy_rate: 0.0, rows: Vec::new() };
     m.copy(size)?;
     m.kernels()?;
     m.step_and_surface(size)?;

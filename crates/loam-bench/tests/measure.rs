@@ -16,25 +16,26 @@ fn measure_kernels_runs_once() {
     // The wall-clock path (adapters without timestamps) as well as the adapter's own.
     let wall = measure_kernels_with(device, queue, &gpu.pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
     assert_eq!(wall.source, TimeSource::WallClock);
-    assert_eq!(wall.rows.len(), 15);
+    assert_eq!(wall.rows.len(), 20);
     assert!(wall.rows.iter().all(|r| r.ms > 0.0 && r.fraction_of_copy > 0.0), "{:?}", wall.rows);
     let report = validated(device, || measure_kernels(device, queue, &gpu.pipelines, [8, 12, 8], 1)).unwrap().unwrap();
     let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
-    assert_eq!(names[..4], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3"]);
+    assert_eq!(names[..5], ["loam.copy", "loam.advect.k1", "loam.advect.k2", "loam.advect.k3", "loam.advect.k16"]);
+    assert_eq!(names[5..8], ["loam.advect.k1 gather", "loam.advect.k2 gather", "loam.advect.k3 gather"]);
     assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
-    assert_eq!(names[10..12], ["loam.surface (MC)", "step + extract"]);
-    assert_eq!(names[12..], ["scene: settled", "scene: all moving", "scene: drop, falling"]);
-    assert_eq!(report.rows.len(), 15);
+    assert_eq!(names[14..16], ["loam.surface (MC)", "step + extract"]);
+    assert_eq!(names[16..], ["scene: settled", "scene: all moving", "scene: all moving, K=3", "scene: drop, falling"]);
+    assert_eq!(report.rows.len(), 20);
     for r in &report.rows {
         assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
         assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");
     }
     // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
-    assert!(report.rows[10].bytes_per_voxel > 4.0, "{:?}", report.rows[10]);
+    assert!(report.rows[14].bytes_per_voxel > 4.0, "{:?}", report.rows[14]);
     assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
     assert!((report.rows[0].copies - 1.0).abs() < 1e-9);
     // A scene's multiple of the copy is its time over the copy's.
-    for r in &report.rows[12..] {
+    for r in &report.rows[16..] {
         assert!((r.copies - r.ms / report.rows[0].ms).abs() < 1e-9 * r.copies.max(1.0), "{r:?}");
     }
 }
@@ -48,8 +49,9 @@ fn every_bench_case_runs_once() {
     let mut watch = Stopwatch::new(device, queue, 64);
     let mut wall = Stopwatch::wall_clock();
     let mut cases = vec![Case::Copy, Case::Extract, Case::StepExtract, Case::Step(SimParams::default())];
-    cases.extend(loam_core::Reach::all().map(|k| Case::Advect { k }));
+    cases.extend(loam_core::Reach::seed().map(|k| Case::Advect { k }));
     cases.extend(Heuristic::ALL.map(|h| Case::Overflow { h, passes: 17 }));
+    cases.extend(loam_bench::scene_states([8, 8, 8]).unwrap().iter().map(|s| Case::Scene(s.name)));
     for case in cases {
         let mut r = CaseRunner::new(device, queue, &gpu.pipelines, [8, 8, 8], case.clone()).unwrap();
         let ms = validated(device, || r.run(device, queue, &mut watch)).unwrap().unwrap();

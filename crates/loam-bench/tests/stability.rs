@@ -58,7 +58,7 @@ fn speeds_far_beyond_k_over_dt_are_held_after_one_step() {
     let case = cases().into_iter().find(|c| c.name == "speed >> K/dt").unwrap();
     let before = case.state.stats().max_speed;
     assert!(before > 5_000.0, "the case starts fast ({before})");
-    for k in Reach::all() {
+    for k in Reach::seed() {
         let params = SimParams { k, ..case.params.clone() };
         let bound = speed_bound(&params);
         let mut w = CpuWorld::new(case.state.clone(), params).unwrap();

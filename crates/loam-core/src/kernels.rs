@@ -98,6 +98,29 @@ pub const ADVECT: KernelDef = KernelDef {
     ],
 };
 
+/// `loam.advect_scatter`: advection whose cost does not depend on K (scatter → resolve).
+pub const ADVECT_SCATTER: KernelDef = KernelDef {
+    label: "loam.advect_scatter",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::ADVECT_SCATTER],
+    entry_points: &[
+        EntryPoint { name: "scatter", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "resolve", workgroup: BRICK_GROUP, groups: 2 },
+    ],
+    overrides: &[],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "mass_in", MASS_READ),
+            b(2, "velocity_in", VELOCITY_READ),
+            b(3, "mass_out", MASS_WRITE),
+            b(4, "velocity_out", VELOCITY_WRITE),
+            b(5, "acc", READ_WRITE),
+            b(6, "brick_active", READ_ONLY),
+        ],
+        BRICK_LIST_GROUP,
+    ],
+};
+
 /// `loam.wind`: wind on exposed voxels.
 pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
@@ -141,7 +164,9 @@ pub const BRICKS: KernelDef = KernelDef {
         b(1, "changed_last", READ_ONLY),
         b(2, "changed_now", READ_WRITE),
         b(3, "active_list", READ_WRITE),
-        b(4, "dispatch_args", READ_WRITE),
+        b(4, "source_list", READ_WRITE),
+        b(5, "brick_active", READ_WRITE),
+        b(6, "dispatch_args", READ_WRITE),
     ]],
 };
 
@@ -171,7 +196,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 5] = [&ADVECT, &WIND, &OVERFLOW, &BRICKS, &SURFACE];
+pub const ALL: [&KernelDef; 6] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &SURFACE];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

@@ -17,7 +17,10 @@ pub const MAX_DT: f32 = 10.0;
 pub const MAX_ACCELERATION: f32 = 1.0e6;
 
 /// Largest neighbourhood size K the simulation accepts.
-pub const MAX_K: u32 = 3;
+pub const MAX_K: u32 = 16;
+/// Largest K of the seed (its experiments use 1 to 3), for which the gathering advection kernel
+/// is compiled.
+pub const SEED_MAX_K: u32 = 3;
 
 /// The neighbourhood size K of the seed's advection (eq. 3.2): each voxel gathers from its
 /// (2K+1)³ neighbourhood and speeds are held to K/dt per axis. Always within `1..=MAX_K`.
@@ -40,6 +43,11 @@ impl Reach {
     /// Every accepted K, smallest first.
     pub fn all() -> impl Iterator<Item = Reach> {
         (1..=MAX_K).map(Reach)
+    }
+
+    /// The seed's K (1 to [`SEED_MAX_K`]), smallest first.
+    pub fn seed() -> impl Iterator<Item = Reach> {
+        (1..=SEED_MAX_K).map(Reach)
     }
 
     /// K as a number.
@@ -213,7 +221,8 @@ impl SimParams {
             wind_step: self.wind.map(|w| speed_to_units(w * self.dt)),
             gravity_step: speed_to_units(self.gravity * self.dt),
             max_speed,
-            _pad: [0; 3],
+            k: self.k.get() as i32,
+            _pad: [0; 2],
         }
     }
 }
@@ -232,7 +241,9 @@ pub struct StepUniforms {
     pub gravity_step: i32,
     /// Speed bound per axis, in velocity units.
     pub max_speed: i32,
+    /// The neighbourhood size K.
+    pub k: i32,
     /// Padding to the WGSL struct size.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 

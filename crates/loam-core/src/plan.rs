@@ -30,7 +30,24 @@ pub fn step_plan(params: &SimParams) -> Vec<Kernel> {
 }
 
 /// `loam.advect.kN` for every accepted K.
-const ADVECT_LABELS: [&str; crate::params::MAX_K as usize] = ["loam.advect.k1", "loam.advect.k2", "loam.advect.k3"];
+const ADVECT_LABELS: [&str; crate::params::MAX_K as usize] = [
+    "loam.advect.k1",
+    "loam.advect.k2",
+    "loam.advect.k3",
+    "loam.advect.k4",
+    "loam.advect.k5",
+    "loam.advect.k6",
+    "loam.advect.k7",
+    "loam.advect.k8",
+    "loam.advect.k9",
+    "loam.advect.k10",
+    "loam.advect.k11",
+    "loam.advect.k12",
+    "loam.advect.k13",
+    "loam.advect.k14",
+    "loam.advect.k15",
+    "loam.advect.k16",
+];
 
 impl Kernel {
     /// The kernel's label (`loam.advect`, `loam.wind`, `loam.overflow.h2`).

@@ -15,6 +15,8 @@ pub const LAYOUT_VOLUME: &str = include_str!("../../../shaders/layout_volume.wgs
 pub const LAYOUT_LAYERS: &str = include_str!("../../../shaders/layout_layers.wgsl");
 /// `loam.advect`.
 pub const ADVECT: &str = include_str!("../../../shaders/advect.wgsl");
+/// `loam.advect_scatter`: the same advection by scattering with integer atomics.
+pub const ADVECT_SCATTER: &str = include_str!("../../../shaders/advect_scatter.wgsl");
 /// `loam.wind`.
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
 /// `loam.overflow`.

@@ -5,12 +5,18 @@ mod common;
 
 use common::{gpu, random_state};
 use loam_core::cpu::CpuWorld;
-use loam_core::{Heuristic, Reach, SimParams, World};
+use loam_core::{Advection, Heuristic, Reach, SimParams, World};
 
 fn run_both(state: &loam_core::State, params: &SimParams, steps: u32) -> (loam_core::State, loam_core::State) {
+    run_both_with(state, params, steps, Advection::default_for(params.k))
+}
+
+/// The CPU reference (which gathers) and the GPU world advecting by `advection`.
+fn run_both_with(state: &loam_core::State, params: &SimParams, steps: u32, advection: Advection) -> (loam_core::State, loam_core::State) {
     let (g, _lock) = gpu().expect("GPU");
     let (device, queue) = (&g.ctx.device, &g.ctx.queue);
     let mut world = World::new(device, queue, g.pipelines.clone(), state, params.clone()).unwrap();
+    world.set_advection(advection);
     let gpu_state = loam_core::gpu::device::validated(device, || {
         world.step(device, queue, steps);
     })
@@ -42,10 +48,12 @@ fn one_step_of_each_kernel_is_bit_identical() {
         return;
     }
     let state = random_state([9, 7, 6], 11, 0.6, 90.0);
-    for k in Reach::all() {
+    for k in Reach::seed() {
         let params = SimParams { k, passes: 0, gravity: 0.0, ..Default::default() };
-        let (c, g) = run_both(&state, &params, 1);
-        assert_identical(&c, &g, &format!("advect K={k}"));
+        for advection in [Advection::Gather, Advection::Scatter] {
+            let (c, g) = run_both_with(&state, &params, 1, advection);
+            assert_identical(&c, &g, &format!("advect K={k} {advection:?}"));
+        }
     }
     let params = SimParams { passes: 0, wind: [30.0, -5.0, 12.0], ..Default::default() };
     let (c, g) = run_both(&state, &params, 1);
@@ -63,7 +71,7 @@ fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
         return;
     }
     let state = random_state([12, 14, 10], 5, 0.45, 40.0);
-    for k in Reach::all() {
+    for k in Reach::seed() {
         for h in Heuristic::ALL {
             let params = SimParams {
                 k,
@@ -144,5 +152,33 @@ fn awkward_grid_shapes_round_trip_and_match() {
         }
         let (c, gs) = run_both(&state, &SimParams { wind: [5.0, 0.0, 0.0], ..Default::default() }, 5);
         assert_identical(&c, &gs, &format!("{size:?}: 5 steps"));
+    }
+}
+
+#[test]
+fn scattering_advection_matches_for_large_k() {
+    if gpu().is_none() {
+        return;
+    }
+    // K beyond the seed's 3: speeds up to K/dt, the (2K+1)^3 gather only on the CPU.
+    for k in [4, 7, 16] {
+        let state = random_state([14, 12, 10], 40 + k as u64, 0.5, 60.0 * k as f32);
+        let params = SimParams { k: Reach::new(k).unwrap(), passes: 2, heuristics: vec![Heuristic::Spread], wind: [0.0, 0.0, 20.0], ..Default::default() };
+        let (c, g) = run_both(&state, &params, 4);
+        assert_eq!(c.total_mass(), state.total_mass(), "cpu mass K={k}");
+        assert_identical(&c, &g, &format!("4 steps K={k}"));
+    }
+}
+
+#[test]
+fn gathering_advection_matches_over_many_steps() {
+    if gpu().is_none() {
+        return;
+    }
+    let state = random_state([12, 14, 10], 6, 0.45, 40.0);
+    for k in Reach::seed() {
+        let params = SimParams { k, passes: 3, heuristics: Heuristic::parse_sequence("1,3").unwrap(), gravity: 9.81 * 5.0, ..Default::default() };
+        let (c, g) = run_both_with(&state, &params, 25, Advection::Gather);
+        assert_identical(&c, &g, &format!("25 gathering steps K={k}"));
     }
 }

@@ -113,7 +113,7 @@ fn entry_points_use_only_the_groups_they_declare() {
 #[test]
 fn kernels_validate_with_every_override_value() {
     let cases: [(&KernelDef, &str, Vec<f64>); 2] = [
-        (&kernels::ADVECT, "K", Reach::all().map(|k| k.get() as f64).collect()),
+        (&kernels::ADVECT, "K", Reach::seed().map(|k| k.get() as f64).collect()),
         (&kernels::OVERFLOW, "HEURISTIC", Heuristic::ALL.iter().map(|h| h.number() as f64).collect()),
     ];
     for (k, name, values) in cases {
@@ -224,7 +224,7 @@ fn brick_uniform_layout_matches_rust() {
         ("groups_edge", offset_of!(BrickUniforms, groups_edge)),
         ("reach", offset_of!(BrickUniforms, reach)),
         ("total", offset_of!(BrickUniforms, total)),
-        ("_pad", offset_of!(BrickUniforms, _pad)),
+        ("source_reach", offset_of!(BrickUniforms, source_reach)),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }

@@ -8,7 +8,7 @@ mod common;
 use common::gpu;
 use loam_core::cpu::bricks::plan_bricks;
 use loam_core::cpu::CpuWorld;
-use loam_core::{Heuristic, Reach, SimParams, State, World};
+use loam_core::{Advection, Heuristic, Reach, SimParams, State, World};
 
 fn assert_identical(cpu: &State, gpu: &State, what: &str) {
     if let Some(i) = (0..cpu.len()).find(|&i| cpu.mass[i] != gpu.mass[i] || cpu.velocity[i] != gpu.velocity[i]) {
@@ -90,23 +90,30 @@ fn a_falling_ball_wakes_the_floor_it_lands_on_bit_for_bit() {
     let Some((g, _lock)) = gpu() else { return };
     let dq = (&g.ctx.device, &g.ctx.queue);
     let seq = Heuristic::parse_sequence("2,3,1").unwrap();
+    let fast = SimParams { gravity: 9.81 * 4.0, ..Default::default() };
     let variants = [
-        ("K1 h1", SimParams { gravity: 9.81 * 4.0, ..Default::default() }, &[4, 8, 16][..]),
+        ("K1 h1", fast.clone(), Advection::Scatter, &[4, 8, 16][..], 48),
+        ("K2 h1 gathering", SimParams { k: Reach::new(2).unwrap(), ..fast.clone() }, Advection::Gather, &[8][..], 48),
         (
             "K3 h2,3,1 wind",
-            SimParams { k: Reach::new(3).unwrap(), heuristics: seq, passes: 3, gravity: 9.81 * 4.0, wind: [6.0, 0.0, -3.0], ..Default::default() },
+            SimParams { k: Reach::new(3).unwrap(), heuristics: seq, passes: 3, wind: [6.0, 0.0, -3.0], ..fast.clone() },
+            Advection::Scatter,
             &[8][..],
+            30,
         ),
+        // Beyond the seed's K (the CPU's gather is slow here: fewer steps).
+        ("K4 h1", SimParams { k: Reach::new(4).unwrap(), ..fast }, Advection::Scatter, &[4][..], 16),
     ];
     let size = [40, 28, 40];
-    for (name, params, edges) in variants {
+    for (name, params, advection, edges, steps) in variants {
         let state = falling_ball_scene(size, &params);
         for &edge in edges {
             let mut world = World::with_brick_edge(dq.0, dq.1, g.pipelines.clone(), &state, params.clone(), edge).unwrap();
+            world.set_advection(advection);
             let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
             let total = world.bricks().total as usize;
             let what = format!("{name}, bricks of {edge}");
-            let sizes = lockstep(dq, &mut world, &mut cpu, 48, 12, &what);
+            let sizes = lockstep(dq, &mut world, &mut cpu, steps, 8, &what);
             assert_eq!(sizes[0], total, "{what}: the first step runs everywhere");
             eprintln!("{what}: {total} bricks; listed per step {sizes:?}");
             // With bricks of 16 every brick of this small grid is within reach of the ball.

@@ -2,6 +2,7 @@
 //! oracle of the GPU tests and as the `cpu` backend of the command line.
 
 pub(crate) mod advect;
+pub mod advect_scatter;
 pub mod bricks;
 pub(crate) mod common;
 pub(crate) mod overflow;

@@ -26,8 +26,8 @@ pub struct BrickUniforms {
     pub reach: u32,
     /// Bricks in the grid.
     pub total: u32,
-    /// Padding to the WGSL struct size.
-    pub _pad: u32,
+    /// Bricks from a voxel to the sources advection brings into it: ceil(K / edge).
+    pub source_reach: u32,
 }
 
 impl BrickUniforms {
@@ -41,7 +41,8 @@ impl BrickUniforms {
         let grid = size.map(|d| d.div_ceil(edge));
         let total = grid.iter().map(|&g| g as u64).product::<u64>();
         let total = u32::try_from(total).map_err(|_| Error::OutOfRange(format!("{total} bricks of {edge} voxels")))?;
-        Ok(Self { grid, edge, groups_edge: edge / BRICK, reach: reach_in_bricks(params, edge), total, _pad: 0 })
+        let source_reach = params.k.get().div_ceil(edge);
+        Ok(Self { grid, edge, groups_edge: edge / BRICK, reach: reach_in_bricks(params, edge), total, source_reach })
     }
 
     /// Workgroups of `plan_bricks` (one invocation per brick), as (x, y).
@@ -74,15 +75,35 @@ pub(crate) struct Bricks {
     uniform_buffer: wgpu::Buffer,
     /// Change flags, ping-ponged: a step's plan reads `changed[last]`, its kernels set the other.
     changed: [wgpu::Buffer; 2],
-    /// [count, ids...].
+    /// The active bricks, [count, ids...].
     pub list: wgpu::Buffer,
-    /// Indirect dispatch arguments over the list.
+    /// The active bricks and the sources of advection around them, [count, ids...].
+    source_list: wgpu::Buffer,
+    /// 1 per active brick.
+    pub active: wgpu::Buffer,
+    /// Indirect dispatch arguments over the active list (offset 0) and the sources (12).
     pub args: wgpu::Buffer,
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
-    /// kernel[last]: the simulation kernels' group 1 (they set `changed[1 - last]`).
-    kernel_groups: [wgpu::BindGroup; 2],
+    /// kernel[list][last]: the simulation kernels' group 1 over `list` (they set `changed[1 - last]`).
+    kernel_groups: [[wgpu::BindGroup; 2]; 2],
     last: usize,
+}
+
+/// Which list a kernel runs on.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Listed {
+    /// The active bricks.
+    Active = 0,
+    /// The active bricks and the sources of advection around them.
+    Sources = 1,
+}
+
+impl Listed {
+    /// The offset of this list's indirect arguments.
+    pub fn args_offset(self) -> u64 {
+        self as u64 * 12
+    }
 }
 
 impl Bricks {
@@ -100,22 +121,26 @@ impl Bricks {
         let uniform_buffer = buffer("loam.bricks.uniforms", std::mem::size_of::<BrickUniforms>() as u64, U::UNIFORM | U::COPY_DST);
         let changed = [0, 1].map(|_| buffer("loam.bricks.changed", flags, U::STORAGE | U::COPY_DST));
         let list = buffer("loam.bricks.list", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
-        let args = buffer("loam.bricks.args", 16, U::STORAGE | U::INDIRECT);
+        let source_list = buffer("loam.bricks.sources", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let active = buffer("loam.bricks.active", flags, U::STORAGE);
+        let args = buffer("loam.bricks.args", 24, U::STORAGE | U::INDIRECT);
         let plan_groups = [0, 1].map(|last| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("loam.bricks.plan"),
                 layout: plan_layout,
-                entries: &entries(&[&uniform_buffer, &changed[last], &changed[1 - last], &list, &args]),
+                entries: &entries(&[&uniform_buffer, &changed[last], &changed[1 - last], &list, &source_list, &active, &args]),
             })
         });
-        let kernel_groups = [0, 1].map(|last| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("loam.bricks.kernel"),
-                layout: kernel_layout,
-                entries: &entries(&[&uniform_buffer, &list, &changed[1 - last]]),
+        let kernel_groups = [&list, &source_list].map(|listed| {
+            [0, 1].map(|last| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("loam.bricks.kernel"),
+                    layout: kernel_layout,
+                    entries: &entries(&[&uniform_buffer, listed, &changed[1 - last]]),
+                })
             })
         });
-        Self { uniforms, uniform_buffer, changed, list, args, plan_groups, kernel_groups, last: 0 }
+        Self { uniforms, uniform_buffer, changed, list, source_list, active, args, plan_groups, kernel_groups, last: 0 }
     }
 
     /// Writes the tiling (after a parameter change, whose reach may differ).
@@ -158,6 +183,7 @@ impl Bricks {
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         encoder.clear_buffer(&self.list, 0, Some(4));
+        encoder.clear_buffer(&self.source_list, 0, Some(4));
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.bricks"), timestamp_writes });
         pass.set_bind_group(0, &self.plan_groups[self.last], &[]);
         pass.set_pipeline(plan);
@@ -167,9 +193,9 @@ impl Bricks {
         pass.dispatch_workgroups(1, 1, 1);
     }
 
-    /// Group 1 of this step's simulation kernels.
-    pub fn kernel_group(&self) -> &wgpu::BindGroup {
-        &self.kernel_groups[self.last]
+    /// Group 1 of this step's simulation kernels running on `listed`.
+    pub fn kernel_group(&self, listed: Listed) -> &wgpu::BindGroup {
+        &self.kernel_groups[listed as usize][self.last]
     }
 
     /// Ends a step: its flags become the last step's.

@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, BRICKS, OVERFLOW, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, OVERFLOW, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -15,6 +15,9 @@ pub struct SimPipelines {
     pub(crate) advect_layout: wgpu::BindGroupLayout,
     pub(crate) wind_layout: wgpu::BindGroupLayout,
     pub(crate) overflow_layout: wgpu::BindGroupLayout,
+    pub(crate) scatter_layout: wgpu::BindGroupLayout,
+    pub(crate) scatter: wgpu::ComputePipeline,
+    pub(crate) resolve: wgpu::ComputePipeline,
     /// Group 1 of every simulation kernel: the active bricks.
     pub(crate) brick_list_layout: wgpu::BindGroupLayout,
     pub(crate) plan_layout: wgpu::BindGroupLayout,
@@ -34,18 +37,22 @@ impl SimPipelines {
 
     /// Compiles every simulation kernel for `device` in a given texture layout.
     pub fn with_layout(device: &wgpu::Device, tex: TextureLayout) -> Self {
-        let [advect_layouts, mut wind_layouts, mut overflow_layouts] =
-            [&ADVECT, &WIND, &OVERFLOW].map(|k| k.bind_group_layouts(device, tex));
+        let [advect_layouts, mut wind_layouts, mut overflow_layouts, mut scatter_layouts] =
+            [&ADVECT, &WIND, &OVERFLOW, &ADVECT_SCATTER].map(|k| k.bind_group_layouts(device, tex));
         // One brick-list layout for all of them, so one bind group serves every kernel.
         let brick_list_layout = advect_layouts[1].clone();
         wind_layouts[1] = brick_list_layout.clone();
         overflow_layouts[1] = brick_list_layout.clone();
+        scatter_layouts[1] = brick_list_layout.clone();
+        let scatter_module = ADVECT_SCATTER.module(device, tex);
+        let scatter = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &[]);
+        let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
         let plan_layouts = BRICKS.bind_group_layouts(device, tex);
         let bricks_module = BRICKS.module(device, tex);
         let plan_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "plan_bricks", "loam.bricks.plan", &[]);
         let prepare_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "prepare_bricks", "loam.bricks.prepare", &[]);
         let advect_module = ADVECT.module(device, tex);
-        let advect = Reach::all()
+        let advect = Reach::seed()
             .map(|k| {
                 let label = Kernel::Advect { k }.label();
                 ADVECT.pipeline(device, &advect_module, &advect_layouts, "advect", label, &[("K", k.get() as f64)])
@@ -63,6 +70,9 @@ impl SimPipelines {
             advect_layout: first(advect_layouts),
             wind_layout: first(wind_layouts),
             overflow_layout: first(overflow_layouts),
+            scatter_layout: first(scatter_layouts),
+            scatter,
+            resolve,
             brick_list_layout,
             plan_layout: first(plan_layouts),
             plan_bricks,
@@ -78,9 +88,16 @@ impl SimPipelines {
         self.layout
     }
 
+    /// The gathering advection kernel for `k`, compiled for the seed's K only.
+    pub(crate) fn gather(&self, k: Reach) -> Option<&wgpu::ComputePipeline> {
+        self.advect.get(k.index())
+    }
+
+    /// The pipeline of a one-pass kernel (wind, overflow); advection is [`SimPipelines::gather`]
+    /// or scatter + resolve.
     pub(crate) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
         match kernel {
-            Kernel::Advect { k } => &self.advect[k.index()],
+            Kernel::Advect { .. } => &self.scatter,
             Kernel::Wind => &self.wind,
             Kernel::Overflow(h) => &self.overflow[(h.number() - 1) as usize],
         }

@@ -2,13 +2,13 @@
 
 use std::sync::Arc;
 
-use super::bricks::{BrickUniforms, Bricks, DEFAULT_BRICK_EDGE};
+use super::bricks::{BrickUniforms, Bricks, Listed, DEFAULT_BRICK_EDGE};
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
 use crate::plan::{step_plan, Kernel};
 use crate::shaders::TextureLayout;
-use crate::{Error, Result, SimParams, State, StepUniforms};
+use crate::{Error, Reach, Result, SimParams, State, StepUniforms};
 
 /// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures. Each
 /// step runs only on the bricks that can change (see [`super::bricks`]): a settled region sleeps
@@ -28,15 +28,41 @@ pub struct World {
     wind_groups: [[wgpu::BindGroup; 2]; 2],
     /// overflow[mass_in]: writes the other mass.
     overflow_groups: [wgpu::BindGroup; 2],
+    /// scatter[mass_in][velocity_in]: accumulates, then resolves into the other two.
+    scatter_groups: [[wgpu::BindGroup; 2]; 2],
+    advection: Advection,
     current_mass: usize,
     current_velocity: usize,
     bricks: Bricks,
     steps: u64,
 }
 
+/// How the GPU world computes advection. Both give the same bits (the CPU reference's).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Advection {
+    /// Each voxel gathers from its (2K+1)³ neighbourhood (`loam.advect`): cost grows with K³.
+    /// Compiled for the seed's K (1 to 3); a larger K scatters.
+    Gather,
+    /// Each voxel scatters its eight parts with integer atomics (`loam.advect_scatter`): cost
+    /// independent of K.
+    Scatter,
+}
+
+impl Advection {
+    /// What a world uses unless told otherwise, for neighbourhood `k`: measured in
+    /// docs/performance.md.
+    pub fn default_for(_k: Reach) -> Self {
+        Advection::Scatter
+    }
+}
+
+/// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
+const ACC_BYTES_PER_VOXEL: u64 = 7 * 4;
+
 impl World {
-    /// Device bytes per voxel of a world's state: mass and velocity, twice (ping-pong).
-    pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL;
+    /// Device bytes per voxel of a world: mass and velocity, twice (ping-pong), and the
+    /// accumulators of scattering advection.
+    pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL + ACC_BYTES_PER_VOXEL;
 
     /// Creates a world holding `state` on `device`, in bricks of [`DEFAULT_BRICK_EDGE`] voxels.
     /// Fails if the grid exceeds the device's 3D texture limit or the parameters are invalid.
@@ -63,6 +89,7 @@ impl World {
         params.validate()?;
         let size = state.size();
         let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
+        let params_k = params.k;
         let limits = device.limits();
         let too_large = match pipelines.layout() {
             TextureLayout::Volume => (size.iter().any(|&d| d > limits.max_texture_dimension_3d))
@@ -82,11 +109,17 @@ impl World {
         let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
         let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
+        let voxels: u64 = size.iter().map(|&d| d as u64).product();
+        let acc = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.advect.acc"),
+            size: (voxels * ACC_BYTES_PER_VOXEL).max(4),
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         let invalid = pollster::block_on(invalid.pop());
         if let Some(e) = pollster::block_on(out_of_memory.pop()).or(invalid) {
-            let voxels: u64 = size.iter().map(|&d| d as u64).product();
             return Err(Error::DeviceMemory {
-                what: "the world's state textures",
+                what: "the world's state textures and accumulators",
                 bytes: Self::DEVICE_BYTES_PER_VOXEL * voxels,
                 message: e.to_string().lines().next().unwrap_or_default().to_string(),
             });
@@ -101,13 +134,18 @@ impl World {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = |label, layout, views: &[&wgpu::TextureView]| {
+        let mut bricks = Bricks::new(device, &pipelines.plan_layout, &pipelines.brick_list_layout, brick_uniforms);
+        let group_with = |label, layout, views: &[&wgpu::TextureView], buffers: &[&wgpu::Buffer]| {
             let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
             for (i, v) in views.iter().enumerate() {
                 entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(v) });
             }
+            for (i, b) in buffers.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: (views.len() + i) as u32 + 1, resource: b.as_entire_binding() });
+            }
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
         };
+        let group = |label, layout, views: &[&wgpu::TextureView]| group_with(label, layout, views, &[]);
         let (mv, vv) = (&mass_views, &velocity_views);
         let advect_groups = [0, 1].map(|m| {
             [0, 1].map(|v| group("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]]))
@@ -115,8 +153,13 @@ impl World {
         let wind_groups =
             [0, 1].map(|m| [0, 1].map(|v| group("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]])));
         let overflow_groups = [0, 1].map(|m| group("loam.overflow.group", &pipelines.overflow_layout, &[&mv[m], &mv[1 - m]]));
+        let scatter_groups = [0, 1].map(|m| {
+            [0, 1].map(|v| {
+                let views = [&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]];
+                group_with("loam.advect_scatter.group", &pipelines.scatter_layout, &views, &[&acc, &bricks.active])
+            })
+        });
 
-        let mut bricks = Bricks::new(device, &pipelines.plan_layout, &pipelines.brick_list_layout, brick_uniforms);
         bricks.write_uniforms(queue, brick_uniforms);
         bricks.wake_all(queue);
         let world = Self {
@@ -130,6 +173,8 @@ impl World {
             advect_groups,
             wind_groups,
             overflow_groups,
+            scatter_groups,
+            advection: Advection::default_for(params_k),
             current_mass: 0,
             current_velocity: 0,
             bricks,
@@ -256,29 +301,61 @@ impl World {
         let plan_writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.bricks"));
         self.bricks.encode_plan(encoder, &self.pipelines.plan_bricks, &self.pipelines.prepare_bricks, plan_writes);
         for kernel in step_plan(&self.params) {
+            let (m, v) = (self.current_mass, self.current_velocity);
             let (bind_group, next_mass, next_velocity) = match kernel {
-                Kernel::Advect { .. } => (
-                    &self.advect_groups[self.current_mass][self.current_velocity],
-                    1 - self.current_mass,
-                    1 - self.current_velocity,
-                ),
-                Kernel::Wind => {
-                    (&self.wind_groups[self.current_mass][self.current_velocity], self.current_mass, 1 - self.current_velocity)
+                Kernel::Advect { k } => {
+                    if let Some(gather) = self.pipelines.gather(k).filter(|_| self.advection == Advection::Gather) {
+                        let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
+                        self.dispatch(encoder, kernel.label(), gather, &self.advect_groups[m][v], Listed::Active, writes);
+                    } else {
+                        let group = &self.scatter_groups[m][v];
+                        let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.scatter"));
+                        self.dispatch(encoder, "loam.advect.scatter", &self.pipelines.scatter, group, Listed::Sources, writes);
+                        let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.resolve"));
+                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Active, writes);
+                    }
+                    self.current_mass = 1 - m;
+                    self.current_velocity = 1 - v;
+                    continue;
                 }
-                Kernel::Overflow(_) => (&self.overflow_groups[self.current_mass], 1 - self.current_mass, self.current_velocity),
+                Kernel::Wind => (&self.wind_groups[m][v], m, 1 - v),
+                Kernel::Overflow(_) => (&self.overflow_groups[m], 1 - m, v),
             };
-            let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label()), timestamp_writes });
-            pass.set_pipeline(self.pipelines.pipeline(kernel));
-            pass.set_bind_group(0, bind_group, &[]);
-            pass.set_bind_group(1, self.bricks.kernel_group(), &[]);
-            pass.dispatch_workgroups_indirect(&self.bricks.args, 0);
-            drop(pass);
+            let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
+            self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), bind_group, Listed::Active, writes);
             self.current_mass = next_mass;
             self.current_velocity = next_velocity;
         }
         self.bricks.end_step();
         self.steps += 1;
+    }
+
+    /// One compute pass of `pipeline` over the bricks of `listed`.
+    fn dispatch(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        group: &wgpu::BindGroup,
+        listed: Listed,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.set_bind_group(1, self.bricks.kernel_group(listed), &[]);
+        pass.dispatch_workgroups_indirect(&self.bricks.args, listed.args_offset());
+    }
+
+    /// How advection is computed.
+    pub fn advection(&self) -> Advection {
+        self.advection
+    }
+
+    /// Chooses how advection is computed (same bits either way). [`Advection::Gather`] applies
+    /// to the seed's K only; a larger K scatters whatever is chosen.
+    pub fn set_advection(&mut self, advection: Advection) {
+        self.advection = advection;
     }
 
     /// Records `n` steps into one encoder and submits it.

@@ -1,0 +1,145 @@
+//! CPU port of `shaders/advect_scatter.wgsl` (`loam.advect_scatter`): `scatter` then `resolve`,
+//! same names and order. Dense (every voxel a source and every voxel active). The CPU world
+//! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
+
+use super::advect::displacement;
+use super::common::*;
+use crate::units::{FRAC_BITS, MASS_ONE};
+use crate::StepUniforms;
+
+/// Words per voxel of the accumulators: total mass, then the three momenta as (lo, hi).
+pub const ACC_WORDS: usize = 7;
+
+fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
+    !in_grid(p, u.size) || mass_in[index(p, u.size)] >= MASS_ONE
+}
+
+/// Adds a signed 64-bit value (two's complement lo/hi) to a pair of words, carrying as the
+/// shader's two atomics do.
+fn add_wide_atomic(acc: &mut [u32], at: usize, v: [u32; 2]) {
+    let old = acc[at];
+    acc[at] = old.wrapping_add(v[0]);
+    let carry = u32::from(old > u32::MAX - v[0]);
+    acc[at + 1] = acc[at + 1].wrapping_add(v[1].wrapping_add(carry));
+}
+
+fn momentum(part: u32, v: i32) -> [u32; 2] {
+    let p = mul_wide(part, v.unsigned_abs());
+    if v >= 0 {
+        return p;
+    }
+    let lo = (!p[0]).wrapping_add(1);
+    [lo, (!p[1]).wrapping_add(u32::from(lo == 0))]
+}
+
+fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3) {
+    let at = index(t, u.size) * ACC_WORDS;
+    acc[at] = acc[at].wrapping_add(part);
+    for a in 0..3 {
+        if v[a] != 0 {
+            add_wide_atomic(acc, at + 1 + 2 * a, momentum(part, v[a]));
+        }
+    }
+}
+
+/// `scatter` over the whole grid: every non-empty voxel adds its eight parts into `acc`.
+pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc: &mut [u32]) {
+    let k = u.k;
+    for_each_voxel(u, |s| {
+        let m = mass_in[index(s, u.size)];
+        if m == 0 {
+            return;
+        }
+        let vt = velocity_in[index(s, u.size)];
+        let v = [vt[0], vt[1], vt[2]];
+        let d = displacement(u, k, v);
+        let lo = d.map(|c| c >> FRAC_BITS);
+        for c in 0..8 {
+            let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
+            let part = share(m, d, o);
+            if part == 0 {
+                continue;
+            }
+            let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
+            if o == [0, 0, 0] {
+                add_part(acc, u, s, part, v);
+            } else if is_locked(mass_in, u, t) {
+                let at = index(s, u.size) * ACC_WORDS;
+                acc[at] = acc[at].wrapping_add(part);
+            } else {
+                add_part(acc, u, t, part, v);
+            }
+        }
+    });
+}
+
+fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
+    if total == 0 {
+        return 0;
+    }
+    if hi >> 31 == 0 {
+        return div_wide([lo, hi], total) as i32;
+    }
+    let nlo = (!lo).wrapping_add(1);
+    let nhi = (!hi).wrapping_add(u32::from(nlo == 0));
+    -(div_wide([nlo, nhi], total) as i32)
+}
+
+/// `resolve` over the whole grid: the sums into mass and velocity (with gravity); clears `acc`.
+pub fn resolve(u: &StepUniforms, acc: &mut [u32], mass_out: &mut [u32], velocity_out: &mut [[i32; 4]]) {
+    for_each_voxel(u, |x| {
+        let i = index(x, u.size);
+        let w: [u32; ACC_WORDS] = std::array::from_fn(|k| std::mem::take(&mut acc[i * ACC_WORDS + k]));
+        let total = w[0];
+        let mut v = [mean_of(w[1], w[2], total), mean_of(w[3], w[4], total), mean_of(w[5], w[6], total)];
+        if total != 0 {
+            v[1] = v[1].wrapping_sub(u.gravity_step);
+        }
+        let v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
+        mass_out[i] = total;
+        velocity_out[i] = [v[0], v[1], v[2], 0];
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Reach, SimParams, State};
+
+    fn random_state(size: [u32; 3], seed: u64, speed: f32) -> State {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move || {
+            x ^= x >> 12;
+            x ^= x << 25;
+            x ^= x >> 27;
+            (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let n = (size[0] * size[1] * size[2]) as usize;
+        let density: Vec<f32> = (0..n).map(|_| if next() < 0.5 { 0.0 } else { next() * 1.6 }).collect();
+        let mut s = State::from_densities(size, &density).unwrap();
+        let v: Vec<[f32; 3]> = (0..n).map(|_| [(next() - 0.5) * speed, (next() - 0.5) * speed, (next() - 0.5) * speed]).collect();
+        s.set_velocities(&v).unwrap();
+        s
+    }
+
+    #[test]
+    fn scattering_equals_gathering_bit_for_bit_for_every_k() {
+        for k in [1, 2, 3, 5, 8, 16] {
+            let size = [13, 11, 9];
+            let state = random_state(size, k as u64, 2.0 * 60.0 * k as f32);
+            let params = SimParams { k: Reach::new(k).unwrap(), gravity: 9.81, ..Default::default() };
+            let u = params.uniforms(size);
+            let n = state.len();
+            let (mut gm, mut gv) = (vec![0; n], vec![[0; 4]; n]);
+            super::super::advect(&u, k, &state.mass, &state.velocity, &mut gm, &mut gv);
+            let mut acc = vec![0; n * ACC_WORDS];
+            let (mut sm, mut sv) = (vec![0; n], vec![[0; 4]; n]);
+            scatter(&u, &state.mass, &state.velocity, &mut acc);
+            resolve(&u, &mut acc, &mut sm, &mut sv);
+            assert!(acc.iter().all(|&w| w == 0), "resolve clears the accumulators");
+            assert_eq!(sm, gm, "mass, K={k}");
+            assert_eq!(sv, gv, "velocity, K={k}");
+            assert_eq!(sm.iter().map(|&m| m as u64).sum::<u64>(), state.total_mass(), "mass exact, K={k}");
+        }
+    }
+}

@@ -1,0 +1,148 @@
+// loam.advect_scatter: the same advection as loam.advect (gather), computed by scattering, so
+// that its cost does not grow with K: each non-empty voxel adds its eight overlap parts and
+// their momenta into accumulators with integer atomics (`scatter`), then each voxel turns its
+// sums into mass and velocity (`resolve`). Integer sums do not depend on the order of the adds,
+// so the result is the gather's to the last bit (tests/gpu_matches_cpu.rs).
+//
+// Accumulators, ACC_WORDS u32 per voxel: [total mass, momentum x lo, hi, y lo, hi, z lo, hi];
+// a momentum is the 64-bit two's-complement sum of part * velocity. Zero between steps: resolve
+// clears what it reads, and scatter adds only into voxels of active bricks, which resolve reads.
+//
+// `scatter` runs on the active bricks and the sources around them (within K); a source adds
+// only into voxels of active bricks (the rest sleep: their sums would be thrown away).
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
+@group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
+@group(0) @binding(5) var<storage, read_write> acc: array<atomic<u32>>;
+// One flag per brick: 1 when the brick is on this step's active list.
+@group(0) @binding(6) var<storage, read> brick_active: array<u32>;
+
+const ACC_WORDS: u32 = 7u;
+
+fn displacement(v: vec3<i32>) -> vec3<i32> {
+    let d = vec3<i32>(vec3<f32>(v) * u.dt);
+    return clamp(d, vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
+}
+
+fn load_mass(p: vec3<i32>) -> u32 {
+    return load_u(mass_in, p).x;
+}
+
+fn is_locked(p: vec3<i32>) -> bool {
+    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
+}
+
+fn voxel_index(p: vec3<i32>) -> u32 {
+    let q = vec3<u32>(p);
+    return q.x + u.size.x * (q.y + u.size.y * q.z);
+}
+
+fn brick_of(p: vec3<i32>) -> u32 {
+    let c = vec3<u32>(p) / bricks.edge;
+    return c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
+}
+
+// Adds a signed 64-bit value (two's complement, as lo/hi) into two u32 atomics: the carry out
+// of the low word goes into the high word, so the final pair is the exact sum in any order.
+fn add_wide_atomic(at: u32, v: vec2<u32>) {
+    let old = atomicAdd(&acc[at], v.x);
+    let carry = select(0u, 1u, old > 0xFFFFFFFFu - v.x);
+    atomicAdd(&acc[at + 1u], v.y + carry);
+}
+
+// part * v as a 64-bit two's-complement pair.
+fn momentum(part: u32, v: i32) -> vec2<u32> {
+    let p = mul_wide(part, u32(abs(v)));
+    if v >= 0 {
+        return p;
+    }
+    let lo = ~p.x + 1u;
+    return vec2<u32>(lo, ~p.y + select(0u, 1u, lo == 0u));
+}
+
+fn add_part(t: vec3<i32>, part: u32, v: vec3<i32>) {
+    let at = voxel_index(t) * ACC_WORDS;
+    atomicAdd(&acc[at], part);
+    if v.x != 0 { add_wide_atomic(at + 1u, momentum(part, v.x)); }
+    if v.y != 0 { add_wide_atomic(at + 3u, momentum(part, v.y)); }
+    if v.z != 0 { add_wide_atomic(at + 5u, momentum(part, v.z)); }
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let s = at.voxel;
+    let m = load_mass(s);
+    if m == 0u {
+        return;
+    }
+    let v = load_i(velocity_in, s).xyz;
+    let d = displacement(v);
+    let lo = d >> vec3<u32>(FRAC_BITS);
+    let source_active = brick_active[at.brick] != 0u;
+    for (var c = 0; c < 8; c++) {
+        let o = lo + vec3<i32>(c & 1, (c >> 1u) & 1, (c >> 2u) & 1);
+        let part = share(m, d, o);
+        if part == 0u {
+            continue;
+        }
+        let t = s + o;
+        if all(o == vec3<i32>(0)) {
+            if source_active {
+                add_part(s, part, v);
+            }
+        } else if is_locked(t) {
+            // Backflow: the part aimed at a locked voxel (or outside) stays, with zero velocity.
+            if source_active {
+                atomicAdd(&acc[voxel_index(s) * ACC_WORDS], part);
+            }
+        } else if brick_active[brick_of(t)] != 0u {
+            add_part(t, part, v);
+        }
+    }
+}
+
+// (sum / total) truncated toward zero, for a 64-bit two's-complement sum.
+fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
+    if total == 0u {
+        return 0;
+    }
+    if (hi >> 31u) == 0u {
+        return i32(div_wide(vec2<u32>(lo, hi), total));
+    }
+    let nlo = ~lo + 1u;
+    let nhi = ~hi + select(0u, 1u, nlo == 0u);
+    return -i32(div_wide(vec2<u32>(nlo, nhi), total));
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let x = at.voxel;
+    let i = voxel_index(x) * ACC_WORDS;
+    var w: array<u32, 7>;
+    for (var k = 0u; k < ACC_WORDS; k++) {
+        w[k] = atomicLoad(&acc[i + k]);
+        atomicStore(&acc[i + k], 0u);
+    }
+    let total = w[0];
+    var v_new = vec3<i32>(mean_of(w[1], w[2], total), mean_of(w[3], w[4], total), mean_of(w[5], w[6], total));
+    if total != 0u {
+        v_new.y -= u.gravity_step;
+    }
+    v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
+    if total != load_mass(x) || any(v_new != load_i(velocity_in, x).xyz) {
+        mark_changed(at.brick);
+    }
+}
