@@ -86,25 +86,42 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     let d = displacement(v);
     let lo = d >> vec3<u32>(FRAC_BITS);
     let source_active = brick_active[at.brick] != 0u;
-    for (var c = 0; c < 8; c++) {
-        let o = lo + vec3<i32>(c & 1, (c >> 1u) & 1, (c >> 2u) & 1);
-        let part = share(m, d, o);
-        if part == 0u {
+    // The eight parts, split axis by axis as share() does (x, then y, then z), skipping a
+    // half-split that is empty: a voxel at rest computes three splits, not twenty-four.
+    for (var cx = 0; cx < 2; cx++) {
+        let mx = axis_share(m, d.x, lo.x + cx);
+        if mx == 0u {
             continue;
         }
-        let t = s + o;
-        if all(o == vec3<i32>(0)) {
-            if source_active {
-                add_part(s, part, v);
+        for (var cy = 0; cy < 2; cy++) {
+            let my = axis_share(mx, d.y, lo.y + cy);
+            if my == 0u {
+                continue;
             }
-        } else if is_locked(t) {
-            // Backflow: the part aimed at a locked voxel (or outside) stays, with zero velocity.
-            if source_active {
-                atomicAdd(&acc[voxel_index(s) * ACC_WORDS], part);
+            for (var cz = 0; cz < 2; cz++) {
+                let part = axis_share(my, d.z, lo.z + cz);
+                if part != 0u {
+                    send_part(s, lo + vec3<i32>(cx, cy, cz), part, v, source_active);
+                }
             }
-        } else if brick_active[brick_of(t)] != 0u {
-            add_part(t, part, v);
         }
+    }
+}
+
+// Where one part of source s goes: its own voxel, back to s when the target is locked
+// (backflow, with zero velocity), or into an active target.
+fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, source_active: bool) {
+    let t = s + o;
+    if all(o == vec3<i32>(0)) {
+        if source_active {
+            add_part(s, part, v);
+        }
+    } else if is_locked(t) {
+        if source_active {
+            atomicAdd(&acc[voxel_index(s) * ACC_WORDS], part);
+        }
+    } else if brick_active[brick_of(t)] != 0u {
+        add_part(t, part, v);
     }
 }
 

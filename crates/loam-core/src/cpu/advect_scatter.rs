@@ -54,23 +54,37 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
         let v = [vt[0], vt[1], vt[2]];
         let d = displacement(u, k, v);
         let lo = d.map(|c| c >> FRAC_BITS);
-        for c in 0..8 {
-            let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
-            let part = share(m, d, o);
-            if part == 0 {
+        for cx in 0..2 {
+            let mx = axis_share(m, d[0], lo[0] + cx);
+            if mx == 0 {
                 continue;
             }
-            let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
-            if o == [0, 0, 0] {
-                add_part(acc, u, s, part, v);
-            } else if is_locked(mass_in, u, t) {
-                let at = index(s, u.size) * ACC_WORDS;
-                acc[at] = acc[at].wrapping_add(part);
-            } else {
-                add_part(acc, u, t, part, v);
+            for cy in 0..2 {
+                let my = axis_share(mx, d[1], lo[1] + cy);
+                if my == 0 {
+                    continue;
+                }
+                for cz in 0..2 {
+                    let part = axis_share(my, d[2], lo[2] + cz);
+                    if part != 0 {
+                        send_part(u, mass_in, acc, s, [lo[0] + cx, lo[1] + cy, lo[2] + cz], part, v);
+                    }
+                }
             }
         }
     });
+}
+
+fn send_part(u: &StepUniforms, mass_in: &[u32], acc: &mut [u32], s: V3, o: V3, part: u32, v: V3) {
+    let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
+    if o == [0, 0, 0] {
+        add_part(acc, u, s, part, v);
+    } else if is_locked(mass_in, u, t) {
+        let at = index(s, u.size) * ACC_WORDS;
+        acc[at] = acc[at].wrapping_add(part);
+    } else {
+        add_part(acc, u, t, part, v);
+    }
 }
 
 fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {

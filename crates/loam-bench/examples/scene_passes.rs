@@ -1,0 +1,45 @@
+//! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
+//! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]`.
+
+use std::sync::Arc;
+
+use loam_bench::{scene_states, Stopwatch};
+use loam_core::{SimPipelines, World};
+
+fn main() -> loam_core::Result<()> {
+    let n: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(64);
+    let ctx = loam_core::create_device_from_env()?;
+    println!("adapter: {}", ctx.adapter_line());
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let pipelines = Arc::new(SimPipelines::new(device));
+    let mut watch = Stopwatch::new(device, queue, 64);
+    let mut scenes = scene_states([n; 3])?;
+    if std::env::args().any(|a| a == "--parts") {
+        // The drop scene's parts, every brick woken: an empty grid, the floor alone, the ball alone.
+        let empty = loam_core::State::new([n; 3])?;
+        let mut floor = empty.clone();
+        floor.add_box([0.0; 3], [n as f32 - 1.0, (n as f32 / 8.0).floor() - 1.0, n as f32 - 1.0], 1.0)?;
+        let mut ball = empty.clone();
+        let c = (n as f32 - 1.0) / 2.0;
+        ball.add_sphere([c, (n as f32 - 1.0) * 0.625, c], n as f32 / 4.0, 1.0)?;
+        let params = loam_core::SimParams::default();
+        scenes = [("empty, woken", empty), ("floor, woken", floor), ("ball, woken", ball)]
+            .into_iter()
+            .map(|(name, state)| loam_bench::Scene { name, state, settle: 0, params: params.clone() })
+            .collect();
+    }
+    for scene in scenes {
+        let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
+        world.step(device, queue, scene.settle + 1);
+        if scene.name.ends_with("woken") {
+            world.set_state(queue, &scene.state)?;
+        }
+        let sample = watch.run(device, queue, |r| world.encode_step_timed(r.encoder, r.timer.as_deref_mut()))?;
+        let bricks = world.active_bricks(device, queue)?.len();
+        println!("{} ({n}³): {bricks} of {} bricks, {:.3} ms", scene.name, world.bricks().total, sample.gpu_ms(""));
+        for (label, ms) in &sample.labels {
+            println!("  {label:<24} {ms:9.3}");
+        }
+    }
+    Ok(())
+}
