@@ -170,6 +170,26 @@ pub const BRICKS: KernelDef = KernelDef {
     ]],
 };
 
+/// `loam.brush`: a brush stroke (pour or dig) applied on the GPU.
+pub const BRUSH: KernelDef = KernelDef {
+    label: "loam.brush",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRUSH],
+    entry_points: &[EntryPoint { name: "brush", workgroup: BRICK_GROUP, groups: 1 }],
+    overrides: &[],
+    groups: &[&[
+        b(0, "u", BindingKind::Uniform),
+        b(1, "mass_in", MASS_READ),
+        b(2, "velocity_in", VELOCITY_READ),
+        b(3, "mass_out", MASS_WRITE),
+        b(4, "velocity_out", VELOCITY_WRITE),
+        b(5, "stroke", BindingKind::Uniform),
+        b(6, "amounts", READ_ONLY),
+        b(7, "moved", READ_WRITE),
+        b(8, "woken", READ_WRITE),
+        b(9, "bricks", BindingKind::Uniform),
+    ]],
+};
+
 /// `loam.surface`: marching cubes (classify → prepare_generate → generate → prepare_draw).
 pub const SURFACE: KernelDef = KernelDef {
     label: "loam.surface",
@@ -196,7 +216,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 6] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &SURFACE];
+pub const ALL: [&KernelDef; 7] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &BRUSH, &SURFACE];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

@@ -27,6 +27,8 @@ pub const BRICK_UNIFORMS: &str = include_str!("../../../shaders/brick_uniforms.w
 pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 /// `loam.bricks`: builds each step's list of active bricks.
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
+/// `loam.brush`: pouring and digging on the GPU.
+pub const BRUSH: &str = include_str!("../../../shaders/brush.wgsl");
 /// `loam.surface`: marching cubes.
 pub const MARCHING_CUBES: &str = include_str!("../../../shaders/marching_cubes.wgsl");
 

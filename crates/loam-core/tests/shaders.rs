@@ -228,3 +228,24 @@ fn brick_uniform_layout_matches_rust() {
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }
+
+#[test]
+fn brush_uniform_layout_matches_rust() {
+    use loam_core::gpu::brush::BrushUniforms;
+    use std::mem::offset_of;
+    let k = &kernels::BRUSH;
+    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
+    let (ty, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BrushUniforms")).expect("BrushUniforms");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    assert_eq!(layouter[ty].size as usize, std::mem::size_of::<BrushUniforms>());
+    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("struct") };
+    let wgsl: Vec<(String, u32)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect();
+    let rust = [
+        ("origin", offset_of!(BrushUniforms, origin)),
+        ("pour", offset_of!(BrushUniforms, pour)),
+        ("extent", offset_of!(BrushUniforms, extent)),
+        ("_pad", offset_of!(BrushUniforms, _pad)),
+    ];
+    assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
+}

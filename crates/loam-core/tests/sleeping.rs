@@ -207,3 +207,43 @@ fn new_parameters_wake_every_brick() {
     let sizes = lockstep(dq, &mut world, &mut cpu, 20, 5, "gravity up");
     assert_eq!(sizes[0], world.bricks().total as usize);
 }
+
+#[test]
+fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
+    use loam_core::cpu::brush::{brush, Moved};
+    use loam_core::gpu::brush::Stroke;
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+    let (mut world, cpu) = rested(dq, g, &params);
+    let mut state = cpu.state().clone();
+    let strokes = [
+        Stroke::sphere(state.size(), [16.0, 9.0, 16.0], 3.5, 0.6, true).unwrap().unwrap(),
+        Stroke::sphere(state.size(), [5.0, 3.0, 30.0], 4.0, 0.9, false).unwrap().unwrap(),
+        // Clipped by the grid's corner.
+        Stroke::sphere(state.size(), [31.5, 0.0, 0.0], 2.5, 1.0, false).unwrap().unwrap(),
+    ];
+    let mut expected = Moved::default();
+    let before = state.clone();
+    let mut encoder = dq.0.create_command_encoder(&Default::default());
+    for stroke in &strokes {
+        let m = brush(stroke, &mut state);
+        (expected.poured, expected.dug) = (expected.poured + m.poured, expected.dug + m.dug);
+        world.encode_brush(dq.0, &mut encoder, stroke);
+    }
+    dq.1.submit([encoder.finish()]);
+    assert!(expected.poured > 0 && expected.dug > 0);
+    assert_identical(&state, &world.read_state(dq.0, dq.1).unwrap(), "after the strokes");
+    assert_eq!(world.brush_moved(dq.0, dq.1).unwrap(), expected);
+    assert_eq!(state.total_mass() + expected.dug, before.total_mass() + expected.poured, "mass exact");
+    // The next step runs on the bricks the strokes changed and those within reach of them.
+    let t = *world.bricks();
+    let mut woken = vec![false; t.total as usize];
+    loam_core::cpu::bricks::mark_changed(&t, state.size(), &before.mass, &state.mass, &mut woken);
+    let flagged = woken.iter().filter(|&&w| w).count();
+    assert!(flagged > 0 && flagged < t.total as usize, "the strokes flag the bricks they changed, not all: {flagged}");
+    let mut cpu = CpuWorld::new(state, params).unwrap();
+    lockstep_from(dq, &mut world, &mut cpu, woken, 40, 10, "after brush strokes");
+    assert!(Stroke::sphere([8, 8, 8], [100.0, 0.0, 0.0], 2.0, 0.5, true).unwrap().is_none(), "a stroke off the grid");
+    assert!(Stroke::sphere([8, 8, 8], [1.0, 1.0, 1.0], f32::NAN, 0.5, true).is_err());
+}

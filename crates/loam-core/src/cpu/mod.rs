@@ -4,6 +4,7 @@
 pub(crate) mod advect;
 pub mod advect_scatter;
 pub mod bricks;
+pub mod brush;
 pub(crate) mod common;
 pub(crate) mod overflow;
 pub(crate) mod wind;

@@ -193,6 +193,16 @@ impl Bricks {
         pass.dispatch_workgroups(1, 1, 1);
     }
 
+    /// The flags the next step plans from (a brush sets them where it changed the state).
+    pub fn next_flags(&self) -> &wgpu::Buffer {
+        &self.changed[self.last]
+    }
+
+    /// The tiling's uniform buffer.
+    pub fn uniform_buffer(&self) -> &wgpu::Buffer {
+        &self.uniform_buffer
+    }
+
     /// Group 1 of this step's simulation kernels running on `listed`.
     pub fn kernel_group(&self, listed: Listed) -> &wgpu::BindGroup {
         &self.kernel_groups[listed as usize][self.last]

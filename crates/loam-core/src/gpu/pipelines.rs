@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, OVERFLOW, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -22,6 +22,8 @@ pub struct SimPipelines {
     pub(crate) brick_list_layout: wgpu::BindGroupLayout,
     pub(crate) plan_layout: wgpu::BindGroupLayout,
     pub(crate) plan_bricks: wgpu::ComputePipeline,
+    pub(crate) brush_layout: wgpu::BindGroupLayout,
+    pub(crate) brush: wgpu::ComputePipeline,
     pub(crate) prepare_bricks: wgpu::ComputePipeline,
     /// One per K, K = 1 first.
     advect: Vec<wgpu::ComputePipeline>,
@@ -47,6 +49,8 @@ impl SimPipelines {
         let scatter_module = ADVECT_SCATTER.module(device, tex);
         let scatter = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &[]);
         let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
+        let brush_layouts = BRUSH.bind_group_layouts(device, tex);
+        let brush = BRUSH.pipeline(device, &BRUSH.module(device, tex), &brush_layouts, "brush", "loam.brush", &[]);
         let plan_layouts = BRICKS.bind_group_layouts(device, tex);
         let bricks_module = BRICKS.module(device, tex);
         let plan_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "plan_bricks", "loam.bricks.plan", &[]);
@@ -77,6 +81,8 @@ impl SimPipelines {
             plan_layout: first(plan_layouts),
             plan_bricks,
             prepare_bricks,
+            brush_layout: first(brush_layouts),
+            brush,
             advect,
             wind,
             overflow,

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use super::bricks::{BrickUniforms, Bricks, Listed, DEFAULT_BRICK_EDGE};
+use super::brush::Stroke;
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
@@ -22,6 +23,9 @@ pub struct World {
     mass: [wgpu::Texture; 2],
     velocity: [wgpu::Texture; 2],
     mass_views: [wgpu::TextureView; 2],
+    velocity_views: [wgpu::TextureView; 2],
+    /// [poured lo, hi, dug lo, hi]: mass units moved by brush strokes since creation.
+    brush_moved: wgpu::Buffer,
     /// advect[mass_in][velocity_in]: writes the other two.
     advect_groups: [[wgpu::BindGroup; 2]; 2],
     /// wind[mass][velocity_in]: writes the other velocity.
@@ -128,6 +132,7 @@ impl World {
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
         let velocity_views = [view(&velocity[0]), view(&velocity[1])];
+        let vv = &velocity_views;
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.step_uniforms"),
             size: std::mem::size_of::<StepUniforms>() as u64,
@@ -146,7 +151,7 @@ impl World {
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
         };
         let group = |label, layout, views: &[&wgpu::TextureView]| group_with(label, layout, views, &[]);
-        let (mv, vv) = (&mass_views, &velocity_views);
+        let mv = &mass_views;
         let advect_groups = [0, 1].map(|m| {
             [0, 1].map(|v| group("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]]))
         });
@@ -162,6 +167,12 @@ impl World {
 
         bricks.write_uniforms(queue, brick_uniforms);
         bricks.wake_all(queue);
+        let brush_moved = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.brush.moved"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         let world = Self {
             pipelines,
             size,
@@ -170,6 +181,8 @@ impl World {
             mass,
             velocity,
             mass_views,
+            velocity_views,
+            brush_moved,
             advect_groups,
             wind_groups,
             overflow_groups,
@@ -221,6 +234,74 @@ impl World {
     /// after writing into the state textures yourself, or the bricks there may sleep on.
     pub fn wake_box(&self, queue: &wgpu::Queue, lo: [u32; 3], hi: [u32; 3]) {
         self.bricks.wake_box(queue, lo, hi);
+    }
+
+    /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
+    /// and wakes the bricks it changed. The same edit as [`crate::cpu::brush::brush`], bit for
+    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps.
+    pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) {
+        use wgpu::util::DeviceExt;
+        let (m, v) = (self.current_mass, self.current_velocity);
+        let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("loam.brush.stroke"),
+            contents: bytemuck::bytes_of(&stroke.uniforms()),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let amounts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("loam.brush.amounts"),
+            contents: bytemuck::cast_slice(&stroke.amounts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let views = [&self.mass_views[m], &self.velocity_views[v], &self.mass_views[1 - m], &self.velocity_views[1 - v]];
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() }];
+        for (i, view) in views.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(view) });
+        }
+        let buffers = [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer()];
+        for (i, b) in buffers.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 5, resource: b.as_entire_binding() });
+        }
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("loam.brush"), layout: &self.pipelines.brush_layout, entries: &entries });
+        let groups = stroke.extent.map(|e| e.div_ceil(crate::shaders::BRICK));
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.brush"), timestamp_writes: None });
+            pass.set_pipeline(&self.pipelines.brush);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+        }
+        // The stroke wrote the box into the other textures; copy it back, so both copies agree
+        // there (a brick may sleep on either) and the current ones hold the edit.
+        let (origin, extent) = (stroke.origin, stroke.extent);
+        let clipped = [0, 1, 2].map(|a| extent[a].min(self.size[a].saturating_sub(origin[a])));
+        for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
+            let at = |texture| wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: origin[0], y: origin[1], z: origin[2] },
+                aspect: wgpu::TextureAspect::All,
+            };
+            encoder.copy_texture_to_texture(
+                at(from),
+                at(to),
+                wgpu::Extent3d { width: clipped[0], height: clipped[1], depth_or_array_layers: clipped[2] },
+            );
+        }
+    }
+
+    /// The mass brush strokes moved since the world was made (waits for the GPU).
+    pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<crate::cpu::brush::Moved> {
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.brush.readback"),
+            size: 16,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
+        encoder.copy_buffer_to_buffer(&self.brush_moved, 0, &staging, 0, 16);
+        queue.submit([encoder.finish()]);
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
+        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+        Ok(crate::cpu::brush::Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
     }
 
     /// How the grid is tiled in bricks.

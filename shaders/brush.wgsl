@@ -1,0 +1,76 @@
+// loam.brush: pour or dig sand in a box of the grid (the sandbox's tools, any embedder's edits)
+// without reading the state back. The host gives the mass units each voxel of the box is to
+// gain or lose (a sphere, weighted towards its centre: gpu/brush.rs); this kernel applies them
+// against the state: pouring never fills a voxel beyond its capacity, digging never takes more
+// than a voxel holds, and soil that appears or empties a voxel is at rest. It counts the mass
+// it moved exactly (64-bit, from two u32 atomics) and marks the bricks it changed, so they wake.
+
+struct BrushUniforms {
+    // First voxel of the box.
+    origin: vec3<u32>,
+    // 1 to pour, 0 to dig.
+    pour: u32,
+    // Voxels of the box per axis.
+    extent: vec3<u32>,
+    _pad: u32,
+};
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
+@group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
+@group(0) @binding(5) var<uniform> stroke: BrushUniforms;
+// Mass units per voxel of the box, x fastest.
+@group(0) @binding(6) var<storage, read> amounts: array<u32>;
+// [poured lo, hi, dug lo, hi] since the brush's counters were last cleared.
+@group(0) @binding(7) var<storage, read_write> moved: array<atomic<u32>>;
+// The world's change flags that the next step plans from.
+@group(0) @binding(8) var<storage, read_write> woken: array<atomic<u32>>;
+@group(0) @binding(9) var<uniform> bricks: BrickUniforms;
+
+fn count_moved(at: u32, n: u32) {
+    let old = atomicAdd(&moved[at], n);
+    atomicAdd(&moved[at + 1u], select(0u, 1u, old > 0xFFFFFFFFu - n));
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid >= stroke.extent) {
+        return;
+    }
+    let p = stroke.origin + gid;
+    if any(p >= u.size) {
+        return;
+    }
+    let x = vec3<i32>(p);
+    let m_in = load_u(mass_in, x).x;
+    var m = m_in;
+    var v = load_i(velocity_in, x);
+    let amount = amounts[gid.x + stroke.extent.x * (gid.y + stroke.extent.y * gid.z)];
+    if stroke.pour == 1u {
+        let add = min(amount, select(0u, MASS_ONE - m, m < MASS_ONE));
+        if add > 0u {
+            if m == 0u {
+                v = vec4<i32>(0);
+            }
+            m += add;
+            count_moved(0u, add);
+        }
+    } else {
+        let take = min(amount, m);
+        if take > 0u {
+            m -= take;
+            if m == 0u {
+                v = vec4<i32>(0);
+            }
+            count_moved(2u, take);
+        }
+    }
+    textureStore(mass_out, STORE_AT(x), vec4<u32>(m, 0u, 0u, 0u));
+    textureStore(velocity_out, STORE_AT(x), v);
+    if m != m_in {
+        let c = p / bricks.edge;
+        atomicOr(&woken[c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z)], 1u);
+    }
+}
