@@ -360,19 +360,19 @@ impl Running {
         self.mass = landed.mass;
     }
 
-    /// The held tool's edit, when one is owed: the state is read back, edited and written
-    /// back, with the mass the edit moved counted.
+    /// The held tool's edit, when one is owed: a brush stroke on the GPU (nothing is read
+    /// back), applied alike to the host's copy of the mass, which counts the mass it moved.
     fn use_tool(&mut self) -> AppResult<()> {
         let s = &self.settings;
         let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount };
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let Some(edit) = self.tools.tick(Instant::now(), brush, hit, self.view.size()[1]) else { return Ok(()) };
-        let mut state = self.batches.read_state()?;
-        self.stats.edit(edit.apply(&mut state));
-        self.batches.set_state(&state)?;
-        self.view.upload(&self.gpu.queue, &state.mass);
-        self.heights = Some(HeightField::from_state(&state, ISO));
-        self.mass = state.mass;
+        let Some(stroke) = edit.stroke(self.view.size()) else { return Ok(()) };
+        self.batches.brush(&stroke);
+        let moved = loam_core::cpu::brush::brush_fields(&stroke, self.view.size(), &mut self.mass, None);
+        self.stats.edit(super::tools::Moved { poured: moved.poured, dug: moved.dug });
+        self.view.upload(&self.gpu.queue, &self.mass);
+        self.heights = Some(HeightField::from_mass(self.view.size(), &self.mass, ISO));
         Ok(())
     }
 

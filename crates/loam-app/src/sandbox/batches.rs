@@ -208,14 +208,18 @@ impl Batches {
     }
 
     /// The world's state (waits for the GPU); only between batches.
+    #[cfg(test)]
     pub fn read_state(&self) -> AppResult<State> {
         debug_assert!(self.idle());
         Ok(self.world.read_state(&self.device, &self.queue)?)
     }
 
-    /// Replaces the world's state; only between batches.
-    pub fn set_state(&mut self, state: &State) -> AppResult<()> {
+    /// Records a brush stroke on the GPU (no readback; it wakes the bricks it changes); only
+    /// between batches.
+    pub fn brush(&mut self, stroke: &loam_core::gpu::brush::Stroke) {
         debug_assert!(self.idle());
-        Ok(self.world.set_state(&self.queue, state)?)
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.brush") });
+        self.world.encode_brush(&self.device, &mut enc, stroke);
+        self.queue.submit([enc.finish()]);
     }
 }

@@ -68,5 +68,16 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         assert_eq!(view.read_mass(device, queue).unwrap(), landed.mass, "{what}: the view's copy after a batch");
         let stepped = validated(device, || extract(&mut view, device, queue)).unwrap();
         same_triangles(&cpu::marching_cubes(&world.densities(), world.size(), ISO), &stepped, &format!("{what}, after a step"));
+
+        // A dig and a pour on the GPU leave the world's mass where the host's copy goes.
+        let mut host = world.mass.clone();
+        let c = n as f32 / 2.0;
+        for (pour, y) in [(false, 4.0), (true, 12.0)] {
+            let stroke = loam_core::gpu::brush::Stroke::sphere(world.size(), [c, y, c], 4.0, 0.8, pour).unwrap().unwrap();
+            batches.brush(&stroke);
+            let moved = loam_core::cpu::brush::brush_fields(&stroke, world.size(), &mut host, None);
+            assert!(moved.poured + moved.dug > 0, "{what}: the stroke moved mass");
+        }
+        assert_eq!(batches.read_state().unwrap().mass, host, "{what}: GPU strokes and the host's copy agree");
     }
 }

@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 use loam_core::units::MASS_ONE;
+#[cfg(test)]
 use loam_core::State;
 
 /// The top of the soil per column: for each (x, z), the height of the upper face of the highest
@@ -15,6 +16,7 @@ pub struct HeightField {
 
 impl HeightField {
     /// The height field of `state` at density `iso`.
+    #[cfg(test)]
     pub fn from_state(state: &State, iso: f32) -> Self {
         Self::from_mass(state.size(), &state.mass, iso)
     }

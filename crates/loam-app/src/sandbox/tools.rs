@@ -1,11 +1,14 @@
-//! The sandbox's tools on a host copy of the state: pouring or digging sand around a point,
-//! with the mass each edit adds or removes counted exactly, and [`ToolState`], which turns a
-//! held mouse button into edits at a steady rate whether or not the mouse moves.
+//! The sandbox's tools: pouring or digging sand around a point as brush strokes
+//! ([`loam_core::gpu::brush::Stroke`], applied on the GPU by `loam.brush` and on the host's
+//! copy of the mass by its CPU port, with the mass each edit moves counted exactly), and
+//! [`ToolState`], which turns a held mouse button into edits at a steady rate whether or not
+//! the mouse moves.
 
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use loam_core::units::MASS_ONE;
+use loam_core::gpu::brush::Stroke;
+#[cfg(test)]
 use loam_core::State;
 
 use super::Tool;
@@ -68,13 +71,19 @@ impl Edit {
         }
     }
 
-    /// Applies the edit to `state`; returns the mass it moved, exactly.
+    /// The edit as a brush stroke on a grid of `size` (`None` when it misses the grid or its
+    /// brush is out of range).
+    pub fn stroke(&self, size: [u32; 3]) -> Option<Stroke> {
+        Stroke::sphere(size, self.centre.to_array(), self.radius, self.amount, self.pour).ok().flatten()
+    }
+
+    /// Applies the edit to `state` (what `loam.brush` does on the GPU); returns the mass it
+    /// moved, exactly.
+    #[cfg(test)]
     pub fn apply(&self, state: &mut State) -> Moved {
-        if self.pour {
-            Moved { poured: pour(state, self.centre, self.radius, self.amount), dug: 0 }
-        } else {
-            Moved { poured: 0, dug: dig(state, self.centre, self.radius, self.amount) }
-        }
+        let Some(stroke) = self.stroke(state.size()) else { return Moved::default() };
+        let m = loam_core::cpu::brush::brush(&stroke, state);
+        Moved { poured: m.poured, dug: m.dug }
     }
 }
 
@@ -131,67 +140,22 @@ impl ToolState {
 /// Adds up to `amount` of capacity to each voxel within `radius` of `centre` (less towards
 /// the rim), never filling a voxel beyond its capacity. New soil starts at rest. Returns the
 /// mass added, in mass units.
+#[cfg(test)]
 pub fn pour(state: &mut State, centre: Vec3, radius: f32, amount: f32) -> u64 {
-    let mut added = 0u64;
-    each_voxel_in_sphere(state.size(), centre, radius, |p, w| {
-        let i = state.index(p);
-        let room = MASS_ONE.saturating_sub(state.mass[i]);
-        let add = ((amount * w) as f64 * MASS_ONE as f64).round().min(room as f64) as u32;
-        if add > 0 {
-            if state.mass[i] == 0 {
-                state.velocity[i] = [0; 4];
-            }
-            state.mass[i] += add;
-            added += add as u64;
-        }
-    });
-    added
+    Edit { pour: true, centre, radius, amount }.apply(state).poured
 }
 
 /// Removes up to `amount` of capacity from each voxel within `radius` of `centre` (less
 /// towards the rim). Returns the mass removed, in mass units.
+#[cfg(test)]
 pub fn dig(state: &mut State, centre: Vec3, radius: f32, amount: f32) -> u64 {
-    let mut removed = 0u64;
-    each_voxel_in_sphere(state.size(), centre, radius, |p, w| {
-        let i = state.index(p);
-        let take = (((amount * w) as f64 * MASS_ONE as f64).round() as u64).min(state.mass[i] as u64) as u32;
-        if take > 0 {
-            state.mass[i] -= take;
-            if state.mass[i] == 0 {
-                state.velocity[i] = [0; 4];
-            }
-            removed += take as u64;
-        }
-    });
-    removed
-}
-
-/// Calls `f(voxel, weight)` for each voxel centre within `radius` of `centre`; the weight falls
-/// from 1 at the centre to 0.25 at the rim.
-fn each_voxel_in_sphere(size: [u32; 3], centre: Vec3, radius: f32, mut f: impl FnMut([u32; 3], f32)) {
-    if !(radius.is_finite() && radius > 0.0 && centre.is_finite()) {
-        return;
-    }
-    let lo = (centre - radius).floor().max(Vec3::ZERO);
-    let hi = (centre + radius).ceil().min(Vec3::new(size[0] as f32 - 1.0, size[1] as f32 - 1.0, size[2] as f32 - 1.0));
-    if lo.cmpgt(hi).any() {
-        return;
-    }
-    for z in lo.z as u32..=hi.z as u32 {
-        for y in lo.y as u32..=hi.y as u32 {
-            for x in lo.x as u32..=hi.x as u32 {
-                let d = Vec3::new(x as f32, y as f32, z as f32).distance(centre);
-                if d <= radius {
-                    f([x, y, z], 1.0 - 0.75 * d / radius);
-                }
-            }
-        }
-    }
+    Edit { pour: false, centre, radius, amount }.apply(state).dug
 }
 
 #[cfg(test)]
 pub(super) mod tests {
     use super::*;
+    use loam_core::units::MASS_ONE;
 
     /// A grid with `layers` full layers of soil at the bottom (shared with `pick`'s tests).
     pub(in crate::sandbox) fn floor(size: [u32; 3], layers: u32) -> State {

@@ -15,8 +15,16 @@ pub struct Moved {
 
 /// `loam.brush` over the stroke's box: applies it to `state`, returns the mass it moved.
 pub fn brush(stroke: &Stroke, state: &mut State) -> Moved {
-    let mut moved = Moved::default();
     let size = state.size();
+    let State { mass, velocity, .. } = state;
+    brush_fields(stroke, size, mass, Some(velocity))
+}
+
+/// [`brush`] on bare fields of a `size` grid; without `velocity`, on the mass alone (which the
+/// velocity does not affect: a host copy of the mass follows the GPU's exactly).
+pub fn brush_fields(stroke: &Stroke, size: [u32; 3], mass: &mut [u32], mut velocity: Option<&mut Vec<[i32; 4]>>) -> Moved {
+    let mut moved = Moved::default();
+    let index = |p: [u32; 3]| (p[0] + size[0] * (p[1] + size[1] * p[2])) as usize;
     let e = stroke.extent;
     for z in 0..e[2] {
         for y in 0..e[1] {
@@ -25,27 +33,21 @@ pub fn brush(stroke: &Stroke, state: &mut State) -> Moved {
                 if (0..3).any(|a| p[a] >= size[a]) {
                     continue;
                 }
-                let i = state.index(p);
+                let i = index(p);
                 let amount = stroke.amounts[(x + e[0] * (y + e[1] * z)) as usize];
-                let m = state.mass[i];
-                if stroke.pour {
+                let m = mass[i];
+                let (new, at_rest) = if stroke.pour {
                     let add = amount.min(MASS_ONE.saturating_sub(m));
-                    if add > 0 {
-                        if m == 0 {
-                            state.velocity[i] = [0; 4];
-                        }
-                        state.mass[i] = m + add;
-                        moved.poured += add as u64;
-                    }
+                    moved.poured += add as u64;
+                    (m + add, m == 0 && add > 0)
                 } else {
                     let take = amount.min(m);
-                    if take > 0 {
-                        state.mass[i] = m - take;
-                        if m == take {
-                            state.velocity[i] = [0; 4];
-                        }
-                        moved.dug += take as u64;
-                    }
+                    moved.dug += take as u64;
+                    (m - take, take > 0 && m == take)
+                };
+                mass[i] = new;
+                if let (true, Some(v)) = (at_rest, velocity.as_deref_mut()) {
+                    v[i] = [0; 4];
                 }
             }
         }

@@ -21,6 +21,8 @@ pub struct Stroke {
 
 /// Largest brush radius, voxels.
 pub const MAX_BRUSH_RADIUS: f32 = 64.0;
+/// Largest amount of one stroke, in capacities at its centre.
+pub const MAX_BRUSH_AMOUNT: f32 = 64.0;
 
 impl Stroke {
     /// A stroke of `amount` capacity at `centre` (voxel units), falling to a quarter of it at
@@ -29,8 +31,8 @@ impl Stroke {
         if !(radius.is_finite() && radius > 0.0 && radius <= MAX_BRUSH_RADIUS) {
             return Err(Error::OutOfRange(format!("brush radius {radius} must be above 0 and at most {MAX_BRUSH_RADIUS}")));
         }
-        if !(amount.is_finite() && (0.0..=1.0).contains(&amount)) || centre.iter().any(|c| !c.is_finite()) {
-            return Err(Error::OutOfRange(format!("brush amount {amount} must be within 0..=1 at a finite centre")));
+        if !(amount.is_finite() && (0.0..=MAX_BRUSH_AMOUNT).contains(&amount)) || centre.iter().any(|c| !c.is_finite()) {
+            return Err(Error::OutOfRange(format!("brush amount {amount} must be within 0..={MAX_BRUSH_AMOUNT} at a finite centre")));
         }
         let lo = [0, 1, 2].map(|a| (centre[a] - radius).floor().max(0.0));
         let hi = [0, 1, 2].map(|a| (centre[a] + radius).ceil().min(size[a] as f32 - 1.0));
