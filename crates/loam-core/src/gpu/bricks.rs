@@ -78,7 +78,7 @@ pub(crate) struct Bricks {
     /// The active bricks, [count, ids...].
     pub list: wgpu::Buffer,
     /// The active bricks and the sources of advection around them, [count, ids...].
-    source_list: wgpu::Buffer,
+    pub source_list: wgpu::Buffer,
     /// 1 per active brick.
     pub active: wgpu::Buffer,
     /// Indirect dispatch arguments over the active list (offset 0) and the sources (12).

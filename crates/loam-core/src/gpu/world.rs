@@ -312,6 +312,16 @@ impl World {
     /// The bricks the last submitted step ran on, by id (x fastest), in increasing order; waits
     /// for the GPU. For statistics and tests: stepping never reads anything back.
     pub fn active_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
+        self.read_list(device, queue, &self.bricks.list)
+    }
+
+    /// The bricks the last submitted step's scattering advection took sources from: the active
+    /// bricks and those within K of them, by id, in increasing order; waits for the GPU.
+    pub fn source_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
+        self.read_list(device, queue, &self.bricks.source_list)
+    }
+
+    fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {
         let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.bricks.readback"),
@@ -320,7 +330,7 @@ impl World {
             mapped_at_creation: false,
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.bricks.readback") });
-        encoder.copy_buffer_to_buffer(&self.bricks.list, 0, &staging, 0, bytes);
+        encoder.copy_buffer_to_buffer(list, 0, &staging, 0, bytes);
         queue.submit([encoder.finish()]);
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
         let count = (words[0] as usize).min(words.len() - 1);
