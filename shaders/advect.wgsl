@@ -109,4 +109,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     if total != m_self || any(v_new != v_self) {
         mark_changed(at.brick);
     }
+    if total > MASS_ONE {
+        mark_overfull(at.brick);
+    }
 }

@@ -162,4 +162,7 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     if total != load_mass(x) || any(v_new != load_i(velocity_in, x).xyz) {
         mark_changed(at.brick);
     }
+    if total > MASS_ONE {
+        mark_overfull(at.brick);
+    }
 }

@@ -12,6 +12,9 @@
 @group(1) @binding(1) var<storage, read> brick_list: array<u32>;
 // One flag per brick, set when a kernel changes a voxel of it.
 @group(1) @binding(2) var<storage, read_write> brick_changed: array<atomic<u32>>;
+// One flag per brick, set when a kernel leaves a voxel of it above capacity (what the next
+// overflow pass runs near: overflow_bricks.wgsl).
+@group(1) @binding(3) var<storage, read_write> brick_overfull: array<atomic<u32>>;
 
 struct ListedVoxel {
     voxel: vec3<i32>,
@@ -42,4 +45,8 @@ fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
 
 fn mark_changed(b: u32) {
     atomicOr(&brick_changed[b], 1u);
+}
+
+fn mark_overfull(b: u32) {
+    atomicOr(&brick_overfull[b], 1u);
 }

@@ -19,6 +19,11 @@
 @group(0) @binding(5) var<storage, read_write> brick_active: array<u32>;
 // Indirect dispatch arguments over the two lists: [x, y, z] of the active list, then the sources'.
 @group(0) @binding(6) var<storage, read_write> dispatch_args: array<u32>;
+// Which bricks held a voxel above capacity at the end of the last step.
+@group(0) @binding(7) var<storage, read> overfull_end: array<u32>;
+// The same at the start of this step's overflow passes: kept for a brick that sleeps, cleared
+// for an active one (advection sets it again from what it writes).
+@group(0) @binding(8) var<storage, read_write> overfull_start: array<u32>;
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
@@ -45,6 +50,7 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     }
     changed_now[b] = 0u;
     let is_active = nearest <= i32(bricks.reach);
+    overfull_start[b] = select(overfull_end[b], 0u, is_active);
     brick_active[b] = select(0u, 1u, is_active);
     if is_active {
         let slot = atomicAdd(&active_list[0], 1u);

@@ -1,4 +1,7 @@
 // loam.overflow: one pass of overflow management (seed section 3.1.1).
+// Runs on the bricks near a voxel above capacity (overflow_bricks.wgsl), then `copy_back` puts
+// the result into the texture the pass read: the passes run in place, and cost nothing when no
+// voxel is above capacity.
 // A voxel above capacity sends its excess (mass - MASS_ONE) to the receivers of the heuristic;
 // a receiver outside the grid refuses, and that share stays. Each invocation gathers what its
 // senders send it, so the pass needs no atomics. Integer shares; the remainder of a division
@@ -111,4 +114,19 @@ fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: v
     if m != m_in {
         mark_changed(at.brick);
     }
+    if m > MASS_ONE {
+        mark_overfull(at.brick);
+    }
+}
+
+// After a pass, over the same bricks, with the two textures swapped: puts what the pass wrote
+// back into the texture it read, so that the passes run in place and skip what they skip.
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn copy_back(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let x = at.voxel;
+    textureStore(mass_out, STORE_AT(x), load_u(mass_in, x));
 }

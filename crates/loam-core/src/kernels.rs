@@ -72,8 +72,12 @@ const READ_WRITE: BindingKind = BindingKind::Storage { read_only: false };
 const READ_ONLY: BindingKind = BindingKind::Storage { read_only: true };
 
 /// Group 1 of every simulation kernel: the active bricks it runs on (`shaders/brick_list.wgsl`).
-const BRICK_LIST_GROUP: &[Binding] =
-    &[b(0, "bricks", BindingKind::Uniform), b(1, "brick_list", READ_ONLY), b(2, "brick_changed", READ_WRITE)];
+const BRICK_LIST_GROUP: &[Binding] = &[
+    b(0, "bricks", BindingKind::Uniform),
+    b(1, "brick_list", READ_ONLY),
+    b(2, "brick_changed", READ_WRITE),
+    b(3, "brick_overfull", READ_WRITE),
+];
 
 /// Texture format of the mass field.
 pub const MASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
@@ -142,7 +146,10 @@ pub const WIND: KernelDef = KernelDef {
 pub const OVERFLOW: KernelDef = KernelDef {
     label: "loam.overflow",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::OVERFLOW],
-    entry_points: &[EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[
+        EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "copy_back", workgroup: BRICK_GROUP, groups: 2 },
+    ],
     overrides: &["HEURISTIC"],
     groups: &[
         &[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "mass_out", MASS_WRITE)],
@@ -167,6 +174,26 @@ pub const BRICKS: KernelDef = KernelDef {
         b(4, "source_list", READ_WRITE),
         b(5, "brick_active", READ_WRITE),
         b(6, "dispatch_args", READ_WRITE),
+        b(7, "overfull_end", READ_ONLY),
+        b(8, "overfull_start", READ_WRITE),
+    ]],
+};
+
+/// `loam.overflow_bricks`: the list each overflow pass runs on, and its indirect arguments.
+pub const OVERFLOW_BRICKS: KernelDef = KernelDef {
+    label: "loam.overflow_bricks",
+    parts: &[shaders::BRICK_UNIFORMS, shaders::OVERFLOW_BRICKS],
+    entry_points: &[
+        EntryPoint { name: "plan_overflow", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_overflow", workgroup: [1, 1, 1], groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[&[
+        b(0, "bricks", BindingKind::Uniform),
+        b(1, "overfull_last", READ_ONLY),
+        b(2, "overfull_next", READ_WRITE),
+        b(3, "overflow_list", READ_WRITE),
+        b(4, "overflow_args", READ_WRITE),
     ]],
 };
 
@@ -216,7 +243,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 7] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &BRUSH, &SURFACE];
+pub const ALL: [&KernelDef; 8] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &OVERFLOW_BRICKS, &BRUSH, &SURFACE];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

@@ -27,6 +27,8 @@ pub const BRICK_UNIFORMS: &str = include_str!("../../../shaders/brick_uniforms.w
 pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 /// `loam.bricks`: builds each step's list of active bricks.
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
+/// `loam.overflow_bricks`: the list each overflow pass runs on.
+pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks.wgsl");
 /// `loam.brush`: pouring and digging on the GPU.
 pub const BRUSH: &str = include_str!("../../../shaders/brush.wgsl");
 /// `loam.surface`: marching cubes.

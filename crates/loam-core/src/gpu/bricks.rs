@@ -79,14 +79,26 @@ pub(crate) struct Bricks {
     pub list: wgpu::Buffer,
     /// The active bricks and the sources of advection around them, [count, ids...].
     pub source_list: wgpu::Buffer,
+    /// The bricks of one overflow pass, [count, ids...].
+    overflow_list: wgpu::Buffer,
     /// 1 per active brick.
     pub active: wgpu::Buffer,
     /// Indirect dispatch arguments over the active list (offset 0) and the sources (12).
     pub args: wgpu::Buffer,
+    /// Indirect dispatch arguments of one overflow pass.
+    pub overflow_args: wgpu::Buffer,
+    /// Bricks holding a voxel above capacity, ping-ponged over a step's passes: advection sets
+    /// `overfull[0]`, pass p reads `overfull[(p - 1) % 2]` and sets the other.
+    overfull: [wgpu::Buffer; 2],
+    /// The same at the end of the last step.
+    overfull_end: wgpu::Buffer,
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
-    /// kernel[list][last]: the simulation kernels' group 1 over `list` (they set `changed[1 - last]`).
-    kernel_groups: [[wgpu::BindGroup; 2]; 2],
+    /// overflow_plan[o]: the group of the overflow pass reading `overfull[o]`.
+    overflow_plan_groups: [wgpu::BindGroup; 2],
+    /// kernel[list][last][o]: the simulation kernels' group 1 over `list`, setting
+    /// `changed[1 - last]` and `overfull[o]`.
+    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 3],
     last: usize,
 }
 
@@ -97,20 +109,14 @@ pub(crate) enum Listed {
     Active = 0,
     /// The active bricks and the sources of advection around them.
     Sources = 1,
-}
-
-impl Listed {
-    /// The offset of this list's indirect arguments.
-    pub fn args_offset(self) -> u64 {
-        self as u64 * 12
-    }
+    /// The bricks of this overflow pass.
+    Overflow = 2,
 }
 
 impl Bricks {
     pub fn new(
         device: &wgpu::Device,
-        plan_layout: &wgpu::BindGroupLayout,
-        kernel_layout: &wgpu::BindGroupLayout,
+        pipelines: &super::pipelines::SimPipelines,
         uniforms: BrickUniforms,
     ) -> Self {
         let buffer = |label, size: u64, usage| {
@@ -122,25 +128,45 @@ impl Bricks {
         let changed = [0, 1].map(|_| buffer("loam.bricks.changed", flags, U::STORAGE | U::COPY_DST));
         let list = buffer("loam.bricks.list", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
         let source_list = buffer("loam.bricks.sources", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let overflow_list = buffer("loam.bricks.overflow", flags + 4, U::STORAGE | U::COPY_DST);
         let active = buffer("loam.bricks.active", flags, U::STORAGE);
         let args = buffer("loam.bricks.args", 24, U::STORAGE | U::INDIRECT);
+        let overflow_args = buffer("loam.bricks.overflow_args", 12, U::STORAGE | U::INDIRECT);
+        let overfull = [0, 1].map(|_| buffer("loam.bricks.overfull", flags, U::STORAGE | U::COPY_SRC));
+        let overfull_end = buffer("loam.bricks.overfull_end", flags, U::STORAGE | U::COPY_DST);
+        let group = |label, layout, buffers: &[&wgpu::Buffer]| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries(buffers) })
+        };
         let plan_groups = [0, 1].map(|last| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("loam.bricks.plan"),
-                layout: plan_layout,
-                entries: &entries(&[&uniform_buffer, &changed[last], &changed[1 - last], &list, &source_list, &active, &args]),
-            })
+            let buffers = [&uniform_buffer, &changed[last], &changed[1 - last], &list, &source_list, &active, &args, &overfull_end, &overfull[0]];
+            group("loam.bricks.plan", &pipelines.plan_layout, &buffers)
         });
-        let kernel_groups = [&list, &source_list].map(|listed| {
+        let overflow_plan_groups = [0, 1].map(|o| {
+            let buffers = [&uniform_buffer, &overfull[o], &overfull[1 - o], &overflow_list, &overflow_args];
+            group("loam.overflow_bricks.plan", &pipelines.overflow_plan_layout, &buffers)
+        });
+        let kernel_groups = [&list, &source_list, &overflow_list].map(|listed| {
             [0, 1].map(|last| {
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("loam.bricks.kernel"),
-                    layout: kernel_layout,
-                    entries: &entries(&[&uniform_buffer, listed, &changed[1 - last]]),
-                })
+                [0, 1].map(|o| group("loam.bricks.kernel", &pipelines.brick_list_layout, &[&uniform_buffer, listed, &changed[1 - last], &overfull[o]]))
             })
         });
-        Self { uniforms, uniform_buffer, changed, list, source_list, active, args, plan_groups, kernel_groups, last: 0 }
+        Self {
+            uniforms,
+            uniform_buffer,
+            changed,
+            list,
+            source_list,
+            overflow_list,
+            active,
+            args,
+            overflow_args,
+            overfull,
+            overfull_end,
+            plan_groups,
+            overflow_plan_groups,
+            kernel_groups,
+            last: 0,
+        }
     }
 
     /// Writes the tiling (after a parameter change, whose reach may differ).
@@ -160,16 +186,16 @@ impl Bricks {
         let u = &self.uniforms;
         let first = [0, 1, 2].map(|a| (lo[a] / u.edge).min(u.grid[a]));
         let end = [0, 1, 2].map(|a| hi[a].div_ceil(u.edge).min(u.grid[a]));
-        let one = [1u32];
+        let run = end[0].saturating_sub(first[0]) as usize;
+        if run == 0 {
+            return;
+        }
+        // A run of bricks along x is contiguous in the flags.
+        let ones = vec![1u32; run];
         for z in first[2]..end[2] {
             for y in first[1]..end[1] {
-                // A run of bricks along x is contiguous in the flags.
                 let start = first[0] + u.grid[0] * (y + u.grid[1] * z);
-                let run = end[0].saturating_sub(first[0]) as usize;
-                if run > 0 {
-                    let ones: Vec<u32> = one.repeat(run);
-                    queue.write_buffer(&self.changed[self.last], start as u64 * 4, bytemuck::cast_slice(&ones));
-                }
+                queue.write_buffer(&self.changed[self.last], start as u64 * 4, bytemuck::cast_slice(&ones));
             }
         }
     }
@@ -193,6 +219,30 @@ impl Bricks {
         pass.dispatch_workgroups(1, 1, 1);
     }
 
+    /// Records the planning of overflow pass `pass` (from 1) of this step.
+    pub fn encode_overflow_plan(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipelines: &super::pipelines::SimPipelines,
+        pass: u32,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        encoder.clear_buffer(&self.overflow_list, 0, Some(4));
+        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.overflow_bricks"), timestamp_writes });
+        p.set_bind_group(0, &self.overflow_plan_groups[((pass - 1) % 2) as usize], &[]);
+        p.set_pipeline(&pipelines.plan_overflow);
+        let (x, y) = self.uniforms.plan_groups();
+        p.dispatch_workgroups(x, y, 1);
+        p.set_pipeline(&pipelines.prepare_overflow);
+        p.dispatch_workgroups(1, 1, 1);
+    }
+
+    /// Records the end of the overflow passes: their last flags become the step's.
+    pub fn encode_overflow_end(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
+        let flags = self.uniforms.total as u64 * 4;
+        encoder.copy_buffer_to_buffer(&self.overfull[(passes % 2) as usize], 0, &self.overfull_end, 0, flags);
+    }
+
     /// The flags the next step plans from (a brush sets them where it changed the state).
     pub fn next_flags(&self) -> &wgpu::Buffer {
         &self.changed[self.last]
@@ -203,9 +253,18 @@ impl Bricks {
         &self.uniform_buffer
     }
 
-    /// Group 1 of this step's simulation kernels running on `listed`.
-    pub fn kernel_group(&self, listed: Listed) -> &wgpu::BindGroup {
-        &self.kernel_groups[listed as usize][self.last]
+    /// Group 1 of this step's simulation kernels running on `listed`, setting `overfull[o]`.
+    pub fn kernel_group(&self, listed: Listed, overfull: usize) -> &wgpu::BindGroup {
+        &self.kernel_groups[listed as usize][self.last][overfull]
+    }
+
+    /// The indirect arguments of a dispatch over `listed`: buffer and offset.
+    pub fn indirect(&self, listed: Listed) -> (&wgpu::Buffer, u64) {
+        match listed {
+            Listed::Active => (&self.args, 0),
+            Listed::Sources => (&self.args, 12),
+            Listed::Overflow => (&self.overflow_args, 0),
+        }
     }
 
     /// Ends a step: its flags become the last step's.

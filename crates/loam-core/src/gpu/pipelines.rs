@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -22,6 +22,10 @@ pub struct SimPipelines {
     pub(crate) brick_list_layout: wgpu::BindGroupLayout,
     pub(crate) plan_layout: wgpu::BindGroupLayout,
     pub(crate) plan_bricks: wgpu::ComputePipeline,
+    pub(crate) overflow_plan_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_overflow: wgpu::ComputePipeline,
+    pub(crate) prepare_overflow: wgpu::ComputePipeline,
+    pub(crate) copy_back: wgpu::ComputePipeline,
     pub(crate) brush_layout: wgpu::BindGroupLayout,
     pub(crate) brush: wgpu::ComputePipeline,
     pub(crate) prepare_bricks: wgpu::ComputePipeline,
@@ -51,6 +55,12 @@ impl SimPipelines {
         let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
         let brush_layouts = BRUSH.bind_group_layouts(device, tex);
         let brush = BRUSH.pipeline(device, &BRUSH.module(device, tex), &brush_layouts, "brush", "loam.brush", &[]);
+        let overflow_plan_layouts = OVERFLOW_BRICKS.bind_group_layouts(device, tex);
+        let overflow_plan_module = OVERFLOW_BRICKS.module(device, tex);
+        let plan_overflow =
+            OVERFLOW_BRICKS.pipeline(device, &overflow_plan_module, &overflow_plan_layouts, "plan_overflow", "loam.overflow_bricks.plan", &[]);
+        let prepare_overflow =
+            OVERFLOW_BRICKS.pipeline(device, &overflow_plan_module, &overflow_plan_layouts, "prepare_overflow", "loam.overflow_bricks.prepare", &[]);
         let plan_layouts = BRICKS.bind_group_layouts(device, tex);
         let bricks_module = BRICKS.module(device, tex);
         let plan_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "plan_bricks", "loam.bricks.plan", &[]);
@@ -64,6 +74,7 @@ impl SimPipelines {
             .collect();
         let wind = WIND.pipeline(device, &WIND.module(device, tex), &wind_layouts, "wind", Kernel::Wind.label(), &[]);
         let overflow_module = OVERFLOW.module(device, tex);
+        let copy_back = OVERFLOW.pipeline(device, &overflow_module, &overflow_layouts, "copy_back", "loam.overflow.copy_back", &[("HEURISTIC", 1.0)]);
         let overflow = Heuristic::ALL.map(|h| {
             let constants = [("HEURISTIC", h.number() as f64)];
             OVERFLOW.pipeline(device, &overflow_module, &overflow_layouts, "overflow", Kernel::Overflow(h).label(), &constants)
@@ -81,6 +92,10 @@ impl SimPipelines {
             plan_layout: first(plan_layouts),
             plan_bricks,
             prepare_bricks,
+            overflow_plan_layout: first(overflow_plan_layouts),
+            plan_overflow,
+            prepare_overflow,
+            copy_back,
             brush_layout: first(brush_layouts),
             brush,
             advect,

@@ -35,6 +35,9 @@ pub struct World {
     /// scatter[mass_in][velocity_in]: accumulates, then resolves into the other two.
     scatter_groups: [[wgpu::BindGroup; 2]; 2],
     advection: Advection,
+    /// Whether the accumulators of scattering fit the adapter's largest storage binding.
+    scatter_fits: bool,
+    scatter_limit: u64,
     current_mass: usize,
     current_velocity: usize,
     bricks: Bricks,
@@ -59,6 +62,9 @@ impl Advection {
         Advection::Scatter
     }
 }
+
+/// What a grid too large to scatter exceeds, when K needs scattering.
+const SCATTER_LIMIT: &str = "what K above 3 needs: 28 bytes a voxel in one storage binding, and the adapter's largest binding in bytes is";
 
 /// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
 const ACC_BYTES_PER_VOXEL: u64 = 7 * 4;
@@ -114,9 +120,16 @@ impl World {
         let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
         let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
         let voxels: u64 = size.iter().map(|&d| d as u64).product();
+        // Scattering needs its accumulators in one storage binding; where the adapter's largest
+        // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
+        let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
+        let scatter_fits = acc_bytes <= (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
+            return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size as u64 });
+        }
         let acc = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.advect.acc"),
-            size: (voxels * ACC_BYTES_PER_VOXEL).max(4),
+            size: if scatter_fits { acc_bytes.max(4) } else { 4 },
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
@@ -139,7 +152,7 @@ impl World {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut bricks = Bricks::new(device, &pipelines.plan_layout, &pipelines.brick_list_layout, brick_uniforms);
+        let mut bricks = Bricks::new(device, &pipelines, brick_uniforms);
         let group_with = |label, layout, views: &[&wgpu::TextureView], buffers: &[&wgpu::Buffer]| {
             let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
             for (i, v) in views.iter().enumerate() {
@@ -187,7 +200,9 @@ impl World {
             wind_groups,
             overflow_groups,
             scatter_groups,
-            advection: Advection::default_for(params_k),
+            advection: if scatter_fits { Advection::default_for(params_k) } else { Advection::Gather },
+            scatter_fits,
+            scatter_limit: limits.max_storage_buffer_binding_size as u64,
             current_mass: 0,
             current_velocity: 0,
             bricks,
@@ -212,6 +227,9 @@ impl World {
     /// Wakes every brick: the next step runs on the whole grid under the new parameters.
     pub fn set_params(&mut self, queue: &wgpu::Queue, params: SimParams) -> Result<()> {
         params.validate()?;
+        if !self.scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
+            return Err(Error::GridTooLarge { size: self.size, what: SCATTER_LIMIT, limit: self.scatter_limit });
+        }
         let bricks = BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)?;
         self.params = params;
         self.write_uniforms(queue);
@@ -391,37 +409,52 @@ impl World {
     pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, mut timer: Option<&mut GpuTimer>) {
         let plan_writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.bricks"));
         self.bricks.encode_plan(encoder, &self.pipelines.plan_bricks, &self.pipelines.prepare_bricks, plan_writes);
+        let mut pass_number = 0;
         for kernel in step_plan(&self.params) {
             let (m, v) = (self.current_mass, self.current_velocity);
-            let (bind_group, next_mass, next_velocity) = match kernel {
+            match kernel {
                 Kernel::Advect { k } => {
                     if let Some(gather) = self.pipelines.gather(k).filter(|_| self.advection == Advection::Gather) {
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
-                        self.dispatch(encoder, kernel.label(), gather, &self.advect_groups[m][v], Listed::Active, writes);
+                        self.dispatch(encoder, kernel.label(), gather, &self.advect_groups[m][v], Listed::Active, 0, writes);
                     } else {
                         let group = &self.scatter_groups[m][v];
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.scatter"));
-                        self.dispatch(encoder, "loam.advect.scatter", &self.pipelines.scatter, group, Listed::Sources, writes);
+                        self.dispatch(encoder, "loam.advect.scatter", &self.pipelines.scatter, group, Listed::Sources, 0, writes);
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.resolve"));
-                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Active, writes);
+                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Active, 0, writes);
                     }
                     self.current_mass = 1 - m;
                     self.current_velocity = 1 - v;
-                    continue;
                 }
-                Kernel::Wind => (&self.wind_groups[m][v], m, 1 - v),
-                Kernel::Overflow(_) => (&self.overflow_groups[m], 1 - m, v),
-            };
-            let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
-            self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), bind_group, Listed::Active, writes);
-            self.current_mass = next_mass;
-            self.current_velocity = next_velocity;
+                Kernel::Wind => {
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
+                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), &self.wind_groups[m][v], Listed::Active, 0, writes);
+                    self.current_velocity = 1 - v;
+                }
+                Kernel::Overflow(_) => {
+                    // In place, near overfull voxels only: the pass, then its result copied back.
+                    pass_number += 1;
+                    let o = (pass_number % 2) as usize;
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.overflow_bricks"));
+                    self.bricks.encode_overflow_plan(encoder, &self.pipelines, pass_number, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
+                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), &self.overflow_groups[m], Listed::Overflow, o, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.overflow.copy_back"));
+                    let copy_back = &self.pipelines.copy_back;
+                    self.dispatch(encoder, "loam.overflow.copy_back", copy_back, &self.overflow_groups[1 - m], Listed::Overflow, o, writes);
+                }
+            }
+        }
+        if pass_number > 0 {
+            self.bricks.encode_overflow_end(encoder, pass_number);
         }
         self.bricks.end_step();
         self.steps += 1;
     }
 
-    /// One compute pass of `pipeline` over the bricks of `listed`.
+    /// One compute pass of `pipeline` over the bricks of `listed`, setting the overfull flags
+    /// `overfull` (0 for advection, the pass's parity for overflow).
     fn dispatch(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -429,13 +462,15 @@ impl World {
         pipeline: &wgpu::ComputePipeline,
         group: &wgpu::BindGroup,
         listed: Listed,
+        overfull: usize,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, group, &[]);
-        pass.set_bind_group(1, self.bricks.kernel_group(listed), &[]);
-        pass.dispatch_workgroups_indirect(&self.bricks.args, listed.args_offset());
+        pass.set_bind_group(1, self.bricks.kernel_group(listed, overfull), &[]);
+        let (args, offset) = self.bricks.indirect(listed);
+        pass.dispatch_workgroups_indirect(args, offset);
     }
 
     /// How advection is computed.
@@ -444,9 +479,10 @@ impl World {
     }
 
     /// Chooses how advection is computed (same bits either way). [`Advection::Gather`] applies
-    /// to the seed's K only; a larger K scatters whatever is chosen.
+    /// to the seed's K only; a larger K scatters whatever is chosen. A world whose grid is too
+    /// large for scattering's accumulators on this adapter keeps gathering.
     pub fn set_advection(&mut self, advection: Advection) {
-        self.advection = advection;
+        self.advection = if self.scatter_fits { advection } else { Advection::Gather };
     }
 
     /// Records `n` steps into one encoder and submits it.
