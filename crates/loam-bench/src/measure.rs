@@ -165,10 +165,14 @@ impl Meter<'_> {
         let ms = self.step(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() }, Advection::Scatter, "loam.wind")?;
         let (ms, note) = if self.gpu { (ms, "") } else { ((ms - advect1).max(1e-6), "wall(step with wind) - wall(advect)") };
         self.row(Kernel::Wind.label().into(), ms, bytes_per_voxel(Kernel::Wind) as f64, note);
+        // Overflow on a grid in which every voxel moves and is above capacity: each pass runs
+        // everywhere (with nothing above capacity a pass dispatches nothing; see the scenes).
+        let overfull = moving_state_of(self.moving.size(), 1.5)?;
         for h in Heuristic::ALL {
             let passes = 4;
-            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &self.moving, SimParams { heuristics: vec![h], passes, ..base.clone() })?;
-            let per_pass = |s: &Sample| s.gpu_ms("loam.overflow") / s.count("loam.overflow").max(1) as f64;
+            let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &overfull, SimParams { heuristics: vec![h], passes, ..base.clone() })?;
+            // A pass: its list, the heuristic and the copy back.
+            let per_pass = |s: &Sample| s.gpu_ms("loam.overflow") / passes as f64;
             let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &per_pass)?;
             let (ms, note) = if self.gpu { (ms, "per pass") } else { (((ms - advect1) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
             let kernel = Kernel::Overflow(h);
@@ -239,8 +243,13 @@ pub struct Scene {
 
 /// A grid in which every voxel moves: density 0.5 everywhere, moving diagonally.
 pub fn moving_state(size: [u32; 3]) -> Result<State> {
+    moving_state_of(size, 0.5)
+}
+
+/// [`moving_state`] at `density` everywhere.
+fn moving_state_of(size: [u32; 3], density: f32) -> Result<State> {
     let n = size.iter().map(|&d| d as usize).product();
-    let mut moving = State::from_densities(size, &vec![0.5; n])?;
+    let mut moving = State::from_densities(size, &vec![density; n])?;
     moving.set_velocities(&vec![[3.0, 2.0, -1.5]; n])?;
     Ok(moving)
 }
