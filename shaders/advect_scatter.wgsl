@@ -86,6 +86,10 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     let d = displacement(v);
     let lo = d >> vec3<u32>(FRAC_BITS);
     let source_active = brick_active[at.brick] != 0u;
+    // A source around the active bricks matters only if a part of it lands in one.
+    if !source_active && !reaches_active(s, lo) {
+        return;
+    }
     // The eight parts, split axis by axis as share() does (x, then y, then z), skipping a
     // half-split that is empty: a voxel at rest computes three splits, not twenty-four.
     for (var cx = 0; cx < 2; cx++) {
@@ -106,6 +110,20 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
             }
         }
     }
+}
+
+// Whether a cell of the 2x2x2 block at s + lo (clamped to the grid: parts outside it come
+// back to the source) lies in an active brick. At most two bricks per axis.
+fn reaches_active(s: vec3<i32>, lo: vec3<i32>) -> bool {
+    let top = vec3<i32>(u.size) - vec3<i32>(1);
+    let b0 = vec3<u32>(clamp(s + lo, vec3<i32>(0), top)) / bricks.edge;
+    let b1 = vec3<u32>(clamp(s + lo + vec3<i32>(1), vec3<i32>(0), top)) / bricks.edge;
+    var reaches = false;
+    for (var c = 0u; c < 8u; c++) {
+        let b = select(b0, b1, (vec3<u32>(c, c >> 1u, c >> 2u) & vec3<u32>(1u)) == vec3<u32>(1u));
+        reaches = reaches || brick_active[b.x + bricks.grid.x * (b.y + bricks.grid.y * b.z)] != 0u;
+    }
+    return reaches;
 }
 
 // Where one part of source s goes: its own voxel, back to s when the target is locked
@@ -146,10 +164,14 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     }
     let x = at.voxel;
     let i = voxel_index(x) * ACC_WORDS;
+    // Read and clear in one: the accumulators are zero again for the next step. A voxel that
+    // received nothing has no momentum either (every part added is above zero).
     var w: array<u32, 7>;
-    for (var k = 0u; k < ACC_WORDS; k++) {
-        w[k] = atomicLoad(&acc[i + k]);
-        atomicStore(&acc[i + k], 0u);
+    w[0] = atomicExchange(&acc[i], 0u);
+    if w[0] != 0u {
+        for (var k = 1u; k < ACC_WORDS; k++) {
+            w[k] = atomicExchange(&acc[i + k], 0u);
+        }
     }
     let total = w[0];
     var v_new = vec3<i32>(mean_of(w[1], w[2], total), mean_of(w[3], w[4], total), mean_of(w[5], w[6], total));

@@ -8,7 +8,7 @@
 
 
 @group(1) @binding(0) var<uniform> bricks: BrickUniforms;
-// [count, brick ids...], written by loam.bricks.plan_bricks.
+// [count, packed brick coordinates...], written by loam.bricks.plan_bricks.
 @group(1) @binding(1) var<storage, read> brick_list: array<u32>;
 // One flag per brick, set when a kernel changes a voxel of it.
 @group(1) @binding(2) var<storage, read_write> brick_changed: array<atomic<u32>>;
@@ -23,23 +23,20 @@ struct ListedVoxel {
     inside: bool,
 };
 
-fn brick_coords(b: u32) -> vec3<u32> {
-    return vec3<u32>(b % bricks.grid.x, (b / bricks.grid.x) % bricks.grid.y, b / (bricks.grid.x * bricks.grid.y));
-}
-
 // The voxel of invocation `lid` in workgroup `wg` of a dispatch of `ng` workgroups over the list.
+// Shifts only: groups_edge is a power of two.
 fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
     let w = wg.x + wg.y * ng.x;
-    let ge = bricks.groups_edge;
-    let per_brick = ge * ge * ge;
-    let slot = w / per_brick;
+    let shift = countTrailingZeros(bricks.groups_edge);
+    let slot = w >> (3u * shift);
     if slot >= brick_list[0] {
         return ListedVoxel(vec3<i32>(0), 0u, false);
     }
-    let b = brick_list[1u + slot];
-    let s = w % per_brick;
-    let sub = vec3<u32>(s % ge, (s / ge) % ge, s / (ge * ge));
-    let v = brick_coords(b) * bricks.edge + sub * BRICK + lid;
+    let c = unpack_brick(brick_list[1u + slot]);
+    let mask = bricks.groups_edge - 1u;
+    let sub = vec3<u32>(w & mask, (w >> shift) & mask, (w >> (2u * shift)) & mask);
+    let v = c * bricks.edge + sub * BRICK + lid;
+    let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
     return ListedVoxel(vec3<i32>(v), b, all(v < u.size));
 }
 

@@ -13,3 +13,13 @@ struct BrickUniforms {
     // How far (in bricks) advection's sources lie from the voxels they reach: ceil(K / edge).
     source_reach: u32,
 };
+
+// A brick on a list: its coordinates packed in 10 bits each (x, then y, then z), so that the
+// kernels find their voxels with shifts rather than divisions.
+fn pack_brick(c: vec3<u32>) -> u32 {
+    return c.x | (c.y << 10u) | (c.z << 20u);
+}
+
+fn unpack_brick(p: u32) -> vec3<u32> {
+    return vec3<u32>(p & 1023u, (p >> 10u) & 1023u, p >> 20u);
+}

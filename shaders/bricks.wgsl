@@ -10,7 +10,7 @@
 @group(0) @binding(1) var<storage, read> changed_last: array<u32>;
 // This step's flags: cleared here, set by this step's kernels.
 @group(0) @binding(2) var<storage, read_write> changed_now: array<u32>;
-// The active bricks, [count, brick ids...]; the host clears the count before this pass.
+// The active bricks, [count, packed brick coordinates...]; the host clears the count before this pass.
 @group(0) @binding(3) var<storage, read_write> active_list: array<atomic<u32>>;
 // The active bricks and those within `bricks.source_reach` of them: where scattering advection
 // has sources to run ([count, brick ids...]).
@@ -54,11 +54,11 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     brick_active[b] = select(0u, 1u, is_active);
     if is_active {
         let slot = atomicAdd(&active_list[0], 1u);
-        atomicStore(&active_list[1u + slot], b);
+        atomicStore(&active_list[1u + slot], pack_brick(vec3<u32>(c)));
     }
     if nearest <= r {
         let slot = atomicAdd(&source_list[0], 1u);
-        atomicStore(&source_list[1u + slot], b);
+        atomicStore(&source_list[1u + slot], pack_brick(vec3<u32>(c)));
     }
 }
 

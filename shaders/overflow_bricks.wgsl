@@ -10,7 +10,7 @@
 // Flags at its end: carried here for the bricks the pass skips, cleared for those it runs on
 // (the pass sets them again where a voxel stays above capacity).
 @group(0) @binding(2) var<storage, read_write> overfull_next: array<u32>;
-// [count, brick ids...]; the host clears the count before this pass.
+// [count, packed brick coordinates...]; the host clears the count before this pass.
 @group(0) @binding(3) var<storage, read_write> overflow_list: array<atomic<u32>>;
 // Indirect dispatch arguments of the pass over the list: [x, y, z].
 @group(0) @binding(4) var<storage, read_write> overflow_args: array<u32>;
@@ -37,7 +37,7 @@ fn plan_overflow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
     if near {
         overfull_next[b] = 0u;
         let slot = atomicAdd(&overflow_list[0], 1u);
-        atomicStore(&overflow_list[1u + slot], b);
+        atomicStore(&overflow_list[1u + slot], pack_brick(vec3<u32>(c)));
     } else {
         overfull_next[b] = overfull_last[b];
     }

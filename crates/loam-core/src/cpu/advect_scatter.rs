@@ -103,7 +103,13 @@ fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
 pub fn resolve(u: &StepUniforms, acc: &mut [u32], mass_out: &mut [u32], velocity_out: &mut [[i32; 4]]) {
     for_each_voxel(u, |x| {
         let i = index(x, u.size);
-        let w: [u32; ACC_WORDS] = std::array::from_fn(|k| std::mem::take(&mut acc[i * ACC_WORDS + k]));
+        let mut w = [0u32; ACC_WORDS];
+        w[0] = std::mem::take(&mut acc[i * ACC_WORDS]);
+        if w[0] != 0 {
+            for (k, word) in w.iter_mut().enumerate().skip(1) {
+                *word = std::mem::take(&mut acc[i * ACC_WORDS + k]);
+            }
+        }
         let total = w[0];
         let mut v = [mean_of(w[1], w[2], total), mean_of(w[3], w[4], total), mean_of(w[5], w[6], total)];
         if total != 0 {

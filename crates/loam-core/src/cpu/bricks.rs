@@ -63,7 +63,7 @@ mod tests {
     #[test]
     fn bad_brick_edges_are_refused() {
         let params = SimParams::default();
-        for edge in [0, 2, 6, 36] {
+        for edge in [0, 2, 6, 12, 36, 64] {
             assert!(BrickUniforms::new([8, 8, 8], edge, &params).is_err(), "edge {edge}");
         }
     }

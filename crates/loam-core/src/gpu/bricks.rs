@@ -11,6 +11,15 @@ use crate::{Error, Result};
 pub const DEFAULT_BRICK_EDGE: u32 = 8;
 /// Largest brick edge accepted.
 pub const MAX_BRICK_EDGE: u32 = 32;
+/// Most bricks along an axis: a list packs brick coordinates in 10 bits each.
+pub const MAX_BRICKS_PER_AXIS: u32 = 1024;
+
+/// A brick's id (x fastest) from its packed coordinates on a list (`pack_brick` in
+/// `shaders/brick_uniforms.wgsl`).
+pub fn unpack_brick_id(packed: u32, grid: [u32; 3]) -> u32 {
+    let c = [packed & 1023, (packed >> 10) & 1023, packed >> 20];
+    c[0] + grid[0] * (c[1] + grid[1] * c[2])
+}
 
 /// How a grid is tiled in bricks (`BrickUniforms` in `shaders/brick_uniforms.wgsl`).
 #[repr(C)]
@@ -33,12 +42,13 @@ pub struct BrickUniforms {
 impl BrickUniforms {
     /// The tiling of a `size` grid in bricks of `edge` voxels, for steps with `params`.
     pub fn new(size: [u32; 3], edge: u32, params: &SimParams) -> Result<Self> {
-        if edge < BRICK || !edge.is_multiple_of(BRICK) || edge > MAX_BRICK_EDGE {
-            return Err(Error::OutOfRange(format!(
-                "brick edge {edge} must be a multiple of {BRICK} from {BRICK} to {MAX_BRICK_EDGE}"
-            )));
+        if edge < BRICK || !edge.is_power_of_two() || edge > MAX_BRICK_EDGE {
+            return Err(Error::OutOfRange(format!("brick edge {edge} must be a power of two from {BRICK} to {MAX_BRICK_EDGE}")));
         }
         let grid = size.map(|d| d.div_ceil(edge));
+        if let Some(&g) = grid.iter().find(|&&g| g > MAX_BRICKS_PER_AXIS) {
+            return Err(Error::OutOfRange(format!("{g} bricks of {edge} voxels along an axis (at most {MAX_BRICKS_PER_AXIS})")));
+        }
         let total = grid.iter().map(|&g| g as u64).product::<u64>();
         let total = u32::try_from(total).map_err(|_| Error::OutOfRange(format!("{total} bricks of {edge} voxels")))?;
         let source_reach = params.k.get().div_ceil(edge);

@@ -86,7 +86,7 @@ impl World {
         Self::with_brick_edge(device, queue, pipelines, state, params, DEFAULT_BRICK_EDGE)
     }
 
-    /// [`World::new`] with bricks of `brick_edge` voxels (a multiple of 4, at most 32). Results
+    /// [`World::new`] with bricks of `brick_edge` voxels (4, 8, 16 or 32). Results
     /// are the same bits for every brick edge; only the cost differs.
     pub fn with_brick_edge(
         device: &wgpu::Device,
@@ -352,7 +352,8 @@ impl World {
         queue.submit([encoder.finish()]);
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
         let count = (words[0] as usize).min(words.len() - 1);
-        let mut ids = words[1..=count].to_vec();
+        let grid = self.bricks.uniforms.grid;
+        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| super::bricks::unpack_brick_id(p, grid)).collect();
         ids.sort_unstable();
         Ok(ids)
     }
