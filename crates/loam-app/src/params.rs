@@ -17,7 +17,7 @@ pub struct ParamArgs {
     /// Gravity in voxels/s^2 along -y [default 9.81, or the scene's].
     #[arg(long, allow_negative_numbers = true)]
     pub gravity: Option<f32>,
-    /// Neighbourhood size K, 1..=3 [default 1].
+    /// Neighbourhood size K, 1..=16: speeds are held to K/dt [default 1].
     #[arg(long, value_parser = parse_k)]
     pub k: Option<u32>,
     /// Overflow heuristic 1..4, or a per-pass sequence such as 2,1,2,1 [default 1].
@@ -133,7 +133,7 @@ mod tests {
     #[test]
     fn clap_checks_ranges_with_the_value_in_the_message() {
         for (args, expect) in [
-            (vec!["--k", "4"], "K = 4"),
+            (vec!["--k", "17"], "K = 17"),
             (vec!["--k", "0"], "K = 0"),
             (vec!["--passes", "65"], "65"),
             (vec!["--heuristic", "5"], "heuristic 5"),

@@ -8,7 +8,7 @@
 //!                              # `loam simulate` (one definition: `params::ParamArgs`)
 //! dt = 0.0166667               # seconds
 //! gravity = 9.81               # voxels/s^2, along -y
-//! k = 1                        # neighbourhood 1..=3
+//! k = 1                        # neighbourhood 1..=16
 //! heuristic = "1"              # 1..4 (a string or a number), or a per-pass sequence "2,1,2,1"
 //! passes = 4                   # 0..=64
 //! wind = [0.0, 0.0, 0.0]       # voxels/s^2
@@ -177,8 +177,8 @@ mod tests {
         assert!(e.contains("empty"), "{e}");
         let e = parse("t", "size = [4, 4, 4]\n[[shape]]\nkind = \"cone\"").unwrap_err().to_string();
         assert!(e.contains("unknown shape kind 'cone'"), "{e}");
-        let e = parse("t", "size = [4, 4, 4]\n[params]\nk = 7").unwrap_err().to_string();
-        assert!(e.contains("K = 7"), "{e}");
+        let e = parse("t", "size = [4, 4, 4]\n[params]\nk = 17").unwrap_err().to_string();
+        assert!(e.contains("K = 17"), "{e}");
         let e = parse("t", "size = [4, 4, 4]\nbogus = 1").unwrap_err().to_string();
         assert!(e.contains("bogus"), "{e}");
         assert!(load("no-such-scene").is_err());

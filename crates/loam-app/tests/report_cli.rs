@@ -156,7 +156,7 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     }
     let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();
     let kernels = v["kernels"].as_array().unwrap();
-    assert_eq!(kernels.len(), 15);
+    assert_eq!(kernels.len(), 20);
     assert!(kernels.iter().all(|k| k["multiple_of_copy"].as_f64().unwrap() > 0.0));
     assert_eq!(kernels[0]["name"], "loam.copy");
     assert_eq!(kernels[0]["fraction_of_copy"], 1.0);

@@ -1,5 +1,7 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
-//! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]`.
+//! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
+//! [--parts] [--edges]`: `--parts` times the drop scene's parts woken, `--edges` each scene's
+//! step for bricks of 4, 8 and 16 voxels (the brick-size measurement of docs/performance.md).
 
 use std::sync::Arc;
 
@@ -27,6 +29,31 @@ fn main() -> loam_core::Result<()> {
             .into_iter()
             .map(|(name, state)| loam_bench::Scene { name, state, settle: 0, params: params.clone() })
             .collect();
+    }
+    if std::env::args().any(|a| a == "--edges") {
+        for scene in &scenes {
+            let mut line = format!("{:<26}", scene.name);
+            // Each edge's world stepped in turn, so that all see the same machine.
+            let mut worlds = Vec::new();
+            for edge in [4, 8, 16] {
+                let mut w = World::with_brick_edge(device, queue, pipelines.clone(), &scene.state, scene.params.clone(), edge)?;
+                w.step(device, queue, scene.settle + 1);
+                worlds.push((edge, w, Vec::new()));
+            }
+            for _ in 0..5 {
+                for (_, w, ms) in worlds.iter_mut() {
+                    let s = watch.run(device, queue, |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()))?;
+                    ms.push(s.gpu_ms(""));
+                }
+            }
+            for (edge, w, mut ms) in worlds {
+                ms.sort_by(f64::total_cmp);
+                let listed = w.active_bricks(device, queue)?.len();
+                line += &format!("  edge {edge}: {:8.3} ms ({listed}/{} bricks)", ms[2], w.bricks().total);
+            }
+            println!("{line}");
+        }
+        return Ok(());
     }
     for scene in scenes {
         let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;

@@ -35,9 +35,9 @@ fn momentum(part: u32, v: i32) -> [u32; 2] {
 fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3) {
     let at = index(t, u.size) * ACC_WORDS;
     acc[at] = acc[at].wrapping_add(part);
-    for a in 0..3 {
-        if v[a] != 0 {
-            add_wide_atomic(acc, at + 1 + 2 * a, momentum(part, v[a]));
+    for (a, &va) in v.iter().enumerate() {
+        if va != 0 {
+            add_wide_atomic(acc, at + 1 + 2 * a, momentum(part, va));
         }
     }
 }

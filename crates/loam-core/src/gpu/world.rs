@@ -98,7 +98,6 @@ impl World {
     ) -> Result<Self> {
         params.validate()?;
         let size = state.size();
-        let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
         let params_k = params.k;
         let limits = device.limits();
         let too_large = match pipelines.layout() {
@@ -112,6 +111,7 @@ impl World {
         if let Some((what, limit)) = too_large {
             return Err(Error::GridTooLarge { size, what, limit: limit as u64 });
         }
+        let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
         let layout = pipelines.layout();
         let texture = |label, format| grid_texture(device, layout, size, label, format);
         // A grid the device cannot hold is an error naming what it needed, never an abort.
@@ -123,9 +123,9 @@ impl World {
         // Scattering needs its accumulators in one storage binding; where the adapter's largest
         // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
         let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
-        let scatter_fits = acc_bytes <= (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let scatter_fits = acc_bytes <= (limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
         if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
-            return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size as u64 });
+            return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
         }
         let acc = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.advect.acc"),
@@ -202,7 +202,7 @@ impl World {
             scatter_groups,
             advection: if scatter_fits { Advection::default_for(params_k) } else { Advection::Gather },
             scatter_fits,
-            scatter_limit: limits.max_storage_buffer_binding_size as u64,
+            scatter_limit: limits.max_storage_buffer_binding_size,
             current_mass: 0,
             current_velocity: 0,
             bricks,
@@ -456,6 +456,7 @@ impl World {
 
     /// One compute pass of `pipeline` over the bricks of `listed`, setting the overfull flags
     /// `overfull` (0 for advection, the pass's parity for overflow).
+    #[allow(clippy::too_many_arguments)] // a pass is all of these; a struct would only rename them
     fn dispatch(
         &self,
         encoder: &mut wgpu::CommandEncoder,
