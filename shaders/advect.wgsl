@@ -112,4 +112,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     if total > MASS_ONE {
         mark_overfull(at.brick);
     }
+    if total != 0u {
+        mark_occupied(at.brick);
+    }
 }

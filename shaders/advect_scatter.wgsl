@@ -187,4 +187,7 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     if total > MASS_ONE {
         mark_overfull(at.brick);
     }
+    if total != 0u {
+        mark_occupied(at.brick);
+    }
 }

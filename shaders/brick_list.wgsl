@@ -15,6 +15,9 @@
 // One flag per brick, set when a kernel leaves a voxel of it above capacity (what the next
 // overflow pass runs near: overflow_bricks.wgsl).
 @group(1) @binding(3) var<storage, read_write> brick_overfull: array<atomic<u32>>;
+// One flag per brick, set when a kernel leaves sand in a voxel of it: where the next step's
+// advection has sources (bricks.wgsl lists only those).
+@group(1) @binding(4) var<storage, read_write> brick_occupied: array<atomic<u32>>;
 
 struct ListedVoxel {
     voxel: vec3<i32>,
@@ -46,4 +49,8 @@ fn mark_changed(b: u32) {
 
 fn mark_overfull(b: u32) {
     atomicOr(&brick_overfull[b], 1u);
+}
+
+fn mark_occupied(b: u32) {
+    atomicOr(&brick_occupied[b], 1u);
 }

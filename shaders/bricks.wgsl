@@ -12,8 +12,8 @@
 @group(0) @binding(2) var<storage, read_write> changed_now: array<u32>;
 // The active bricks, [count, packed brick coordinates...]; the host clears the count before this pass.
 @group(0) @binding(3) var<storage, read_write> active_list: array<atomic<u32>>;
-// The active bricks and those within `bricks.source_reach` of them: where scattering advection
-// has sources to run ([count, brick ids...]).
+// The bricks holding sand among the active ones and those within `bricks.source_reach` of
+// them: where scattering advection has sources to run ([count, brick ids...]).
 @group(0) @binding(4) var<storage, read_write> source_list: array<atomic<u32>>;
 // 1 for an active brick, 0 otherwise.
 @group(0) @binding(5) var<storage, read_write> brick_active: array<u32>;
@@ -24,6 +24,11 @@
 // The same at the start of this step's overflow passes: kept for a brick that sleeps, cleared
 // for an active one (advection sets it again from what it writes).
 @group(0) @binding(8) var<storage, read_write> overfull_start: array<u32>;
+// Which bricks held sand at the end of the last step (or were woken: set by an edit).
+@group(0) @binding(9) var<storage, read> occupied_last: array<u32>;
+// The same for this step: kept for a brick that sleeps, cleared for an active one (the kernels
+// set it again where they leave sand).
+@group(0) @binding(10) var<storage, read_write> occupied_now: array<u32>;
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
@@ -51,12 +56,14 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     changed_now[b] = 0u;
     let is_active = nearest <= i32(bricks.reach);
     overfull_start[b] = select(overfull_end[b], 0u, is_active);
+    occupied_now[b] = select(occupied_last[b], 0u, is_active);
     brick_active[b] = select(0u, 1u, is_active);
     if is_active {
         let slot = atomicAdd(&active_list[0], 1u);
         atomicStore(&active_list[1u + slot], pack_brick(vec3<u32>(c)));
     }
-    if nearest <= r {
+    // A brick without sand has no sources for advection.
+    if nearest <= r && occupied_last[b] != 0u {
         let slot = atomicAdd(&source_list[0], 1u);
         atomicStore(&source_list[1u + slot], pack_brick(vec3<u32>(c)));
     }

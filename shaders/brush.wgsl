@@ -28,6 +28,8 @@ struct BrushUniforms {
 // The world's change flags that the next step plans from.
 @group(0) @binding(8) var<storage, read_write> woken: array<atomic<u32>>;
 @group(0) @binding(9) var<uniform> bricks: BrickUniforms;
+// The world's occupancy flags that the next step plans from.
+@group(0) @binding(10) var<storage, read_write> occupied: array<atomic<u32>>;
 
 fn count_moved(at: u32, n: u32) {
     let old = atomicAdd(&moved[at], n);
@@ -71,6 +73,10 @@ fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
     textureStore(velocity_out, STORE_AT(x), v);
     if m != m_in {
         let c = p / bricks.edge;
-        atomicOr(&woken[c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z)], 1u);
+        let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
+        atomicOr(&woken[b], 1u);
+        if m != 0u {
+            atomicOr(&occupied[b], 1u);
+        }
     }
 }

@@ -117,6 +117,9 @@ fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: v
     if m > MASS_ONE {
         mark_overfull(at.brick);
     }
+    if m != 0u {
+        mark_occupied(at.brick);
+    }
 }
 
 // After a pass, over the same bricks, with the two textures swapped: puts what the pass wrote

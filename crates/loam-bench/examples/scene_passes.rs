@@ -25,7 +25,9 @@ fn main() -> loam_core::Result<()> {
         let c = (n as f32 - 1.0) / 2.0;
         ball.add_sphere([c, (n as f32 - 1.0) * 0.625, c], n as f32 / 4.0, 1.0)?;
         let params = loam_core::SimParams::default();
-        scenes = [("empty, woken", empty), ("floor, woken", floor), ("ball, woken", ball)]
+        let n3 = (n * n * n) as usize;
+        let overfull = loam_core::State::from_densities([n; 3], &vec![1.5; n3])?;
+        scenes = [("empty, woken", empty), ("floor, woken", floor), ("ball, woken", ball), ("overfull, woken", overfull)]
             .into_iter()
             .map(|(name, state)| loam_bench::Scene { name, state, settle: 0, params: params.clone() })
             .collect();

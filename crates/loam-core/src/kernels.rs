@@ -77,6 +77,7 @@ const BRICK_LIST_GROUP: &[Binding] = &[
     b(1, "brick_list", READ_ONLY),
     b(2, "brick_changed", READ_WRITE),
     b(3, "brick_overfull", READ_WRITE),
+    b(4, "brick_occupied", READ_WRITE),
 ];
 
 /// Texture format of the mass field.
@@ -176,6 +177,8 @@ pub const BRICKS: KernelDef = KernelDef {
         b(6, "dispatch_args", READ_WRITE),
         b(7, "overfull_end", READ_ONLY),
         b(8, "overfull_start", READ_WRITE),
+        b(9, "occupied_last", READ_ONLY),
+        b(10, "occupied_now", READ_WRITE),
     ]],
 };
 
@@ -214,6 +217,7 @@ pub const BRUSH: KernelDef = KernelDef {
         b(7, "moved", READ_WRITE),
         b(8, "woken", READ_WRITE),
         b(9, "bricks", BindingKind::Uniform),
+        b(10, "occupied", READ_WRITE),
     ]],
 };
 

@@ -102,6 +102,9 @@ pub(crate) struct Bricks {
     overfull: [wgpu::Buffer; 2],
     /// The same at the end of the last step.
     overfull_end: wgpu::Buffer,
+    /// Bricks holding sand, ping-ponged like `changed`: the plan reads `occupied[last]`, the
+    /// kernels set the other.
+    occupied: [wgpu::Buffer; 2],
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
     /// overflow_plan[o]: the group of the overflow pass reading `overfull[o]`.
@@ -144,11 +147,24 @@ impl Bricks {
         let overflow_args = buffer("loam.bricks.overflow_args", 12, U::STORAGE | U::INDIRECT);
         let overfull = [0, 1].map(|_| buffer("loam.bricks.overfull", flags, U::STORAGE | U::COPY_SRC));
         let overfull_end = buffer("loam.bricks.overfull_end", flags, U::STORAGE | U::COPY_DST);
+        let occupied = [0, 1].map(|_| buffer("loam.bricks.occupied", flags, U::STORAGE | U::COPY_DST));
         let group = |label, layout, buffers: &[&wgpu::Buffer]| {
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries(buffers) })
         };
         let plan_groups = [0, 1].map(|last| {
-            let buffers = [&uniform_buffer, &changed[last], &changed[1 - last], &list, &source_list, &active, &args, &overfull_end, &overfull[0]];
+            let buffers = [
+                &uniform_buffer,
+                &changed[last],
+                &changed[1 - last],
+                &list,
+                &source_list,
+                &active,
+                &args,
+                &overfull_end,
+                &overfull[0],
+                &occupied[last],
+                &occupied[1 - last],
+            ];
             group("loam.bricks.plan", &pipelines.plan_layout, &buffers)
         });
         let overflow_plan_groups = [0, 1].map(|o| {
@@ -157,7 +173,10 @@ impl Bricks {
         });
         let kernel_groups = [&list, &source_list, &overflow_list].map(|listed| {
             [0, 1].map(|last| {
-                [0, 1].map(|o| group("loam.bricks.kernel", &pipelines.brick_list_layout, &[&uniform_buffer, listed, &changed[1 - last], &overfull[o]]))
+                [0, 1].map(|o| {
+                    let buffers = [&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]];
+                    group("loam.bricks.kernel", &pipelines.brick_list_layout, &buffers)
+                })
             })
         });
         Self {
@@ -172,6 +191,7 @@ impl Bricks {
             overflow_args,
             overfull,
             overfull_end,
+            occupied,
             plan_groups,
             overflow_plan_groups,
             kernel_groups,
@@ -185,10 +205,12 @@ impl Bricks {
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(&uniforms));
     }
 
-    /// Marks every brick changed, so the next step runs on the whole grid.
+    /// Marks every brick changed (and possibly holding sand), so the next step runs on the
+    /// whole grid.
     pub fn wake_all(&self, queue: &wgpu::Queue) {
         let ones = vec![1u32; self.uniforms.total as usize];
         queue.write_buffer(&self.changed[self.last], 0, bytemuck::cast_slice(&ones));
+        queue.write_buffer(&self.occupied[self.last], 0, bytemuck::cast_slice(&ones));
     }
 
     /// Marks the bricks overlapping voxels `lo..hi` (per axis, clamped to the grid) changed.
@@ -206,6 +228,7 @@ impl Bricks {
             for y in first[1]..end[1] {
                 let start = first[0] + u.grid[0] * (y + u.grid[1] * z);
                 queue.write_buffer(&self.changed[self.last], start as u64 * 4, bytemuck::cast_slice(&ones));
+                queue.write_buffer(&self.occupied[self.last], start as u64 * 4, bytemuck::cast_slice(&ones));
             }
         }
     }
@@ -256,6 +279,11 @@ impl Bricks {
     /// The flags the next step plans from (a brush sets them where it changed the state).
     pub fn next_flags(&self) -> &wgpu::Buffer {
         &self.changed[self.last]
+    }
+
+    /// The occupancy flags the next step plans from (a brush sets them where it pours).
+    pub fn next_occupied(&self) -> &wgpu::Buffer {
+        &self.occupied[self.last]
     }
 
     /// The tiling's uniform buffer.

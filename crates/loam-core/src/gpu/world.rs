@@ -275,7 +275,8 @@ impl World {
         for (i, view) in views.iter().enumerate() {
             entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(view) });
         }
-        let buffers = [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer()];
+        let buffers =
+            [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer(), self.bricks.next_occupied()];
         for (i, b) in buffers.iter().enumerate() {
             entries.push(wgpu::BindGroupEntry { binding: i as u32 + 5, resource: b.as_entire_binding() });
         }
@@ -333,8 +334,9 @@ impl World {
         self.read_list(device, queue, &self.bricks.list)
     }
 
-    /// The bricks the last submitted step's scattering advection took sources from: the active
-    /// bricks and those within K of them, by id, in increasing order; waits for the GPU.
+    /// The bricks the last submitted step's scattering advection took sources from: those
+    /// holding sand among the active bricks and the ones within K of them, by id, in increasing
+    /// order; waits for the GPU.
     pub fn source_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
         self.read_list(device, queue, &self.bricks.source_list)
     }
