@@ -19,6 +19,8 @@
 @group(0) @binding(5) var<storage, read_write> acc: array<atomic<u32>>;
 // One flag per brick: 1 when the brick is on this step's active list.
 @group(0) @binding(6) var<storage, read> brick_active: array<u32>;
+// Set for the bricks a part arrives in (see resolve_bricks.wgsl).
+@group(0) @binding(7) var<storage, read_write> must_resolve: array<atomic<u32>>;
 
 const ACC_WORDS: u32 = 7u;
 
@@ -138,8 +140,14 @@ fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, source_active:
         if source_active {
             atomicAdd(&acc[voxel_index(s) * ACC_WORDS], part);
         }
-    } else if brick_active[brick_of(t)] != 0u {
-        add_part(t, part, v);
+    } else {
+        let tb = brick_of(t);
+        if brick_active[tb] != 0u {
+            add_part(t, part, v);
+            if atomicLoad(&must_resolve[tb]) == 0u {
+                atomicStore(&must_resolve[tb], 1u);
+            }
+        }
     }
 }
 

@@ -29,6 +29,9 @@
 // The same for this step: kept for a brick that sleeps, cleared for an active one (the kernels
 // set it again where they leave sand).
 @group(0) @binding(10) var<storage, read_write> occupied_now: array<u32>;
+// Whether an active brick may hold sand in either ping-pong copy (the scatter adds the bricks
+// it brings sand into): what scattering advection's resolve runs on (resolve_bricks.wgsl).
+@group(0) @binding(11) var<storage, read_write> must_resolve: array<u32>;
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
@@ -56,6 +59,9 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     changed_now[b] = 0u;
     let is_active = nearest <= i32(bricks.reach);
     overfull_start[b] = select(overfull_end[b], 0u, is_active);
+    // occupied_now still holds the flags of the step before last: the other ping-pong copy.
+    let sand_in_other_copy = occupied_now[b] != 0u;
+    must_resolve[b] = select(0u, 1u, is_active && (occupied_last[b] != 0u || sand_in_other_copy));
     occupied_now[b] = select(occupied_last[b], 0u, is_active);
     brick_active[b] = select(0u, 1u, is_active);
     if is_active {

@@ -121,6 +121,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
             b(4, "velocity_out", VELOCITY_WRITE),
             b(5, "acc", READ_WRITE),
             b(6, "brick_active", READ_ONLY),
+            b(7, "must_resolve", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -179,6 +180,7 @@ pub const BRICKS: KernelDef = KernelDef {
         b(8, "overfull_start", READ_WRITE),
         b(9, "occupied_last", READ_ONLY),
         b(10, "occupied_now", READ_WRITE),
+        b(11, "must_resolve", READ_WRITE),
     ]],
 };
 
@@ -197,6 +199,24 @@ pub const OVERFLOW_BRICKS: KernelDef = KernelDef {
         b(2, "overfull_next", READ_WRITE),
         b(3, "overflow_list", READ_WRITE),
         b(4, "overflow_args", READ_WRITE),
+    ]],
+};
+
+/// `loam.resolve_bricks`: the bricks scattering advection's resolve runs on, and its arguments.
+pub const RESOLVE_BRICKS: KernelDef = KernelDef {
+    label: "loam.resolve_bricks",
+    parts: &[shaders::BRICK_UNIFORMS, shaders::RESOLVE_BRICKS],
+    entry_points: &[
+        EntryPoint { name: "plan_resolve", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_resolve", workgroup: [1, 1, 1], groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[&[
+        b(0, "bricks", BindingKind::Uniform),
+        b(1, "brick_active", READ_ONLY),
+        b(2, "must_resolve", READ_ONLY),
+        b(3, "resolve_list", READ_WRITE),
+        b(4, "resolve_args", READ_WRITE),
     ]],
 };
 
@@ -247,7 +267,8 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 8] = [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &OVERFLOW_BRICKS, &BRUSH, &SURFACE];
+pub const ALL: [&KernelDef; 9] =
+    [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &OVERFLOW_BRICKS, &RESOLVE_BRICKS, &BRUSH, &SURFACE];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

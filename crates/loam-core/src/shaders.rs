@@ -29,6 +29,8 @@ pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
 /// `loam.overflow_bricks`: the list each overflow pass runs on.
 pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks.wgsl");
+/// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
+pub const RESOLVE_BRICKS: &str = include_str!("../../../shaders/resolve_bricks.wgsl");
 /// `loam.brush`: pouring and digging on the GPU.
 pub const BRUSH: &str = include_str!("../../../shaders/brush.wgsl");
 /// `loam.surface`: marching cubes.

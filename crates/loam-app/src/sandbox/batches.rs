@@ -16,9 +16,9 @@ use crate::error::{AppError, AppResult};
 /// A batch of steps slower than this per step is followed by as long without steps, and
 /// batches become single steps.
 pub const SLOW_BATCH: Duration = Duration::from_millis(40);
-/// Most timed passes of one step: the brick list, advection (two), wind, and three per overflow
-/// pass (its list, the pass, the copy back).
-const PASSES_PER_STEP: u32 = 4 + 3 * super::ui::MAX_PASSES;
+/// Most timed passes of one step: the brick list, advection (scatter, resolve list, resolve),
+/// wind, and three per overflow pass (its list, the pass, the copy back).
+const PASSES_PER_STEP: u32 = 5 + 3 * super::ui::MAX_PASSES;
 
 /// A batch that landed.
 #[derive(Debug)]

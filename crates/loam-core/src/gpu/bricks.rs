@@ -102,6 +102,12 @@ pub(crate) struct Bricks {
     overfull: [wgpu::Buffer; 2],
     /// The same at the end of the last step.
     overfull_end: wgpu::Buffer,
+    /// Active bricks that scattering advection's resolve must run on (see resolve_bricks.wgsl).
+    pub must_resolve: wgpu::Buffer,
+    /// The bricks of the resolve, [count, ids...], and its indirect arguments.
+    resolve_list: wgpu::Buffer,
+    resolve_args: wgpu::Buffer,
+    resolve_plan_group: wgpu::BindGroup,
     /// Bricks holding sand, ping-ponged like `changed`: the plan reads `occupied[last]`, the
     /// kernels set the other.
     occupied: [wgpu::Buffer; 2],
@@ -111,7 +117,7 @@ pub(crate) struct Bricks {
     overflow_plan_groups: [wgpu::BindGroup; 2],
     /// kernel[list][last][o]: the simulation kernels' group 1 over `list`, setting
     /// `changed[1 - last]` and `overfull[o]`.
-    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 3],
+    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 4],
     last: usize,
 }
 
@@ -124,6 +130,8 @@ pub(crate) enum Listed {
     Sources = 1,
     /// The bricks of this overflow pass.
     Overflow = 2,
+    /// The bricks scattering advection resolves.
+    Resolve = 3,
 }
 
 impl Bricks {
@@ -148,6 +156,9 @@ impl Bricks {
         let overfull = [0, 1].map(|_| buffer("loam.bricks.overfull", flags, U::STORAGE | U::COPY_SRC));
         let overfull_end = buffer("loam.bricks.overfull_end", flags, U::STORAGE | U::COPY_DST);
         let occupied = [0, 1].map(|_| buffer("loam.bricks.occupied", flags, U::STORAGE | U::COPY_DST));
+        let must_resolve = buffer("loam.bricks.must_resolve", flags, U::STORAGE);
+        let resolve_list = buffer("loam.bricks.resolve", flags + 4, U::STORAGE | U::COPY_DST);
+        let resolve_args = buffer("loam.bricks.resolve_args", 12, U::STORAGE | U::INDIRECT);
         let group = |label, layout, buffers: &[&wgpu::Buffer]| {
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries(buffers) })
         };
@@ -164,6 +175,7 @@ impl Bricks {
                 &overfull[0],
                 &occupied[last],
                 &occupied[1 - last],
+                &must_resolve,
             ];
             group("loam.bricks.plan", &pipelines.plan_layout, &buffers)
         });
@@ -171,7 +183,12 @@ impl Bricks {
             let buffers = [&uniform_buffer, &overfull[o], &overfull[1 - o], &overflow_list, &overflow_args];
             group("loam.overflow_bricks.plan", &pipelines.overflow_plan_layout, &buffers)
         });
-        let kernel_groups = [&list, &source_list, &overflow_list].map(|listed| {
+        let resolve_plan_group = group(
+            "loam.resolve_bricks.plan",
+            &pipelines.resolve_plan_layout,
+            &[&uniform_buffer, &active, &must_resolve, &resolve_list, &resolve_args],
+        );
+        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list].map(|listed| {
             [0, 1].map(|last| {
                 [0, 1].map(|o| {
                     let buffers = [&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]];
@@ -192,6 +209,10 @@ impl Bricks {
             overfull,
             overfull_end,
             occupied,
+            must_resolve,
+            resolve_list,
+            resolve_args,
+            resolve_plan_group,
             plan_groups,
             overflow_plan_groups,
             kernel_groups,
@@ -270,6 +291,23 @@ impl Bricks {
         p.dispatch_workgroups(1, 1, 1);
     }
 
+    /// Records the planning of scattering advection's resolve (after its scatter).
+    pub fn encode_resolve_plan(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipelines: &super::pipelines::SimPipelines,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        encoder.clear_buffer(&self.resolve_list, 0, Some(4));
+        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.resolve_bricks"), timestamp_writes });
+        p.set_bind_group(0, &self.resolve_plan_group, &[]);
+        p.set_pipeline(&pipelines.plan_resolve);
+        let (x, y) = self.uniforms.plan_groups();
+        p.dispatch_workgroups(x, y, 1);
+        p.set_pipeline(&pipelines.prepare_resolve);
+        p.dispatch_workgroups(1, 1, 1);
+    }
+
     /// Records the end of the overflow passes: their last flags become the step's.
     pub fn encode_overflow_end(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
         let flags = self.uniforms.total as u64 * 4;
@@ -302,6 +340,7 @@ impl Bricks {
             Listed::Active => (&self.args, 0),
             Listed::Sources => (&self.args, 12),
             Listed::Overflow => (&self.overflow_args, 0),
+            Listed::Resolve => (&self.resolve_args, 0),
         }
     }
 

@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -26,6 +26,9 @@ pub struct SimPipelines {
     pub(crate) plan_overflow: wgpu::ComputePipeline,
     pub(crate) prepare_overflow: wgpu::ComputePipeline,
     pub(crate) copy_back: wgpu::ComputePipeline,
+    pub(crate) resolve_plan_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_resolve: wgpu::ComputePipeline,
+    pub(crate) prepare_resolve: wgpu::ComputePipeline,
     pub(crate) brush_layout: wgpu::BindGroupLayout,
     pub(crate) brush: wgpu::ComputePipeline,
     pub(crate) prepare_bricks: wgpu::ComputePipeline,
@@ -61,6 +64,12 @@ impl SimPipelines {
             OVERFLOW_BRICKS.pipeline(device, &overflow_plan_module, &overflow_plan_layouts, "plan_overflow", "loam.overflow_bricks.plan", &[]);
         let prepare_overflow =
             OVERFLOW_BRICKS.pipeline(device, &overflow_plan_module, &overflow_plan_layouts, "prepare_overflow", "loam.overflow_bricks.prepare", &[]);
+        let resolve_plan_layouts = RESOLVE_BRICKS.bind_group_layouts(device, tex);
+        let resolve_plan_module = RESOLVE_BRICKS.module(device, tex);
+        let plan_resolve =
+            RESOLVE_BRICKS.pipeline(device, &resolve_plan_module, &resolve_plan_layouts, "plan_resolve", "loam.resolve_bricks.plan", &[]);
+        let prepare_resolve =
+            RESOLVE_BRICKS.pipeline(device, &resolve_plan_module, &resolve_plan_layouts, "prepare_resolve", "loam.resolve_bricks.prepare", &[]);
         let plan_layouts = BRICKS.bind_group_layouts(device, tex);
         let bricks_module = BRICKS.module(device, tex);
         let plan_bricks = BRICKS.pipeline(device, &bricks_module, &plan_layouts, "plan_bricks", "loam.bricks.plan", &[]);
@@ -96,6 +105,9 @@ impl SimPipelines {
             plan_overflow,
             prepare_overflow,
             copy_back,
+            resolve_plan_layout: first(resolve_plan_layouts),
+            plan_resolve,
+            prepare_resolve,
             brush_layout: first(brush_layouts),
             brush,
             advect,

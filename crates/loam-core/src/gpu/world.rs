@@ -174,7 +174,7 @@ impl World {
         let scatter_groups = [0, 1].map(|m| {
             [0, 1].map(|v| {
                 let views = [&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]];
-                group_with("loam.advect_scatter.group", &pipelines.scatter_layout, &views, &[&acc, &bricks.active])
+                group_with("loam.advect_scatter.group", &pipelines.scatter_layout, &views, &[&acc, &bricks.active, &bricks.must_resolve])
             })
         });
 
@@ -424,8 +424,10 @@ impl World {
                         let group = &self.scatter_groups[m][v];
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.scatter"));
                         self.dispatch(encoder, "loam.advect.scatter", &self.pipelines.scatter, group, Listed::Sources, 0, writes);
+                        let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.resolve_bricks"));
+                        self.bricks.encode_resolve_plan(encoder, &self.pipelines, writes);
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.resolve"));
-                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Active, 0, writes);
+                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Resolve, 0, writes);
                     }
                     self.current_mass = 1 - m;
                     self.current_velocity = 1 - v;
