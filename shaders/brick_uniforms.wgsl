@@ -23,3 +23,21 @@ fn pack_brick(c: vec3<u32>) -> u32 {
 fn unpack_brick(p: u32) -> vec3<u32> {
     return vec3<u32>(p & 1023u, (p >> 10u) & 1023u, p >> 20u);
 }
+
+// The brick of invocation `gid` of a one-invocation-per-brick pass of `ng` workgroups.
+fn brick_of_invocation(gid: vec3<u32>, ng: vec3<u32>) -> u32 {
+    return gid.x + gid.y * ng.x * LIST_GROUP;
+}
+
+// The coordinates of brick `b` (x fastest).
+fn brick_coords(b: u32, g: vec3<u32>) -> vec3<u32> {
+    return vec3<u32>(b % g.x, (b / g.x) % g.y, b / (g.x * g.y));
+}
+
+// Indirect dispatch arguments over `listed` bricks: groups_edge^3 workgroups each, at most
+// MAX_GROUPS per dimension.
+fn list_args(listed: u32, groups_edge: u32) -> vec3<u32> {
+    let groups = listed * groups_edge * groups_edge * groups_edge;
+    let x = min(groups, MAX_GROUPS);
+    return vec3<u32>(x, select(1u, (groups + x - 1u) / max(x, 1u), x > 0u), 1u);
+}

@@ -35,12 +35,12 @@
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
-    let b = gid.x + gid.y * ng.x * LIST_GROUP;
+    let b = brick_of_invocation(gid, ng);
     if b >= bricks.total {
         return;
     }
     let g = bricks.grid;
-    let c = vec3<i32>(vec3<u32>(b % g.x, (b / g.x) % g.y, b / (g.x * g.y)));
+    let c = vec3<i32>(brick_coords(b, g));
     let r = i32(bricks.reach + bricks.source_reach);
     let lo = max(c - vec3<i32>(r), vec3<i32>(0));
     let hi = min(c + vec3<i32>(r), vec3<i32>(g) - vec3<i32>(1));
@@ -75,17 +75,14 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     }
 }
 
-fn write_args(at: u32, bricks_listed: u32) {
-    let ge = bricks.groups_edge;
-    let groups = bricks_listed * ge * ge * ge;
-    let x = min(groups, MAX_GROUPS);
-    dispatch_args[at] = x;
-    dispatch_args[at + 1u] = select(1u, (groups + x - 1u) / max(x, 1u), x > 0u);
-    dispatch_args[at + 2u] = 1u;
+fn write_args(at: u32, listed: u32) {
+    let a = list_args(listed, bricks.groups_edge);
+    dispatch_args[at] = a.x;
+    dispatch_args[at + 1u] = a.y;
+    dispatch_args[at + 2u] = a.z;
 }
 
-// One invocation: each list's count as workgroups (groups_edge^3 per brick), at most
-// MAX_GROUPS per dimension.
+// One invocation: each list's count as indirect dispatch arguments.
 @compute @workgroup_size(1)
 fn prepare_bricks() {
     write_args(0u, atomicLoad(&active_list[0]));

@@ -17,12 +17,12 @@
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_overflow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
-    let b = gid.x + gid.y * ng.x * LIST_GROUP;
+    let b = brick_of_invocation(gid, ng);
     if b >= bricks.total {
         return;
     }
     let g = bricks.grid;
-    let c = vec3<i32>(vec3<u32>(b % g.x, (b / g.x) % g.y, b / (g.x * g.y)));
+    let c = vec3<i32>(brick_coords(b, g));
     // A pass moves mass one voxel: receivers of an overfull voxel lie within one brick of it.
     let lo = max(c - vec3<i32>(1), vec3<i32>(0));
     let hi = min(c + vec3<i32>(1), vec3<i32>(g) - vec3<i32>(1));
@@ -45,10 +45,8 @@ fn plan_overflow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
 
 @compute @workgroup_size(1)
 fn prepare_overflow() {
-    let ge = bricks.groups_edge;
-    let groups = atomicLoad(&overflow_list[0]) * ge * ge * ge;
-    let x = min(groups, MAX_GROUPS);
-    overflow_args[0] = x;
-    overflow_args[1] = select(1u, (groups + x - 1u) / max(x, 1u), x > 0u);
-    overflow_args[2] = 1u;
+    let a = list_args(atomicLoad(&overflow_list[0]), bricks.groups_edge);
+    overflow_args[0] = a.x;
+    overflow_args[1] = a.y;
+    overflow_args[2] = a.z;
 }

@@ -13,22 +13,18 @@
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_resolve(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
-    let b = gid.x + gid.y * ng.x * LIST_GROUP;
+    let b = brick_of_invocation(gid, ng);
     if b >= bricks.total || brick_active[b] == 0u || must_resolve[b] == 0u {
         return;
     }
-    let g = bricks.grid;
-    let c = vec3<u32>(b % g.x, (b / g.x) % g.y, b / (g.x * g.y));
     let slot = atomicAdd(&resolve_list[0], 1u);
-    atomicStore(&resolve_list[1u + slot], pack_brick(c));
+    atomicStore(&resolve_list[1u + slot], pack_brick(brick_coords(b, bricks.grid)));
 }
 
 @compute @workgroup_size(1)
 fn prepare_resolve() {
-    let ge = bricks.groups_edge;
-    let groups = atomicLoad(&resolve_list[0]) * ge * ge * ge;
-    let x = min(groups, MAX_GROUPS);
-    resolve_args[0] = x;
-    resolve_args[1] = select(1u, (groups + x - 1u) / max(x, 1u), x > 0u);
-    resolve_args[2] = 1u;
+    let a = list_args(atomicLoad(&resolve_list[0]), bricks.groups_edge);
+    resolve_args[0] = a.x;
+    resolve_args[1] = a.y;
+    resolve_args[2] = a.z;
 }

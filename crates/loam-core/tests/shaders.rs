@@ -206,18 +206,22 @@ fn uniform_struct_layout_matches_rust() {
     assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, gravity_step), 28);
 }
 
+/// The size and (member, offset) list of WGSL struct `name` in kernel `k`'s module.
+fn wgsl_struct(k: &KernelDef, name: &str) -> (usize, Vec<(String, u32)>) {
+    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
+    let (ty, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} in {}", k.label));
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("{name} is a struct") };
+    (layouter[ty].size as usize, members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect())
+}
+
 #[test]
 fn brick_uniform_layout_matches_rust() {
     use loam_core::gpu::bricks::BrickUniforms;
     use std::mem::offset_of;
-    let k = &kernels::BRICKS;
-    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
-    let (ty, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BrickUniforms")).expect("BrickUniforms");
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    assert_eq!(layouter[ty].size as usize, std::mem::size_of::<BrickUniforms>());
-    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("struct") };
-    let wgsl: Vec<(String, u32)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect();
+    let (size, wgsl) = wgsl_struct(&kernels::BRICKS, "BrickUniforms");
+    assert_eq!(size, std::mem::size_of::<BrickUniforms>());
     let rust = [
         ("grid", offset_of!(BrickUniforms, grid)),
         ("edge", offset_of!(BrickUniforms, edge)),
@@ -233,14 +237,8 @@ fn brick_uniform_layout_matches_rust() {
 fn brush_uniform_layout_matches_rust() {
     use loam_core::gpu::brush::BrushUniforms;
     use std::mem::offset_of;
-    let k = &kernels::BRUSH;
-    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
-    let (ty, _) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("BrushUniforms")).expect("BrushUniforms");
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    assert_eq!(layouter[ty].size as usize, std::mem::size_of::<BrushUniforms>());
-    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("struct") };
-    let wgsl: Vec<(String, u32)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect();
+    let (size, wgsl) = wgsl_struct(&kernels::BRUSH, "BrushUniforms");
+    assert_eq!(size, std::mem::size_of::<BrushUniforms>());
     let rust = [
         ("origin", offset_of!(BrushUniforms, origin)),
         ("pour", offset_of!(BrushUniforms, pour)),
