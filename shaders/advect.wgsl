@@ -22,11 +22,6 @@ fn load_mass(p: vec3<i32>) -> u32 {
     return load_u(mass_in, p).x;
 }
 
-// A voxel at capacity is locked; the outside of the grid is locked too.
-fn is_locked(p: vec3<i32>) -> bool {
-    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
-}
-
 @compute @workgroup_size(BRICK, BRICK, BRICK)
 fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
@@ -37,6 +32,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     let m_self = load_mass(x);
     let v_self = load_i(velocity_in, x).xyz;
     let locked = m_self >= MASS_ONE;
+    let d_self = displacement(v_self);
 
     var total = 0u;
     var pos_x = vec2<u32>(0u);
@@ -80,7 +76,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
 
     // Backflow: the parts of this voxel aimed at a locked voxel come back with zero velocity.
     if m_self != 0u {
-        let d = displacement(v_self);
+        let d = d_self;
         let lo = d >> vec3<u32>(FRAC_BITS);
         for (var k = 0; k < 8; k++) {
             let o = lo + vec3<i32>(k & 1, (k >> 1u) & 1, (k >> 2u) & 1);
@@ -104,6 +100,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    v_new.y = at_rest(x, total, v_new.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
     textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
     if total != m_self || any(v_new != v_self) {

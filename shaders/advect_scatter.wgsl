@@ -33,10 +33,6 @@ fn load_mass(p: vec3<i32>) -> u32 {
     return load_u(mass_in, p).x;
 }
 
-fn is_locked(p: vec3<i32>) -> bool {
-    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
-}
-
 fn voxel_index(p: vec3<i32>) -> u32 {
     let q = vec3<u32>(p);
     return q.x + u.size.x * (q.y + u.size.y * q.z);
@@ -129,7 +125,7 @@ fn reaches_active(s: vec3<i32>, lo: vec3<i32>) -> bool {
 }
 
 // Where one part of source s goes: its own voxel, back to s when the target is locked
-// (backflow, with zero velocity), or into an active target.
+// (backflow, with zero velocity) when the target is locked, or into an active target.
 fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, source_active: bool) {
     let t = s + o;
     if all(o == vec3<i32>(0)) {
@@ -187,6 +183,7 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    v_new.y = at_rest(x, total, v_new.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
     textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
     if total != load_mass(x) || any(v_new != load_i(velocity_in, x).xyz) {

@@ -4,7 +4,7 @@
 //! [`SimParams::validate`] checks the rest (dt, gravity, finiteness) for both.
 
 use loam_core::params::MAX_PASSES;
-use loam_core::{Heuristic, Reach, SimParams};
+use loam_core::{Heuristic, Model, Reach, SimParams};
 use serde::Deserialize;
 
 /// Simulation parameters from flags or a scene's `[params]`; unset ones keep their value.
@@ -29,6 +29,28 @@ pub struct ParamArgs {
     /// Wind acceleration X,Y,Z in voxels/s^2 [default 0,0,0].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_wind, value_name = "X,Y,Z")]
     pub wind: Option<[f32; 3]>,
+    /// The rules: seed (the thesis's, exactly) or sand (the seed's, with sand at rest still;
+    /// in progress) [default seed].
+    #[arg(long, value_parser = parse_model, value_name = "seed|sand")]
+    pub model: Option<ModelName>,
+}
+
+/// A model by name (`seed` or `sand`), for flags and a scene's `model = "sand"`.
+#[derive(Copy, Clone, Debug, PartialEq, Deserialize)]
+#[serde(try_from = "String")]
+pub struct ModelName(pub Model);
+
+impl TryFrom<String> for ModelName {
+    type Error = loam_core::Error;
+
+    fn try_from(text: String) -> Result<Self, Self::Error> {
+        Model::parse(&text).map(Self)
+    }
+}
+
+/// Parses a model name for clap.
+pub fn parse_model(text: &str) -> Result<ModelName, String> {
+    Model::parse(text).map(ModelName).map_err(|e| e.to_string())
 }
 
 /// A heuristic per overflow pass, cycled: `"2"` or `"2,1,2,1"` (a scene may also write `2`).
@@ -103,6 +125,9 @@ impl ParamArgs {
         if let Some(v) = self.wind {
             params.wind = v;
         }
+        if let Some(v) = self.model {
+            params.model = v.0;
+        }
         params.validate()
     }
 }
@@ -120,14 +145,15 @@ mod tests {
 
     #[test]
     fn flags_and_scene_tables_read_the_same_parameters() {
-        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01"]).unwrap();
-        let toml: ParamArgs = toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01").unwrap();
+        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01", "--model", "sand"]).unwrap();
+        let toml: ParamArgs =
+            toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01\nmodel = \"sand\"").unwrap();
         assert_eq!(cli.p, toml);
         let bare: ParamArgs = toml::from_str("heuristic = 3").unwrap();
         assert_eq!(bare.heuristic, Some(Heuristics(vec![Heuristic::SpreadAbove])));
         let mut p = SimParams::default();
         cli.p.apply(&mut p).unwrap();
-        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len()), (2, 8, [1.0, 0.0, -2.0], 2));
+        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len(), p.model), (2, 8, [1.0, 0.0, -2.0], 2, Model::Sand));
     }
 
     #[test]
@@ -140,6 +166,7 @@ mod tests {
             (vec!["--heuristic", "2,x"], "heuristic 'x'"),
             (vec!["--wind", "1,2"], "three numbers"),
             (vec!["--wind", "1,inf,2"], "not finite"),
+            (vec!["--model", "clay"], "model 'clay'"),
         ] {
             let e = Cli::try_parse_from(std::iter::once("t").chain(args.iter().copied())).unwrap_err().to_string();
             assert!(e.lines().next().unwrap().contains(expect), "{args:?}: {e}");

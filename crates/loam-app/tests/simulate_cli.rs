@@ -105,6 +105,7 @@ fn bad_input_gets_one_clear_line_and_no_output() {
         ("empty.npy", encode_npy(&[0, 4, 4], &[]), vec![], "empty"),
         ("huge.npy", encode_npy(&[1, 1, 9000], &[0.0; 9000]), vec![], "exceeds the adapter"),
         ("k.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--k", "17"], "K = 17"),
+        ("m.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--model", "clay"], "model 'clay'"),
         ("h.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--heuristic", "5"], "heuristic 5"),
         ("hs.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--heuristic", "2,x"], "heuristic 'x'"),
         ("dt.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--dt", "-0.1"], "dt"),

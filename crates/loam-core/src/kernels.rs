@@ -88,7 +88,7 @@ pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint
 /// `loam.advect`: soil advection and gravity (override `K`, the neighbourhood).
 pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::ADVECT],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::ADVECT],
     entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["K"],
     groups: &[
@@ -106,7 +106,7 @@ pub const ADVECT: KernelDef = KernelDef {
 /// `loam.advect_scatter`: advection whose cost does not depend on K (scatter → resolve).
 pub const ADVECT_SCATTER: KernelDef = KernelDef {
     label: "loam.advect_scatter",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::ADVECT_SCATTER],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::ADVECT_SCATTER],
     entry_points: &[
         EntryPoint { name: "scatter", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "resolve", workgroup: BRICK_GROUP, groups: 2 },

@@ -42,7 +42,7 @@ pub use gpu::device::{adapter_line, create_device_from_env, GpuContext};
 pub use gpu::pipelines::SimPipelines;
 pub use gpu::timer::GpuTimer;
 pub use gpu::world::{Advection, World};
-pub use params::{Heuristic, Reach, SimParams, StepUniforms};
+pub use params::{Heuristic, Model, Reach, SimParams, StepUniforms};
 pub use state::{State, Stats};
 pub use step::FixedStep;
 pub use wgpu;

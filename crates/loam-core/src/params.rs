@@ -80,6 +80,48 @@ impl std::fmt::Display for Reach {
     }
 }
 
+/// Which rules a step follows.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Model {
+    /// The thesis's rules exactly: a voxel at capacity is locked against all inflow but its own;
+    /// resting sand keeps the downward speed its returned flow leaves (√g voxels/s).
+    #[default]
+    Seed = 0,
+    /// The seed's rules and the first of sand's (work in progress: the angle of repose and
+    /// blocks that fall whole are still to come): sand resting on the floor, or on full sand
+    /// that is not falling, stops dead (inelastic contact), so a settled pile is at rest with
+    /// velocity exactly 0, a fixed point that sleeps.
+    Sand = 1,
+}
+
+impl Model {
+    /// Both, seed first.
+    pub const ALL: [Model; 2] = [Model::Seed, Model::Sand];
+
+    /// `seed` or `sand`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Seed => "seed",
+            Model::Sand => "sand",
+        }
+    }
+
+    /// Parses `seed` or `sand`.
+    pub fn parse(text: &str) -> Result<Self> {
+        match text.trim() {
+            "seed" => Ok(Model::Seed),
+            "sand" => Ok(Model::Sand),
+            other => Err(Error::OutOfRange(format!("model '{other}' is not seed or sand"))),
+        }
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One of the seed's four overflow heuristics (section 3.1.1). See `shaders/overflow.wgsl` for
 /// exactly which neighbours each one feeds.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
@@ -148,6 +190,8 @@ pub struct SimParams {
     pub passes: u32,
     /// Wind acceleration in voxels per second squared, applied to exposed voxels.
     pub wind: [f32; 3],
+    /// The rules of a step.
+    pub model: Model,
 }
 
 impl Default for SimParams {
@@ -159,6 +203,7 @@ impl Default for SimParams {
             heuristics: vec![Heuristic::PushUp],
             passes: DEFAULT_PASSES,
             wind: [0.0; 3],
+            model: Model::Seed,
         }
     }
 }
@@ -222,7 +267,8 @@ impl SimParams {
             gravity_step: speed_to_units(self.gravity * self.dt),
             max_speed,
             k: self.k.get() as i32,
-            _pad: [0; 2],
+            model: self.model as u32,
+            _pad: 0,
         }
     }
 }
@@ -243,7 +289,9 @@ pub struct StepUniforms {
     pub max_speed: i32,
     /// The neighbourhood size K.
     pub k: i32,
+    /// The model: 0 seed, 1 sand.
+    pub model: u32,
     /// Padding to the WGSL struct size.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 

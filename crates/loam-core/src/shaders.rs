@@ -17,6 +17,8 @@ pub const LAYOUT_LAYERS: &str = include_str!("../../../shaders/layout_layers.wgs
 pub const ADVECT: &str = include_str!("../../../shaders/advect.wgsl");
 /// `loam.advect_scatter`: the same advection by scattering with integer atomics.
 pub const ADVECT_SCATTER: &str = include_str!("../../../shaders/advect_scatter.wgsl");
+/// Contact rules shared by both advection kernels (locking, the sand model's rest).
+pub const CONTACT: &str = include_str!("../../../shaders/contact.wgsl");
 /// `loam.wind`.
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
 /// `loam.overflow`.
@@ -56,6 +58,7 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("BRICK", "u32", BRICK as i64),
         ("LIST_GROUP", "u32", LIST_GROUP as i64),
         ("MAX_GROUPS", "u32", MAX_GROUPS as i64),
+        ("MODEL_SAND", "u32", crate::params::Model::Sand as i64),
     ]
 }
 

@@ -182,3 +182,34 @@ fn gathering_advection_matches_over_many_steps() {
         assert_identical(&c, &g, &format!("25 gathering steps K={k}"));
     }
 }
+
+#[test]
+fn the_sand_model_matches_bit_for_bit() {
+    if gpu().is_none() {
+        return;
+    }
+    // A random state, and a full block falling onto a floor (it comes to rest there: the sand
+    // model's contact rule), for gathering and scattering, K = 1 to 3, wind, a sequence.
+    let mut block = loam_core::State::new([14, 20, 12]).unwrap();
+    block.add_box([0.0, 0.0, 0.0], [13.0, 2.0, 11.0], 1.0).unwrap();
+    block.add_box([4.0, 9.0, 3.0], [9.0, 14.0, 8.0], 1.0).unwrap();
+    let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block)];
+    for (name, state) in &states {
+        for k in Reach::seed() {
+            let params = SimParams {
+                k,
+                model: loam_core::Model::Sand,
+                heuristics: Heuristic::parse_sequence("2,1").unwrap(),
+                passes: 3,
+                gravity: 9.81 * 4.0,
+                wind: [8.0, 0.0, -4.0],
+                ..Default::default()
+            };
+            for advection in [Advection::Gather, Advection::Scatter] {
+                let (c, g) = run_both_with(state, &params, 30, advection);
+                assert_eq!(c.total_mass(), state.total_mass(), "cpu mass, sand {name} K={k}");
+                assert_identical(&c, &g, &format!("sand, {name}, K={k}, {advection:?}"));
+            }
+        }
+    }
+}

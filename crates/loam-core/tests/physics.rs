@@ -7,7 +7,7 @@ mod common;
 use common::random_state;
 use loam_core::cpu::CpuWorld;
 use loam_core::units::{MASS_ONE, VEL_ONE};
-use loam_core::{Heuristic, Reach, SimParams, State};
+use loam_core::{Heuristic, Model, Reach, SimParams, State};
 
 /// Eq. 2.2.
 fn omega(x1: f64, x2: f64) -> f64 {
@@ -111,6 +111,8 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
             wind: [600.0, 0.0, -450.0],
             heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
             passes: 4,
+            // The sand model where K is 3 (the seed's elsewhere): its rules keep mass exact too.
+            model: if k == 3 { Model::Sand } else { Model::Seed },
         };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         for chunk in 0..(if k == 1 { 20 } else { 4 }) {
@@ -208,12 +210,14 @@ fn mirror_symmetric_scenes_stay_symmetric() {
         state.velocity[i] = [v[0], v[1], v[2], 0];
     }
     assert!(mirrored(&state, 0) && mirrored(&state, 2));
-    for (k, seq) in [(1, "1"), (2, "2"), (1, "3"), (3, "4"), (2, "2,1,2,1")] {
-        let params = SimParams { k: Reach::new(k).unwrap(), heuristics: Heuristic::parse_sequence(seq).unwrap(), ..Default::default() };
-        let mut world = CpuWorld::new(state.clone(), params).unwrap();
-        world.step_n(60);
-        assert!(mirrored(world.state(), 0), "K={k} heuristics {seq}: x mirror broken");
-        assert!(mirrored(world.state(), 2), "K={k} heuristics {seq}: z mirror broken");
+    for model in Model::ALL {
+        for (k, seq) in [(1, "1"), (2, "2"), (1, "3"), (3, "4"), (2, "2,1,2,1")] {
+            let params = SimParams { k: Reach::new(k).unwrap(), heuristics: Heuristic::parse_sequence(seq).unwrap(), model, ..Default::default() };
+            let mut world = CpuWorld::new(state.clone(), params).unwrap();
+            world.step_n(60);
+            assert!(mirrored(world.state(), 0), "{model} K={k} heuristics {seq}: x mirror broken");
+            assert!(mirrored(world.state(), 2), "{model} K={k} heuristics {seq}: z mirror broken");
+        }
     }
 }
 
@@ -242,4 +246,24 @@ fn each_heuristic_sends_excess_where_the_seed_says() {
         assert_eq!(s.total_mass(), state.total_mass());
         assert_eq!(s.mass.iter().filter(|&&m| m != 0).count(), expect.len() + 1, "{h:?}: no other receivers");
     }
+}
+
+#[test]
+fn in_the_sand_model_sand_at_rest_is_still() {
+    // A layer on the floor: the seed leaves it a steady downward speed (sqrt g); the sand model
+    // stops it dead, so the settled state is a fixed point with every velocity exactly 0.
+    let mut state = State::new([12, 12, 12]).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [11.0, 3.0, 11.0], 1.0).unwrap();
+    state.add_box([0.0, 4.0, 0.0], [11.0, 4.0, 11.0], 0.6).unwrap();
+    let params = SimParams { model: Model::Sand, ..Default::default() };
+    let mut world = CpuWorld::new(state.clone(), params).unwrap();
+    world.step_n(20);
+    let settled = world.state().clone();
+    assert!(settled.velocity.iter().all(|v| *v == [0; 4]), "every velocity 0 at rest");
+    assert_eq!(settled.mass, state.mass, "the layer stays as it is");
+    world.step_n(50);
+    assert_eq!(world.state(), &settled, "a fixed point in mass and velocity");
+    let mut seed = CpuWorld::new(state, SimParams::default()).unwrap();
+    seed.step_n(20);
+    assert!(seed.state().velocity.iter().any(|v| v[1] < 0), "the seed keeps a downward speed");
 }

@@ -144,7 +144,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     // values Rust uses (a WGSL file that redefined one would fail to parse: naga rejects
     // redefinitions) and that the values are the ones the fixed-point arithmetic assumes.
     use loam_core::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
-    let rust: [(&str, i64); 9] = [
+    let rust: [(&str, i64); 10] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -154,6 +154,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("BRICK", shaders::BRICK as i64),
         ("LIST_GROUP", shaders::LIST_GROUP as i64),
         ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
+        ("MODEL_SAND", loam_core::Model::Sand as i64),
     ];
     assert_eq!(shaders::shared_constants().len(), rust.len(), "every shared constant is checked here");
     for (k, layout) in each_kernel_and_layout() {

@@ -247,3 +247,19 @@ fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
     assert!(Stroke::sphere([8, 8, 8], [100.0, 0.0, 0.0], 2.0, 0.5, true).unwrap().is_none(), "a stroke off the grid");
     assert!(Stroke::sphere([8, 8, 8], [1.0, 1.0, 1.0], f32::NAN, 0.5, true).is_err());
 }
+
+#[test]
+fn in_the_sand_model_a_settled_pile_is_still_and_sleeps() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams { model: loam_core::Model::Sand, ..Default::default() };
+    let mut state = settled_floor([32, 16, 32], 4.0, &params);
+    assert!(state.velocity.iter().all(|v| *v == [0; 4]), "sand at rest has velocity 0");
+    state.add_sphere([16.0, 9.0, 16.0], 3.0, 1.0).unwrap();
+    let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
+    let mut cpu = CpuWorld::new(state, params).unwrap();
+    // The pile is a fixed point after 191 steps (CPU reference).
+    let sizes = lockstep(dq, &mut world, &mut cpu, 200, 50, "sand pile");
+    assert_eq!(*sizes.last().unwrap(), 0, "the ball landed, came to rest and every brick sleeps: {sizes:?}");
+    assert!(cpu.state().velocity.iter().all(|v| *v == [0; 4]), "at rest, velocity exactly 0");
+}

@@ -82,6 +82,8 @@ pub struct Settings {
     pub brush_amount: f32,
     /// Most steps per frame.
     pub max_steps: u32,
+    /// The rules (seed or sand).
+    pub model: loam_core::Model,
 }
 
 impl Default for Settings {
@@ -98,6 +100,7 @@ impl Default for Settings {
             brush_radius: 3.0,
             brush_amount: 0.5,
             max_steps: 2,
+            model: loam_core::Model::Seed,
         }
     }
 }
@@ -112,6 +115,7 @@ impl Settings {
             heuristics,
             passes: self.passes,
             wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
+            model: self.model,
             ..SimParams::default()
         };
         p.validate().map_err(|e| e.to_string())?;

@@ -53,8 +53,14 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
         ui.separator();
         ui.label("Simulation");
         ui.horizontal(|ui| {
+            ui.label("model");
+            for m in loam_core::Model::ALL {
+                ui.selectable_value(&mut s.model, m, m.name());
+            }
+        });
+        ui.horizontal(|ui| {
             ui.label("K");
-            for k in 1..=3 {
+            for k in [1, 2, 3, 8, 16] {
                 ui.selectable_value(&mut s.k, k, k.to_string());
             }
         });

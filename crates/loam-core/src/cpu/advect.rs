@@ -13,8 +13,29 @@ fn load_mass(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
     mass_in[index(p, u.size)]
 }
 
-fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
+pub(crate) fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
     !in_grid(p, u.size) || load_mass(mass_in, u, p) >= MASS_ONE
+}
+
+fn sand_model(u: &StepUniforms) -> bool {
+    u.model == crate::params::Model::Sand as u32
+}
+
+fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> V3 {
+    let v = velocity_in[index(p, u.size)];
+    [v[0], v[1], v[2]]
+}
+
+/// `at_rest` of `shaders/contact.wgsl`.
+pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32) -> i32 {
+    if !sand_model(u) || total == 0 || vy >= 0 {
+        return vy;
+    }
+    let below = [x[0], x[1] - 1, x[2]];
+    if below[1] < 0 || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0) {
+        return 0;
+    }
+    vy
 }
 
 /// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity.
@@ -39,8 +60,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
                 if m == 0 {
                     continue;
                 }
-                let vt = velocity_in[index(s, u.size)];
-                let v = [vt[0], vt[1], vt[2]];
+                let v = velocity_at(velocity_in, u, s);
                 let part = share(m, displacement(u, k, v), o);
                 if part == 0 {
                     continue;
@@ -60,8 +80,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
 
     let m_self = load_mass(mass_in, u, x);
     if m_self != 0 {
-        let vt = velocity_in[index(x, u.size)];
-        let d = displacement(u, k, [vt[0], vt[1], vt[2]]);
+        let d = displacement(u, k, velocity_at(velocity_in, u, x));
         let lo = d.map(|c| c >> crate::units::FRAC_BITS);
         for kk in 0..8 {
             let o = [lo[0] + (kk & 1), lo[1] + ((kk >> 1) & 1), lo[2] + ((kk >> 2) & 1)];
@@ -82,7 +101,8 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
     if total != 0 {
         v_new[1] = v_new[1].wrapping_sub(u.gravity_step);
     }
-    let v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
+    let mut v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
+    v_new[1] = at_rest(u, mass_in, velocity_in, x, total, v_new[1]);
     (total, v_new)
 }
 

@@ -2,17 +2,13 @@
 //! same names and order. Dense (every voxel a source and every voxel active). The CPU world
 //! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
 
-use super::advect::displacement;
+use super::advect::{at_rest, displacement, is_locked};
 use super::common::*;
-use crate::units::{FRAC_BITS, MASS_ONE};
+use crate::units::FRAC_BITS;
 use crate::StepUniforms;
 
 /// Words per voxel of the accumulators: total mass, then the three momenta as (lo, hi).
 pub const ACC_WORDS: usize = 7;
-
-fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
-    !in_grid(p, u.size) || mass_in[index(p, u.size)] >= MASS_ONE
-}
 
 /// Adds a signed 64-bit value (two's complement lo/hi) to a pair of words, carrying as the
 /// shader's two atomics do.
@@ -67,7 +63,8 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
                 for cz in 0..2 {
                     let part = axis_share(my, d[2], lo[2] + cz);
                     if part != 0 {
-                        send_part(u, mass_in, acc, s, [lo[0] + cx, lo[1] + cy, lo[2] + cz], part, v);
+                        let o = [lo[0] + cx, lo[1] + cy, lo[2] + cz];
+                        send_part(u, mass_in, acc, s, o, part, v);
                     }
                 }
             }
@@ -75,6 +72,7 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
     });
 }
 
+/// Where one part (velocity v) of source `s` goes, as `send_part` does.
 fn send_part(u: &StepUniforms, mass_in: &[u32], acc: &mut [u32], s: V3, o: V3, part: u32, v: V3) {
     let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
     if o == [0, 0, 0] {
@@ -99,8 +97,15 @@ fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
     -(div_wide([nlo, nhi], total) as i32)
 }
 
-/// `resolve` over the whole grid: the sums into mass and velocity (with gravity); clears `acc`.
-pub fn resolve(u: &StepUniforms, acc: &mut [u32], mass_out: &mut [u32], velocity_out: &mut [[i32; 4]]) {
+/// `resolve` over the whole grid: the sums into mass and velocity (with gravity and, in the sand
+/// model, rest against the step's input `mass_in` / `velocity_in`); clears `acc`.
+pub fn resolve(
+    u: &StepUniforms,
+    (mass_in, velocity_in): (&[u32], &[[i32; 4]]),
+    acc: &mut [u32],
+    mass_out: &mut [u32],
+    velocity_out: &mut [[i32; 4]],
+) {
     for_each_voxel(u, |x| {
         let i = index(x, u.size);
         let mut w = [0u32; ACC_WORDS];
@@ -115,7 +120,8 @@ pub fn resolve(u: &StepUniforms, acc: &mut [u32], mass_out: &mut [u32], velocity
         if total != 0 {
             v[1] = v[1].wrapping_sub(u.gravity_step);
         }
-        let v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
+        let mut v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
+        v[1] = at_rest(u, mass_in, velocity_in, x, total, v[1]);
         mass_out[i] = total;
         velocity_out[i] = [v[0], v[1], v[2], 0];
     });
@@ -144,10 +150,10 @@ mod tests {
 
     #[test]
     fn scattering_equals_gathering_bit_for_bit_for_every_k() {
-        for k in [1, 2, 3, 5, 8, 16] {
+        for (k, model) in [1, 2, 3, 5, 8, 16].into_iter().flat_map(|k| crate::params::Model::ALL.map(|m| (k, m))) {
             let size = [13, 11, 9];
             let state = random_state(size, k as u64, 2.0 * 60.0 * k as f32);
-            let params = SimParams { k: Reach::new(k).unwrap(), gravity: 9.81, ..Default::default() };
+            let params = SimParams { k: Reach::new(k).unwrap(), gravity: 9.81, model, ..Default::default() };
             let u = params.uniforms(size);
             let n = state.len();
             let (mut gm, mut gv) = (vec![0; n], vec![[0; 4]; n]);
@@ -155,10 +161,10 @@ mod tests {
             let mut acc = vec![0; n * ACC_WORDS];
             let (mut sm, mut sv) = (vec![0; n], vec![[0; 4]; n]);
             scatter(&u, &state.mass, &state.velocity, &mut acc);
-            resolve(&u, &mut acc, &mut sm, &mut sv);
+            resolve(&u, (&state.mass, &state.velocity), &mut acc, &mut sm, &mut sv);
             assert!(acc.iter().all(|&w| w == 0), "resolve clears the accumulators");
-            assert_eq!(sm, gm, "mass, K={k}");
-            assert_eq!(sv, gv, "velocity, K={k}");
+            assert_eq!(sm, gm, "mass, K={k} {model}");
+            assert_eq!(sv, gv, "velocity, K={k} {model}");
             assert_eq!(sm.iter().map(|&m| m as u64).sum::<u64>(), state.total_mass(), "mass exact, K={k}");
         }
     }

@@ -78,6 +78,7 @@ impl Config {
             heuristics: Heuristic::parse_sequence(&self.heuristic)?,
             passes: self.passes,
             wind: wind_m.map(|w| w * per_m),
+            model: loam_core::Model::Seed,
         };
         p.validate()?;
         Ok(p)

@@ -1,0 +1,20 @@
+// loam: contact rules shared by both advection kernels (advect.wgsl, advect_scatter.wgsl), which
+// define load_mass and the mass_in / velocity_in textures.
+
+// A voxel at capacity is locked; the outside of the grid is locked too.
+fn is_locked(p: vec3<i32>) -> bool {
+    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
+}
+
+// Sand: the downward speed of sand on the floor or on locked sand that does not fall stops dead.
+fn at_rest(x: vec3<i32>, total: u32, vy: i32) -> i32 {
+    if !sand_model() || total == 0u || vy >= 0 {
+        return vy;
+    }
+    let below = x - vec3<i32>(0, 1, 0);
+    if below.y < 0 || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0) {
+        return 0;
+    }
+    return vy;
+}
+
