@@ -2,7 +2,11 @@
 // corner and edge numbering). CPU reference: crates/loam-core/src/surface/cpu.rs.
 // Preceded by the layout prelude (load_u); loam-core dispatches, in order:
 //   classify          one invocation per cell, cells -1..size per axis (samples outside are 0):
-//                     appends each cell that holds surface to `active_cells`
+//                     its case (which corners are outside) into `cases`; or classify_blocks, the
+//                     same over the 4^3 blocks of cells whose samples changed (the cases of the
+//                     others are still those of the last extraction)
+//   compact           one invocation per cell: appends each cell that holds surface to
+//                     `active_cells`
 //   prepare_generate  one invocation: the indirect dispatch of `generate`
 //   generate          one invocation per active cell: reserves its triangles with an atomic and
 //                     writes those that fit the vertex buffer
@@ -45,10 +49,14 @@ struct SurfaceVertex {
 @group(0) @binding(3) var<storage, read_write> counters: array<atomic<u32>, 2>;
 // Active cell: (x | y << 16, z | case << 16), cell coordinates + 1.
 @group(0) @binding(4) var<storage, read_write> active_cells: array<vec2<u32>>;
+// The case of every cell, kept between extractions (cell index x + cells.x * (y + cells.y * z)).
+@group(0) @binding(5) var<storage, read_write> cases: array<u32>;
 @group(0) @binding(6) var<storage, read_write> vertices: array<SurfaceVertex>;
 @group(0) @binding(7) var<storage, read_write> draw_args: array<u32, 4>;
 // In its own group, bound only for prepare_generate: generate reads it as its indirect arguments.
 @group(1) @binding(0) var<storage, read_write> dispatch_args: array<u32, 3>;
+// For classify_blocks: [count, blocks of cells packed x | y << 10 | z << 20...].
+@group(2) @binding(0) var<storage, read> blocks: array<u32>;
 
 fn density(p: vec3<i32>) -> f32 {
     if any(p < vec3<i32>(0)) || any(p >= vec3<i32>(u.size)) {
@@ -82,11 +90,12 @@ fn inside(d: f32) -> bool {
     return d > u.iso;
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
-fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if any(gid >= u.cells) {
-        return;
-    }
+fn cell_index(gid: vec3<u32>) -> u32 {
+    return gid.x + u.cells.x * (gid.y + u.cells.y * gid.z);
+}
+
+// The case of the cell stored at gid (cell gid - 1).
+fn classify_cell(gid: vec3<u32>) {
     let c = vec3<i32>(gid) - vec3<i32>(1);
     var case_index = 0u;
     for (var i = 0u; i < 8u; i++) {
@@ -94,9 +103,43 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
             case_index |= 1u << i;
         }
     }
+    cases[cell_index(gid)] = case_index;
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if any(gid >= u.cells) {
+        return;
+    }
+    classify_cell(gid);
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn classify_blocks(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let w = wg.x + wg.y * ng.x;
+    if w >= blocks[0] {
+        return;
+    }
+    let p = blocks[1u + w];
+    let gid = vec3<u32>(p & 1023u, (p >> 10u) & 1023u, p >> 20u) * BRICK + lid;
+    if any(gid >= u.cells) {
+        return;
+    }
+    classify_cell(gid);
+}
+
+@compute @workgroup_size(LIST_GROUP)
+fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = id.x + id.y * groups.x * LIST_GROUP;
+    if i >= u.cells.x * u.cells.y * u.cells.z {
+        return;
+    }
+    let case_index = cases[i];
     if case_index == 0u || case_index == 255u {
         return;
     }
+    let plane = u.cells.x * u.cells.y;
+    let gid = vec3<u32>(i % u.cells.x, (i / u.cells.x) % u.cells.y, i / plane);
     let slot = atomicAdd(&counters[0], 1u);
     if slot < u.active_capacity {
         active_cells[slot] = vec2<u32>(gid.x | (gid.y << 16u), gid.z | (case_index << 16u));

@@ -32,6 +32,19 @@ fn main() -> loam_core::Result<()> {
             .map(|(name, state)| loam_bench::Scene { name, state, settle: 0, params: params.clone() })
             .collect();
     }
+    if std::env::args().any(|a| a == "--surface") {
+        use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
+        let scene = &scenes[3];
+        let world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
+        let sp = SurfacePipelines::new(device, pipelines.layout());
+        let mut surface = Surface::new(device, [n; 3], 1024)?;
+        surface.extract_checked(&sp, device, queue, world.mass_view(), DEFAULT_ISO)?;
+        for _ in 0..3 {
+            let s = watch.run(device, queue, |r| surface.encode_extract_timed(&sp, device, r.encoder, world.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut()))?;
+            println!("{:?}", s.labels.iter().map(|(l, t)| format!("{l} {t:.2}")).collect::<Vec<_>>());
+        }
+        return Ok(());
+    }
     if std::env::args().any(|a| a == "--edges") {
         for scene in &scenes {
             let mut line = format!("{:<26}", scene.name);

@@ -241,7 +241,8 @@ pub const BRUSH: KernelDef = KernelDef {
     ]],
 };
 
-/// `loam.surface`: marching cubes (classify → prepare_generate → generate → prepare_draw).
+/// `loam.surface`: marching cubes (classify or classify_blocks → compact → prepare_generate →
+/// generate → prepare_draw).
 pub const SURFACE: KernelDef = KernelDef {
     label: "loam.surface",
     parts: &[shaders::MARCHING_CUBES],
@@ -250,6 +251,8 @@ pub const SURFACE: KernelDef = KernelDef {
         EntryPoint { name: "prepare_generate", workgroup: [1, 1, 1], groups: 2 },
         EntryPoint { name: "generate", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
         EntryPoint { name: "prepare_draw", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "classify_blocks", workgroup: BRICK_GROUP, groups: 3 },
+        EntryPoint { name: "compact", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[
@@ -259,10 +262,12 @@ pub const SURFACE: KernelDef = KernelDef {
             b(2, "mass", MASS_READ),
             b(3, "counters", READ_WRITE),
             b(4, "active_cells", READ_WRITE),
+            b(5, "cases", READ_WRITE),
             b(6, "vertices", READ_WRITE),
             b(7, "draw_args", READ_WRITE),
         ],
         &[b(0, "dispatch_args", READ_WRITE)],
+        &[b(0, "blocks", READ_ONLY)],
     ],
 };
 

@@ -135,8 +135,8 @@ fn kernel_validates_and_uniforms_match_rust() {
         for name in sgpu::ENTRY_POINTS {
             let ep = module.entry_points.iter().find(|e| e.name == name).unwrap_or_else(|| panic!("entry point {name}"));
             let want = match name {
-                "classify" => [4, 4, 4],
-                "generate" => [sgpu::GENERATE_GROUP, 1, 1],
+                "classify" | "classify_blocks" => [4, 4, 4],
+                "generate" | "compact" => [sgpu::GENERATE_GROUP, 1, 1],
                 _ => [1, 1, 1],
             };
             assert_eq!(ep.workgroup_size, want, "{name}");
@@ -402,4 +402,50 @@ fn follows_the_world_between_steps() {
     }
     assert!(volumes.windows(2).all(|v| v[0] != v[1]), "the surface moves: {volumes:?}");
     assert!(views[0] != views[1] || views[1] != views[2], "the world's mass view alternates");
+}
+
+/// The 4³ voxel blocks in which `a` and `b` differ.
+fn changed_blocks(a: &State, b: &State) -> Vec<[u32; 3]> {
+    let mut blocks: Vec<[u32; 3]> = (0..a.len()).filter(|&i| a.mass[i] != b.mass[i]).map(|i| a.position(i).map(|c| c / 4)).collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    blocks
+}
+
+#[test]
+fn an_extraction_of_the_changed_blocks_equals_the_full_one() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mc = pipelines(g);
+    let size = [30, 26, 34];
+    let (before, _) = quantised(size, &noise(size, 3, 12.0));
+    let mut w = world(g, &before);
+    let mut surface = Surface::new(device, size, 1 << 15).unwrap();
+    validated(device, || surface.extract_checked(mc, device, queue, w.mass_view(), ISO)).unwrap().unwrap();
+    // Edits: a sphere dug out of the middle, one voxel at a corner, a slab at the top face.
+    let mut after = before.clone();
+    for i in 0..after.len() {
+        let p = after.position(i).map(|c| c as f64);
+        if (p[0] - 14.0).powi(2) + (p[1] - 12.0).powi(2) + (p[2] - 17.0).powi(2) < 36.0 {
+            after.mass[i] = 0;
+        }
+        if p[1] >= 24.0 && p[0] < 9.0 {
+            after.mass[i] = loam_core::units::MASS_ONE;
+        }
+    }
+    let corner = after.index([0, 0, 0]);
+    after.mass[corner] ^= loam_core::units::MASS_ONE;
+    let changed = changed_blocks(&before, &after);
+    assert!(!changed.is_empty() && changed.len() < 8 * 7 * 9, "{} of the blocks changed", changed.len());
+    w.set_state(queue, &after).unwrap();
+    let mut encoder = device.create_command_encoder(&Default::default());
+    surface.encode_extract_changed(mc, device, &mut encoder, w.mass_view(), ISO, &changed, None);
+    queue.submit([encoder.finish()]);
+    let counts = surface.read_counts(device, queue).unwrap();
+    let incremental = validated(device, || surface.read_mesh(device, queue)).unwrap().unwrap();
+    let (full, full_counts) = gpu_mesh(g, &after, ISO, 1 << 15);
+    assert_eq!((counts.active_cells, counts.triangles), (full_counts.active_cells, full_counts.triangles), "counts");
+    let densities: Vec<f32> = after.densities();
+    assert_same(&cpu::marching_cubes(&densities, size, ISO), &incremental, "changed blocks only");
+    assert_same(&full, &incremental, "changed blocks against the full extraction");
 }

@@ -22,7 +22,7 @@
 //! [`Surface::extract_checked`] and then [`Surface::read_mesh`]. Use one [`SurfacePipelines`]
 //! per surface (bind groups are cached per mass view).
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use wgpu::util::DeviceExt;
@@ -39,8 +39,15 @@ mod readback;
 use readback::Poll;
 pub use readback::SurfaceCounts;
 
-/// Entry points of the kernel, in dispatch order.
-pub const ENTRY_POINTS: [&str; 4] = ["classify", "prepare_generate", "generate", "prepare_draw"];
+/// Entry points of the kernel: an extraction dispatches `classify` (or `classify_blocks`), then
+/// `compact`, `prepare_generate`, `generate` and `prepare_draw`.
+pub const ENTRY_POINTS: [&str; 6] = ["classify", "prepare_generate", "generate", "prepare_draw", "classify_blocks", "compact"];
+const CLASSIFY: usize = 0;
+const PREPARE_GENERATE: usize = 1;
+const GENERATE: usize = 2;
+const PREPARE_DRAW: usize = 3;
+const CLASSIFY_BLOCKS: usize = 4;
+const COMPACT: usize = 5;
 
 /// Workgroup of `generate` (1D); `classify` uses BRICK³ like the simulation kernels.
 pub const GENERATE_GROUP: u32 = crate::shaders::LIST_GROUP;
@@ -77,8 +84,9 @@ pub struct SurfacePipelines {
     layout: TextureLayout,
     bind_group_layout: wgpu::BindGroupLayout,
     dispatch_layout: wgpu::BindGroupLayout,
+    blocks_layout: wgpu::BindGroupLayout,
     tables: wgpu::Buffer,
-    pipelines: [wgpu::ComputePipeline; 4],
+    pipelines: [wgpu::ComputePipeline; 6],
 }
 
 impl SurfacePipelines {
@@ -95,9 +103,9 @@ impl SurfacePipelines {
         let pipelines = ENTRY_POINTS.map(|entry| {
             SURFACE.pipeline(device, &module, &layouts, entry, &format!("loam.surface.{entry}"), &[])
         });
-        let [bind_group_layout, dispatch_layout]: [wgpu::BindGroupLayout; 2] =
-            layouts.try_into().expect("the registry declares two surface groups");
-        Self { layout, bind_group_layout, dispatch_layout, tables, pipelines }
+        let [bind_group_layout, dispatch_layout, blocks_layout]: [wgpu::BindGroupLayout; 3] =
+            layouts.try_into().expect("the registry declares three surface groups");
+        Self { layout, bind_group_layout, dispatch_layout, blocks_layout, tables, pipelines }
     }
 
     /// The texture layout the kernels read.
@@ -142,7 +150,13 @@ pub struct Surface {
     extracted: AtomicBool,
     /// Non-blocking readback of the counts ([`Surface::poll_counts`]).
     poll: Poll,
+    /// The case of every cell as of the last extraction.
+    cases: wgpu::Buffer,
+    /// The iso value (bits) `cases` holds, or `NO_CASES` before the first extraction.
+    cases_iso: AtomicU64,
 }
+
+const NO_CASES: u64 = u64::MAX;
 
 fn cells_of(size: [u32; 3]) -> u64 {
     size.iter().map(|&d| d as u64 + 1).product()
@@ -177,7 +191,22 @@ impl Surface {
         // Active cells are about half the triangles on smooth surfaces.
         let active = (triangles as u64).max(4096).min(cells) as u32;
         let buffers = Self::allocate(device, active, triangles)?;
-        Ok(Self { size, cells, counters, dispatch, draw, readback, buffers, cache: Mutex::new(Cache::default()), extracted: AtomicBool::new(false), poll, generation: 0 })
+        let cases = storage("loam.surface.cases", cells * 4, wgpu::BufferUsages::empty());
+        Ok(Self {
+            size,
+            cells,
+            counters,
+            dispatch,
+            draw,
+            readback,
+            buffers,
+            cache: Mutex::new(Cache::default()),
+            extracted: AtomicBool::new(false),
+            poll,
+            generation: 0,
+            cases,
+            cases_iso: AtomicU64::new(NO_CASES),
+        })
     }
 
     fn allocate(device: &wgpu::Device, active_capacity: u32, triangle_capacity: u32) -> Result<Buffers> {
@@ -294,6 +323,7 @@ impl Surface {
             wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(mass_view) },
             wgpu::BindGroupEntry { binding: 3, resource: self.counters.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 4, resource: self.buffers.active.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 5, resource: self.cases.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 6, resource: self.buffers.vertices.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 7, resource: self.draw.as_entire_binding() },
         ];
@@ -325,7 +355,8 @@ impl Surface {
     }
 
     /// [`Surface::encode_extract`] with a timestamp pair around each pass when `timer` is given
-    /// (labels `loam.surface.classify`, `.prepare_generate`, `.generate`, `.prepare_draw`).
+    /// (labels `loam.surface.classify`, `.compact`, `.prepare_generate`, `.generate`,
+    /// `.prepare_draw`).
     pub fn encode_extract_timed(
         &self,
         pipelines: &SurfacePipelines,
@@ -333,27 +364,123 @@ impl Surface {
         encoder: &mut wgpu::CommandEncoder,
         mass_view: &wgpu::TextureView,
         iso: f32,
+        timer: Option<&mut GpuTimer>,
+    ) {
+        self.encode(pipelines, device, encoder, mass_view, iso, None, timer);
+    }
+
+    /// Records an extraction that classifies again only the cells whose samples lie in
+    /// `changed`: the 4³ blocks of voxels (block coordinates) in which the mass behind
+    /// `mass_view` differs from what this surface's last extraction read. The other cells keep
+    /// their cases; the triangles are made anew for every cell on the surface, so the result is
+    /// the full extraction's. The first extraction, or one at another iso value, classifies
+    /// everything.
+    #[allow(clippy::too_many_arguments)] // encode_extract_timed's, and what changed
+    pub fn encode_extract_changed(
+        &self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+        changed: &[[u32; 3]],
+        timer: Option<&mut GpuTimer>,
+    ) {
+        self.encode(pipelines, device, encoder, mass_view, iso, Some(changed), timer);
+    }
+
+    /// The 4³ blocks of cells whose cases the voxel blocks `changed` affect, packed as
+    /// `classify_blocks` reads them (a voxel is a corner of the cells at it and one below it).
+    fn cell_blocks(&self, changed: &[[u32; 3]]) -> Vec<u32> {
+        let brick = crate::shaders::BRICK;
+        let grid = self.size.map(|d| (d + 1).div_ceil(brick));
+        let mut marked = vec![false; (grid[0] * grid[1] * grid[2]) as usize];
+        let mut out = vec![0];
+        for b in changed {
+            for dz in 0..2 {
+                for dy in 0..2 {
+                    for dx in 0..2 {
+                        let c = [b[0] + dx, b[1] + dy, b[2] + dz];
+                        if (0..3).any(|a| c[a] >= grid[a]) {
+                            continue;
+                        }
+                        let i = (c[0] + grid[0] * (c[1] + grid[1] * c[2])) as usize;
+                        if !std::mem::replace(&mut marked[i], true) {
+                            out.push(c[0] | (c[1] << 10) | (c[2] << 20));
+                        }
+                    }
+                }
+            }
+        }
+        out[0] = out.len() as u32 - 1;
+        out
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn encode(
+        &self,
+        pipelines: &SurfacePipelines,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        mass_view: &wgpu::TextureView,
+        iso: f32,
+        changed: Option<&[[u32; 3]]>,
         mut timer: Option<&mut GpuTimer>,
     ) {
-        const LABELS: [&str; 4] =
-            ["loam.surface.classify", "loam.surface.prepare_generate", "loam.surface.generate", "loam.surface.prepare_draw"];
         let (group, dispatch_group) = self.bind_groups(pipelines, device, mass_view, iso);
         self.extracted.store(true, Ordering::Relaxed);
+        let iso_bits = iso.to_bits() as u64;
+        let cases_valid = self.cases_iso.swap(iso_bits, Ordering::Relaxed) == iso_bits;
+        let incremental = changed.filter(|_| cases_valid);
+        let blocks = incremental.map(|c| {
+            let words = self.cell_blocks(c);
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("loam.surface.blocks"),
+                contents: bytemuck::cast_slice(&words),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("loam.surface.blocks"),
+                layout: &pipelines.blocks_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+            });
+            (words[0], group)
+        });
         encoder.clear_buffer(&self.counters, 0, None);
-        for (i, label) in LABELS.iter().enumerate() {
+        let cells = self.cells as u32;
+        let plan: [(usize, &str); 5] = [
+            if blocks.is_some() { (CLASSIFY_BLOCKS, "loam.surface.classify_blocks") } else { (CLASSIFY, "loam.surface.classify") },
+            (COMPACT, "loam.surface.compact"),
+            (PREPARE_GENERATE, "loam.surface.prepare_generate"),
+            (GENERATE, "loam.surface.generate"),
+            (PREPARE_DRAW, "loam.surface.prepare_draw"),
+        ];
+        for (entry, label) in plan {
             let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(label));
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-            pass.set_pipeline(&pipelines.pipelines[i]);
+            pass.set_pipeline(&pipelines.pipelines[entry]);
             pass.set_bind_group(0, &group, &[]);
-            if i == 1 {
-                pass.set_bind_group(1, &dispatch_group, &[]);
-            }
-            match i {
-                0 => {
+            match entry {
+                CLASSIFY => {
                     let g = self.size.map(|d| (d + 1).div_ceil(crate::shaders::BRICK));
                     pass.dispatch_workgroups(g[0], g[1], g[2]);
                 }
-                2 => pass.dispatch_workgroups_indirect(&self.dispatch, 0),
+                CLASSIFY_BLOCKS => {
+                    let (count, blocks_group) = blocks.as_ref().expect("blocks made above");
+                    pass.set_bind_group(1, &dispatch_group, &[]);
+                    pass.set_bind_group(2, blocks_group, &[]);
+                    let (x, y) = crate::gpu::bricks::split_groups(*count);
+                    pass.dispatch_workgroups(x, y, 1);
+                }
+                COMPACT => {
+                    let (x, y) = crate::gpu::bricks::split_groups(cells.div_ceil(GENERATE_GROUP));
+                    pass.dispatch_workgroups(x, y, 1);
+                }
+                PREPARE_GENERATE => {
+                    pass.set_bind_group(1, &dispatch_group, &[]);
+                    pass.dispatch_workgroups(1, 1, 1);
+                }
+                GENERATE => pass.dispatch_workgroups_indirect(&self.dispatch, 0),
                 _ => pass.dispatch_workgroups(1, 1, 1),
             }
         }
