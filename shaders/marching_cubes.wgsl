@@ -2,11 +2,11 @@
 // corner and edge numbering). CPU reference: crates/loam-core/src/surface/cpu.rs.
 // Preceded by the layout prelude (load_u); loam-core dispatches, in order:
 //   classify          one invocation per cell, cells -1..size per axis (samples outside are 0):
-//                     its case (which corners are outside) into `cases`; or classify_blocks, the
-//                     same over the 4^3 blocks of cells whose samples changed (the cases of the
-//                     others are still those of the last extraction)
-//   compact           one invocation per cell: appends each cell that holds surface to
-//                     `active_cells`
+//                     its case (which corners are outside) into `cases`, and each cell that
+//                     holds surface appended to `active_cells`; or, when only some of the mass
+//                     changed, classify_blocks (the cases of the 4^3 blocks of cells whose
+//                     samples changed; the others keep the last extraction's) then compact (one
+//                     invocation per cell: the active list from `cases`)
 //   prepare_generate  one invocation: the indirect dispatch of `generate`
 //   generate          one invocation per active cell: reserves its triangles with an atomic and
 //                     writes those that fit the vertex buffer
@@ -94,8 +94,8 @@ fn cell_index(gid: vec3<u32>) -> u32 {
     return gid.x + u.cells.x * (gid.y + u.cells.y * gid.z);
 }
 
-// The case of the cell stored at gid (cell gid - 1).
-fn classify_cell(gid: vec3<u32>) {
+// The case of the cell stored at gid (cell gid - 1), kept in `cases`.
+fn classify_cell(gid: vec3<u32>) -> u32 {
     let c = vec3<i32>(gid) - vec3<i32>(1);
     var case_index = 0u;
     for (var i = 0u; i < 8u; i++) {
@@ -104,14 +104,26 @@ fn classify_cell(gid: vec3<u32>) {
         }
     }
     cases[cell_index(gid)] = case_index;
+    return case_index;
 }
 
+fn append_active(gid: vec3<u32>, case_index: u32) {
+    if case_index == 0u || case_index == 255u {
+        return;
+    }
+    let slot = atomicAdd(&counters[0], 1u);
+    if slot < u.active_capacity {
+        active_cells[slot] = vec2<u32>(gid.x | (gid.y << 16u), gid.z | (case_index << 16u));
+    }
+}
+
+// Every cell: its case, and the active list in the same pass (no compact needed).
 @compute @workgroup_size(BRICK, BRICK, BRICK)
 fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.cells) {
         return;
     }
-    classify_cell(gid);
+    append_active(gid, classify_cell(gid));
 }
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
@@ -125,7 +137,7 @@ fn classify_blocks(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups
     if any(gid >= u.cells) {
         return;
     }
-    classify_cell(gid);
+    _ = classify_cell(gid);
 }
 
 @compute @workgroup_size(LIST_GROUP)
@@ -139,11 +151,7 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups
         return;
     }
     let plane = u.cells.x * u.cells.y;
-    let gid = vec3<u32>(i % u.cells.x, (i / u.cells.x) % u.cells.y, i / plane);
-    let slot = atomicAdd(&counters[0], 1u);
-    if slot < u.active_capacity {
-        active_cells[slot] = vec2<u32>(gid.x | (gid.y << 16u), gid.z | (case_index << 16u));
-    }
+    append_active(vec3<u32>(i % u.cells.x, (i / u.cells.x) % u.cells.y, i / plane), case_index);
 }
 
 @compute @workgroup_size(1)

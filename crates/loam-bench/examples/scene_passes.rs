@@ -39,9 +39,23 @@ fn main() -> loam_core::Result<()> {
         let sp = SurfacePipelines::new(device, pipelines.layout());
         let mut surface = Surface::new(device, [n; 3], 1024)?;
         surface.extract_checked(&sp, device, queue, world.mass_view(), DEFAULT_ISO)?;
+        let mut world = world;
         for _ in 0..3 {
             let s = watch.run(device, queue, |r| surface.encode_extract_timed(&sp, device, r.encoder, world.mass_view(), DEFAULT_ISO, r.timer.as_deref_mut()))?;
-            println!("{:?}", s.labels.iter().map(|(l, t)| format!("{l} {t:.2}")).collect::<Vec<_>>());
+            println!("full: {:?}", s.labels.iter().map(|(l, t)| format!("{l} {t:.2}")).collect::<Vec<_>>());
+        }
+        // A step of the falling ball, then an extraction of the blocks that changed.
+        for _ in 0..3 {
+            let before = world.read_state(device, queue)?;
+            world.step(device, queue, 1);
+            let after = world.read_state(device, queue)?;
+            let mut changed: Vec<[u32; 3]> = (0..after.len()).filter(|&i| before.mass[i] != after.mass[i]).map(|i| after.position(i).map(|c| c / 4)).collect();
+            changed.sort_unstable();
+            changed.dedup();
+            let s = watch.run(device, queue, |r| {
+                surface.encode_extract_changed(&sp, device, r.encoder, world.mass_view(), DEFAULT_ISO, &changed, r.timer.as_deref_mut())
+            })?;
+            println!("{} changed blocks of 4³: {:?}", changed.len(), s.labels.iter().map(|(l, t)| format!("{l} {t:.2}")).collect::<Vec<_>>());
         }
         return Ok(());
     }

@@ -448,4 +448,10 @@ fn an_extraction_of_the_changed_blocks_equals_the_full_one() {
     let densities: Vec<f32> = after.densities();
     assert_same(&cpu::marching_cubes(&densities, size, ISO), &incremental, "changed blocks only");
     assert_same(&full, &incremental, "changed blocks against the full extraction");
+    // Nothing changed since: nothing to do, and the surface stands.
+    let mut encoder = device.create_command_encoder(&Default::default());
+    surface.encode_extract_changed(mc, device, &mut encoder, w.mass_view(), ISO, &[], None);
+    queue.submit([encoder.finish()]);
+    assert_eq!(surface.read_counts(device, queue).unwrap().triangles, counts.triangles);
+    assert_same(&full, &surface.read_mesh(device, queue).unwrap(), "nothing changed");
 }

@@ -356,7 +356,7 @@ impl Running {
     /// A batch landed: its mass goes to the view and the statistics.
     fn land(&mut self, landed: Landed) {
         self.stats.batch(&landed, self.batches.step_wall_ms());
-        self.view.upload(&self.gpu.queue, &landed.mass);
+        self.view.update(&self.gpu.queue, &self.mass, &landed.mass);
         self.mass = landed.mass;
     }
 
@@ -369,9 +369,10 @@ impl Running {
         let Some(edit) = self.tools.tick(Instant::now(), brush, hit, self.view.size()[1]) else { return Ok(()) };
         let Some(stroke) = edit.stroke(self.view.size()) else { return Ok(()) };
         self.batches.brush(&stroke);
+        let old = self.mass.clone();
         let moved = loam_core::cpu::brush::brush_fields(&stroke, self.view.size(), &mut self.mass, None);
         self.stats.edit(super::tools::Moved { poured: moved.poured, dug: moved.dug });
-        self.view.upload(&self.gpu.queue, &self.mass);
+        self.view.update(&self.gpu.queue, &old, &self.mass);
         self.heights = Some(HeightField::from_mass(self.view.size(), &self.mass, ISO));
         Ok(())
     }

@@ -64,7 +64,8 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         let world = batches.read_state().unwrap();
         assert_eq!(landed.mass, world.mass, "{what}: the batch's mass readback");
         assert_eq!(world.total_mass(), state.total_mass(), "{what}: mass conserved");
-        view.upload(queue, &landed.mass);
+        // The changed blocks only are classified again: the surface is still the CPU's.
+        view.update(queue, &state.mass, &landed.mass);
         assert_eq!(view.read_mass(device, queue).unwrap(), landed.mass, "{what}: the view's copy after a batch");
         let stepped = validated(device, || extract(&mut view, device, queue)).unwrap();
         same_triangles(&cpu::marching_cubes(&world.densities(), world.size(), ISO), &stepped, &format!("{what}, after a step"));

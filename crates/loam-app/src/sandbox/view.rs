@@ -40,6 +40,8 @@ pub struct GridView {
     surface: Surface,
     /// The mass changed since the surface was extracted.
     dirty: bool,
+    /// Where it changed (4³ blocks of voxels), when known; `None`: everywhere.
+    changed: Option<Vec<[u32; 3]>>,
 }
 
 impl GridView {
@@ -48,7 +50,7 @@ impl GridView {
         let pipelines = SurfacePipelines::new(device, layout);
         let timer = GpuTimer::new(device, queue, 4);
         let (texture, view, surface) = grid(device, layout, size)?;
-        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true };
+        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None };
         v.upload(queue, mass);
         Ok(v)
     }
@@ -71,6 +73,24 @@ impl GridView {
     pub fn upload(&mut self, queue: &wgpu::Queue, mass: &[u32]) {
         write_grid_texture(queue, &self.mass, self.size, bytemuck::cast_slice(mass), 4);
         self.dirty = true;
+        self.changed = None;
+    }
+
+    /// [`GridView::upload`] of `mass` where the copy held `old`: the next extraction classifies
+    /// again only the cells of the blocks that changed (cost that follows the moving sand).
+    pub fn update(&mut self, queue: &wgpu::Queue, old: &[u32], mass: &[u32]) {
+        let was_dirty = self.dirty;
+        let mut blocks = changed_blocks(self.size, old, mass);
+        write_grid_texture(queue, &self.mass, self.size, bytemuck::cast_slice(mass), 4);
+        self.dirty = true;
+        self.changed = match (was_dirty, self.changed.take()) {
+            (false, _) => Some(blocks),
+            (true, Some(mut pending)) => {
+                pending.append(&mut blocks);
+                Some(pending)
+            }
+            (true, None) => None,
+        };
     }
 
     /// Records the extraction into `encoder` when the mass changed. With `timed`, it is
@@ -86,7 +106,10 @@ impl GridView {
             return Ok(None);
         }
         let timer = if timed { self.timer.as_mut() } else { None };
-        self.surface.encode_extract_timed(&self.pipelines, device, encoder, &self.mass_view, ISO, timer);
+        match self.changed.take() {
+            Some(blocks) => self.surface.encode_extract_changed(&self.pipelines, device, encoder, &self.mass_view, ISO, &blocks, timer),
+            None => self.surface.encode_extract_timed(&self.pipelines, device, encoder, &self.mass_view, ISO, timer),
+        }
         if !timed {
             return Ok(None);
         }
@@ -107,6 +130,7 @@ impl GridView {
         let counts = self.surface.read_counts(device, queue)?;
         if self.surface.grow_for(device, &counts)? {
             self.dirty = true;
+            self.changed = None;
         }
         Ok(counts.drawn_triangles)
     }
@@ -127,6 +151,24 @@ impl GridView {
     pub fn read_mass(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> AppResult<Vec<u32>> {
         Ok(loam_core::gpu::resources::read_texture(device, queue, &self.mass, self.size, 4)?)
     }
+}
+
+/// The 4³ blocks of voxels (block coordinates) in which `old` and `new` differ.
+pub fn changed_blocks(size: [u32; 3], old: &[u32], new: &[u32]) -> Vec<[u32; 3]> {
+    let grid = size.map(|d| d.div_ceil(4));
+    let mut marked = vec![false; (grid[0] * grid[1] * grid[2]) as usize];
+    let (sx, sy) = (size[0] as usize, size[1] as usize);
+    let mut out = Vec::new();
+    for (i, (a, b)) in old.iter().zip(new).enumerate() {
+        if a != b {
+            let p = [i % sx, (i / sx) % sy, i / (sx * sy)].map(|c| c as u32 / 4);
+            let k = (p[0] + grid[0] * (p[1] + grid[1] * p[2])) as usize;
+            if !std::mem::replace(&mut marked[k], true) {
+                out.push(p);
+            }
+        }
+    }
+    out
 }
 
 /// The mass texture, its view and a surface for a `size` grid.

@@ -39,8 +39,8 @@ mod readback;
 use readback::Poll;
 pub use readback::SurfaceCounts;
 
-/// Entry points of the kernel: an extraction dispatches `classify` (or `classify_blocks`), then
-/// `compact`, `prepare_generate`, `generate` and `prepare_draw`.
+/// Entry points of the kernel: an extraction dispatches `classify` (or `classify_blocks` then
+/// `compact`), `prepare_generate`, `generate` and `prepare_draw`.
 pub const ENTRY_POINTS: [&str; 6] = ["classify", "prepare_generate", "generate", "prepare_draw", "classify_blocks", "compact"];
 const CLASSIFY: usize = 0;
 const PREPARE_GENERATE: usize = 1;
@@ -355,8 +355,7 @@ impl Surface {
     }
 
     /// [`Surface::encode_extract`] with a timestamp pair around each pass when `timer` is given
-    /// (labels `loam.surface.classify`, `.compact`, `.prepare_generate`, `.generate`,
-    /// `.prepare_draw`).
+    /// (labels `loam.surface.classify`, `.prepare_generate`, `.generate`, `.prepare_draw`).
     pub fn encode_extract_timed(
         &self,
         pipelines: &SurfacePipelines,
@@ -428,10 +427,13 @@ impl Surface {
         mut timer: Option<&mut GpuTimer>,
     ) {
         let (group, dispatch_group) = self.bind_groups(pipelines, device, mass_view, iso);
-        self.extracted.store(true, Ordering::Relaxed);
         let iso_bits = iso.to_bits() as u64;
         let cases_valid = self.cases_iso.swap(iso_bits, Ordering::Relaxed) == iso_bits;
         let incremental = changed.filter(|_| cases_valid);
+        if incremental.is_some_and(|c| c.is_empty()) && self.extracted.load(Ordering::Relaxed) {
+            return; // nothing changed: the last extraction's triangles stand
+        }
+        self.extracted.store(true, Ordering::Relaxed);
         let blocks = incremental.map(|c| {
             let words = self.cell_blocks(c);
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -448,13 +450,17 @@ impl Surface {
         });
         encoder.clear_buffer(&self.counters, 0, None);
         let cells = self.cells as u32;
-        let plan: [(usize, &str); 5] = [
-            if blocks.is_some() { (CLASSIFY_BLOCKS, "loam.surface.classify_blocks") } else { (CLASSIFY, "loam.surface.classify") },
-            (COMPACT, "loam.surface.compact"),
+        let mut plan = vec![];
+        if blocks.is_some() {
+            plan.extend([(CLASSIFY_BLOCKS, "loam.surface.classify_blocks"), (COMPACT, "loam.surface.compact")]);
+        } else {
+            plan.push((CLASSIFY, "loam.surface.classify"));
+        }
+        plan.extend([
             (PREPARE_GENERATE, "loam.surface.prepare_generate"),
             (GENERATE, "loam.surface.generate"),
             (PREPARE_DRAW, "loam.surface.prepare_draw"),
-        ];
+        ]);
         for (entry, label) in plan {
             let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(label));
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
