@@ -229,7 +229,7 @@ fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
     for stroke in &strokes {
         let m = brush(stroke, &mut state);
         (expected.poured, expected.dug) = (expected.poured + m.poured, expected.dug + m.dug);
-        world.encode_brush(dq.0, &mut encoder, stroke);
+        world.encode_brush(dq.0, &mut encoder, stroke).unwrap();
     }
     dq.1.submit([encoder.finish()]);
     assert!(expected.poured > 0 && expected.dug > 0);
@@ -246,6 +246,14 @@ fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
     lockstep_from(dq, &mut world, &mut cpu, woken, 40, 10, "after brush strokes");
     assert!(Stroke::sphere([8, 8, 8], [100.0, 0.0, 0.0], 2.0, 0.5, true).unwrap().is_none(), "a stroke off the grid");
     assert!(Stroke::sphere([8, 8, 8], [1.0, 1.0, 1.0], f32::NAN, 0.5, true).is_err());
+    // A stroke made by hand that leaves the grid, or whose amounts do not fill its box, is an
+    // error and records nothing.
+    let mut encoder = dq.0.create_command_encoder(&Default::default());
+    let outside = Stroke { pour: true, origin: [30, 0, 0], extent: [4, 1, 1], amounts: vec![1; 4] };
+    assert!(world.encode_brush(dq.0, &mut encoder, &outside).is_err());
+    let short = Stroke { pour: true, origin: [0, 0, 0], extent: [2, 2, 2], amounts: vec![1; 3] };
+    assert!(world.encode_brush(dq.0, &mut encoder, &short).is_err());
+    dq.1.submit([encoder.finish()]);
 }
 
 #[test]

@@ -368,7 +368,7 @@ impl Running {
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let Some(edit) = self.tools.tick(Instant::now(), brush, hit, self.view.size()[1]) else { return Ok(()) };
         let Some(stroke) = edit.stroke(self.view.size()) else { return Ok(()) };
-        self.batches.brush(&stroke);
+        self.batches.brush(&stroke)?;
         let old = self.mass.clone();
         let moved = loam_core::cpu::brush::brush_fields(&stroke, self.view.size(), &mut self.mass, None);
         self.stats.edit(super::tools::Moved { poured: moved.poured, dug: moved.dug });

@@ -75,7 +75,7 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         let c = n as f32 / 2.0;
         for (pour, y) in [(false, 4.0), (true, 12.0)] {
             let stroke = loam_core::gpu::brush::Stroke::sphere(world.size(), [c, y, c], 4.0, 0.8, pour).unwrap().unwrap();
-            batches.brush(&stroke);
+            batches.brush(&stroke).unwrap();
             let moved = loam_core::cpu::brush::brush_fields(&stroke, world.size(), &mut host, None);
             assert!(moved.poured + moved.dug > 0, "{what}: the stroke moved mass");
         }

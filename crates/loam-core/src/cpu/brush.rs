@@ -34,7 +34,7 @@ pub fn brush_fields(stroke: &Stroke, size: [u32; 3], mass: &mut [u32], mut veloc
                     continue;
                 }
                 let i = index(p);
-                let amount = stroke.amounts[(x + e[0] * (y + e[1] * z)) as usize];
+                let amount = stroke.amounts.get((x + e[0] * (y + e[1] * z)) as usize).copied().unwrap_or(0);
                 let m = mass[i];
                 let (new, at_rest) = if stroke.pour {
                     let add = amount.min(MASS_ONE.saturating_sub(m));

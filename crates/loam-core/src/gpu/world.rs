@@ -256,9 +256,20 @@ impl World {
 
     /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
     /// and wakes the bricks it changed. The same edit as [`crate::cpu::brush::brush`], bit for
-    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps.
-    pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) {
+    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps. Fails,
+    /// recording nothing, when the stroke's box leaves the grid or its amounts do not fill it.
+    pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) -> Result<()> {
         use wgpu::util::DeviceExt;
+        let voxels: u64 = stroke.extent.iter().map(|&e| e as u64).product();
+        if (0..3).any(|a| stroke.extent[a] == 0 || stroke.origin[a] as u64 + stroke.extent[a] as u64 > self.size[a] as u64) {
+            return Err(Error::OutOfRange(format!(
+                "brush box at {:?} of {:?} voxels leaves the {:?} grid",
+                stroke.origin, stroke.extent, self.size
+            )));
+        }
+        if stroke.amounts.len() as u64 != voxels {
+            return Err(Error::FieldLength { field: "brush amounts", got: stroke.amounts.len(), expected: voxels as usize });
+        }
         let (m, v) = (self.current_mass, self.current_velocity);
         let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.brush.stroke"),
@@ -291,7 +302,6 @@ impl World {
         // The stroke wrote the box into the other textures; copy it back, so both copies agree
         // there (a brick may sleep on either) and the current ones hold the edit.
         let (origin, extent) = (stroke.origin, stroke.extent);
-        let clipped = [0, 1, 2].map(|a| extent[a].min(self.size[a].saturating_sub(origin[a])));
         for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
             let at = |texture| wgpu::TexelCopyTextureInfo {
                 texture,
@@ -302,9 +312,10 @@ impl World {
             encoder.copy_texture_to_texture(
                 at(from),
                 at(to),
-                wgpu::Extent3d { width: clipped[0], height: clipped[1], depth_or_array_layers: clipped[2] },
+                wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
             );
         }
+        Ok(())
     }
 
     /// The mass brush strokes moved since the world was made (waits for the GPU).
