@@ -1,9 +1,12 @@
 //! A simulation world on the GPU: its state textures and bind groups. Pipelines are shared.
+//! Brush strokes are in `world/brush.rs`, readbacks of its brick lists in `world/inspect.rs`.
+
+mod brush;
+mod inspect;
 
 use std::sync::Arc;
 
 use super::bricks::{BrickUniforms, Bricks, Listed, DEFAULT_BRICK_EDGE};
-use super::brush::Stroke;
 use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
@@ -63,6 +66,64 @@ impl Advection {
     }
 }
 
+/// Fails when `size` exceeds the adapter's texture limits in `layout`.
+fn check_texture_limits(limits: &wgpu::Limits, layout: TextureLayout, size: [u32; 3]) -> Result<()> {
+    let too_large = match layout {
+        TextureLayout::Volume => (size.iter().any(|&d| d > limits.max_texture_dimension_3d))
+            .then_some(("the adapter's largest 3D texture per dimension", limits.max_texture_dimension_3d)),
+        TextureLayout::Layers => (size[0] > limits.max_texture_dimension_2d || size[1] > limits.max_texture_dimension_2d)
+            .then_some(("the adapter's largest 2D texture per dimension", limits.max_texture_dimension_2d))
+            .or((size[2] >= limits.max_texture_array_layers)
+                .then_some(("the adapter's most texture layers", limits.max_texture_array_layers - 1))),
+    };
+    match too_large {
+        Some((what, limit)) => Err(Error::GridTooLarge { size, what, limit: limit as u64 }),
+        None => Ok(()),
+    }
+}
+
+/// A world's state textures and advection's accumulators.
+struct Allocated {
+    mass: [wgpu::Texture; 2],
+    velocity: [wgpu::Texture; 2],
+    acc: wgpu::Buffer,
+    /// Whether the accumulators fit the adapter's largest storage binding (else a stand-in).
+    scatter_fits: bool,
+}
+
+/// Allocates a world's state under error scopes: a grid the device cannot hold is an error
+/// naming what it needed, never an abort.
+fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout, size: [u32; 3], params: &SimParams) -> Result<Allocated> {
+    let texture = |label, format| grid_texture(device, layout, size, label, format);
+    let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
+    let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
+    let voxels: u64 = size.iter().map(|&d| d as u64).product();
+    // Scattering needs its accumulators in one storage binding; where the adapter's largest
+    // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
+    let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
+    let scatter_fits = acc_bytes <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let acc = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("loam.advect.acc"),
+        size: if scatter_fits { acc_bytes.max(4) } else { 4 },
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let invalid = pollster::block_on(invalid.pop());
+    if let Some(e) = pollster::block_on(out_of_memory.pop()).or(invalid) {
+        return Err(Error::DeviceMemory {
+            what: "the world's state textures and accumulators",
+            bytes: World::DEVICE_BYTES_PER_VOXEL * voxels,
+            message: e.to_string().lines().next().unwrap_or_default().to_string(),
+        });
+    }
+    if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
+        return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
+    }
+    Ok(Allocated { mass, velocity, acc, scatter_fits })
+}
+
 /// What a grid too large to scatter exceeds, when K needs scattering.
 const SCATTER_LIMIT: &str = "what K above 3 needs: 28 bytes a voxel in one storage binding, and the adapter's largest binding in bytes is";
 
@@ -100,47 +161,9 @@ impl World {
         let size = state.size();
         let params_k = params.k;
         let limits = device.limits();
-        let too_large = match pipelines.layout() {
-            TextureLayout::Volume => (size.iter().any(|&d| d > limits.max_texture_dimension_3d))
-                .then_some(("the adapter's largest 3D texture per dimension", limits.max_texture_dimension_3d)),
-            TextureLayout::Layers => (size[0] > limits.max_texture_dimension_2d || size[1] > limits.max_texture_dimension_2d)
-                .then_some(("the adapter's largest 2D texture per dimension", limits.max_texture_dimension_2d))
-                .or((size[2] >= limits.max_texture_array_layers)
-                    .then_some(("the adapter's most texture layers", limits.max_texture_array_layers - 1))),
-        };
-        if let Some((what, limit)) = too_large {
-            return Err(Error::GridTooLarge { size, what, limit: limit as u64 });
-        }
+        check_texture_limits(&limits, pipelines.layout(), size)?;
         let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
-        let layout = pipelines.layout();
-        let texture = |label, format| grid_texture(device, layout, size, label, format);
-        // A grid the device cannot hold is an error naming what it needed, never an abort.
-        let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
-        let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
-        let voxels: u64 = size.iter().map(|&d| d as u64).product();
-        // Scattering needs its accumulators in one storage binding; where the adapter's largest
-        // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
-        let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
-        let scatter_fits = acc_bytes <= (limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
-        if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
-            return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
-        }
-        let acc = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.advect.acc"),
-            size: if scatter_fits { acc_bytes.max(4) } else { 4 },
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        let invalid = pollster::block_on(invalid.pop());
-        if let Some(e) = pollster::block_on(out_of_memory.pop()).or(invalid) {
-            return Err(Error::DeviceMemory {
-                what: "the world's state textures and accumulators",
-                bytes: Self::DEVICE_BYTES_PER_VOXEL * voxels,
-                message: e.to_string().lines().next().unwrap_or_default().to_string(),
-            });
-        }
+        let Allocated { mass, velocity, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
@@ -254,121 +277,9 @@ impl World {
         self.bricks.wake_box(queue, lo, hi);
     }
 
-    /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
-    /// and wakes the bricks it changed. The same edit as [`crate::cpu::brush::brush`], bit for
-    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps. Fails,
-    /// recording nothing, when the stroke's box leaves the grid or its amounts do not fill it.
-    pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) -> Result<()> {
-        use wgpu::util::DeviceExt;
-        let voxels: u64 = stroke.extent.iter().map(|&e| e as u64).product();
-        if (0..3).any(|a| stroke.extent[a] == 0 || stroke.origin[a] as u64 + stroke.extent[a] as u64 > self.size[a] as u64) {
-            return Err(Error::OutOfRange(format!(
-                "brush box at {:?} of {:?} voxels leaves the {:?} grid",
-                stroke.origin, stroke.extent, self.size
-            )));
-        }
-        if stroke.amounts.len() as u64 != voxels {
-            return Err(Error::FieldLength { field: "brush amounts", got: stroke.amounts.len(), expected: voxels as usize });
-        }
-        let (m, v) = (self.current_mass, self.current_velocity);
-        let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("loam.brush.stroke"),
-            contents: bytemuck::bytes_of(&stroke.uniforms()),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let amounts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("loam.brush.amounts"),
-            contents: bytemuck::cast_slice(&stroke.amounts),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let views = [&self.mass_views[m], &self.velocity_views[v], &self.mass_views[1 - m], &self.velocity_views[1 - v]];
-        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() }];
-        for (i, view) in views.iter().enumerate() {
-            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(view) });
-        }
-        let buffers =
-            [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer(), self.bricks.next_occupied()];
-        for (i, b) in buffers.iter().enumerate() {
-            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 5, resource: b.as_entire_binding() });
-        }
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("loam.brush"), layout: &self.pipelines.brush_layout, entries: &entries });
-        let groups = stroke.extent.map(|e| e.div_ceil(crate::shaders::BRICK));
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.brush"), timestamp_writes: None });
-            pass.set_pipeline(&self.pipelines.brush);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
-        }
-        // The stroke wrote the box into the other textures; copy it back, so both copies agree
-        // there (a brick may sleep on either) and the current ones hold the edit.
-        let (origin, extent) = (stroke.origin, stroke.extent);
-        for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
-            let at = |texture| wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: origin[0], y: origin[1], z: origin[2] },
-                aspect: wgpu::TextureAspect::All,
-            };
-            encoder.copy_texture_to_texture(
-                at(from),
-                at(to),
-                wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
-            );
-        }
-        Ok(())
-    }
-
-    /// The mass brush strokes moved since the world was made (waits for the GPU).
-    pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<crate::cpu::brush::Moved> {
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.brush.readback"),
-            size: 16,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
-        encoder.copy_buffer_to_buffer(&self.brush_moved, 0, &staging, 0, 16);
-        queue.submit([encoder.finish()]);
-        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
-        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
-        Ok(crate::cpu::brush::Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
-    }
-
     /// How the grid is tiled in bricks.
     pub fn bricks(&self) -> &BrickUniforms {
         &self.bricks.uniforms
-    }
-
-    /// The bricks the last submitted step ran on, by id (x fastest), in increasing order; waits
-    /// for the GPU. For statistics and tests: stepping never reads anything back.
-    pub fn active_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
-        self.read_list(device, queue, &self.bricks.list)
-    }
-
-    /// The bricks the last submitted step's scattering advection took sources from: those
-    /// holding sand among the active bricks and the ones within K of them, by id, in increasing
-    /// order; waits for the GPU.
-    pub fn source_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
-        self.read_list(device, queue, &self.bricks.source_list)
-    }
-
-    fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {
-        let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.bricks.readback"),
-            size: bytes,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.bricks.readback") });
-        encoder.copy_buffer_to_buffer(list, 0, &staging, 0, bytes);
-        queue.submit([encoder.finish()]);
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&super::resources::map_and_read(device, &staging)?);
-        let count = (words[0] as usize).min(words.len() - 1);
-        let grid = self.bricks.uniforms.grid;
-        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| super::bricks::unpack_brick_id(p, grid)).collect();
-        ids.sort_unstable();
-        Ok(ids)
     }
 
     /// The parameters.

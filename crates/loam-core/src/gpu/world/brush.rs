@@ -1,0 +1,87 @@
+//! Brush strokes on a world: pour and dig on the GPU (`loam.brush`).
+
+use super::World;
+use crate::gpu::brush::Stroke;
+use crate::{Error, Result};
+
+impl World {
+    /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
+    /// and wakes the bricks it changed. The same edit as [`crate::cpu::brush::brush`], bit for
+    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps. Fails,
+    /// recording nothing, when the stroke's box leaves the grid or its amounts do not fill it.
+    pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) -> Result<()> {
+        use wgpu::util::DeviceExt;
+        let voxels: u64 = stroke.extent.iter().map(|&e| e as u64).product();
+        if (0..3).any(|a| stroke.extent[a] == 0 || stroke.origin[a] as u64 + stroke.extent[a] as u64 > self.size[a] as u64) {
+            return Err(Error::OutOfRange(format!(
+                "brush box at {:?} of {:?} voxels leaves the {:?} grid",
+                stroke.origin, stroke.extent, self.size
+            )));
+        }
+        if stroke.amounts.len() as u64 != voxels {
+            return Err(Error::FieldLength { field: "brush amounts", got: stroke.amounts.len(), expected: voxels as usize });
+        }
+        let (m, v) = (self.current_mass, self.current_velocity);
+        let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("loam.brush.stroke"),
+            contents: bytemuck::bytes_of(&stroke.uniforms()),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let amounts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("loam.brush.amounts"),
+            contents: bytemuck::cast_slice(&stroke.amounts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let views = [&self.mass_views[m], &self.velocity_views[v], &self.mass_views[1 - m], &self.velocity_views[1 - v]];
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() }];
+        for (i, view) in views.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(view) });
+        }
+        let buffers =
+            [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer(), self.bricks.next_occupied()];
+        for (i, b) in buffers.iter().enumerate() {
+            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 5, resource: b.as_entire_binding() });
+        }
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("loam.brush"), layout: &self.pipelines.brush_layout, entries: &entries });
+        let groups = stroke.extent.map(|e| e.div_ceil(crate::shaders::BRICK));
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.brush"), timestamp_writes: None });
+            pass.set_pipeline(&self.pipelines.brush);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+        }
+        // The stroke wrote the box into the other textures; copy it back, so both copies agree
+        // there (a brick may sleep on either) and the current ones hold the edit.
+        let (origin, extent) = (stroke.origin, stroke.extent);
+        for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
+            let at = |texture| wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: origin[0], y: origin[1], z: origin[2] },
+                aspect: wgpu::TextureAspect::All,
+            };
+            encoder.copy_texture_to_texture(
+                at(from),
+                at(to),
+                wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
+            );
+        }
+        Ok(())
+    }
+
+    /// The mass brush strokes moved since the world was made (waits for the GPU).
+    pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<crate::cpu::brush::Moved> {
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.brush.readback"),
+            size: 16,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
+        encoder.copy_buffer_to_buffer(&self.brush_moved, 0, &staging, 0, 16);
+        queue.submit([encoder.finish()]);
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
+        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+        Ok(crate::cpu::brush::Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
+    }
+}

@@ -1,0 +1,38 @@
+//! Readbacks of a world's brick lists, for statistics and tests (stepping reads nothing back).
+
+use super::World;
+use crate::Result;
+
+impl World {
+    /// The bricks the last submitted step ran on, by id (x fastest), in increasing order; waits
+    /// for the GPU. For statistics and tests: stepping never reads anything back.
+    pub fn active_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
+        self.read_list(device, queue, &self.bricks.list)
+    }
+
+    /// The bricks the last submitted step's scattering advection took sources from: those
+    /// holding sand among the active bricks and the ones within K of them, by id, in increasing
+    /// order; waits for the GPU.
+    pub fn source_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
+        self.read_list(device, queue, &self.bricks.source_list)
+    }
+
+    fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {
+        let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.bricks.readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.bricks.readback") });
+        encoder.copy_buffer_to_buffer(list, 0, &staging, 0, bytes);
+        queue.submit([encoder.finish()]);
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
+        let count = (words[0] as usize).min(words.len() - 1);
+        let grid = self.bricks.uniforms.grid;
+        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| crate::gpu::bricks::unpack_brick_id(p, grid)).collect();
+        ids.sort_unstable();
+        Ok(ids)
+    }
+}
