@@ -183,19 +183,12 @@ impl Bricks {
             let buffers = [&uniform_buffer, &overfull[o], &overfull[1 - o], &overflow_list, &overflow_args];
             group("loam.overflow_bricks.plan", &pipelines.overflow_plan_layout, &buffers)
         });
-        let resolve_plan_group = group(
-            "loam.resolve_bricks.plan",
-            &pipelines.resolve_plan_layout,
-            &[&uniform_buffer, &active, &must_resolve, &resolve_list, &resolve_args],
-        );
-        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list].map(|listed| {
-            [0, 1].map(|last| {
-                [0, 1].map(|o| {
-                    let buffers = [&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]];
-                    group("loam.bricks.kernel", &pipelines.brick_list_layout, &buffers)
-                })
-            })
-        });
+        let resolve_buffers = [&uniform_buffer, &active, &must_resolve, &resolve_list, &resolve_args];
+        let resolve_plan_group = group("loam.resolve_bricks.plan", &pipelines.resolve_plan_layout, &resolve_buffers);
+        let kernel_group = |listed, last: usize, o: usize| {
+            group("loam.bricks.kernel", &pipelines.brick_list_layout, &[&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]])
+        };
+        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list].map(|l| [0, 1].map(|last| [0, 1].map(|o| kernel_group(l, last, o))));
         Self {
             uniforms,
             uniform_buffer,

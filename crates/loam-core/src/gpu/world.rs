@@ -203,12 +203,7 @@ impl World {
 
         bricks.write_uniforms(queue, brick_uniforms);
         bricks.wake_all(queue);
-        let brush_moved = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.brush.moved"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
+        let brush_moved = brush::moved_counters(device);
         let world = Self {
             pipelines,
             size,

@@ -85,3 +85,13 @@ impl World {
         Ok(crate::cpu::brush::Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
     }
 }
+
+/// The counters of the mass brush strokes moved: [poured lo, hi, dug lo, hi].
+pub(super) fn moved_counters(device: &wgpu::Device) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("loam.brush.moved"),
+        size: 16,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
