@@ -2,7 +2,8 @@
 // One invocation per voxel of the active bricks; each gathers the inflow aimed at it from its (2K+1)^3 neighbourhood,
 // plus the backflow of its own parts that were aimed at a locked voxel or outside the grid.
 
-// Neighbourhood size (eq. 3.2). Pipeline-overridable: 1, 2 or 3.
+// Neighbourhood size (eq. 3.2) of the gather's loops, pipeline-overridable: 1, 2 or 3 (equal to
+// u.k, which the shared displacement() holds speeds to).
 override K: i32 = 1;
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
@@ -10,17 +11,6 @@ override K: i32 = 1;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
-
-// Displacement u*dt of a voxel in 1/FRAC_ONE voxel, held within the neighbourhood so that no part
-// of a voxel can land where no gatherer looks (mass would vanish otherwise).
-fn displacement(v: vec3<i32>) -> vec3<i32> {
-    let d = vec3<i32>(vec3<f32>(v) * u.dt);
-    return clamp(d, vec3<i32>(-K * FRAC_ONE), vec3<i32>(K * FRAC_ONE));
-}
-
-fn load_mass(p: vec3<i32>) -> u32 {
-    return load_u(mass_in, p).x;
-}
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
 fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {

@@ -24,15 +24,6 @@
 
 const ACC_WORDS: u32 = 7u;
 
-fn displacement(v: vec3<i32>) -> vec3<i32> {
-    let d = vec3<i32>(vec3<f32>(v) * u.dt);
-    return clamp(d, vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
-}
-
-fn load_mass(p: vec3<i32>) -> u32 {
-    return load_u(mass_in, p).x;
-}
-
 fn voxel_index(p: vec3<i32>) -> u32 {
     let q = vec3<u32>(p);
     return q.x + u.size.x * (q.y + u.size.y * q.z);

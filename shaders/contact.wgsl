@@ -1,5 +1,16 @@
-// loam: contact rules shared by both advection kernels (advect.wgsl, advect_scatter.wgsl), which
-// define load_mass and the mass_in / velocity_in textures.
+// loam: what both advection kernels (advect.wgsl, advect_scatter.wgsl) share: displacement,
+// locking and the sand model's rest. They define the mass_in / velocity_in textures.
+
+// Displacement u*dt of a voxel in 1/FRAC_ONE voxel, held within K voxels so that no part of a
+// voxel can land where no gatherer looks (mass would vanish otherwise).
+fn displacement(v: vec3<i32>) -> vec3<i32> {
+    let d = vec3<i32>(vec3<f32>(v) * u.dt);
+    return clamp(d, vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
+}
+
+fn load_mass(p: vec3<i32>) -> u32 {
+    return load_u(mass_in, p).x;
+}
 
 // A voxel at capacity is locked; the outside of the grid is locked too.
 fn is_locked(p: vec3<i32>) -> bool {
