@@ -49,7 +49,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
                     continue;
                 }
                 let v = load_i(velocity_in, s).xyz;
-                let part = share(m, displacement(v), o);
+                let part = part_of(m, displacement(v), o);
                 if part == 0u {
                     continue;
                 }
@@ -73,7 +73,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
             if all(o == vec3<i32>(0)) {
                 continue;
             }
-            let part = share(m_self, d, o);
+            let part = part_of(m_self, d, o);
             if part != 0u && is_locked(x + o) {
                 total += part;
             }
@@ -90,9 +90,10 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
-    v_new.y = at_rest(x, total, v_new.y);
+    let rest = at_rest(x, total, v_new.y);
+    v_new.y = rest.x;
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, rest.y));
     if total != m_self || any(v_new != v_self) {
         mark_changed(at.brick);
     }

@@ -79,6 +79,16 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     if !source_active && !reaches_active(s, lo) {
         return;
     }
+    if sand_model() {
+        for (var c = 0; c < 8; c++) {
+            let o = lo + vec3<i32>(c & 1, (c >> 1u) & 1, (c >> 2u) & 1);
+            let part = share_level(m, d, o);
+            if part != 0u {
+                send_part(s, o, part, v, source_active);
+            }
+        }
+        return;
+    }
     // The eight parts, split axis by axis as share() does (x, then y, then z), skipping a
     // half-split that is empty: a voxel at rest computes three splits, not twenty-four.
     for (var cx = 0; cx < 2; cx++) {
@@ -174,9 +184,10 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
-    v_new.y = at_rest(x, total, v_new.y);
+    let rest = at_rest(x, total, v_new.y);
+    v_new.y = rest.x;
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, 0));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, rest.y));
     if total != load_mass(x) || any(v_new != load_i(velocity_in, x).xyz) {
         mark_changed(at.brick);
     }

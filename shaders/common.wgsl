@@ -22,6 +22,13 @@ struct StepUniforms {
     k: i32,
     // The model: MODEL_SEED or MODEL_SAND (params.rs, Model).
     model: u32,
+    _pad: u32,
+    // The sand model's slope (slope.wgsl): how far, in mass units, a stable surface may rise
+    // over one voxel (tan(repose) * MASS_ONE), and over a diagonal of √2 voxels.
+    repose_rise: u32,
+    repose_rise_diagonal: u32,
+    // The speed friction takes from sliding sand in one step, in velocity units.
+    friction_step: i32,
     _pad2: u32,
 };
 
@@ -73,6 +80,61 @@ fn axis_share(m: u32, d: i32, o: i32) -> u32 {
 // axis (x, then y, then z) so the eight parts of a source sum to its mass exactly.
 fn share(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
     return axis_share(axis_share(axis_share(m, d.x, o.x), d.y, o.y), d.z, o.z);
+}
+
+// The sand model's split (share_level): the same overlaps, but x and z split together so that
+// swapping x and z swaps the parts exactly (share() splits x before z, and its rounding tells
+// them apart). The y split comes first, as share()'s would; then each of the four cells of
+// the level gets floor(m * wx * wz) and the cell nearest the displaced centre the rest.
+
+// The overlap weight (FRAC_ONE = all) of the cell at offset o along one axis.
+fn axis_weight(d: i32, o: i32) -> u32 {
+    let lo = d >> FRAC_BITS;
+    let frac = u32(d) & FRAC_MASK;
+    if o == lo {
+        return u32(FRAC_ONE) - frac;
+    }
+    if o == lo + 1 {
+        return frac;
+    }
+    return 0u;
+}
+
+// The offset of the cell nearest the displaced centre along one axis, with split_hi's tie rule.
+fn nearest_cell(d: i32) -> i32 {
+    let lo = d >> FRAC_BITS;
+    let frac = u32(d) & FRAC_MASK;
+    return lo + select(0, 1, frac > FRAC_HALF || (frac == FRAC_HALF && lo < 0));
+}
+
+// floor(m * wx * wz / FRAC_ONE²) for weights not both FRAC_ONE.
+fn level_floor(m: u32, wx: u32, wz: u32) -> u32 {
+    return mul_wide(m, wx * wz).y;
+}
+
+fn level_share(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
+    let wx = axis_weight(d.x, o.x);
+    let wz = axis_weight(d.z, o.z);
+    if wx == 0u || wz == 0u {
+        return 0u;
+    }
+    let near = vec2<i32>(nearest_cell(d.x), nearest_cell(d.z));
+    if o.x != near.x || o.z != near.y {
+        return level_floor(m, wx, wz);
+    }
+    var rest = m;
+    let lo = vec2<i32>(d.x >> FRAC_BITS, d.z >> FRAC_BITS);
+    for (var c = 0; c < 4; c++) {
+        let cell = lo + vec2<i32>(c & 1, c >> 1u);
+        if any(cell != near) {
+            rest -= level_floor(m, axis_weight(d.x, cell.x), axis_weight(d.z, cell.y));
+        }
+    }
+    return rest;
+}
+
+fn share_level(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
+    return level_share(axis_share(m, d.y, o.y), d, o);
 }
 
 // Full 64-bit product of two u32, as (lo, hi).

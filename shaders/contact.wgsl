@@ -8,6 +8,15 @@ fn displacement(v: vec3<i32>) -> vec3<i32> {
     return clamp(d, vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
 }
 
+// The part of mass m that displacement d puts at offset o: the seed's split, or the sand model's
+// (share_level, symmetric in x and z).
+fn part_of(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
+    if sand_model() {
+        return share_level(m, d, o);
+    }
+    return share(m, d, o);
+}
+
 fn load_mass(p: vec3<i32>) -> u32 {
     return load_u(mass_in, p).x;
 }
@@ -18,14 +27,16 @@ fn is_locked(p: vec3<i32>) -> bool {
 }
 
 // Sand: the downward speed of sand on the floor or on locked sand that does not fall stops dead.
-fn at_rest(x: vec3<i32>, total: u32, vy: i32) -> i32 {
+// Returns (the new vy, the impact speed it lost): the impact waits in the velocity's w for
+// loam.slope_apply, which turns it into sliding where the surface is too steep (slope.wgsl).
+fn at_rest(x: vec3<i32>, total: u32, vy: i32) -> vec2<i32> {
     if !sand_model() || total == 0u || vy >= 0 {
-        return vy;
+        return vec2<i32>(vy, 0);
     }
     let below = x - vec3<i32>(0, 1, 0);
     if below.y < 0 || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0) {
-        return 0;
+        return vec2<i32>(0, -vy);
     }
-    return vy;
+    return vec2<i32>(vy, 0);
 }
 

@@ -19,7 +19,8 @@ fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<
         return;
     }
     let x = at.voxel;
-    let v_in = load_i(velocity_in, x).xyz;
+    let v_all = load_i(velocity_in, x);
+    let v_in = v_all.xyz;
     var v = v_in;
     if load_u(mass_in, x).x != 0u {
         let w = u.wind_step;
@@ -31,5 +32,6 @@ fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<
             mark_changed(at.brick);
         }
     }
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, 0));
+    // w passes through: it holds the sand model's impact speed until loam.slope_apply.
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, v_all.w));
 }

@@ -46,6 +46,9 @@ pub fn bytes_per_voxel(kernel: Kernel) -> u64 {
     match kernel {
         Kernel::Advect { .. } => 2 * (m + v),
         Kernel::Wind => m + 2 * v,
+        // Flux: mass and velocity in, the flux texel out; apply: those and the flux in, mass
+        // and velocity out.
+        Kernel::Slope => (m + v + texel_bytes(loam_core::gpu::pipelines::FLUX_FORMAT)) * 2 + m + v,
         Kernel::Overflow(_) => 2 * m,
     }
 }
@@ -78,9 +81,11 @@ mod tests {
 
     #[test]
     fn byte_model_sums_the_plan() {
-        assert_eq!(step_bytes_per_voxel(&SimParams::default()), 40 + 4 * 8);
-        let p = SimParams { wind: [1.0, 0.0, 0.0], passes: 2, ..SimParams::default() };
+        assert_eq!(step_bytes_per_voxel(&SimParams::seed()), 40 + 4 * 8);
+        let p = SimParams { wind: [1.0, 0.0, 0.0], passes: 2, ..SimParams::seed() };
         assert_eq!(step_bytes_per_voxel(&p), 40 + 36 + 2 * 8);
+        // The sand model's slope: flux (20 in, 16 out) and apply (20 + 16 in, 20 out).
+        assert_eq!(step_bytes_per_voxel(&SimParams::default()), 40 + 92 + 4 * 8);
         assert_eq!(bytes_per_voxel(Kernel::Overflow(Heuristic::Spread)), 8);
     }
 }

@@ -72,9 +72,13 @@ fn every_case_on_the_gpu_matches_the_cpu_bit_for_bit() {
     let Some((gpu, _guard)) = common::gpu() else { return };
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     for case in cases() {
-        for (k, h) in [(Reach::ONE, Heuristic::PushUp), (Reach::new(3).unwrap(), Heuristic::Spread)] {
-            let params = SimParams { k, heuristics: vec![h], ..case.params.clone() };
-            let what = format!("{} (K={k}, h{})", case.name, h.number());
+        for (k, h, model) in [
+            (Reach::ONE, Heuristic::PushUp, loam_core::Model::Sand),
+            (Reach::new(3).unwrap(), Heuristic::Spread, loam_core::Model::Sand),
+            (Reach::new(2).unwrap(), Heuristic::SpreadAbove, loam_core::Model::Seed),
+        ] {
+            let params = SimParams { k, heuristics: vec![h], model, ..case.params.clone() };
+            let what = format!("{} ({model}, K={k}, h{})", case.name, h.number());
             let bound = speed_bound(&params);
             let mass0 = case.state.total_mass();
             let mut cpu = CpuWorld::new(case.state.clone(), params.clone()).unwrap();

@@ -144,6 +144,45 @@ pub const WIND: KernelDef = KernelDef {
     ],
 };
 
+/// Texture format of the sand model's slope flux (`loam.slope_flux`): eight 16-bit parts.
+pub const FLUX_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+
+/// `loam.slope_flux`: what each voxel of a too-steep surface sends downhill (sand model).
+pub const SLOPE_FLUX: KernelDef = KernelDef {
+    label: "loam.slope_flux",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_FLUX, shaders::SLOPE],
+    entry_points: &[EntryPoint { name: "slope_flux", workgroup: BRICK_GROUP, groups: 2 }],
+    overrides: &[],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "mass_in", MASS_READ),
+            b(2, "velocity_in", VELOCITY_READ),
+            b(3, "flux_out", BindingKind::GridWrite(FLUX_FORMAT)),
+        ],
+        BRICK_LIST_GROUP,
+    ],
+};
+
+/// `loam.slope_apply`: moves what `loam.slope_flux` sends, then sand's sliding and friction.
+pub const SLOPE_APPLY: KernelDef = KernelDef {
+    label: "loam.slope_apply",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_APPLY, shaders::SLOPE],
+    entry_points: &[EntryPoint { name: "slope_apply", workgroup: BRICK_GROUP, groups: 2 }],
+    overrides: &[],
+    groups: &[
+        &[
+            b(0, "u", BindingKind::Uniform),
+            b(1, "mass_in", MASS_READ),
+            b(2, "velocity_in", VELOCITY_READ),
+            b(3, "flux_in", MASS_READ),
+            b(4, "mass_out", MASS_WRITE),
+            b(5, "velocity_out", VELOCITY_WRITE),
+        ],
+        BRICK_LIST_GROUP,
+    ],
+};
+
 /// `loam.overflow`: one overflow pass (override `HEURISTIC`).
 pub const OVERFLOW: KernelDef = KernelDef {
     label: "loam.overflow",
@@ -272,8 +311,19 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 9] =
-    [&ADVECT, &ADVECT_SCATTER, &WIND, &OVERFLOW, &BRICKS, &OVERFLOW_BRICKS, &RESOLVE_BRICKS, &BRUSH, &SURFACE];
+pub const ALL: [&KernelDef; 11] = [
+    &ADVECT,
+    &ADVECT_SCATTER,
+    &WIND,
+    &SLOPE_FLUX,
+    &SLOPE_APPLY,
+    &OVERFLOW,
+    &BRICKS,
+    &OVERFLOW_BRICKS,
+    &RESOLVE_BRICKS,
+    &BRUSH,
+    &SURFACE,
+];
 
 impl Binding {
     /// The wgpu layout entry of this binding for grids in `layout`.

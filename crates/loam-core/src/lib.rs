@@ -28,6 +28,7 @@ pub mod cpu;
 mod error;
 pub mod gpu;
 pub mod kernels;
+pub mod measure;
 pub mod npy;
 pub mod params;
 pub mod plan;

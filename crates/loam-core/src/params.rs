@@ -1,6 +1,6 @@
 //! Simulation parameters, their validation, and the integer per-step constants derived from them.
 
-use crate::units::{speed_to_units, VEL_ONE};
+use crate::units::{speed_to_units, MASS_ONE, VEL_ONE};
 use crate::{Error, Result};
 
 /// Default time step: 1/60 s.
@@ -15,6 +15,16 @@ pub const MAX_PASSES: u32 = 64;
 pub const MAX_DT: f32 = 10.0;
 /// Largest |gravity| or |wind| component accepted, in voxels per second squared.
 pub const MAX_ACCELERATION: f32 = 1.0e6;
+/// The sand model's default angle of repose, in degrees (dry sand).
+pub const DEFAULT_REPOSE: f32 = 33.0;
+/// How much steeper (in tan) a surface must be to fail than the slope it comes to rest at: an
+/// avalanche overshoots (granular hysteresis, the angle of motion above the angle of repose),
+/// so the slope rule fails a surface at tan(repose) times this, and the deposit it leaves lies
+/// at the angle asked for. Measured by `loam report fidelity` (docs/fidelity.md): with the
+/// failure at tan(repose) itself, deposits came to rest at 0.92 of it for 25°, 33° and 40°.
+pub const FAILURE_OVER_REST: f64 = 1.087;
+/// Angles of repose accepted, in degrees.
+pub const REPOSE_RANGE: std::ops::RangeInclusive<f32> = 10.0..=60.0;
 
 /// Largest neighbourhood size K the simulation accepts.
 pub const MAX_K: u32 = 16;
@@ -84,13 +94,15 @@ impl std::fmt::Display for Reach {
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Model {
     /// The thesis's rules exactly: a voxel at capacity is locked against all inflow but its own;
-    /// resting sand keeps the downward speed its returned flow leaves (√g voxels/s).
-    #[default]
+    /// resting sand keeps the downward speed its returned flow leaves (√g voxels/s). For
+    /// reproducing the thesis ([`SimParams::seed`]).
     Seed = 0,
-    /// The seed's rules and the first of sand's (work in progress: the angle of repose and
-    /// blocks that fall whole are still to come): sand resting on the floor, or on full sand
-    /// that is not falling, stops dead (inelastic contact), so a settled pile is at rest with
-    /// velocity exactly 0, a fixed point that sleeps.
+    /// The seed's advection and overflow, and sand's contact rules on top (`loam.slope`):
+    /// sand resting on the floor, or on full sand that is not falling, stops dead (inelastic
+    /// contact); a surface steeper than the angle of repose fails, sliding downhill with the
+    /// speed its grains bring (so an avalanche runs out) until Coulomb friction stops it; sand
+    /// at rest has velocity exactly 0, a fixed point that sleeps. The default.
+    #[default]
     Sand = 1,
 }
 
@@ -192,6 +204,9 @@ pub struct SimParams {
     pub wind: [f32; 3],
     /// The rules of a step.
     pub model: Model,
+    /// The sand model's angle of repose in degrees ([`REPOSE_RANGE`]): steeper surfaces fail,
+    /// and tan(repose) is the friction coefficient of sliding sand. The seed model ignores it.
+    pub repose: f32,
 }
 
 impl Default for SimParams {
@@ -203,12 +218,18 @@ impl Default for SimParams {
             heuristics: vec![Heuristic::PushUp],
             passes: DEFAULT_PASSES,
             wind: [0.0; 3],
-            model: Model::Seed,
+            model: Model::Sand,
+            repose: DEFAULT_REPOSE,
         }
     }
 }
 
 impl SimParams {
+    /// The defaults under the seed's rules ([`Model::Seed`]): the thesis's system as it was.
+    pub fn seed() -> Self {
+        Self { model: Model::Seed, ..Self::default() }
+    }
+
     /// Checks every parameter; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
         if !self.dt.is_finite() {
@@ -228,6 +249,14 @@ impl SimParams {
         }
         if self.passes > 0 && self.heuristics.is_empty() {
             return Err(Error::EmptyHeuristicSequence);
+        }
+        if !REPOSE_RANGE.contains(&self.repose) {
+            return Err(Error::OutOfRange(format!(
+                "angle of repose {:?}° must be from {} to {}°",
+                self.repose,
+                REPOSE_RANGE.start(),
+                REPOSE_RANGE.end()
+            )));
         }
         for (axis, w) in ["x", "y", "z"].iter().zip(self.wind) {
             if !w.is_finite() {
@@ -258,6 +287,9 @@ impl SimParams {
 
     /// The integer per-step constants the kernels read (for a valid `self`).
     pub fn uniforms(&self, size: [u32; 3]) -> StepUniforms {
+        let tan = (self.repose as f64).to_radians().tan();
+        // The height (in mass units) a stable surface may rise over a run of `run` voxels.
+        let rise = |run: f64| (tan * FAILURE_OVER_REST * run * MASS_ONE as f64).round() as u32;
         let limit = 1i64 << 30;
         let max_speed = ((self.k.get() as f64 / self.dt as f64) * VEL_ONE as f64).floor().min(limit as f64) as i32;
         StepUniforms {
@@ -269,6 +301,10 @@ impl SimParams {
             k: self.k.get() as i32,
             model: self.model as u32,
             _pad: 0,
+            repose_rise: rise(1.0),
+            repose_rise_diagonal: rise(std::f64::consts::SQRT_2),
+            friction_step: speed_to_units(tan as f32 * self.gravity.abs() * self.dt),
+            _pad2: 0,
         }
     }
 }
@@ -291,7 +327,17 @@ pub struct StepUniforms {
     pub k: i32,
     /// The model: 0 seed, 1 sand.
     pub model: u32,
-    /// Padding to the WGSL struct size.
+    /// Padding.
     pub _pad: u32,
+    /// How far (mass units) a stable surface may rise over one voxel: tan(repose) *
+    /// FAILURE_OVER_REST * MASS_ONE.
+    pub repose_rise: u32,
+    /// The same over a diagonal step of √2 voxels.
+    pub repose_rise_diagonal: u32,
+    /// The speed Coulomb friction takes from sliding sand in one step: tan(repose) * |g| * dt,
+    /// in velocity units.
+    pub friction_step: i32,
+    /// Padding to the WGSL struct size.
+    pub _pad2: u32,
 }
 

@@ -13,6 +13,8 @@ pub enum Kernel {
     },
     /// `loam.wind`: only when the wind is non-zero.
     Wind,
+    /// The sand model's slope and contact: `loam.slope_flux`, then `loam.slope_apply`.
+    Slope,
     /// One `loam.overflow` pass.
     Overflow(Heuristic),
 }
@@ -22,6 +24,9 @@ pub fn step_plan(params: &SimParams) -> Vec<Kernel> {
     let mut plan = vec![Kernel::Advect { k: params.k }];
     if params.has_wind() {
         plan.push(Kernel::Wind);
+    }
+    if params.model == crate::Model::Sand {
+        plan.push(Kernel::Slope);
     }
     for pass in 0..params.passes {
         plan.push(Kernel::Overflow(params.heuristic_of_pass(pass)));
@@ -55,6 +60,7 @@ impl Kernel {
         match self {
             Kernel::Advect { k } => ADVECT_LABELS[k.index()],
             Kernel::Wind => "loam.wind",
+            Kernel::Slope => "loam.slope",
             Kernel::Overflow(Heuristic::PushUp) => "loam.overflow.h1",
             Kernel::Overflow(Heuristic::Spread) => "loam.overflow.h2",
             Kernel::Overflow(Heuristic::SpreadAbove) => "loam.overflow.h3",
@@ -69,10 +75,10 @@ mod tests {
 
     #[test]
     fn a_scene_pays_only_for_what_it_uses() {
-        let calm = SimParams { passes: 0, ..Default::default() };
+        let calm = SimParams { passes: 0, ..SimParams::seed() };
         assert_eq!(step_plan(&calm), vec![Kernel::Advect { k: Reach::ONE }], "no wind, no passes: advection only");
         let k3 = Reach::new(3).unwrap();
-        let windy = SimParams { k: k3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..Default::default() };
+        let windy = SimParams { k: k3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..SimParams::seed() };
         assert_eq!(
             step_plan(&windy),
             vec![
@@ -84,7 +90,10 @@ mod tests {
             ]
         );
         // A wind too weak to change a velocity unit in one step dispatches nothing.
-        let whisper = SimParams { wind: [1e-9, 0.0, 0.0], passes: 0, ..Default::default() };
+        let whisper = SimParams { wind: [1e-9, 0.0, 0.0], passes: 0, ..SimParams::seed() };
         assert_eq!(step_plan(&whisper).len(), 1);
+        // The sand model adds its slope kernel after wind, before the passes.
+        let sand = SimParams { wind: [5.0, 0.0, 0.0], passes: 1, ..SimParams::default() };
+        assert_eq!(step_plan(&sand), vec![Kernel::Advect { k: Reach::ONE }, Kernel::Wind, Kernel::Slope, Kernel::Overflow(Heuristic::PushUp)]);
     }
 }

@@ -21,6 +21,12 @@ pub const ADVECT_SCATTER: &str = include_str!("../../../shaders/advect_scatter.w
 pub const CONTACT: &str = include_str!("../../../shaders/contact.wgsl");
 /// `loam.wind`.
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
+/// The sand model's slope rule, shared by `loam.slope_flux` and `loam.slope_apply`.
+pub const SLOPE: &str = include_str!("../../../shaders/slope.wgsl");
+/// `loam.slope_flux`.
+pub const SLOPE_FLUX: &str = include_str!("../../../shaders/slope_flux.wgsl");
+/// `loam.slope_apply`.
+pub const SLOPE_APPLY: &str = include_str!("../../../shaders/slope_apply.wgsl");
 /// `loam.overflow`.
 pub const OVERFLOW: &str = include_str!("../../../shaders/overflow.wgsl");
 /// How the grid is tiled in bricks (`BrickUniforms`).
@@ -59,6 +65,7 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("LIST_GROUP", "u32", LIST_GROUP as i64),
         ("MAX_GROUPS", "u32", MAX_GROUPS as i64),
         ("MODEL_SAND", "u32", crate::params::Model::Sand as i64),
+        ("SLOPE_WINDOW", "i32", crate::cpu::slope::SLOPE_WINDOW as i64),
     ]
 }
 

@@ -49,17 +49,17 @@ fn one_step_of_each_kernel_is_bit_identical() {
     }
     let state = random_state([9, 7, 6], 11, 0.6, 90.0);
     for k in Reach::seed() {
-        let params = SimParams { k, passes: 0, gravity: 0.0, ..Default::default() };
+        let params = SimParams { k, passes: 0, gravity: 0.0, ..SimParams::seed() };
         for advection in [Advection::Gather, Advection::Scatter] {
             let (c, g) = run_both_with(&state, &params, 1, advection);
             assert_identical(&c, &g, &format!("advect K={k} {advection:?}"));
         }
     }
-    let params = SimParams { passes: 0, wind: [30.0, -5.0, 12.0], ..Default::default() };
+    let params = SimParams { passes: 0, wind: [30.0, -5.0, 12.0], ..SimParams::seed() };
     let (c, g) = run_both(&state, &params, 1);
     assert_identical(&c, &g, "advect + wind");
     for h in Heuristic::ALL {
-        let params = SimParams { passes: 1, heuristics: vec![h], gravity: 0.0, ..Default::default() };
+        let params = SimParams { passes: 1, heuristics: vec![h], gravity: 0.0, ..SimParams::seed() };
         let (c, g) = run_both(&state, &params, 1);
         assert_identical(&c, &g, &format!("advect + overflow {h:?}"));
     }
@@ -79,7 +79,7 @@ fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
                 passes: 4,
                 gravity: 9.81 * 5.0,
                 wind: [25.0, 0.0, -10.0],
-                ..Default::default()
+                ..SimParams::seed()
             };
             let (c, g) = run_both(&state, &params, 40);
             assert_eq!(c.total_mass(), state.total_mass(), "cpu mass K={k} {h:?}");
@@ -92,7 +92,7 @@ fn forty_steps_with_gravity_wind_and_overflow_are_bit_identical() {
         passes: 8,
         wind: [0.0, 0.0, 40.0],
         dt: 0.05,
-        ..Default::default()
+        ..SimParams::seed()
     };
     let (c, g) = run_both(&state, &params, 40);
     assert_identical(&c, &g, "40 steps, sequence 2,1,2,1");
@@ -163,7 +163,7 @@ fn scattering_advection_matches_for_large_k() {
     // K beyond the seed's 3: speeds up to K/dt, the (2K+1)^3 gather only on the CPU.
     for k in [4, 7, 16] {
         let state = random_state([14, 12, 10], 40 + k as u64, 0.5, 60.0 * k as f32);
-        let params = SimParams { k: Reach::new(k).unwrap(), passes: 2, heuristics: vec![Heuristic::Spread], wind: [0.0, 0.0, 20.0], ..Default::default() };
+        let params = SimParams { k: Reach::new(k).unwrap(), passes: 2, heuristics: vec![Heuristic::Spread], wind: [0.0, 0.0, 20.0], ..SimParams::seed() };
         let (c, g) = run_both(&state, &params, 4);
         assert_eq!(c.total_mass(), state.total_mass(), "cpu mass K={k}");
         assert_identical(&c, &g, &format!("4 steps K={k}"));
@@ -177,7 +177,7 @@ fn gathering_advection_matches_over_many_steps() {
     }
     let state = random_state([12, 14, 10], 6, 0.45, 40.0);
     for k in Reach::seed() {
-        let params = SimParams { k, passes: 3, heuristics: Heuristic::parse_sequence("1,3").unwrap(), gravity: 9.81 * 5.0, ..Default::default() };
+        let params = SimParams { k, passes: 3, heuristics: Heuristic::parse_sequence("1,3").unwrap(), gravity: 9.81 * 5.0, ..SimParams::seed() };
         let (c, g) = run_both_with(&state, &params, 25, Advection::Gather);
         assert_identical(&c, &g, &format!("25 gathering steps K={k}"));
     }
@@ -188,27 +188,34 @@ fn the_sand_model_matches_bit_for_bit() {
     if gpu().is_none() {
         return;
     }
-    // A random state, and a full block falling onto a floor (it comes to rest there: the sand
-    // model's contact rule), for gathering and scattering, K = 1 to 3, wind, a sequence.
+    // A random state, a full block falling onto a floor (it comes to rest there: the sand
+    // model's contact rule) and a column that collapses (its slopes fail), for gathering and
+    // scattering, K = 1 to 3, every heuristic and a sequence, with wind, at three angles.
     let mut block = loam_core::State::new([14, 20, 12]).unwrap();
     block.add_box([0.0, 0.0, 0.0], [13.0, 2.0, 11.0], 1.0).unwrap();
     block.add_box([4.0, 9.0, 3.0], [9.0, 14.0, 8.0], 1.0).unwrap();
-    let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block)];
+    let mut column = loam_core::State::new([18, 14, 16]).unwrap();
+    column.add_box([7.0, 0.0, 6.0], [10.0, 11.0, 9.0], 1.0).unwrap();
+    column.add_box([2.0, 0.0, 2.0], [4.0, 2.0, 3.0], 0.7).unwrap();
+    let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block), ("column", column)];
+    let variants = [(1, "1", 33.0), (2, "2", 25.0), (3, "3", 40.0), (1, "4", 33.0), (2, "2,1", 60.0)];
     for (name, state) in &states {
-        for k in Reach::seed() {
+        for &(k, heuristics, repose) in &variants {
             let params = SimParams {
-                k,
+                k: Reach::new(k).unwrap(),
                 model: loam_core::Model::Sand,
-                heuristics: Heuristic::parse_sequence("2,1").unwrap(),
+                heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
                 passes: 3,
                 gravity: 9.81 * 4.0,
                 wind: [8.0, 0.0, -4.0],
+                repose,
                 ..Default::default()
             };
             for advection in [Advection::Gather, Advection::Scatter] {
                 let (c, g) = run_both_with(state, &params, 30, advection);
-                assert_eq!(c.total_mass(), state.total_mass(), "cpu mass, sand {name} K={k}");
-                assert_identical(&c, &g, &format!("sand, {name}, K={k}, {advection:?}"));
+                let what = format!("sand, {name}, K={k}, h={heuristics}, repose {repose}, {advection:?}");
+                assert_eq!(c.total_mass(), state.total_mass(), "cpu mass, {what}");
+                assert_identical(&c, &g, &what);
             }
         }
     }

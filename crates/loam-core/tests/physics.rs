@@ -74,7 +74,7 @@ fn one_step_matches_the_seed_equations() {
         let (want_rho, want_u) = seed_advection(size, &rho, &u, dt as f64, 1);
         let max_speed = u.iter().flat_map(|v| v.iter().map(|c| c.abs())).fold(1.0, f64::max);
 
-        let params = SimParams { k: Reach::new(1).unwrap(), gravity: 0.0, passes: 0, wind: [0.0; 3], dt, ..Default::default() };
+        let params = SimParams { k: Reach::new(1).unwrap(), gravity: 0.0, passes: 0, wind: [0.0; 3], dt, ..SimParams::seed() };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         world.step();
         let got = world.state();
@@ -113,6 +113,7 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
             passes: 4,
             // The sand model where K is 3 (the seed's elsewhere): its rules keep mass exact too.
             model: if k == 3 { Model::Sand } else { Model::Seed },
+            repose: loam_core::params::DEFAULT_REPOSE,
         };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         for chunk in 0..(if k == 1 { 20 } else { 4 }) {
@@ -131,23 +132,26 @@ fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
     let mut state = State::new([24, 64, 24]).unwrap();
     state.add_sphere([11.5, 52.0, 11.5], 5.0, 0.6).unwrap();
     let y0 = state.centre_of_mass().unwrap()[1];
-    let params = SimParams { k: Reach::new(2).unwrap(), dt: dt as f32, gravity: g as f32, passes: 4, ..Default::default() };
-    let mut world = CpuWorld::new(state.clone(), params).unwrap();
-    let mut checked = 0;
-    for n in 1..=200u32 {
-        world.step();
-        // Step n advects with the velocity after n - 1 gravity kicks: y_n = y0 - g dt^2 n(n-1)/2.
-        let analytic = y0 - g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
-        if analytic < 5.0 + 8.0 {
-            break; // the blob (radius 5, plus its numerical spread) reaches the floor
+    // The same in both models: sand's contact rules act only where sand rests.
+    for model in Model::ALL {
+        let params = SimParams { k: Reach::new(2).unwrap(), dt: dt as f32, gravity: g as f32, passes: 4, model, ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        let mut checked = 0;
+        for n in 1..=200u32 {
+            world.step();
+            // Step n advects with the velocity after n - 1 gravity kicks: y_n = y0 - g dt^2 n(n-1)/2.
+            let analytic = y0 - g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+            if analytic < 5.0 + 8.0 {
+                break; // the blob (radius 5, plus its numerical spread) reaches the floor
+            }
+            let com = world.state().centre_of_mass().unwrap();
+            assert!((com[1] - analytic).abs() < 0.5, "{model}, step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
+            assert!((com[0] - 11.5).abs() < 1e-9 && (com[2] - 11.5).abs() < 1e-9, "{model}: no sideways drift");
+            checked += 1;
         }
-        let com = world.state().centre_of_mass().unwrap();
-        assert!((com[1] - analytic).abs() < 0.5, "step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
-        assert!((com[0] - 11.5).abs() < 1e-9 && (com[2] - 11.5).abs() < 1e-9, "no sideways drift");
-        checked += 1;
+        assert!(checked > 80, "{model}: followed the fall for {checked} steps");
+        assert_eq!(world.state().total_mass(), state.total_mass());
     }
-    assert!(checked > 80, "followed the fall for {checked} steps");
-    assert_eq!(world.state().total_mass(), state.total_mass());
 }
 
 #[test]
@@ -155,8 +159,8 @@ fn a_settled_layer_stays_at_rest_bit_for_bit() {
     let mut state = State::new([16, 16, 16]).unwrap();
     state.add_box([0.0, 0.0, 0.0], [15.0, 3.0, 15.0], 1.0).unwrap();
     state.add_box([0.0, 4.0, 0.0], [15.0, 4.0, 15.0], 0.6).unwrap();
-    for heuristic in Heuristic::ALL {
-        let params = SimParams { heuristics: vec![heuristic], ..Default::default() };
+    for (heuristic, model) in Heuristic::ALL.into_iter().flat_map(|h| Model::ALL.map(|m| (h, m))) {
+        let params = SimParams { heuristics: vec![heuristic], model, ..Default::default() };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         for _ in 0..10 {
             world.step_n(50);
@@ -171,7 +175,7 @@ fn a_full_block_in_the_air_peels_layer_by_layer() {
     // full block can leave at first; the block falls apart from below (README, "What you see").
     let mut state = State::new([8, 32, 8]).unwrap();
     state.add_box([2.0, 20.0, 2.0], [5.0, 27.0, 5.0], 1.0).unwrap();
-    let mut world = CpuWorld::new(state.clone(), SimParams { passes: 0, ..Default::default() }).unwrap();
+    let mut world = CpuWorld::new(state.clone(), SimParams { passes: 0, ..SimParams::seed() }).unwrap();
     world.step_n(4);
     let s = world.state();
     let layer = |y: u32| -> u64 { (0..8).flat_map(|x| (0..8).map(move |z| (x, z))).map(|(x, z)| s.mass[s.index([x, y, z])] as u64).sum() };
@@ -263,7 +267,82 @@ fn in_the_sand_model_sand_at_rest_is_still() {
     assert_eq!(settled.mass, state.mass, "the layer stays as it is");
     world.step_n(50);
     assert_eq!(world.state(), &settled, "a fixed point in mass and velocity");
-    let mut seed = CpuWorld::new(state, SimParams::default()).unwrap();
+    let mut seed = CpuWorld::new(state, SimParams::seed()).unwrap();
     seed.step_n(20);
     assert!(seed.state().velocity.iter().any(|v| v[1] < 0), "the seed keeps a downward speed");
+}
+
+/// Whether `s` is unchanged by swapping x and z (its velocity's x and z swapped too).
+fn transposed(s: &State) -> bool {
+    (0..s.len()).all(|i| {
+        let p = s.position(i);
+        let j = s.index([p[2], p[1], p[0]]);
+        s.mass[i] == s.mass[j] && s.velocity[i][0] == s.velocity[j][2] && s.velocity[i][1] == s.velocity[j][1]
+    })
+}
+
+#[test]
+fn the_sand_model_has_no_directional_bias() {
+    // A square column collapsing, and a ball falling beside it onto a floor: symmetric under
+    // x -> -x, z -> -z and x <-> z, and so at every step after, to the last bit.
+    let size = [26u32, 20, 26];
+    let mut state = State::new(size).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [25.0, 1.0, 25.0], 1.0).unwrap();
+    state.add_box([10.0, 2.0, 10.0], [15.0, 15.0, 15.0], 1.0).unwrap();
+    state.add_sphere([12.5, 17.0, 12.5], 2.5, 0.8).unwrap();
+    assert!(mirrored(&state, 0) && mirrored(&state, 2) && transposed(&state));
+    for (repose, seq) in [(33.0, "1"), (25.0, "2"), (45.0, "2,1")] {
+        let params = SimParams { repose, heuristics: Heuristic::parse_sequence(seq).unwrap(), ..Default::default() };
+        let mut world = CpuWorld::new(state.clone(), params).unwrap();
+        for round in 1..=6 {
+            world.step_n(25);
+            let s = world.state();
+            let what = format!("repose {repose}, heuristics {seq}, after {} steps", 25 * round);
+            assert!(mirrored(s, 0) && mirrored(s, 2), "{what}: a mirror broken");
+            assert!(transposed(s), "{what}: x <-> z broken");
+            assert_eq!(s.total_mass(), state.total_mass(), "{what}: mass");
+        }
+        assert!(world.state().mass != state.mass, "repose {repose}: the column collapsed");
+    }
+}
+
+/// Runs `state` until it is a fixed point (checked every 30 steps), at most `max` steps.
+fn run_to_rest(world: &mut CpuWorld, max: u32) -> u32 {
+    let mut steps = 0;
+    while steps < max {
+        let before = world.state().clone();
+        world.step_n(30);
+        steps += 30;
+        if *world.state() == before {
+            return steps;
+        }
+    }
+    panic!("not at rest after {max} steps");
+}
+
+#[test]
+fn a_column_collapses_to_its_angle_of_repose_and_rests() {
+    // A cylinder of radius 7 and height 7 (a = 1) on the floor: in the sand model it collapses
+    // into a cone whose flank lies at the angle of repose (within 2°), every velocity 0 at rest;
+    // in the seed's it stands.
+    use loam_core::measure::Deposit;
+    let size = [40u32, 10, 40];
+    let mut state = State::new(size).unwrap();
+    state.add_height_field(1.0, |x, z| if ((x - 19.5).powi(2) + (z - 19.5).powi(2)).sqrt() <= 7.0 { 7.0 } else { 0.0 }).unwrap();
+    let r0 = Deposit::of(&state).radius(0.25);
+    for repose in [25.0, 33.0, 40.0] {
+        let mut world = CpuWorld::new(state.clone(), SimParams { repose, ..Default::default() }).unwrap();
+        let steps = run_to_rest(&mut world, 3000);
+        let s = world.state();
+        let deposit = Deposit::of(s);
+        let angle = deposit.flank_angle(0.2, 0.8).unwrap();
+        eprintln!("repose {repose}: flank {angle:.2}° after {steps} steps, radius {r0:.2} -> {:.2}", deposit.radius(0.25));
+        assert!((angle - repose as f64).abs() <= 2.0, "repose {repose}: flank at {angle:.2}°");
+        assert!(deposit.radius(0.25) > r0 + 1.0, "repose {repose}: it ran out");
+        assert!(s.velocity.iter().all(|v| *v == [0; 4]), "repose {repose}: at rest, velocity exactly 0");
+        assert_eq!(s.total_mass(), state.total_mass());
+    }
+    let mut seed = CpuWorld::new(state.clone(), SimParams::seed()).unwrap();
+    seed.step_n(300);
+    assert_eq!(seed.state().mass, state.mass, "the seed's column stands as a pillar");
 }

@@ -45,6 +45,7 @@ fn reflected_kind(module: &naga::Module, var: &naga::GlobalVariable, layout: Tex
                     let format = match format {
                         naga::StorageFormat::R32Uint => wgpu::TextureFormat::R32Uint,
                         naga::StorageFormat::Rgba32Sint => wgpu::TextureFormat::Rgba32Sint,
+                        naga::StorageFormat::Rgba32Uint => wgpu::TextureFormat::Rgba32Uint,
                         _ => return None,
                     };
                     Some(BindingKind::GridWrite(format))
@@ -144,7 +145,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     // values Rust uses (a WGSL file that redefined one would fail to parse: naga rejects
     // redefinitions) and that the values are the ones the fixed-point arithmetic assumes.
     use loam_core::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
-    let rust: [(&str, i64); 10] = [
+    let rust: [(&str, i64); 11] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -155,6 +156,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("LIST_GROUP", shaders::LIST_GROUP as i64),
         ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
         ("MODEL_SAND", loam_core::Model::Sand as i64),
+        ("SLOPE_WINDOW", loam_core::cpu::slope::SLOPE_WINDOW as i64),
     ];
     assert_eq!(shaders::shared_constants().len(), rust.len(), "every shared constant is checked here");
     for (k, layout) in each_kernel_and_layout() {
@@ -185,26 +187,25 @@ fn no_kernel_writes_a_shared_constant_as_a_literal() {
 
 #[test]
 fn uniform_struct_layout_matches_rust() {
-    let k = &kernels::ADVECT;
-    let (module, _) = parse(k.label, &k.source(TextureLayout::Volume));
-    let ty = module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("StepUniforms"))
-        .map(|(h, _)| h)
-        .expect("StepUniforms in common.wgsl");
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
-    assert_eq!(layouter[ty].size as usize, std::mem::size_of::<loam_core::StepUniforms>());
-    let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner else { panic!("struct") };
-    let offsets: Vec<(String, u32)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect();
-    let rust = [("size", 0u32), ("dt", 12), ("wind_step", 16), ("gravity_step", 28), ("max_speed", 32)];
-    for (name, off) in rust {
-        assert!(offsets.contains(&(name.to_string(), off)), "{name} at {off}: {offsets:?}");
-    }
-    assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, max_speed), 32);
-    assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, wind_step), 16);
-    assert_eq!(std::mem::offset_of!(loam_core::StepUniforms, gravity_step), 28);
+    use loam_core::StepUniforms;
+    use std::mem::offset_of;
+    let (size, wgsl) = wgsl_struct(&kernels::ADVECT, "StepUniforms");
+    assert_eq!(size, std::mem::size_of::<StepUniforms>());
+    let rust = [
+        ("size", offset_of!(StepUniforms, size)),
+        ("dt", offset_of!(StepUniforms, dt)),
+        ("wind_step", offset_of!(StepUniforms, wind_step)),
+        ("gravity_step", offset_of!(StepUniforms, gravity_step)),
+        ("max_speed", offset_of!(StepUniforms, max_speed)),
+        ("k", offset_of!(StepUniforms, k)),
+        ("model", offset_of!(StepUniforms, model)),
+        ("_pad", offset_of!(StepUniforms, _pad)),
+        ("repose_rise", offset_of!(StepUniforms, repose_rise)),
+        ("repose_rise_diagonal", offset_of!(StepUniforms, repose_rise_diagonal)),
+        ("friction_step", offset_of!(StepUniforms, friction_step)),
+        ("_pad2", offset_of!(StepUniforms, _pad2)),
+    ];
+    assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }
 
 /// The size and (member, offset) list of WGSL struct `name` in kernel `k`'s module.

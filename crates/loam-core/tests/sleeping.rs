@@ -90,7 +90,7 @@ fn a_falling_ball_wakes_the_floor_it_lands_on_bit_for_bit() {
     let Some((g, _lock)) = gpu() else { return };
     let dq = (&g.ctx.device, &g.ctx.queue);
     let seq = Heuristic::parse_sequence("2,3,1").unwrap();
-    let fast = SimParams { gravity: 9.81 * 4.0, ..Default::default() };
+    let fast = SimParams { gravity: 9.81 * 4.0, ..SimParams::seed() };
     let variants = [
         ("K1 h1", fast.clone(), Advection::Scatter, &[4, 8, 16][..], 48),
         ("K2 h1 gathering", SimParams { k: Reach::new(2).unwrap(), ..fast.clone() }, Advection::Gather, &[8][..], 48),
@@ -266,8 +266,9 @@ fn in_the_sand_model_a_settled_pile_is_still_and_sleeps() {
     state.add_sphere([16.0, 9.0, 16.0], 3.0, 1.0).unwrap();
     let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
     let mut cpu = CpuWorld::new(state, params).unwrap();
-    // The pile is a fixed point after 191 steps (CPU reference).
-    let sizes = lockstep(dq, &mut world, &mut cpu, 200, 50, "sand pile");
+    // The pile is a fixed point after 294 steps (CPU reference; its last grains of dust, a few
+    // mass units each, fall until their speed makes a whole voxel of displacement).
+    let sizes = lockstep(dq, &mut world, &mut cpu, 320, 80, "sand pile");
     assert_eq!(*sizes.last().unwrap(), 0, "the ball landed, came to rest and every brick sleeps: {sizes:?}");
     assert!(cpu.state().velocity.iter().all(|v| *v == [0; 4]), "at rest, velocity exactly 0");
 }

@@ -80,7 +80,7 @@ fn pipelines(g: &Gpu) -> &'static SurfacePipelines {
 }
 
 fn world(g: &Gpu, state: &State) -> World {
-    World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), state, SimParams::default()).unwrap()
+    World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), state, SimParams::seed()).unwrap()
 }
 
 /// GPU mesh of `state` through `extract_checked`, starting from `capacity` triangles.

@@ -17,6 +17,15 @@ pub(crate) fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
     !in_grid(p, u.size) || load_mass(mass_in, u, p) >= MASS_ONE
 }
 
+/// `part_of` of contact.wgsl: the seed's split or the sand model's.
+pub(crate) fn part_of(u: &StepUniforms, m: u32, d: V3, o: V3) -> u32 {
+    if sand_model(u) {
+        share_level(m, d, o)
+    } else {
+        share(m, d, o)
+    }
+}
+
 fn sand_model(u: &StepUniforms) -> bool {
     u.model == crate::params::Model::Sand as u32
 }
@@ -27,19 +36,21 @@ fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> V3 {
 }
 
 /// `at_rest` of `shaders/contact.wgsl`.
-pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32) -> i32 {
+/// Returns (the new vy, the impact speed it lost).
+pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32) -> [i32; 2] {
     if !sand_model(u) || total == 0 || vy >= 0 {
-        return vy;
+        return [vy, 0];
     }
     let below = [x[0], x[1] - 1, x[2]];
     if below[1] < 0 || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0) {
-        return 0;
+        return [0, vy.wrapping_neg()];
     }
-    vy
+    [vy, 0]
 }
 
-/// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity.
-pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3) -> (u32, V3) {
+/// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity;
+/// the velocity's w is the impact speed of `at_rest`.
+pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3) -> (u32, [i32; 4]) {
     let locked = load_mass(mass_in, u, x) >= MASS_ONE;
     let mut total = 0u32;
     let mut pos = [[0u32; 2]; 3];
@@ -61,7 +72,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
                     continue;
                 }
                 let v = velocity_at(velocity_in, u, s);
-                let part = share(m, displacement(u, k, v), o);
+                let part = part_of(u, m, displacement(u, k, v), o);
                 if part == 0 {
                     continue;
                 }
@@ -87,7 +98,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
             if o == [0, 0, 0] {
                 continue;
             }
-            let part = share(m_self, d, o);
+            let part = part_of(u, m_self, d, o);
             if part != 0 && is_locked(mass_in, u, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
                 total = total.wrapping_add(part);
             }
@@ -102,8 +113,9 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
         v_new[1] = v_new[1].wrapping_sub(u.gravity_step);
     }
     let mut v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
-    v_new[1] = at_rest(u, mass_in, velocity_in, x, total, v_new[1]);
-    (total, v_new)
+    let rest = at_rest(u, mass_in, velocity_in, x, total, v_new[1]);
+    v_new[1] = rest[0];
+    (total, [v_new[0], v_new[1], v_new[2], rest[1]])
 }
 
 /// `loam.advect` over the whole grid.
@@ -119,6 +131,6 @@ pub fn advect(
         let (m, v) = advect_voxel(u, k as i32, mass_in, velocity_in, x);
         let i = index(x, u.size);
         mass_out[i] = m;
-        velocity_out[i] = [v[0], v[1], v[2], 0];
+        velocity_out[i] = v;
     });
 }

@@ -50,6 +50,16 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
         let v = [vt[0], vt[1], vt[2]];
         let d = displacement(u, k, v);
         let lo = d.map(|c| c >> FRAC_BITS);
+        if u.model == crate::params::Model::Sand as u32 {
+            for c in 0..8 {
+                let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
+                let part = share_level(m, d, o);
+                if part != 0 {
+                    send_part(u, mass_in, acc, s, o, part, v);
+                }
+            }
+            return;
+        }
         for cx in 0..2 {
             let mx = axis_share(m, d[0], lo[0] + cx);
             if mx == 0 {
@@ -121,9 +131,10 @@ pub fn resolve(
             v[1] = v[1].wrapping_sub(u.gravity_step);
         }
         let mut v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
-        v[1] = at_rest(u, mass_in, velocity_in, x, total, v[1]);
+        let rest = at_rest(u, mass_in, velocity_in, x, total, v[1]);
+        v[1] = rest[0];
         mass_out[i] = total;
-        velocity_out[i] = [v[0], v[1], v[2], 0];
+        velocity_out[i] = [v[0], v[1], v[2], rest[1]];
     });
 }
 

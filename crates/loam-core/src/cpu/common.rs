@@ -48,6 +48,54 @@ pub(crate) fn share(m: u32, d: V3, o: V3) -> u32 {
     axis_share(axis_share(axis_share(m, d[0], o[0]), d[1], o[1]), d[2], o[2])
 }
 
+/// `axis_weight` of common.wgsl.
+pub(crate) fn axis_weight(d: i32, o: i32) -> u32 {
+    let lo = d >> FRAC_BITS;
+    let frac = d as u32 & FRAC_MASK;
+    if o == lo {
+        return FRAC_ONE as u32 - frac;
+    }
+    if o == lo + 1 {
+        return frac;
+    }
+    0
+}
+
+pub(crate) fn nearest_cell(d: i32) -> i32 {
+    let lo = d >> FRAC_BITS;
+    let frac = d as u32 & FRAC_MASK;
+    lo + i32::from(frac > FRAC_HALF || (frac == FRAC_HALF && lo < 0))
+}
+
+fn level_floor(m: u32, wx: u32, wz: u32) -> u32 {
+    mul_wide(m, wx.wrapping_mul(wz))[1]
+}
+
+pub(crate) fn level_share(m: u32, d: V3, o: V3) -> u32 {
+    let (wx, wz) = (axis_weight(d[0], o[0]), axis_weight(d[2], o[2]));
+    if wx == 0 || wz == 0 {
+        return 0;
+    }
+    let near = [nearest_cell(d[0]), nearest_cell(d[2])];
+    if o[0] != near[0] || o[2] != near[1] {
+        return level_floor(m, wx, wz);
+    }
+    let mut rest = m;
+    let lo = [d[0] >> FRAC_BITS, d[2] >> FRAC_BITS];
+    for c in 0..4 {
+        let cell = [lo[0] + (c & 1), lo[1] + (c >> 1)];
+        if cell != near {
+            rest = rest.wrapping_sub(level_floor(m, axis_weight(d[0], cell[0]), axis_weight(d[2], cell[1])));
+        }
+    }
+    rest
+}
+
+/// The sand model's split: y first, then x and z together (symmetric under x <-> z).
+pub(crate) fn share_level(m: u32, d: V3, o: V3) -> u32 {
+    level_share(axis_share(m, d[1], o[1]), d, o)
+}
+
 pub(crate) fn mul_wide(a: u32, b: u32) -> [u32; 2] {
     let p = a as u64 * b as u64;
     [p as u32, (p >> 32) as u32]
@@ -135,6 +183,24 @@ mod tests {
                 for k in 0..8 {
                     let o = [lo[0] + (k & 1), lo[1] + ((k >> 1) & 1), lo[2] + ((k >> 2) & 1)];
                     sum += share(m, d, o) as u64;
+                }
+                assert_eq!(sum, m as u64, "m={m} d={d:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_level_split_sums_to_the_mass_and_is_symmetric_in_x_and_z() {
+        for &m in &[1u32, 7, 65535, 65536, 3_276_800, 0xFFFF_FFFF] {
+            for &d in &[[0, 0, 0], [32768, -32768, 1], [-1, 65535, -196608], [12345, -54321, 98765], [65536, 0, 40000], [-32768, 5, 32768]] {
+                let lo = [d[0] >> 16, d[1] >> 16, d[2] >> 16];
+                let mut sum = 0u64;
+                for k in 0..8 {
+                    let o = [lo[0] + (k & 1), lo[1] + ((k >> 1) & 1), lo[2] + ((k >> 2) & 1)];
+                    let part = share_level(m, d, o);
+                    sum += part as u64;
+                    assert_eq!(part, share_level(m, [d[2], d[1], d[0]], [o[2], o[1], o[0]]), "m={m} d={d:?} o={o:?}: x <-> z");
+                    assert_eq!(part, share_level(m, [-d[0], d[1], d[2]], [-o[0], o[1], o[2]]), "m={m} d={d:?} o={o:?}: x mirror");
                 }
                 assert_eq!(sum, m as u64, "m={m} d={d:?}");
             }

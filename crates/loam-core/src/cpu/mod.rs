@@ -7,6 +7,7 @@ pub mod bricks;
 pub mod brush;
 pub(crate) mod common;
 pub(crate) mod overflow;
+pub mod slope;
 pub(crate) mod wind;
 
 pub use advect::advect;
@@ -23,6 +24,8 @@ pub struct CpuWorld {
     params: SimParams,
     spare_mass: Vec<u32>,
     spare_velocity: Vec<[i32; 4]>,
+    /// The sand model's slope flux (`slope::slope_flux`), between its two kernels.
+    flux: Vec<slope::Flux>,
 }
 
 impl CpuWorld {
@@ -32,7 +35,8 @@ impl CpuWorld {
         let n = state.len();
         let spare_mass = crate::state::filled(n, 0, "the CPU world's spare mass field")?;
         let spare_velocity = crate::state::filled(n, [0; 4], "the CPU world's spare velocity field")?;
-        Ok(Self { state, params, spare_mass, spare_velocity })
+        let flux = crate::state::filled(n, [0; 4], "the CPU world's slope flux field")?;
+        Ok(Self { state, params, spare_mass, spare_velocity, flux })
     }
 
     /// Replaces the parameters of later steps.
@@ -72,6 +76,13 @@ impl CpuWorld {
                 wind(u, &s.mass, &s.velocity, &mut self.spare_velocity);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
+            Kernel::Slope => {
+                slope::slope_flux(u, &s.mass, &s.velocity, &mut self.flux);
+                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..]);
+                slope::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
+                std::mem::swap(&mut s.mass, &mut self.spare_mass);
+                std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
+            }
             Kernel::Overflow(h) => {
                 overflow(u, h.number(), &s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
@@ -90,7 +101,14 @@ impl CpuWorld {
             let before = self.state.clone();
             self.run_kernel(kernel, &u);
             bricks::mark_changed(tiling, size, &before.mass, &self.state.mass, &mut changed);
-            bricks::mark_changed(tiling, size, &before.velocity, &self.state.velocity, &mut changed);
+            // The kernels flag a velocity change by its x, y, z: w only carries the sand model's
+            // impact from advection to loam.slope_apply within a step.
+            let xyz = |v: &[[i32; 4]]| v.iter().map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
+            bricks::mark_changed(tiling, size, &xyz(&before.velocity), &xyz(&self.state.velocity), &mut changed);
+            if kernel == Kernel::Slope {
+                // A brick that sends stays awake, as `loam.slope_flux` flags it.
+                bricks::mark_changed(tiling, size, &vec![[0; 4]; self.flux.len()], &self.flux, &mut changed);
+            }
         }
         changed
     }

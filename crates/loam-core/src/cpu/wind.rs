@@ -26,6 +26,6 @@ pub fn wind(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], velocit
             }
             v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
         }
-        velocity_out[i] = [v[0], v[1], v[2], 0];
+        velocity_out[i] = [v[0], v[1], v[2], vt[3]];
     });
 }

@@ -62,9 +62,12 @@ impl BrickUniforms {
 }
 
 /// How far one step's update reaches, in voxels (Chebyshev): advection gathers from K, wind
-/// looks one voxel upwind, and each overflow pass moves mass one voxel.
+/// looks one voxel upwind, the sand model's slope reads its neighbours' flux, which reads their
+/// neighbours' columns (SLOPE_WINDOW levels up and down), and each overflow pass moves mass one
+/// voxel.
 pub fn reach_in_voxels(params: &SimParams) -> u32 {
-    params.k.get() + params.has_wind() as u32 + params.passes
+    let slope = if params.model == crate::Model::Sand { crate::cpu::slope::SLOPE_WINDOW as u32 + 1 } else { 0 };
+    params.k.get() + params.has_wind() as u32 + slope + params.passes
 }
 
 /// [`reach_in_voxels`] in bricks of `edge` voxels, rounded up.

@@ -1,12 +1,12 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_FLUX, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
 
-pub use crate::kernels::{MASS_FORMAT, VELOCITY_FORMAT};
+pub use crate::kernels::{FLUX_FORMAT, MASS_FORMAT, VELOCITY_FORMAT};
 
 /// The simulation's pipelines and bind group layouts for one device.
 #[derive(Debug)]
@@ -16,6 +16,10 @@ pub struct SimPipelines {
     pub(crate) wind_layout: wgpu::BindGroupLayout,
     pub(crate) overflow_layout: wgpu::BindGroupLayout,
     pub(crate) scatter_layout: wgpu::BindGroupLayout,
+    pub(crate) slope_flux_layout: wgpu::BindGroupLayout,
+    pub(crate) slope_apply_layout: wgpu::BindGroupLayout,
+    pub(crate) slope_flux: wgpu::ComputePipeline,
+    pub(crate) slope_apply: wgpu::ComputePipeline,
     pub(crate) scatter: wgpu::ComputePipeline,
     pub(crate) resolve: wgpu::ComputePipeline,
     /// Group 1 of every simulation kernel: the active bricks.
@@ -46,13 +50,17 @@ impl SimPipelines {
 
     /// Compiles every simulation kernel for `device` in a given texture layout.
     pub fn with_layout(device: &wgpu::Device, tex: TextureLayout) -> Self {
-        let [advect_layouts, mut wind_layouts, mut overflow_layouts, mut scatter_layouts] =
-            [&ADVECT, &WIND, &OVERFLOW, &ADVECT_SCATTER].map(|k| k.bind_group_layouts(device, tex));
+        let [advect_layouts, mut wind_layouts, mut overflow_layouts, mut scatter_layouts, mut flux_layouts, mut apply_layouts] =
+            [&ADVECT, &WIND, &OVERFLOW, &ADVECT_SCATTER, &SLOPE_FLUX, &SLOPE_APPLY].map(|k| k.bind_group_layouts(device, tex));
         // One brick-list layout for all of them, so one bind group serves every kernel.
         let brick_list_layout = advect_layouts[1].clone();
         wind_layouts[1] = brick_list_layout.clone();
         overflow_layouts[1] = brick_list_layout.clone();
         scatter_layouts[1] = brick_list_layout.clone();
+        flux_layouts[1] = brick_list_layout.clone();
+        apply_layouts[1] = brick_list_layout.clone();
+        let slope_flux = SLOPE_FLUX.pipeline(device, &SLOPE_FLUX.module(device, tex), &flux_layouts, "slope_flux", "loam.slope_flux", &[]);
+        let slope_apply = SLOPE_APPLY.pipeline(device, &SLOPE_APPLY.module(device, tex), &apply_layouts, "slope_apply", "loam.slope_apply", &[]);
         let scatter_module = ADVECT_SCATTER.module(device, tex);
         let scatter = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &[]);
         let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
@@ -95,6 +103,10 @@ impl SimPipelines {
             wind_layout: first(wind_layouts),
             overflow_layout: first(overflow_layouts),
             scatter_layout: first(scatter_layouts),
+            slope_flux_layout: first(flux_layouts),
+            slope_apply_layout: first(apply_layouts),
+            slope_flux,
+            slope_apply,
             scatter,
             resolve,
             brick_list_layout,
@@ -132,6 +144,7 @@ impl SimPipelines {
         match kernel {
             Kernel::Advect { .. } => &self.scatter,
             Kernel::Wind => &self.wind,
+            Kernel::Slope => &self.slope_apply,
             Kernel::Overflow(h) => &self.overflow[(h.number() - 1) as usize],
         }
     }

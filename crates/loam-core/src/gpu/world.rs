@@ -7,7 +7,7 @@ mod inspect;
 use std::sync::Arc;
 
 use super::bricks::{BrickUniforms, Bricks, Listed, DEFAULT_BRICK_EDGE};
-use super::pipelines::{SimPipelines, MASS_FORMAT, VELOCITY_FORMAT};
+use super::pipelines::{SimPipelines, FLUX_FORMAT, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
 use crate::plan::{step_plan, Kernel};
@@ -37,6 +37,10 @@ pub struct World {
     overflow_groups: [wgpu::BindGroup; 2],
     /// scatter[mass_in][velocity_in]: accumulates, then resolves into the other two.
     scatter_groups: [[wgpu::BindGroup; 2]; 2],
+    /// The sand model's slope: flux[mass][velocity] writes the flux texture, apply[mass][velocity]
+    /// reads it and writes the other two.
+    slope_flux_groups: [[wgpu::BindGroup; 2]; 2],
+    slope_apply_groups: [[wgpu::BindGroup; 2]; 2],
     advection: Advection,
     /// Whether the accumulators of scattering fit the adapter's largest storage binding.
     scatter_fits: bool,
@@ -86,6 +90,8 @@ fn check_texture_limits(limits: &wgpu::Limits, layout: TextureLayout, size: [u32
 struct Allocated {
     mass: [wgpu::Texture; 2],
     velocity: [wgpu::Texture; 2],
+    /// The sand model's slope flux (`loam.slope_flux` to `loam.slope_apply`).
+    flux: wgpu::Texture,
     acc: wgpu::Buffer,
     /// Whether the accumulators fit the adapter's largest storage binding (else a stand-in).
     scatter_fits: bool,
@@ -99,6 +105,7 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
     let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
     let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
+    let flux = texture("loam.slope.flux", FLUX_FORMAT);
     let voxels: u64 = size.iter().map(|&d| d as u64).product();
     // Scattering needs its accumulators in one storage binding; where the adapter's largest
     // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
@@ -121,7 +128,7 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
     if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
         return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
     }
-    Ok(Allocated { mass, velocity, acc, scatter_fits })
+    Ok(Allocated { mass, velocity, flux, acc, scatter_fits })
 }
 
 /// What a grid too large to scatter exceeds, when K needs scattering.
@@ -129,11 +136,13 @@ const SCATTER_LIMIT: &str = "what K above 3 needs: 28 bytes a voxel in one stora
 
 /// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
 const ACC_BYTES_PER_VOXEL: u64 = 7 * 4;
+/// Bytes per voxel of the sand model's slope flux (`FLUX_FORMAT`).
+const FLUX_BYTES_PER_VOXEL: u64 = 16;
 
 impl World {
-    /// Device bytes per voxel of a world: mass and velocity, twice (ping-pong), and the
-    /// accumulators of scattering advection.
-    pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL + ACC_BYTES_PER_VOXEL;
+    /// Device bytes per voxel of a world: mass and velocity, twice (ping-pong), the
+    /// accumulators of scattering advection and the sand model's slope flux.
+    pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL + ACC_BYTES_PER_VOXEL + FLUX_BYTES_PER_VOXEL;
 
     /// Creates a world holding `state` on `device`, in bricks of [`DEFAULT_BRICK_EDGE`] voxels.
     /// Fails if the grid exceeds the device's 3D texture limit or the parameters are invalid.
@@ -163,10 +172,11 @@ impl World {
         let limits = device.limits();
         check_texture_limits(&limits, pipelines.layout(), size)?;
         let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
-        let Allocated { mass, velocity, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
+        let Allocated { mass, velocity, flux, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
+        let flux_view = view(&flux);
         let velocity_views = [view(&velocity[0]), view(&velocity[1])];
         let vv = &velocity_views;
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -201,6 +211,11 @@ impl World {
             })
         });
 
+        let slope_flux_groups =
+            [0, 1].map(|m| [0, 1].map(|v| group("loam.slope_flux.group", &pipelines.slope_flux_layout, &[&mv[m], &vv[v], &flux_view])));
+        let slope_apply_groups = [0, 1].map(|m| {
+            [0, 1].map(|v| group("loam.slope_apply.group", &pipelines.slope_apply_layout, &[&mv[m], &vv[v], &flux_view, &mv[1 - m], &vv[1 - v]]))
+        });
         bricks.write_uniforms(queue, brick_uniforms);
         bricks.wake_all(queue);
         let brush_moved = brush::moved_counters(device);
@@ -218,6 +233,8 @@ impl World {
             wind_groups,
             overflow_groups,
             scatter_groups,
+            slope_flux_groups,
+            slope_apply_groups,
             advection: if scatter_fits { Advection::default_for(params_k) } else { Advection::Gather },
             scatter_fits,
             scatter_limit: limits.max_storage_buffer_binding_size,
@@ -308,7 +325,8 @@ impl World {
         self.pipelines.layout()
     }
 
-    /// The texture holding the current velocity (Rgba32Sint, `VEL_ONE` units per voxel/s).
+    /// The texture holding the current velocity (Rgba32Sint, `VEL_ONE` units per voxel/s, in
+    /// x, y, z; w is the kernels' scratch and means nothing between steps).
     pub fn velocity_texture(&self) -> &wgpu::Texture {
         &self.velocity[self.current_velocity]
     }
@@ -352,6 +370,15 @@ impl World {
                 Kernel::Wind => {
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
                     self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), &self.wind_groups[m][v], Listed::Active, 0, writes);
+                    self.current_velocity = 1 - v;
+                }
+                Kernel::Slope => {
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_flux"));
+                    let (flux, apply) = (&self.pipelines.slope_flux, &self.pipelines.slope_apply);
+                    self.dispatch(encoder, "loam.slope_flux", flux, &self.slope_flux_groups[m][v], Listed::Active, 0, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_apply"));
+                    self.dispatch(encoder, "loam.slope_apply", apply, &self.slope_apply_groups[m][v], Listed::Active, 0, writes);
+                    self.current_mass = 1 - m;
                     self.current_velocity = 1 - v;
                 }
                 Kernel::Overflow(_) => {
@@ -420,7 +447,11 @@ impl World {
     /// Reads the current state back (waits for the GPU).
     pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
         let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
-        let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
+        let mut velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
+        // w is scratch: the sand model's impact from advection to loam.slope_apply within a
+        // step. A sleeping brick may keep one in the copy that is current (the copies of a
+        // brick agree in x, y, z, which is what its sleeping is decided by), so it is no state.
+        velocity.iter_mut().for_each(|v| v[3] = 0);
         State::from_fields(self.size, mass, velocity)
     }
 }

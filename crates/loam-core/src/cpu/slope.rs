@@ -1,0 +1,289 @@
+//! CPU port of the sand model's slope rule: `shaders/slope.wgsl` (shared), `slope_flux.wgsl`
+//! (`loam.slope_flux`) and `slope_apply.wgsl` (`loam.slope_apply`). Same names, same steps.
+
+use super::common::*;
+use crate::units::MASS_ONE;
+use crate::StepUniforms;
+
+/// Levels above and below a voxel that its column's local height counts.
+pub const SLOPE_WINDOW: i32 = 2;
+
+/// What `slope_flux` writes per voxel: four words of two 16-bit parts, direction 2w low, 2w+1 high.
+pub type Flux = [u32; 4];
+
+fn mass_at(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
+    mass_in[index(p, u.size)]
+}
+
+fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> [i32; 4] {
+    velocity_in[index(p, u.size)]
+}
+
+pub(crate) fn slope_direction(i: u32) -> V3 {
+    let j = (i + u32::from(i >= 4)) as i32;
+    [j % 3 - 1, 0, j / 3 - 1]
+}
+
+fn is_diagonal(i: u32) -> bool {
+    let d = slope_direction(i);
+    d[0] != 0 && d[2] != 0
+}
+
+fn column_in_grid(c: V3, u: &StepUniforms) -> bool {
+    c[0] >= 0 && c[2] >= 0 && (c[0] as u32) < u.size[0] && (c[2] as u32) < u.size[2]
+}
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn local_height(u: &StepUniforms, mass_in: &[u32], c: V3) -> u32 {
+    let mut h = 0u32;
+    for j in -SLOPE_WINDOW..=SLOPE_WINDOW {
+        let y = c[1] + j;
+        if y < 0 {
+            h += MASS_ONE;
+        } else if y < u.size[1] as i32 {
+            h += mass_at(mass_in, u, [c[0], y, c[2]]).min(MASS_ONE);
+        }
+    }
+    h
+}
+
+fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> bool {
+    if velocity_at(velocity_in, u, p)[1] < 0 {
+        return false;
+    }
+    if p[1] == 0 {
+        return true;
+    }
+    let below = [p[0], p[1] - 1, p[2]];
+    mass_at(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0
+}
+
+#[derive(Default)]
+struct Excess {
+    e: [u32; 8],
+    sum: u32,
+    most: u32,
+}
+
+fn slope_excess(u: &StepUniforms, mass_in: &[u32], p: V3) -> Excess {
+    let mut x = Excess::default();
+    let hp = local_height(u, mass_in, p);
+    for i in 0..8u32 {
+        let n = add(p, slope_direction(i));
+        x.e[i as usize] = 0;
+        if column_in_grid(n, u) && mass_at(mass_in, u, n) < MASS_ONE {
+            let rise = if is_diagonal(i) { u.repose_rise_diagonal } else { u.repose_rise };
+            let hn = local_height(u, mass_in, n) + rise;
+            if hp > hn {
+                x.e[i as usize] = (hp - hn) >> 8;
+            }
+        }
+        x.sum += x.e[i as usize];
+        x.most = x.most.max(x.e[i as usize]);
+    }
+    x
+}
+
+fn exposed(u: &StepUniforms, mass_in: &[u32], p: V3) -> bool {
+    p[1] + 1 >= u.size[1] as i32 || mass_at(mass_in, u, [p[0], p[1] + 1, p[2]]) < MASS_ONE
+}
+
+/// `loam.slope_flux` over the whole grid: what each voxel sends in each direction.
+#[allow(clippy::needless_range_loop, clippy::manual_checked_ops)] // the WGSL's loop, as written there
+pub fn slope_flux(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], flux_out: &mut [Flux]) {
+    for_each_voxel(u, |p| {
+        let mut out = [0u32; 8];
+        let m = mass_at(mass_in, u, p);
+        if m != 0 && exposed(u, mass_in, p) && rests(u, mass_in, velocity_in, p) {
+            let x = slope_excess(u, mass_in, p);
+            if x.sum != 0 {
+                let moved = m.min(x.most << 7);
+                for i in 0..8 {
+                    if x.e[i] != 0 {
+                        let room = MASS_ONE - mass_at(mass_in, u, add(p, slope_direction(i as u32)));
+                        out[i] = (moved * x.e[i] / x.sum).min(room.min(0xFFFF));
+                    }
+                }
+            }
+        }
+        flux_out[index(p, u.size)] = [0, 2, 4, 6].map(|i| out[i] | (out[i + 1] << 16));
+    });
+}
+
+fn flux_part(words: Flux, i: u32) -> u32 {
+    (words[(i >> 1) as usize] >> ((i & 1) * 16)) & 0xFFFF
+}
+
+fn sent_total(words: Flux) -> u32 {
+    (0..8).map(|i| flux_part(words, i)).sum()
+}
+
+fn isqrt(n: u32) -> u32 {
+    let mut x = n;
+    let mut r = 0u32;
+    for i in 0..16u32 {
+        let bit = 1u32 << (30 - 2 * i);
+        if x >= r + bit {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+    }
+    r
+}
+
+fn norm2(a: u32, b: u32) -> u32 {
+    let s = (17 - a.max(b).leading_zeros() as i32).max(0) as u32;
+    let (sa, sb) = (a >> s, b >> s);
+    isqrt(sa * sa + sb * sb) << s
+}
+
+fn scale(v: i32, n: u32, d: u32) -> i32 {
+    let q = div_wide(mul_wide(v.unsigned_abs(), n), d) as i32;
+    if v < 0 {
+        q.wrapping_neg()
+    } else {
+        q
+    }
+}
+
+#[derive(Default)]
+struct Momentum {
+    pos: [[u32; 2]; 3],
+    neg: [[u32; 2]; 3],
+}
+
+#[allow(clippy::needless_range_loop)] // the WGSL's loop, as written there
+fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
+    for a in 0..3 {
+        let p = mul_wide(part, v[a].unsigned_abs());
+        if v[a] >= 0 {
+            acc.pos[a] = add_wide(acc.pos[a], p);
+        } else {
+            acc.neg[a] = add_wide(acc.neg[a], p);
+        }
+    }
+}
+
+fn downhill(u: &StepUniforms, mass_in: &[u32], q: V3) -> [i32; 2] {
+    let hq = local_height(u, mass_in, q) as i32;
+    let mut g = [0i32; 2];
+    for i in 0..8u32 {
+        let d = slope_direction(i);
+        let n = add(q, d);
+        let h = if column_in_grid(n, u) { local_height(u, mass_in, n) as i32 } else { hq };
+        let w = if is_diagonal(i) { 1 } else { 2 };
+        g[0] += d[0] * ((hq - h) * w);
+        g[1] += d[2] * ((hq - h) * w);
+    }
+    g.map(|c| c / 2048)
+}
+
+fn slope_norm(g: [i32; 2]) -> u32 {
+    65536 + (g[0] * g[0]) as u32 + (g[1] * g[1]) as u32
+}
+
+fn slide(impact: u32, g: [i32; 2], norm: u32) -> [i32; 2] {
+    if impact == 0 {
+        return [0, 0];
+    }
+    let s = impact as i32;
+    g.map(|c| scale(s, c.unsigned_abs() * 256, norm) * c.signum())
+}
+
+fn sliding_impact(u: &StepUniforms, impact: u32, g: [i32; 2]) -> u32 {
+    let rise = u.repose_rise >> 8;
+    if (g[0] * g[0]) as u32 + (g[1] * g[1]) as u32 > rise * rise {
+        impact
+    } else {
+        0
+    }
+}
+
+fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
+    let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
+    let f = div_wide(mul_wide(u.friction_step as u32, 65536), norm);
+    if speed <= f {
+        return [0, 0];
+    }
+    [scale(v[0], speed - f, speed), scale(v[1], speed - f, speed)]
+}
+
+/// `loam.slope_apply` over the whole grid: moves what `slope_flux` sends, then sand's contact.
+pub fn slope_apply(
+    u: &StepUniforms,
+    (mass_in, velocity_in, flux_in): (&[u32], &[[i32; 4]], &[Flux]),
+    mass_out: &mut [u32],
+    velocity_out: &mut [[i32; 4]],
+) {
+    for_each_voxel(u, |q| {
+        let i = index(q, u.size);
+        let m = mass_in[i];
+        let v_all = velocity_in[i];
+        let kept = m - sent_total(flux_in[i]);
+        let mut total = kept;
+        let mut moved = kept != m;
+        let mut acc = Momentum::default();
+        add_momentum(&mut acc, kept, v_all);
+        for d in 0..8u32 {
+            let s = add(q, slope_direction(d));
+            if column_in_grid(s, u) {
+                let part = flux_part(flux_in[index(s, u.size)], 7 - d);
+                if part != 0 {
+                    total += part;
+                    moved = true;
+                    add_momentum(&mut acc, part, velocity_at(velocity_in, u, s));
+                }
+            }
+        }
+        let mut v = [v_all[0], v_all[1], v_all[2]];
+        if moved {
+            v = [0, 1, 2].map(|a| weighted_mean(acc.pos[a], acc.neg[a], total));
+        }
+        if total != 0 && rests(u, mass_in, velocity_in, q) {
+            let g = downhill(u, mass_in, q);
+            let norm = slope_norm(g);
+            let s = slide(sliding_impact(u, v_all[3] as u32, g), g, norm);
+            let h = friction(u, [v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], norm);
+            v = [h[0], v[1], h[1]];
+        }
+        let v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
+        mass_out[i] = total;
+        velocity_out[i] = [v[0], v[1], v[2], 0];
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directions_pair_with_their_opposites() {
+        for i in 0..8 {
+            let (d, o) = (slope_direction(i), slope_direction(7 - i));
+            assert_eq!(d.map(|c| -c), o, "{i}");
+            assert_ne!(d, [0, 0, 0]);
+        }
+    }
+
+    #[test]
+    fn isqrt_is_the_floor_of_the_square_root() {
+        for n in [0u32, 1, 2, 3, 4, 15, 16, 17, 99, 1 << 20, (1 << 31) - 1, u32::MAX] {
+            let r = isqrt(n) as u64;
+            assert!(r * r <= n as u64 && (r + 1) * (r + 1) > n as u64, "{n}");
+        }
+    }
+
+    #[test]
+    fn norm2_is_close_to_the_length() {
+        for (a, b) in [(3u32, 4u32), (0, 7), (1 << 30, 1 << 30), (123_456, 654_321), (65536, 1)] {
+            let exact = ((a as f64).powi(2) + (b as f64).powi(2)).sqrt();
+            let got = norm2(a, b) as f64;
+            assert!(got <= exact + 1e-9 && got >= exact * (1.0 - 1e-4) - 1.0, "{a} {b}: {got} vs {exact}");
+        }
+    }
+}

@@ -1,0 +1,82 @@
+// loam: the sand model's slope rule, shared by its two kernels (slope_flux.wgsl, then
+// slope_apply.wgsl). They define mass_in / velocity_in.
+//
+// The height of sand near a voxel is measured on the columns around it: the local height of
+// column (x, z) at level y is the sand in levels y - SLOPE_WINDOW ..= y + SLOPE_WINDOW, each
+// voxel counted up to its capacity and the levels below the floor full. Only differences of
+// local heights at one level matter, so a cave or an overhang is seen where it is (3D, not a
+// height field). A surface is steeper than the angle of repose toward a neighbour column when
+// its local height exceeds that neighbour's by more than tan(repose) times the run (1 voxel,
+// or √2 on a diagonal) and the neighbour voxel has room.
+//
+// The eight directions are numbered over the 3x3 ring in x-fastest order, skipping the centre,
+// so direction 7 - i is the opposite of i.
+
+fn slope_direction(i: u32) -> vec3<i32> {
+    let j = i32(i + select(0u, 1u, i >= 4u));
+    return vec3<i32>(j % 3 - 1, 0, j / 3 - 1);
+}
+
+fn is_diagonal(i: u32) -> bool {
+    let d = slope_direction(i);
+    return d.x != 0 && d.z != 0;
+}
+
+// Whether column c (its x, z) lies inside the grid.
+fn column_in_grid(c: vec3<i32>) -> bool {
+    return c.x >= 0 && c.z >= 0 && u32(c.x) < u.size.x && u32(c.z) < u.size.z;
+}
+
+fn local_height(c: vec3<i32>) -> u32 {
+    var h = 0u;
+    for (var j = -SLOPE_WINDOW; j <= SLOPE_WINDOW; j++) {
+        let y = c.y + j;
+        if y < 0 {
+            h += MASS_ONE;
+        } else if y < i32(u.size.y) {
+            h += min(load_u(mass_in, vec3<i32>(c.x, y, c.z)).x, MASS_ONE);
+        }
+    }
+    return h;
+}
+
+// Sand that can slide: it does not fall, and rests on the floor or on full sand that does not
+// fall (at_rest's test, on this step's velocities).
+fn rests(p: vec3<i32>) -> bool {
+    if load_i(velocity_in, p).y < 0 {
+        return false;
+    }
+    if p.y == 0 {
+        return true;
+    }
+    let below = p - vec3<i32>(0, 1, 0);
+    return load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0;
+}
+
+// How much (mass units, 1/256 of a voxel's height) the surface at p is steeper than the angle
+// of repose toward each direction: 0 where it is not, or where the neighbour has no room.
+struct Excess {
+    e: array<u32, 8>,
+    sum: u32,
+    most: u32,
+};
+
+fn slope_excess(p: vec3<i32>) -> Excess {
+    var x: Excess;
+    let hp = local_height(p);
+    for (var i = 0u; i < 8u; i++) {
+        let n = p + slope_direction(i);
+        x.e[i] = 0u;
+        if column_in_grid(n) && load_u(mass_in, n).x < MASS_ONE {
+            let rise = select(u.repose_rise, u.repose_rise_diagonal, is_diagonal(i));
+            let hn = local_height(n) + rise;
+            if hp > hn {
+                // In 1/256 voxel, so that mass * excess stays within 32 bits.
+                x.e[i] = (hp - hn) >> 8u;
+            }
+        }
+        x.sum += x.e[i];
+        x.most = max(x.most, x.e[i]);
+    }
+    return x;
+}

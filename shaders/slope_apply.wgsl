@@ -1,0 +1,182 @@
+// loam.slope_apply: the second half of the sand model's slope rule (slope.wgsl), and sand's
+// contact. Each voxel keeps what it did not send, takes what its eight neighbours send it
+// (loam.slope_flux) with their momentum, and, where it rests:
+//   - turns the impact speed that at_rest took from it (the velocity's w, contact.wgsl) into
+//     speed down the local surface (a grain that lands on a flank slides on; so does sand that
+//     gravity pulls on one, whose pull of each step arrives as an impact);
+//   - loses speed to Coulomb friction with coefficient tan(repose), stopping dead rather than
+//     reversing: on a slope at the angle of repose pull and friction balance.
+// All in integers, so the CPU port (cpu/slope.rs) is bit for bit the same.
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var flux_in: texture_3d<u32>;
+@group(0) @binding(4) var mass_out: texture_storage_3d<r32uint, write>;
+@group(0) @binding(5) var velocity_out: texture_storage_3d<rgba32sint, write>;
+
+// The part that the flux texel `words` sends toward direction i.
+fn flux_part(words: vec4<u32>, i: u32) -> u32 {
+    return (words[i >> 1u] >> ((i & 1u) * 16u)) & 0xFFFFu;
+}
+
+fn sent_total(words: vec4<u32>) -> u32 {
+    var s = 0u;
+    for (var i = 0u; i < 8u; i++) {
+        s += flux_part(words, i);
+    }
+    return s;
+}
+
+// floor(sqrt(n)), digit by digit: sixteen fixed steps.
+fn isqrt(n: u32) -> u32 {
+    var x = n;
+    var r = 0u;
+    for (var i = 0u; i < 16u; i++) {
+        let bit = 1u << (30u - 2u * i);
+        if x >= r + bit {
+            x -= r + bit;
+            r = (r >> 1u) + bit;
+        } else {
+            r >>= 1u;
+        }
+    }
+    return r;
+}
+
+// |(a, b)| rounded down, through a square root of the two shifted to 15 bits.
+fn norm2(a: u32, b: u32) -> u32 {
+    let s = max(0, 17 - i32(countLeadingZeros(max(a, b))));
+    let su = u32(s);
+    let sa = a >> su;
+    let sb = b >> su;
+    return isqrt(sa * sa + sb * sb) << su;
+}
+
+// v * n / d for |v| < 2^31 and 0 <= n <= d, rounded toward zero.
+fn scale(v: i32, n: u32, d: u32) -> i32 {
+    let q = i32(div_wide(mul_wide(u32(abs(v)), n), d));
+    return select(q, -q, v < 0);
+}
+
+// Adds part * v to the signed 64-bit sum kept as (pos, neg).
+struct Momentum {
+    pos: array<vec2<u32>, 3>,
+    neg: array<vec2<u32>, 3>,
+};
+
+fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
+    for (var a = 0; a < 3; a++) {
+        let p = mul_wide(part, u32(abs(v[a])));
+        if v[a] >= 0 {
+            (*acc).pos[a] = add_wide((*acc).pos[a], p);
+        } else {
+            (*acc).neg[a] = add_wide((*acc).neg[a], p);
+        }
+    }
+}
+
+// The surface's downhill gradient at q in 1/256 voxel of height per voxel (so tan of its slope
+// is |g| / 256): Sobel weights over the eight neighbour columns' local heights, exact for a
+// plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
+// mirrored scenes stay mirrored.
+fn downhill(q: vec3<i32>) -> vec2<i32> {
+    let hq = i32(local_height(q));
+    var g = vec2<i32>(0);
+    for (var i = 0u; i < 8u; i++) {
+        let d = slope_direction(i);
+        let n = q + d;
+        var h = hq;
+        if column_in_grid(n) {
+            h = i32(local_height(n));
+        }
+        g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));
+    }
+    // Sobel's 1/8, and mass units to 1/256 voxel.
+    return g / 2048;
+}
+
+// 256² (1 + tan² of the slope): the normal of a slope with gradient g is 256 / sqrt of it.
+fn slope_norm(g: vec2<i32>) -> u32 {
+    return 65536u + u32(g.x * g.x) + u32(g.y * g.y);
+}
+
+// The impact speed turned along the surface: a grain that lands (or that gravity pulls, one
+// step's worth) on a slope keeps the tangential part of its speed, sin a, whose horizontal part
+// is sin a cos a = tan a / (1 + tan² a) of it, downhill.
+fn slide(impact: u32, g: vec2<i32>, norm: u32) -> vec2<i32> {
+    if impact == 0u {
+        return vec2<i32>(0);
+    }
+    let s = i32(impact);
+    return vec2<i32>(scale(s, u32(abs(g.x)) * 256u, norm) * sign(g.x), scale(s, u32(abs(g.y)) * 256u, norm) * sign(g.y));
+}
+
+// What of the impact slides: all of it on a slope steeper than the angle of repose; none on a
+// gentler one, where static friction holds the grains that land and gravity's pull alike.
+fn sliding_impact(impact: u32, g: vec2<i32>) -> u32 {
+    let rise = u.repose_rise >> 8u;
+    return select(0u, impact, u32(g.x * g.x) + u32(g.y * g.y) > rise * rise);
+}
+
+// Coulomb friction on the horizontal speed (vx, vz): the horizontal part of tan(repose) * g cos a
+// along the slope, friction_step cos² a per step; stopped rather than reversed. At the angle of
+// repose it balances the pull of slide() exactly.
+fn friction(v: vec2<i32>, norm: u32) -> vec2<i32> {
+    let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
+    let f = div_wide(mul_wide(u32(u.friction_step), 65536u), norm);
+    if speed <= f {
+        return vec2<i32>(0);
+    }
+    return vec2<i32>(scale(v.x, speed - f, speed), scale(v.y, speed - f, speed));
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let q = at.voxel;
+    let m = load_u(mass_in, q).x;
+    let v_all = load_i(velocity_in, q);
+    let kept = m - sent_total(load_u(flux_in, q));
+    var total = kept;
+    var moved = kept != m;
+    var acc: Momentum;
+    add_momentum(&acc, kept, v_all.xyz);
+    for (var i = 0u; i < 8u; i++) {
+        let s = q + slope_direction(i);
+        if column_in_grid(s) {
+            let part = flux_part(load_u(flux_in, s), 7u - i);
+            if part != 0u {
+                total += part;
+                moved = true;
+                add_momentum(&acc, part, load_i(velocity_in, s).xyz);
+            }
+        }
+    }
+    var v = v_all.xyz;
+    if moved {
+        v = vec3<i32>(weighted_mean(acc.pos[0], acc.neg[0], total), weighted_mean(acc.pos[1], acc.neg[1], total), weighted_mean(acc.pos[2], acc.neg[2], total));
+    }
+    if total != 0u && rests(q) {
+        let g = downhill(q);
+        let norm = slope_norm(g);
+        let h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(u32(v_all.w), g), g, norm), norm);
+        v = vec3<i32>(h.x, v.y, h.y);
+    }
+    v = clamp(v, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
+    let x = q;
+    textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
+    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, 0));
+    if total != m || any(v != v_all.xyz) {
+        mark_changed(at.brick);
+    }
+    if total > MASS_ONE {
+        mark_overfull(at.brick);
+    }
+    if total != 0u {
+        mark_occupied(at.brick);
+    }
+}

@@ -1,0 +1,47 @@
+// loam.slope_flux: the first half of the sand model's slope rule (slope.wgsl). Every sand voxel
+// on the surface (nothing full above it) that rests where the surface is steeper than the angle
+// of repose sends half the largest excess (at most its mass) downhill, split among the
+// directions in proportion to their excess and held to each receiver's room. It writes what it
+// sends, 16 bits a direction, for loam.slope_apply to move: a receiver reads what its
+// neighbours send it, so the move is race-free and mass exact.
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var velocity_in: texture_3d<i32>;
+@group(0) @binding(3) var flux_out: texture_storage_3d<rgba32uint, write>;
+
+fn exposed(p: vec3<i32>) -> bool {
+    return p.y + 1 >= i32(u.size.y) || load_u(mass_in, p + vec3<i32>(0, 1, 0)).x < MASS_ONE;
+}
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn slope_flux(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let p = at.voxel;
+    var out: array<u32, 8>;
+    let m = load_u(mass_in, p).x;
+    if m != 0u && exposed(p) && rests(p) {
+        let x = slope_excess(p);
+        if x.sum != 0u {
+            // most / 2 in mass units is (most << 8) / 2.
+            let moved = min(m, x.most << 7u);
+            for (var i = 0u; i < 8u; i++) {
+                out[i] = 0u;
+                if x.e[i] != 0u {
+                    let room = MASS_ONE - load_u(mass_in, p + slope_direction(i)).x;
+                    out[i] = min(moved * x.e[i] / x.sum, min(room, 0xFFFFu));
+                }
+            }
+        }
+    }
+    let words = vec4<u32>(out[0] | (out[1] << 16u), out[2] | (out[3] << 16u), out[4] | (out[5] << 16u), out[6] | (out[7] << 16u));
+    let x = p;
+    textureStore(flux_out, STORE_AT(x), words);
+    // A brick that sends keeps its neighbours' flux reads fresh: it stays awake next step.
+    if any(words != vec4<u32>(0u)) {
+        mark_changed(at.brick);
+    }
+}
