@@ -29,10 +29,20 @@ pub struct ParamArgs {
     /// Wind acceleration X,Y,Z in voxels/s^2 [default 0,0,0].
     #[arg(long, allow_negative_numbers = true, value_parser = parse_wind, value_name = "X,Y,Z")]
     pub wind: Option<[f32; 3]>,
-    /// The rules: seed (the thesis's, exactly) or sand (the seed's, with sand at rest still;
-    /// in progress) [default seed].
+    /// The rules: seed (the thesis's, exactly) or sand (slopes that fail at the angle of
+    /// repose, sand at rest still) [default sand].
     #[arg(long, value_parser = parse_model, value_name = "seed|sand")]
     pub model: Option<ModelName>,
+    /// The sand model's angle of repose in degrees, 10..=60 [default 33].
+    #[arg(long, value_parser = parse_repose, value_name = "DEG")]
+    pub repose: Option<f32>,
+}
+
+/// Parses an angle of repose for clap: a number of degrees that [`SimParams::validate`] accepts.
+pub fn parse_repose(text: &str) -> Result<f32, String> {
+    let deg: f32 = text.trim().parse().map_err(|_| format!("angle of repose '{text}' is not a number"))?;
+    let params = SimParams { repose: deg, ..Default::default() };
+    params.validate().map(|_| deg).map_err(|e| e.to_string())
 }
 
 /// A model by name (`seed` or `sand`), for flags and a scene's `model = "sand"`.
@@ -128,6 +138,9 @@ impl ParamArgs {
         if let Some(v) = self.model {
             params.model = v.0;
         }
+        if let Some(v) = self.repose {
+            params.repose = v;
+        }
         params.validate()
     }
 }
@@ -145,15 +158,15 @@ mod tests {
 
     #[test]
     fn flags_and_scene_tables_read_the_same_parameters() {
-        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01", "--model", "sand"]).unwrap();
+        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01", "--model", "seed", "--repose", "40"]).unwrap();
         let toml: ParamArgs =
-            toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01\nmodel = \"sand\"").unwrap();
+            toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01\nmodel = \"seed\"\nrepose = 40").unwrap();
         assert_eq!(cli.p, toml);
         let bare: ParamArgs = toml::from_str("heuristic = 3").unwrap();
         assert_eq!(bare.heuristic, Some(Heuristics(vec![Heuristic::SpreadAbove])));
         let mut p = SimParams::default();
         cli.p.apply(&mut p).unwrap();
-        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len(), p.model), (2, 8, [1.0, 0.0, -2.0], 2, Model::Sand));
+        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len(), p.model, p.repose), (2, 8, [1.0, 0.0, -2.0], 2, Model::Seed, 40.0));
     }
 
     #[test]
@@ -167,6 +180,8 @@ mod tests {
             (vec!["--wind", "1,2"], "three numbers"),
             (vec!["--wind", "1,inf,2"], "not finite"),
             (vec!["--model", "clay"], "model 'clay'"),
+            (vec!["--repose", "0"], "from 10 to 60°"),
+            (vec!["--repose", "95"], "from 10 to 60°"),
         ] {
             let e = Cli::try_parse_from(std::iter::once("t").chain(args.iter().copied())).unwrap_err().to_string();
             assert!(e.lines().next().unwrap().contains(expect), "{args:?}: {e}");

@@ -75,13 +75,41 @@ fn stability_quick_passes_every_case_and_writes_a_row_each() {
     let md = read(d.join("stability.md"));
     names_adapter_and_build(&md);
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|') && l.ends_with("| pass |")).collect();
-    // 14 cases x 2 variants, all passing, with exact mass and GPU = CPU.
-    assert_eq!(rows.len(), 28, "{md}");
+    // 14 cases x 2 variants x 2 models, all passing, with exact mass and GPU = CPU.
+    assert_eq!(rows.len(), 56, "{md}");
+    for model in ["seed", "sand"] {
+        assert_eq!(rows.iter().filter(|r| r.contains(&format!("| {model} K="))).count(), 28, "{model} rows");
+    }
     assert!(rows.iter().all(|r| r.contains("(exact)") && r.contains("| yes | pass |")));
     for case in ["dt 0.5 s", "gravity x100", "wind >> gravity", "full grid", "single voxel", "50x capacity", "checkerboard 1/0", "density 0.5", "density 1.0", "speed >> K/dt", "grid 1x1x1", "grid 1x64x1", "grid 256x2x256"] {
         assert!(rows.iter().any(|r| r.starts_with(&format!("| {case} |"))), "no row for {case}");
     }
-    assert!(md.contains("**28 of 28 runs pass.**"));
+    assert!(md.contains("**56 of 56 runs pass.**"));
+}
+
+#[test]
+fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
+    let d = dir("fidelity");
+    let out = loam(&["report", "fidelity", "--quick", "--out", d.to_str().unwrap()]);
+    ok(&out);
+    let md = read(d.join("fidelity.md"));
+    names_adapter_and_build(&md);
+    // Each angle's row: the flank within 2° of the angle asked for, mass exact.
+    for r in ["25", "33", "40"] {
+        let row = md.lines().find(|l| l.starts_with(&format!("| {r}° |"))).unwrap_or_else(|| panic!("no repose row {r}: {md}"));
+        let flank: f64 = row.split('|').nth(3).unwrap().trim().trim_end_matches('°').parse().unwrap();
+        assert!((flank - r.parse::<f64>().unwrap()).abs() <= 2.0, "{row}");
+        assert!(row.ends_with("| yes |"), "{row}");
+    }
+    assert!(md.contains("| exponent, a ≥ 2 |") && md.contains("| prefactor, a ≥ 2 |"), "{md}");
+    let exact: Vec<&str> = md.lines().filter(|l| l.starts_with("| K=")).collect();
+    assert_eq!(exact.len(), 6, "{md}");
+    assert!(exact.iter().all(|l| l.ends_with("| yes | yes |")), "GPU = CPU and mass exact in the sand model: {exact:?}");
+    let csv = read(d.join("fidelity.csv"));
+    assert_eq!(csv.lines().next(), Some("experiment,parameter,value,measured,reference,steps"));
+    assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_runout,")).count(), 5);
+    let png = std::fs::read(d.join("runout.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
 }
 
 #[test]

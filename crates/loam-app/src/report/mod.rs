@@ -3,6 +3,7 @@
 //! been computed, so a failure leaves no partial set of files.
 
 pub mod accuracy;
+pub mod fidelity;
 pub mod plot;
 pub mod stability;
 pub mod thesis;
@@ -35,6 +36,9 @@ pub enum Which {
     Accuracy(CommonArgs),
     /// Extreme inputs: NaN/Inf, negative density, exact mass and bounded speed (stability.md).
     Stability(CommonArgs),
+    /// The sand model against granular physics: angle of repose, column-collapse runout
+    /// against Lube et al. (2004), free fall (fidelity.md, fidelity.csv, plots).
+    Fidelity(CommonArgs),
 }
 
 /// Flags every report takes.
@@ -54,6 +58,7 @@ pub fn run(args: ReportArgs) -> AppResult<()> {
         Which::Thesis(a) => thesis::run(&a),
         Which::Accuracy(a) => accuracy::run(&a),
         Which::Stability(a) => stability::run(&a),
+        Which::Fidelity(a) => fidelity::run(&a),
     }
 }
 

@@ -7,7 +7,7 @@
 
 use loam_bench::stability::{cases, speed_bound, variants, Case};
 use loam_core::cpu::CpuWorld;
-use loam_core::{SimParams, State, World};
+use loam_core::{Model, SimParams, State, World};
 
 use super::{check_out, header, write_outputs, CommonArgs, Progress};
 use crate::error::{AppError, AppResult};
@@ -62,7 +62,8 @@ pub fn run_case(gpu: Option<&Gpu>, case: &Case, params: SimParams, steps: u32) -
         case: case.name,
         size: case.state.size(),
         params: format!(
-            "K={} h={} passes={} dt={} g={} wind={}",
+            "{} K={} h={} passes={} dt={} g={} wind={}",
+            params.model,
             params.k,
             params.heuristics.iter().map(|h| h.number().to_string()).collect::<Vec<_>>().join(","),
             params.passes,
@@ -116,7 +117,7 @@ pub fn markdown(head: &[String], quick: bool, steps: u32, cases: &[Case], rows: 
         "- mode: {} ({} steps per case; variants {})\n\n",
         if quick { "--quick" } else { "full" },
         steps,
-        if quick { "K=1 with heuristic 1, K=3 with heuristic 2" } else { "K = 1, 2, 3 x heuristics 1-4, and K=2 with 2,1,2,1" }
+        if quick { "K=1 with heuristic 1, K=3 with heuristic 2, each in both models" } else { "K = 1, 2, 3 x heuristics 1-4, and K=2 with 2,1,2,1, each in both models (seed, sand)" }
     ));
     s.push_str(
         "Each case runs on the GPU, its state read back after every step, and on the CPU reference. Checks: every \
@@ -169,15 +170,17 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let cases = cases()?;
     let variants = variants(args.quick);
     let steps = if args.quick { 10 } else { 60 };
-    let progress = Progress::new("report stability", cases.len() * variants.len());
+    let progress = Progress::new("report stability", cases.len() * variants.len() * Model::ALL.len());
     let mut rows = Vec::new();
     for case in &cases {
-        for (k, h) in &variants {
-            let params = SimParams { k: *k, heuristics: h.clone(), ..case.params.clone() };
-            progress.note(&format!("{} K={k}: running {steps} steps", case.name));
-            let o = run_case(Some(&gpu), case, params, steps)?;
-            progress.tick(&format!("{} K={k}: {}", case.name, if o.pass() { "pass" } else { "FAIL" }));
-            rows.push(o);
+        for model in Model::ALL {
+            for (k, h) in &variants {
+                let params = SimParams { k: *k, heuristics: h.clone(), model, ..case.params.clone() };
+                progress.note(&format!("{} {model} K={k}: running {steps} steps", case.name));
+                let o = run_case(Some(&gpu), case, params, steps)?;
+                progress.tick(&format!("{} {model} K={k}: {}", case.name, if o.pass() { "pass" } else { "FAIL" }));
+                rows.push(o);
+            }
         }
     }
     progress.finish();

@@ -95,20 +95,20 @@ pub fn measure(gpu: &Gpu, plan: &Plan, progress: &Progress) -> AppResult<(Vec<Ro
     for (k, r, fps) in TABLE_4_1 {
         let radius = r as f32 * plan.radius_scale;
         let row = Row { table: "4.1", k, thesis_radius: Some(r), radius, heuristic: 1, passes: 4, grid: plan.grid, ms: f64::INFINITY, thesis_fps: fps };
-        todo.push((row, SimParams { k: loam_core::Reach::new(k)?, ..SimParams::default() }));
+        todo.push((row, SimParams { k: loam_core::Reach::new(k)?, ..SimParams::seed() }));
     }
     let radius = plan.grid as f32 / 4.0;
     for (hi, h) in Heuristic::ALL.into_iter().enumerate() {
         for (pi, &passes) in PASSES.iter().enumerate() {
             let table = ["4.2", "4.3", "4.4", "4.5"][hi];
             let row = Row { table, k: 1, thesis_radius: None, radius, heuristic: h.number(), passes, grid: plan.grid, ms: f64::INFINITY, thesis_fps: TABLES_4_2_TO_4_5[hi][pi] };
-            todo.push((row, SimParams { heuristics: vec![h], passes, ..SimParams::default() }));
+            todo.push((row, SimParams { heuristics: vec![h], passes, ..SimParams::seed() }));
         }
     }
     for &n in &plan.grids {
         let fps = TABLE_4_6.iter().find(|t| t.0 == n).map(|t| t.1).unwrap_or(f64::NAN);
         let row = Row { table: "4.6", k: 1, thesis_radius: None, radius: n as f32 / 4.0, heuristic: 1, passes: 4, grid: n, ms: f64::INFINITY, thesis_fps: fps };
-        todo.push((row, SimParams::default()));
+        todo.push((row, SimParams::seed()));
     }
     for round in 1..=plan.rounds {
         for (row, params) in todo.iter_mut() {

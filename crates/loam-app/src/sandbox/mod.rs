@@ -84,6 +84,8 @@ pub struct Settings {
     pub max_steps: u32,
     /// The rules (seed or sand).
     pub model: loam_core::Model,
+    /// The sand model's angle of repose, degrees.
+    pub repose: f32,
 }
 
 impl Default for Settings {
@@ -100,7 +102,8 @@ impl Default for Settings {
             brush_radius: 3.0,
             brush_amount: 0.5,
             max_steps: 2,
-            model: loam_core::Model::Seed,
+            model: loam_core::Model::Sand,
+            repose: loam_core::params::DEFAULT_REPOSE,
         }
     }
 }
@@ -116,6 +119,7 @@ impl Settings {
             passes: self.passes,
             wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
             model: self.model,
+            repose: self.repose,
             ..SimParams::default()
         };
         p.validate().map_err(|e| e.to_string())?;

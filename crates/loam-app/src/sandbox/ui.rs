@@ -58,6 +58,8 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
                 ui.selectable_value(&mut s.model, m, m.name());
             }
         });
+        let repose = egui::Slider::new(&mut s.repose, loam_core::params::REPOSE_RANGE).text("angle of repose °");
+        ui.add_enabled(s.model == loam_core::Model::Sand, repose);
         ui.horizontal(|ui| {
             ui.label("K");
             for k in [1, 2, 3, 8, 16] {

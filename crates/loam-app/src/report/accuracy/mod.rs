@@ -79,6 +79,7 @@ impl Config {
             passes: self.passes,
             wind: wind_m.map(|w| w * per_m),
             model: loam_core::Model::Seed,
+            repose: loam_core::params::DEFAULT_REPOSE,
         };
         p.validate()?;
         Ok(p)

@@ -1,0 +1,155 @@
+//! The experiments of `loam report fidelity`: granular column collapses (runout and the flank's
+//! angle) and free falls, each run on the GPU until the sand is at rest.
+
+use loam_core::measure::{mass_share_in_box, vertical_extent, Deposit};
+use loam_core::{Model, SimParams, State, World};
+
+use crate::error::AppResult;
+use crate::sim::Gpu;
+
+/// Voxels of floor around the widest deposit a column is expected to leave.
+const MARGIN: u32 = 6;
+/// Steps between the checks for rest.
+const CHECK_EVERY: u32 = 30;
+/// Height (voxels) below which the ring-averaged deposit counts as ended: the runout edge.
+pub const EDGE: f64 = 0.25;
+
+/// One column collapse: a cylinder of radius `r0` and height `h0` released at rest on the floor.
+#[derive(Clone, Debug)]
+pub struct Collapse {
+    /// Aspect ratio H0 / R0.
+    pub aspect: f64,
+    /// The cylinder's radius and height as rasterised (voxels): R0 from its floor area.
+    pub r0: f64,
+    pub h0: f64,
+    /// The deposit's runout radius R∞ and (R∞ - R0) / R0.
+    pub r_inf: f64,
+    pub runout: f64,
+    /// The deposit's flank angle in degrees.
+    pub flank: Option<f64>,
+    /// Steps until nothing moved (or the cap).
+    pub steps: u32,
+    /// Whether it came to rest before the cap.
+    pub settled: bool,
+    /// Mass exactly kept.
+    pub mass_exact: bool,
+    /// Milliseconds of wall time per step, queue idle included.
+    pub ms_per_step: f64,
+}
+
+/// The state of a collapse: a cylinder of `r0` and `h0` voxels in a grid wide enough for its
+/// deposit (estimated from Lube et al.'s law with 50% to spare).
+pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
+    let a = h0 / r0;
+    let runout = if a < 1.7 { 1.24 * a } else { 1.6 * a.sqrt() };
+    let half = (r0 * (1.0 + 1.5 * runout)).ceil() as u32 + MARGIN;
+    let side = 2 * half;
+    let height = h0.ceil() as u32 + 4;
+    let mut s = State::new([side, height, side])?;
+    let c = half as f32 - 0.5;
+    s.add_height_field(1.0, |x, z| if ((x - c).powi(2) + (z - c).powi(2)).sqrt() <= r0 as f32 { h0 as f32 } else { 0.0 })?;
+    Ok(s)
+}
+
+/// Runs `state` with `params` until two checks `CHECK_EVERY` steps apart see the same state,
+/// or `max_steps`; returns the final state, the steps run and whether it settled.
+pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32) -> AppResult<(State, u32, bool, f64)> {
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    let mut world = World::new(device, queue, gpu.pipelines.clone(), state, params)?;
+    let mut last = state.clone();
+    let mut steps = 0;
+    let start = std::time::Instant::now();
+    while steps < max_steps {
+        world.step(device, queue, CHECK_EVERY);
+        steps += CHECK_EVERY;
+        let now = world.read_state(device, queue)?;
+        if now == last {
+            return Ok((now, steps, true, start.elapsed().as_secs_f64() * 1e3 / steps as f64));
+        }
+        last = now;
+    }
+    Ok((last, steps, false, start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64))
+}
+
+/// A collapse of aspect ratio `aspect` from a cylinder of radius `r0`, in the sand model with
+/// `params`.
+pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: u32) -> AppResult<Collapse> {
+    let h0 = (aspect * r0).round().max(1.0);
+    let start = cylinder(r0, h0)?;
+    let before = Deposit::of(&start);
+    let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
+    let params = SimParams { model: Model::Sand, ..params.clone() };
+    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params, max_steps)?;
+    let deposit = Deposit::of(&end);
+    let r_inf = deposit.radius(EDGE);
+    Ok(Collapse {
+        aspect: h0 / r0_area,
+        r0: r0_area,
+        h0,
+        r_inf,
+        runout: (r_inf - r0_area) / r0_area,
+        flank: deposit.flank_angle(0.2, 0.8),
+        steps,
+        settled,
+        mass_exact: end.total_mass() == start.total_mass(),
+        ms_per_step: ms,
+    })
+}
+
+/// One free fall: a body released at rest, measured after `steps` steps.
+#[derive(Clone, Debug)]
+pub struct FreeFall {
+    /// What fell.
+    pub body: &'static str,
+    /// Its density.
+    pub density: f32,
+    /// Steps, and the ballistic drop g t² / 2 in voxels (t = steps * dt).
+    pub steps: u32,
+    pub ballistic_drop: f64,
+    /// The drop of the centre of mass, voxels.
+    pub drop: f64,
+    /// The share of the mass inside the ballistic box (the body moved by the ballistic drop,
+    /// grown by one voxel on every side).
+    pub in_box: f64,
+    /// Vertical spread (levels holding mass) over the start's, and the largest density.
+    pub spread: f64,
+    pub peak: f32,
+}
+
+/// A cube of `edge` voxels and `density`, released `fall` voxels above the floor, followed
+/// for the steps it takes to fall `fall` - 2 voxels ballistically (before it lands).
+pub fn free_fall(gpu: &Gpu, body: &'static str, edge: u32, density: f32, fall: u32, params: &SimParams) -> AppResult<FreeFall> {
+    let side = edge + 8;
+    let height = fall + edge + 2;
+    let mut s = State::new([side, height, side])?;
+    let lo = 4.0f32;
+    let bottom = fall as f32;
+    s.add_box([lo, bottom, lo], [lo + edge as f32 - 1.0, bottom + edge as f32 - 1.0, lo + edge as f32 - 1.0], density)?;
+    let g = params.gravity as f64;
+    let dt = params.dt as f64;
+    let steps = ((2.0 * (fall as f64 - 2.0) / g).sqrt() / dt).floor() as u32;
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    let mut world = World::new(device, queue, gpu.pipelines.clone(), &s, params.clone())?;
+    world.step(device, queue, steps);
+    let end = world.read_state(device, queue)?;
+    let t = steps as f64 * dt;
+    let ballistic_drop = 0.5 * g * t * t;
+    let c0 = s.centre_of_mass().map_or(0.0, |c| c[1]);
+    let c1 = end.centre_of_mass().map_or(0.0, |c| c[1]);
+    let d = ballistic_drop.round() as i64;
+    let (lo_i, e) = (lo as i64, edge as i64);
+    let min = [lo_i - 1, bottom as i64 - d - 1, lo_i - 1];
+    let max = [lo_i + e, bottom as i64 + e - d, lo_i + e];
+    let (y0, y1, _) = vertical_extent(&s).unwrap_or((0, 0, 0.0));
+    let (z0, z1, peak) = vertical_extent(&end).unwrap_or((0, 0, 0.0));
+    Ok(FreeFall {
+        body,
+        density,
+        steps,
+        ballistic_drop,
+        drop: c0 - c1,
+        in_box: mass_share_in_box(&end, min, max),
+        spread: (z1 - z0 + 1) as f64 / (y1 - y0 + 1) as f64,
+        peak,
+    })
+}
