@@ -169,6 +169,19 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
     let png = std::fs::read(d.join("accuracy.png")).unwrap();
     let reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
     assert!(reader.info().width >= 800 && reader.info().height >= 600);
+    // Against physics: one row per configuration, the sand model's piles at the angle asked for.
+    assert!(md.contains("## Against physics") && md.contains("**Recommendation (against physics).**"), "{md}");
+    let (h, rows) = csv(&read(d.join("accuracy_physics.csv")));
+    assert_eq!(rows.len(), 4, "base, dt, K, model");
+    let (model, repose) = (col(&h, "model"), col(&h, "repose_error_deg"));
+    for r in &rows {
+        if r[model] == "sand" {
+            assert!(r[repose].parse::<f64>().unwrap() <= 2.0, "{r:?}");
+        } else {
+            assert_eq!(r[repose], "", "the seed's column does not collapse: {r:?}");
+        }
+    }
+    assert!(std::fs::read(d.join("accuracy_physics.png")).unwrap().starts_with(b"\x89PNG"));
 }
 
 #[test]

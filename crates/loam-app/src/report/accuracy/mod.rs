@@ -7,6 +7,7 @@
 //! same physical scene for the same physical time.
 
 mod heights;
+pub mod physics;
 mod scenes;
 mod summary;
 mod sweep;
@@ -150,8 +151,9 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let progress = Progress::new("report accuracy", SceneKind::ALL.len() * plan.configs.len());
+    let progress = Progress::new("report accuracy", SceneKind::ALL.len() * plan.configs.len() + if args.quick { 4 } else { 10 });
     let (runs, clock) = measure(&gpu, &plan, &progress)?;
+    let against_physics = physics::measure(&gpu, args.quick, &progress)?;
     progress.finish();
     let elapsed = progress.elapsed();
     let adapter = gpu.ctx.adapter_line();
@@ -172,9 +174,21 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let png = render(&panels, 2, 640, 420, "loam accuracy: error against ms per step, log axes; colour: the parameter varied from base; ringed and joined: pareto front; zero error sits on the bottom axis")
         .map_err(AppError::Plot)?;
     let csv = csv(&runs, &fronts, clock.source().short(), &adapter);
-    let md = markdown(&head, &plan, args.quick, &runs, elapsed);
-    write_outputs(&args.out, &[("accuracy.csv", csv.into_bytes()), ("accuracy.png", png), ("accuracy.md", md.into_bytes())])?;
-    eprintln!("loam report accuracy: wrote accuracy.md, accuracy.csv and accuracy.png to {}", args.out.display());
+    let mut md = markdown(&head, &plan, args.quick, &runs, elapsed);
+    md.push_str(&physics::markdown(&against_physics));
+    let physics_png = render(&physics::panels(&against_physics), 2, 640, 420, "loam accuracy against physics: error against ms per step, log axes; ringed and joined: pareto front")
+        .map_err(AppError::Plot)?;
+    write_outputs(
+        &args.out,
+        &[
+            ("accuracy.csv", csv.into_bytes()),
+            ("accuracy.png", png),
+            ("accuracy.md", md.into_bytes()),
+            ("accuracy_physics.csv", physics::csv(&against_physics).into_bytes()),
+            ("accuracy_physics.png", physics_png),
+        ],
+    )?;
+    eprintln!("loam report accuracy: wrote accuracy.md, accuracy.csv, accuracy.png and accuracy_physics.csv/.png to {}", args.out.display());
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 //! angle) and free falls, each run on the GPU until the sand is at rest.
 
 use loam_core::measure::{mass_share_in_box, vertical_extent, Deposit};
-use loam_core::{Model, SimParams, State, World};
+use loam_core::{SimParams, State, World};
 
 use crate::error::AppResult;
 use crate::sim::Gpu;
@@ -71,15 +71,14 @@ pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32) 
     Ok((last, steps, false, start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64))
 }
 
-/// A collapse of aspect ratio `aspect` from a cylinder of radius `r0`, in the sand model with
-/// `params`.
+/// A collapse of aspect ratio `aspect` from a cylinder of radius `r0`, with `params` (the sand
+/// model's unless they say otherwise).
 pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: u32) -> AppResult<Collapse> {
     let h0 = (aspect * r0).round().max(1.0);
     let start = cylinder(r0, h0)?;
     let before = Deposit::of(&start);
     let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
-    let params = SimParams { model: Model::Sand, ..params.clone() };
-    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params, max_steps)?;
+    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params.clone(), max_steps)?;
     let deposit = Deposit::of(&end);
     let r_inf = deposit.radius(EDGE);
     Ok(Collapse {
