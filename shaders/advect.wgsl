@@ -20,9 +20,11 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     }
     let x = at.voxel;
     let m_self = load_mass(x);
-    let v_self = load_i(velocity_in, x).xyz;
-    let locked = m_self >= MASS_ONE;
-    let d_self = displacement(v_self);
+    let v_self4 = load_i(velocity_in, x);
+    let v_self = v_self4.xyz;
+    let locked = is_locked(x);
+    let d_self = displacement(v_self4, m_self);
+    var offset = 0u;
 
     var total = 0u;
     var pos_x = vec2<u32>(0u);
@@ -48,12 +50,14 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
                 if m == 0u {
                     continue;
                 }
-                let v = load_i(velocity_in, s).xyz;
-                let part = part_of(m, displacement(v), o);
+                let v4 = load_i(velocity_in, s);
+                let v = v4.xyz;
+                let part = part_of(m, displacement(v4, m), o);
                 if part == 0u {
                     continue;
                 }
                 total += part;
+                offset = max(offset, next_offset(v4, m));
                 let px = mul_wide(part, u32(abs(v.x)));
                 let py = mul_wide(part, u32(abs(v.y)));
                 let pz = mul_wide(part, u32(abs(v.z)));
@@ -90,11 +94,12 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
-    let rest = at_rest(x, total, v_new.y);
+    let rest = at_rest(x, total, v_new.y, offset);
     v_new.y = rest.x;
+    let v_out = vec4<i32>(v_new, rest.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, rest.y));
-    if total != m_self || any(v_new != v_self) {
+    textureStore(velocity_out, STORE_AT(x), v_out);
+    if total != m_self || any(v_out != v_self4) {
         mark_changed(at.brick);
     }
     if total > MASS_ONE {

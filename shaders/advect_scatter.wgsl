@@ -4,8 +4,9 @@
 // sums into mass and velocity (`resolve`). Integer sums do not depend on the order of the adds,
 // so the result is the gather's to the last bit (tests/gpu_matches_cpu.rs).
 //
-// Accumulators, ACC_WORDS u32 per voxel: [total mass, momentum x lo, hi, y lo, hi, z lo, hi];
-// a momentum is the 64-bit two's-complement sum of part * velocity. Zero between steps: resolve
+// Accumulators, ACC_WORDS u32 per voxel: [total mass, momentum x lo, hi, y lo, hi, z lo, hi,
+// offset]; a momentum is the 64-bit two's-complement sum of part * velocity, the offset the
+// largest fraction carried by a part (the sand model's, contact.wgsl; 0 in the seed's). Zero between steps: resolve
 // clears what it reads, and scatter adds only into voxels of active bricks, which resolve reads.
 //
 // `scatter` runs on the active bricks and the sources around them (within K); a source adds
@@ -22,7 +23,7 @@
 // Set for the bricks a part arrives in (see resolve_bricks.wgsl).
 @group(0) @binding(7) var<storage, read_write> must_resolve: array<atomic<u32>>;
 
-const ACC_WORDS: u32 = 7u;
+const ACC_WORDS: u32 = 8u;
 
 fn voxel_index(p: vec3<i32>) -> u32 {
     let q = vec3<u32>(p);
@@ -52,12 +53,13 @@ fn momentum(part: u32, v: i32) -> vec2<u32> {
     return vec2<u32>(lo, ~p.y + select(0u, 1u, lo == 0u));
 }
 
-fn add_part(t: vec3<i32>, part: u32, v: vec3<i32>) {
+fn add_part(t: vec3<i32>, part: u32, v: vec3<i32>, offset: u32) {
     let at = voxel_index(t) * ACC_WORDS;
     atomicAdd(&acc[at], part);
     if v.x != 0 { add_wide_atomic(at + 1u, momentum(part, v.x)); }
     if v.y != 0 { add_wide_atomic(at + 3u, momentum(part, v.y)); }
     if v.z != 0 { add_wide_atomic(at + 5u, momentum(part, v.z)); }
+    if offset != 0u { atomicMax(&acc[at + 7u], offset); }
 }
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
@@ -71,8 +73,10 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     if m == 0u {
         return;
     }
-    let v = load_i(velocity_in, s).xyz;
-    let d = displacement(v);
+    let v4 = load_i(velocity_in, s);
+    let v = v4.xyz;
+    let d = displacement(v4, m);
+    let offset = next_offset(v4, m);
     let lo = d >> vec3<u32>(FRAC_BITS);
     let source_active = brick_active[at.brick] != 0u;
     // A source around the active bricks matters only if a part of it lands in one.
@@ -84,7 +88,7 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
             let o = lo + vec3<i32>(c & 1, (c >> 1u) & 1, (c >> 2u) & 1);
             let part = share_level(m, d, o);
             if part != 0u {
-                send_part(s, o, part, v, source_active);
+                send_part(s, o, part, v, offset, source_active);
             }
         }
         return;
@@ -104,7 +108,7 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
             for (var cz = 0; cz < 2; cz++) {
                 let part = axis_share(my, d.z, lo.z + cz);
                 if part != 0u {
-                    send_part(s, lo + vec3<i32>(cx, cy, cz), part, v, source_active);
+                    send_part(s, lo + vec3<i32>(cx, cy, cz), part, v, offset, source_active);
                 }
             }
         }
@@ -127,11 +131,11 @@ fn reaches_active(s: vec3<i32>, lo: vec3<i32>) -> bool {
 
 // Where one part of source s goes: its own voxel, back to s when the target is locked
 // (backflow, with zero velocity) when the target is locked, or into an active target.
-fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, source_active: bool) {
+fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, offset: u32, source_active: bool) {
     let t = s + o;
     if all(o == vec3<i32>(0)) {
         if source_active {
-            add_part(s, part, v);
+            add_part(s, part, v, offset);
         }
     } else if is_locked(t) {
         if source_active {
@@ -140,7 +144,7 @@ fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, source_active:
     } else {
         let tb = brick_of(t);
         if brick_active[tb] != 0u {
-            add_part(t, part, v);
+            add_part(t, part, v, offset);
             if atomicLoad(&must_resolve[tb]) == 0u {
                 atomicStore(&must_resolve[tb], 1u);
             }
@@ -171,7 +175,7 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     let i = voxel_index(x) * ACC_WORDS;
     // Read and clear in one: the accumulators are zero again for the next step. A voxel that
     // received nothing has no momentum either (every part added is above zero).
-    var w: array<u32, 7>;
+    var w: array<u32, 8>;
     w[0] = atomicExchange(&acc[i], 0u);
     if w[0] != 0u {
         for (var k = 1u; k < ACC_WORDS; k++) {
@@ -184,11 +188,12 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
         v_new.y -= u.gravity_step;
     }
     v_new = clamp(v_new, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
-    let rest = at_rest(x, total, v_new.y);
+    let rest = at_rest(x, total, v_new.y, w[7]);
     v_new.y = rest.x;
+    let v_out = vec4<i32>(v_new, rest.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v_new, rest.y));
-    if total != load_mass(x) || any(v_new != load_i(velocity_in, x).xyz) {
+    textureStore(velocity_out, STORE_AT(x), v_out);
+    if total != load_mass(x) || any(v_out != load_i(velocity_in, x)) {
         mark_changed(at.brick);
     }
     if total > MASS_ONE {

@@ -1,11 +1,48 @@
 // loam: what both advection kernels (advect.wgsl, advect_scatter.wgsl) share: displacement,
 // locking and the sand model's rest. They define the mass_in / velocity_in textures.
+//
+// The velocity's w: 0 in the seed model. In the sand model, between steps, where a moving voxel's
+// contents lie in its cell vertically: 0 centred, else 1 + the offset from the cell's bottom
+// face to the contents' centre minus half a voxel, in 1/FRAC_ONE voxel (1..=FRAC_ONE); from
+// advection to loam.slope_apply within a step, for sand that came to rest, minus the impact
+// speed it brought beyond this step's gravity (w <= 0).
 
-// Displacement u*dt of a voxel in 1/FRAC_ONE voxel, held within K voxels so that no part of a
-// voxel can land where no gatherer looks (mass would vanish otherwise).
-fn displacement(v: vec3<i32>) -> vec3<i32> {
-    let d = vec3<i32>(vec3<f32>(v) * u.dt);
-    return clamp(d, vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
+// Displacement u*dt of a voxel of mass m in 1/FRAC_ONE voxel, held within K voxels so that no
+// part of a voxel can land where no gatherer looks (mass would vanish otherwise). In the sand
+// model a full voxel moves vertically by whole voxels, the fraction carried in w: a full body
+// whose voxels share a speed falls as one piece rather than spreading over two cells each step.
+// (Sand below capacity keeps the seed's fractional motion: it settles into the slopes the slope
+// rule measures.)
+fn displacement(v: vec4<i32>, m: u32) -> vec3<i32> {
+    let d = clamp(vec3<i32>(vec3<f32>(v.xyz) * u.dt), vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
+    if !sand_model() || m < MASS_ONE {
+        return d;
+    }
+    return vec3<i32>(d.x, whole_jump(d.y + carried(v.w)) * FRAC_ONE, d.z);
+}
+
+// Where a voxel's contents lie in its cell (w read as an offset), 0..FRAC_ONE: FRAC_HALF when
+// centred.
+fn carried(w: i32) -> i32 {
+    if w <= 0 {
+        return i32(FRAC_HALF);
+    }
+    return min(w - 1, FRAC_ONE - 1);
+}
+
+// Whole voxels of a vertical displacement (with the carried fraction), held within K.
+fn whole_jump(dy: i32) -> i32 {
+    return clamp(dy >> FRAC_BITS, -u.k, u.k);
+}
+
+// The w a full voxel of velocity v carries into the next step, 1..=FRAC_ONE (0 in the seed
+// model and below capacity).
+fn next_offset(v: vec4<i32>, m: u32) -> u32 {
+    if !sand_model() || m < MASS_ONE {
+        return 0u;
+    }
+    let dy = clamp(i32(f32(v.y) * u.dt), -u.k * FRAC_ONE, u.k * FRAC_ONE) + carried(v.w);
+    return u32(clamp(dy - whole_jump(dy) * FRAC_ONE, 0, FRAC_ONE - 1)) + 1u;
 }
 
 // The part of mass m that displacement d puts at offset o: the seed's split, or the sand model's
@@ -17,26 +54,56 @@ fn part_of(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
     return share(m, d, o);
 }
 
+// Whether the voxels below x are full down to the floor, or for SUPPORT_DEPTH voxels: what rests
+// on a block in the air does not rest (a block released at rest falls whole, not from below).
+fn supported(x: vec3<i32>) -> bool {
+    var full = true;
+    for (var j = 1; j <= SUPPORT_DEPTH; j++) {
+        let y = x.y - j;
+        if y >= 0 && full {
+            full = load_mass(vec3<i32>(x.x, y, x.z)) >= MASS_ONE;
+        }
+    }
+    return full;
+}
+
 fn load_mass(p: vec3<i32>) -> u32 {
     return load_u(mass_in, p).x;
 }
 
-// A voxel at capacity is locked; the outside of the grid is locked too.
+// A voxel at capacity is locked; the outside of the grid is locked too. In the sand model a full
+// voxel that moves all of itself away this step (no overlap with its own cell) is not: what
+// arrives takes its place, so a falling block falls whole.
 fn is_locked(p: vec3<i32>) -> bool {
-    return !in_grid(p, u.size) || load_mass(p) >= MASS_ONE;
+    if !in_grid(p, u.size) {
+        return true;
+    }
+    let m = load_mass(p);
+    if m < MASS_ONE {
+        return false;
+    }
+    if !sand_model() {
+        return true;
+    }
+    let d = displacement(load_i(velocity_in, p), m);
+    return axis_weight(d.x, 0) != 0u && axis_weight(d.y, 0) != 0u && axis_weight(d.z, 0) != 0u;
 }
 
-// Sand: the downward speed of sand on the floor or on locked sand that does not fall stops dead.
-// Returns (the new vy, the impact speed it lost): the impact waits in the velocity's w for
-// loam.slope_apply, which turns it into sliding where the surface is too steep (slope.wgsl).
-fn at_rest(x: vec3<i32>, total: u32, vy: i32) -> vec2<i32> {
-    if !sand_model() || total == 0u || vy >= 0 {
+// Sand: the downward speed of sand on the floor or on full sand that does not fall stops dead.
+// Returns (the new vy, the new w): for sand that stops, minus the impact speed it lost beyond
+// this step's gravity (loam.slope_apply turns the impact into sliding where the surface is too
+// steep, slope.wgsl); for sand that moves on, `offset`, the fraction it carries.
+fn at_rest(x: vec3<i32>, total: u32, vy: i32, offset: u32) -> vec2<i32> {
+    if !sand_model() || total == 0u {
         return vec2<i32>(vy, 0);
     }
-    let below = x - vec3<i32>(0, 1, 0);
-    if below.y < 0 || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0) {
-        return vec2<i32>(0, -vy);
+    if vy >= 0 {
+        return vec2<i32>(vy, i32(offset));
     }
-    return vec2<i32>(vy, 0);
+    let below = x - vec3<i32>(0, 1, 0);
+    if below.y < 0 || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0 && supported(x)) {
+        return vec2<i32>(0, -max(0, -vy - u.gravity_step));
+    }
+    return vec2<i32>(vy, i32(offset));
 }
 

@@ -160,17 +160,26 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     if moved {
         v = vec3<i32>(weighted_mean(acc.pos[0], acc.neg[0], total), weighted_mean(acc.pos[1], acc.neg[1], total), weighted_mean(acc.pos[2], acc.neg[2], total));
     }
+    // w: for sand at rest, minus its impact beyond this step's gravity; else the fraction its
+    // fall carries (contact.wgsl), kept.
+    var w = max(v_all.w, 0);
     if total != 0u && rests(q) {
         let g = downhill(q);
         let norm = slope_norm(g);
-        let h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(u32(v_all.w), g), g, norm), norm);
+        let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
+        let h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), norm);
         v = vec3<i32>(h.x, v.y, h.y);
+        w = 0;
+    }
+    if total == 0u {
+        w = 0;
     }
     v = clamp(v, vec3<i32>(-u.max_speed), vec3<i32>(u.max_speed));
     let x = q;
+    let v_out = vec4<i32>(v, w);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
-    textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, 0));
-    if total != m || any(v != v_all.xyz) {
+    textureStore(velocity_out, STORE_AT(x), v_out);
+    if total != m || any(v_out != v_all) {
         mark_changed(at.brick);
     }
     if total > MASS_ONE {

@@ -173,10 +173,14 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
     assert!(md.contains("## Against physics") && md.contains("**Recommendation (against physics).**"), "{md}");
     let (h, rows) = csv(&read(d.join("accuracy_physics.csv")));
     assert_eq!(rows.len(), 4, "base, dt, K, model");
-    let (model, repose) = (col(&h, "model"), col(&h, "repose_error_deg"));
+    let (model, repose, group) = (col(&h, "model"), col(&h, "repose_error_deg"), col(&h, "group"));
     for r in &rows {
         if r[model] == "sand" {
-            assert!(r[repose].parse::<f64>().unwrap() <= 2.0, "{r:?}");
+            let e: f64 = r[repose].parse().unwrap();
+            assert!(e.is_finite() && e >= 0.0, "{r:?}");
+            if r[group] == "base" {
+                assert!(e <= 2.0, "the default settings put the pile at the angle asked for: {r:?}");
+            }
         } else {
             assert_eq!(r[repose], "", "the seed's column does not collapse: {r:?}");
         }

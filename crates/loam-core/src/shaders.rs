@@ -66,6 +66,7 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("MAX_GROUPS", "u32", MAX_GROUPS as i64),
         ("MODEL_SAND", "u32", crate::params::Model::Sand as i64),
         ("SLOPE_WINDOW", "i32", crate::cpu::slope::SLOPE_WINDOW as i64),
+        ("SUPPORT_DEPTH", "i32", crate::cpu::SUPPORT_DEPTH as i64),
     ]
 }
 

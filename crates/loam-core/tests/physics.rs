@@ -346,3 +346,35 @@ fn a_column_collapses_to_its_angle_of_repose_and_rests() {
     seed.step_n(300);
     assert_eq!(seed.state().mass, state.mass, "the seed's column stands as a pillar");
 }
+
+#[test]
+fn in_the_sand_model_a_full_block_falls_whole_then_piles() {
+    // A 6³ block of full sand released 20 voxels above the floor: it keeps at least 90% of its
+    // mass inside its ballistic box (±1 voxel) and its height until it lands (the seed's peels:
+    // `a_full_block_in_the_air_peels_layer_by_layer`), then lands, locks and comes to rest.
+    use loam_core::measure::{mass_share_in_box, vertical_extent};
+    let (g, dt) = (9.81f64, 1.0f64 / 60.0);
+    let mut state = State::new([14, 28, 14]).unwrap();
+    state.add_box([4.0, 20.0, 4.0], [9.0, 25.0, 9.0], 1.0).unwrap();
+    let mut world = CpuWorld::new(state.clone(), SimParams::default()).unwrap();
+    for n in 1..=200u32 {
+        world.step();
+        // Step n advects with the velocity after n - 1 gravity kicks.
+        let drop = g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+        if drop > 18.0 {
+            break; // within two voxels of the floor
+        }
+        let s = world.state();
+        let d = drop.round() as i64;
+        let inside = mass_share_in_box(s, [3, 19 - d, 3], [10, 26 - d, 10]);
+        let (lo, hi, peak) = vertical_extent(s).unwrap();
+        assert!(inside >= 0.9, "step {n}: {:.1}% inside the ballistic box", 100.0 * inside);
+        assert!((hi - lo + 1) as f64 <= 6.0 * 1.25, "step {n}: spread over {} levels", hi - lo + 1);
+        assert!(peak >= 1.0, "step {n}: still full ({peak})");
+    }
+    let steps = run_to_rest(&mut world, 3000);
+    let s = world.state();
+    assert_eq!(s.total_mass(), state.total_mass());
+    assert!(s.velocity.iter().all(|v| *v == [0; 4]), "at rest after {steps} steps, velocity exactly 0");
+    assert!(vertical_extent(s).unwrap().0 == 0, "it landed on the floor");
+}

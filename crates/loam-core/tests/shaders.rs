@@ -145,7 +145,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     // values Rust uses (a WGSL file that redefined one would fail to parse: naga rejects
     // redefinitions) and that the values are the ones the fixed-point arithmetic assumes.
     use loam_core::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
-    let rust: [(&str, i64); 11] = [
+    let rust: [(&str, i64); 12] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -157,6 +157,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
         ("MODEL_SAND", loam_core::Model::Sand as i64),
         ("SLOPE_WINDOW", loam_core::cpu::slope::SLOPE_WINDOW as i64),
+        ("SUPPORT_DEPTH", loam_core::cpu::SUPPORT_DEPTH as i64),
     ];
     assert_eq!(shaders::shared_constants().len(), rust.len(), "every shared constant is checked here");
     for (k, layout) in each_kernel_and_layout() {

@@ -4,17 +4,54 @@ use super::common::*;
 use crate::units::{FRAC_ONE, MASS_ONE};
 use crate::StepUniforms;
 
-pub(crate) fn displacement(u: &StepUniforms, k: i32, v: V3) -> V3 {
+/// `displacement` of contact.wgsl: u * dt held within K, the vertical whole in the sand model.
+pub(crate) fn displacement(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> V3 {
     // `as i32` truncates toward zero and saturates, like WGSL's i32(f32).
-    v.map(|c| ((c as f32 * u.dt) as i32).clamp(-k * FRAC_ONE, k * FRAC_ONE))
+    let d = [v[0], v[1], v[2]].map(|c| ((c as f32 * u.dt) as i32).clamp(-k * FRAC_ONE, k * FRAC_ONE));
+    if !sand_model(u) || m < MASS_ONE {
+        return d;
+    }
+    [d[0], whole_jump(k, d[1] + carried(v[3])) * FRAC_ONE, d[2]]
+}
+
+fn carried(w: i32) -> i32 {
+    if w <= 0 {
+        return crate::units::FRAC_HALF as i32;
+    }
+    (w - 1).min(FRAC_ONE - 1)
+}
+
+fn whole_jump(k: i32, dy: i32) -> i32 {
+    (dy >> crate::units::FRAC_BITS).clamp(-k, k)
+}
+
+/// `next_offset` of contact.wgsl: the fraction a voxel of velocity v carries into the next step.
+pub(crate) fn next_offset(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> u32 {
+    if !sand_model(u) || m < MASS_ONE {
+        return 0;
+    }
+    let dy = ((v[1] as f32 * u.dt) as i32).clamp(-k * FRAC_ONE, k * FRAC_ONE) + carried(v[3]);
+    (dy - whole_jump(k, dy) * FRAC_ONE).clamp(0, FRAC_ONE - 1) as u32 + 1
 }
 
 fn load_mass(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
     mass_in[index(p, u.size)]
 }
 
-pub(crate) fn is_locked(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
-    !in_grid(p, u.size) || load_mass(mass_in, u, p) >= MASS_ONE
+/// `is_locked` of contact.wgsl.
+pub(crate) fn is_locked(mass_in: &[u32], velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> bool {
+    if !in_grid(p, u.size) {
+        return true;
+    }
+    let m = load_mass(mass_in, u, p);
+    if m < MASS_ONE {
+        return false;
+    }
+    if !sand_model(u) {
+        return true;
+    }
+    let d = displacement(u, u.k, velocity_in[index(p, u.size)], m);
+    axis_weight(d[0], 0) != 0 && axis_weight(d[1], 0) != 0 && axis_weight(d[2], 0) != 0
 }
 
 /// `part_of` of contact.wgsl: the seed's split or the sand model's.
@@ -36,23 +73,42 @@ fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> V3 {
 }
 
 /// `at_rest` of `shaders/contact.wgsl`.
-/// Returns (the new vy, the impact speed it lost).
-pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32) -> [i32; 2] {
-    if !sand_model(u) || total == 0 || vy >= 0 {
+/// `supported` of contact.wgsl.
+fn supported(mass_in: &[u32], u: &StepUniforms, x: V3) -> bool {
+    let mut full = true;
+    for j in 1..=SUPPORT_DEPTH {
+        let y = x[1] - j;
+        if y >= 0 && full {
+            full = load_mass(mass_in, u, [x[0], y, x[2]]) >= MASS_ONE;
+        }
+    }
+    full
+}
+
+/// How far below a voxel the sand model looks for the floor before it calls a voxel supported.
+pub const SUPPORT_DEPTH: i32 = 8;
+
+/// Returns (the new vy, the new w).
+pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32, offset: u32) -> [i32; 2] {
+    if !sand_model(u) || total == 0 {
         return [vy, 0];
     }
-    let below = [x[0], x[1] - 1, x[2]];
-    if below[1] < 0 || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0) {
-        return [0, vy.wrapping_neg()];
+    if vy >= 0 {
+        return [vy, offset as i32];
     }
-    [vy, 0]
+    let below = [x[0], x[1] - 1, x[2]];
+    if below[1] < 0 || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0 && supported(mass_in, u, x)) {
+        return [0, -(vy.wrapping_neg().wrapping_sub(u.gravity_step)).max(0)];
+    }
+    [vy, offset as i32]
 }
 
 /// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity;
 /// the velocity's w is the impact speed of `at_rest`.
 pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3) -> (u32, [i32; 4]) {
-    let locked = load_mass(mass_in, u, x) >= MASS_ONE;
+    let locked = is_locked(mass_in, velocity_in, u, x);
     let mut total = 0u32;
+    let mut offset = 0u32;
     let mut pos = [[0u32; 2]; 3];
     let mut neg = [[0u32; 2]; 3];
 
@@ -71,12 +127,14 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
                 if m == 0 {
                     continue;
                 }
-                let v = velocity_at(velocity_in, u, s);
-                let part = part_of(u, m, displacement(u, k, v), o);
+                let v4 = velocity_in[index(s, u.size)];
+                let v = [v4[0], v4[1], v4[2]];
+                let part = part_of(u, m, displacement(u, k, v4, m), o);
                 if part == 0 {
                     continue;
                 }
                 total = total.wrapping_add(part);
+                offset = offset.max(next_offset(u, k, v4, m));
                 for a in 0..3 {
                     let p = mul_wide(part, v[a].unsigned_abs());
                     if v[a] >= 0 {
@@ -91,7 +149,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
 
     let m_self = load_mass(mass_in, u, x);
     if m_self != 0 {
-        let d = displacement(u, k, velocity_at(velocity_in, u, x));
+        let d = displacement(u, k, velocity_in[index(x, u.size)], m_self);
         let lo = d.map(|c| c >> crate::units::FRAC_BITS);
         for kk in 0..8 {
             let o = [lo[0] + (kk & 1), lo[1] + ((kk >> 1) & 1), lo[2] + ((kk >> 2) & 1)];
@@ -99,7 +157,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
                 continue;
             }
             let part = part_of(u, m_self, d, o);
-            if part != 0 && is_locked(mass_in, u, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
+            if part != 0 && is_locked(mass_in, velocity_in, u, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
                 total = total.wrapping_add(part);
             }
         }
@@ -113,7 +171,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
         v_new[1] = v_new[1].wrapping_sub(u.gravity_step);
     }
     let mut v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
-    let rest = at_rest(u, mass_in, velocity_in, x, total, v_new[1]);
+    let rest = at_rest(u, mass_in, velocity_in, x, total, v_new[1], offset);
     v_new[1] = rest[0];
     (total, [v_new[0], v_new[1], v_new[2], rest[1]])
 }

@@ -2,13 +2,13 @@
 //! same names and order. Dense (every voxel a source and every voxel active). The CPU world
 //! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
 
-use super::advect::{at_rest, displacement, is_locked};
+use super::advect::{at_rest, displacement, is_locked, next_offset};
 use super::common::*;
 use crate::units::FRAC_BITS;
 use crate::StepUniforms;
 
-/// Words per voxel of the accumulators: total mass, then the three momenta as (lo, hi).
-pub const ACC_WORDS: usize = 7;
+/// Words per voxel of the accumulators: total mass, the three momenta as (lo, hi), the offset.
+pub const ACC_WORDS: usize = 8;
 
 /// Adds a signed 64-bit value (two's complement lo/hi) to a pair of words, carrying as the
 /// shader's two atomics do.
@@ -28,7 +28,7 @@ fn momentum(part: u32, v: i32) -> [u32; 2] {
     [lo, (!p[1]).wrapping_add(u32::from(lo == 0))]
 }
 
-fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3) {
+fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3, offset: u32) {
     let at = index(t, u.size) * ACC_WORDS;
     acc[at] = acc[at].wrapping_add(part);
     for (a, &va) in v.iter().enumerate() {
@@ -36,6 +36,7 @@ fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3) {
             add_wide_atomic(acc, at + 1 + 2 * a, momentum(part, va));
         }
     }
+    acc[at + 7] = acc[at + 7].max(offset);
 }
 
 /// `scatter` over the whole grid: every non-empty voxel adds its eight parts into `acc`.
@@ -48,14 +49,15 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
         }
         let vt = velocity_in[index(s, u.size)];
         let v = [vt[0], vt[1], vt[2]];
-        let d = displacement(u, k, v);
+        let d = displacement(u, k, vt, m);
+        let offset = next_offset(u, k, vt, m);
         let lo = d.map(|c| c >> FRAC_BITS);
         if u.model == crate::params::Model::Sand as u32 {
             for c in 0..8 {
                 let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
                 let part = share_level(m, d, o);
                 if part != 0 {
-                    send_part(u, mass_in, acc, s, o, part, v);
+                    send_part(u, (mass_in, velocity_in), acc, s, o, part, (v, offset));
                 }
             }
             return;
@@ -74,7 +76,7 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
                     let part = axis_share(my, d[2], lo[2] + cz);
                     if part != 0 {
                         let o = [lo[0] + cx, lo[1] + cy, lo[2] + cz];
-                        send_part(u, mass_in, acc, s, o, part, v);
+                        send_part(u, (mass_in, velocity_in), acc, s, o, part, (v, offset));
                     }
                 }
             }
@@ -83,15 +85,15 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
 }
 
 /// Where one part (velocity v) of source `s` goes, as `send_part` does.
-fn send_part(u: &StepUniforms, mass_in: &[u32], acc: &mut [u32], s: V3, o: V3, part: u32, v: V3) {
+fn send_part(u: &StepUniforms, (mass_in, velocity_in): (&[u32], &[[i32; 4]]), acc: &mut [u32], s: V3, o: V3, part: u32, (v, offset): (V3, u32)) {
     let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
     if o == [0, 0, 0] {
-        add_part(acc, u, s, part, v);
-    } else if is_locked(mass_in, u, t) {
+        add_part(acc, u, s, part, v, offset);
+    } else if is_locked(mass_in, velocity_in, u, t) {
         let at = index(s, u.size) * ACC_WORDS;
         acc[at] = acc[at].wrapping_add(part);
     } else {
-        add_part(acc, u, t, part, v);
+        add_part(acc, u, t, part, v, offset);
     }
 }
 
@@ -131,7 +133,7 @@ pub fn resolve(
             v[1] = v[1].wrapping_sub(u.gravity_step);
         }
         let mut v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
-        let rest = at_rest(u, mass_in, velocity_in, x, total, v[1]);
+        let rest = at_rest(u, mass_in, velocity_in, x, total, v[1], w[7]);
         v[1] = rest[0];
         mass_out[i] = total;
         velocity_out[i] = [v[0], v[1], v[2], rest[1]];

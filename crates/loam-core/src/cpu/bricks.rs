@@ -41,12 +41,15 @@ mod tests {
 
     #[test]
     fn a_change_reaches_the_bricks_within_reach_and_no_further() {
-        let params = SimParams { passes: 4, ..Default::default() };
+        let params = SimParams { passes: 4, ..SimParams::seed() };
         // K 1 + 4 passes = 5 voxels: one brick of 8, two of 4.
         let b8 = BrickUniforms::new([40, 16, 24], 8, &params).unwrap();
         assert_eq!((b8.grid, b8.reach, b8.total), ([5, 2, 3], 1, 30));
         let b4 = BrickUniforms::new([40, 16, 24], 4, &params).unwrap();
         assert_eq!(b4.reach, 2);
+        // The sand model adds its rest's look down (8) and its slope's reach (3): 16 voxels.
+        let sand = BrickUniforms::new([40, 16, 24], 8, &SimParams { passes: 4, ..SimParams::default() }).unwrap();
+        assert_eq!(sand.reach, 2);
         let mut changed = vec![false; b8.total as usize];
         assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");
         changed[0] = true;

@@ -10,7 +10,7 @@ pub(crate) mod overflow;
 pub mod slope;
 pub(crate) mod wind;
 
-pub use advect::advect;
+pub use advect::{advect, SUPPORT_DEPTH};
 pub use overflow::overflow;
 pub use wind::wind;
 
@@ -101,10 +101,7 @@ impl CpuWorld {
             let before = self.state.clone();
             self.run_kernel(kernel, &u);
             bricks::mark_changed(tiling, size, &before.mass, &self.state.mass, &mut changed);
-            // The kernels flag a velocity change by its x, y, z: w only carries the sand model's
-            // impact from advection to loam.slope_apply within a step.
-            let xyz = |v: &[[i32; 4]]| v.iter().map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
-            bricks::mark_changed(tiling, size, &xyz(&before.velocity), &xyz(&self.state.velocity), &mut changed);
+            bricks::mark_changed(tiling, size, &before.velocity, &self.state.velocity, &mut changed);
             if kernel == Kernel::Slope {
                 // A brick that sends stays awake, as `loam.slope_flux` flags it.
                 bricks::mark_changed(tiling, size, &vec![[0; 4]; self.flux.len()], &self.flux, &mut changed);

@@ -244,16 +244,22 @@ pub fn slope_apply(
         if moved {
             v = [0, 1, 2].map(|a| weighted_mean(acc.pos[a], acc.neg[a], total));
         }
+        let mut w = v_all[3].max(0);
         if total != 0 && rests(u, mass_in, velocity_in, q) {
             let g = downhill(u, mass_in, q);
             let norm = slope_norm(g);
-            let s = slide(sliding_impact(u, v_all[3] as u32, g), g, norm);
+            let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
+            let s = slide(sliding_impact(u, impact, g), g, norm);
             let h = friction(u, [v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], norm);
             v = [h[0], v[1], h[1]];
+            w = 0;
+        }
+        if total == 0 {
+            w = 0;
         }
         let v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
         mass_out[i] = total;
-        velocity_out[i] = [v[0], v[1], v[2], 0];
+        velocity_out[i] = [v[0], v[1], v[2], w];
     });
 }
 

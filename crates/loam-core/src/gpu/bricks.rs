@@ -62,11 +62,12 @@ impl BrickUniforms {
 }
 
 /// How far one step's update reaches, in voxels (Chebyshev): advection gathers from K, wind
-/// looks one voxel upwind, the sand model's slope reads its neighbours' flux, which reads their
-/// neighbours' columns (SLOPE_WINDOW levels up and down), and each overflow pass moves mass one
-/// voxel.
+/// looks one voxel upwind, the sand model's rest looks SUPPORT_DEPTH voxels down and its slope
+/// reads its neighbours' flux, which reads their neighbours' columns (SLOPE_WINDOW levels up and
+/// down), and each overflow pass moves mass one voxel.
 pub fn reach_in_voxels(params: &SimParams) -> u32 {
-    let slope = if params.model == crate::Model::Sand { crate::cpu::slope::SLOPE_WINDOW as u32 + 1 } else { 0 };
+    let sand = crate::cpu::SUPPORT_DEPTH as u32 + crate::cpu::slope::SLOPE_WINDOW as u32 + 1;
+    let slope = if params.model == crate::Model::Sand { sand } else { 0 };
     params.k.get() + params.has_wind() as u32 + slope + params.passes
 }
 

@@ -108,7 +108,7 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
     let flux = texture("loam.slope.flux", FLUX_FORMAT);
     let voxels: u64 = size.iter().map(|&d| d as u64).product();
     // Scattering needs its accumulators in one storage binding; where the adapter's largest
-    // binding is smaller (lavapipe: 128 MiB, about 170³), the world gathers (K <= 3).
+    // binding is smaller (lavapipe: 128 MiB, about 160³ at 32 bytes a voxel), the world gathers (K <= 3).
     let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
     let scatter_fits = acc_bytes <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
     let acc = device.create_buffer(&wgpu::BufferDescriptor {
@@ -132,10 +132,10 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
 }
 
 /// What a grid too large to scatter exceeds, when K needs scattering.
-const SCATTER_LIMIT: &str = "what K above 3 needs: 28 bytes a voxel in one storage binding, and the adapter's largest binding in bytes is";
+const SCATTER_LIMIT: &str = "what K above 3 needs: 32 bytes a voxel in one storage binding, and the adapter's largest binding in bytes is";
 
 /// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
-const ACC_BYTES_PER_VOXEL: u64 = 7 * 4;
+const ACC_BYTES_PER_VOXEL: u64 = 8 * 4;
 /// Bytes per voxel of the sand model's slope flux (`FLUX_FORMAT`).
 const FLUX_BYTES_PER_VOXEL: u64 = 16;
 
@@ -326,7 +326,7 @@ impl World {
     }
 
     /// The texture holding the current velocity (Rgba32Sint, `VEL_ONE` units per voxel/s, in
-    /// x, y, z; w is the kernels' scratch and means nothing between steps).
+    /// x, y, z; w is the sand model's carried fraction of a voxel, see `shaders/contact.wgsl`).
     pub fn velocity_texture(&self) -> &wgpu::Texture {
         &self.velocity[self.current_velocity]
     }
@@ -447,11 +447,7 @@ impl World {
     /// Reads the current state back (waits for the GPU).
     pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
         let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
-        let mut velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
-        // w is scratch: the sand model's impact from advection to loam.slope_apply within a
-        // step. A sleeping brick may keep one in the copy that is current (the copies of a
-        // brick agree in x, y, z, which is what its sleeping is decided by), so it is no state.
-        velocity.iter_mut().for_each(|v| v[3] = 0);
+        let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
         State::from_fields(self.size, mass, velocity)
     }
 }

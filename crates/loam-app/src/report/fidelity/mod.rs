@@ -248,7 +248,15 @@ fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[
             f.peak
         ));
     }
-    s.push_str("\nBlocks still peel in the sand model: a voxel at capacity is locked, so the layer above a falling layer waits for it to leave (the seed's rule, kept by both models). Falling whole is not done.\n");
+    if let Some((_, f)) = falls.iter().find(|(m, f)| *m == Model::Sand && f.density >= 1.0) {
+        let met = f.in_box >= 0.9 && f.spread <= 1.25;
+        s.push_str(&format!(
+            "\nThe sand model's full block: {:.1}% inside, spread {:.2}× — target {}. In the sand model a full voxel falls by whole voxels (the fraction carried in its velocity's w), a full voxel that moves all of itself away is not locked against what arrives in its place, and sand rests only on full sand that reaches the floor (within 8 voxels): so a block released in the air falls as one piece. Below capacity the sand model keeps the seed's fractional motion (the 0.6-density cube spreads as in the seed), which is what lets slopes settle at the angle of repose. The seed's locking peels a block from below in both rows of the seed model.\n",
+            100.0 * f.in_box,
+            f.spread,
+            if met { "met" } else { "**not met**" }
+        ));
+    }
 
     s.push_str("\n## Exactness in the sand model\n\nThe GPU's state after 40 steps against the CPU reference's, on a small collapsing column with a ball of density 0.8 (20×14×18).\n\n| configuration | GPU = CPU | mass exact |\n|---|---|---|\n");
     for e in exact {
