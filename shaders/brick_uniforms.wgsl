@@ -12,6 +12,11 @@ struct BrickUniforms {
     total: u32,
     // How far (in bricks) advection's sources lie from the voxels they reach: ceil(K / edge).
     source_reach: u32,
+    // How much further (in bricks) a change reaches upward: the sand model's rest looks down.
+    lift: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 };
 
 // A brick on a list: its coordinates packed in 10 bits each (x, then y, then z), so that the

@@ -232,6 +232,10 @@ fn brick_uniform_layout_matches_rust() {
         ("reach", offset_of!(BrickUniforms, reach)),
         ("total", offset_of!(BrickUniforms, total)),
         ("source_reach", offset_of!(BrickUniforms, source_reach)),
+        ("lift", offset_of!(BrickUniforms, lift)),
+        ("_pad0", offset_of!(BrickUniforms, _pad)),
+        ("_pad1", offset_of!(BrickUniforms, _pad) + 4),
+        ("_pad2", offset_of!(BrickUniforms, _pad) + 8),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }

@@ -4,16 +4,18 @@
 
 use crate::gpu::bricks::BrickUniforms;
 
-/// `loam.bricks.plan_bricks`: the bricks within `reach` (Chebyshev, in bricks) of a brick
-/// flagged in `changed_last`, in increasing id (the GPU list holds them in any order).
+/// `loam.bricks.plan_bricks`: the bricks within `reach` (Chebyshev, in bricks; `reach + lift`
+/// above a change) of a brick flagged in `changed_last`, in increasing id (the GPU list holds
+/// them in any order).
 pub fn plan_bricks(bricks: &BrickUniforms, changed_last: &[bool]) -> Vec<u32> {
     let g = bricks.grid.map(|d| d as i64);
     let r = bricks.reach as i64;
+    let lift = bricks.lift as i64;
     (0..bricks.total)
         .filter(|&b| {
             let b = b as i64;
             let c = [b % g[0], (b / g[0]) % g[1], b / (g[0] * g[1])];
-            let lo = c.map(|v| (v - r).max(0));
+            let lo = [(c[0] - r).max(0), (c[1] - r - lift).max(0), (c[2] - r).max(0)];
             let hi = [0, 1, 2].map(|a| (c[a] + r).min(g[a] - 1));
             (lo[2]..=hi[2]).any(|z| {
                 (lo[1]..=hi[1]).any(|y| (lo[0]..=hi[0]).any(|x| changed_last[(x + g[0] * (y + g[1] * z)) as usize]))
@@ -47,9 +49,16 @@ mod tests {
         assert_eq!((b8.grid, b8.reach, b8.total), ([5, 2, 3], 1, 30));
         let b4 = BrickUniforms::new([40, 16, 24], 4, &params).unwrap();
         assert_eq!(b4.reach, 2);
-        // The sand model adds its rest's look down (8) and its slope's reach (3): 16 voxels.
-        let sand = BrickUniforms::new([40, 16, 24], 8, &SimParams { passes: 4, ..SimParams::default() }).unwrap();
-        assert_eq!(sand.reach, 2);
+        // The sand model adds its slope's reach (3): 8 voxels, one brick; upward its rest's look
+        // down (8) more: 16 voxels, one brick more.
+        let sand = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, ..SimParams::default() }).unwrap();
+        assert_eq!((sand.grid, sand.reach, sand.lift), ([2, 5, 1], 1, 1));
+        let mut low = vec![false; sand.total as usize];
+        low[0] = true;
+        assert_eq!(plan_bricks(&sand, &low), vec![0, 1, 2, 3, 4, 5], "two bricks above a change, one beside it");
+        let mut high = vec![false; sand.total as usize];
+        high[8] = true;
+        assert_eq!(plan_bricks(&sand, &high), vec![6, 7, 8, 9], "one brick below it");
         let mut changed = vec![false; b8.total as usize];
         assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");
         changed[0] = true;

@@ -37,6 +37,11 @@ pub struct BrickUniforms {
     pub total: u32,
     /// Bricks from a voxel to the sources advection brings into it: ceil(K / edge).
     pub source_reach: u32,
+    /// Bricks a change reaches upward beyond `reach`: the sand model's rest looks down
+    /// SUPPORT_DEPTH voxels, so what lies above a change may change with it.
+    pub lift: u32,
+    /// Padding to the WGSL struct size.
+    pub _pad: [u32; 3],
 }
 
 impl BrickUniforms {
@@ -52,7 +57,9 @@ impl BrickUniforms {
         let total = grid.iter().map(|&g| g as u64).product::<u64>();
         let total = u32::try_from(total).map_err(|_| Error::OutOfRange(format!("{total} bricks of {edge} voxels")))?;
         let source_reach = params.k.get().div_ceil(edge);
-        Ok(Self { grid, edge, groups_edge: edge / BRICK, reach: reach_in_bricks(params, edge), total, source_reach })
+        let reach = reach_in_bricks(params, edge);
+        let lift = (reach_in_voxels(params) + support_in_voxels(params)).div_ceil(edge) - reach;
+        Ok(Self { grid, edge, groups_edge: edge / BRICK, reach, total, source_reach, lift, _pad: [0; 3] })
     }
 
     /// Workgroups of `plan_bricks` (one invocation per brick), as (x, y).
@@ -62,13 +69,22 @@ impl BrickUniforms {
 }
 
 /// How far one step's update reaches, in voxels (Chebyshev): advection gathers from K, wind
-/// looks one voxel upwind, the sand model's rest looks SUPPORT_DEPTH voxels down and its slope
-/// reads its neighbours' flux, which reads their neighbours' columns (SLOPE_WINDOW levels up and
-/// down), and each overflow pass moves mass one voxel.
+/// looks one voxel upwind, the sand model's slope reads its neighbours' flux, which reads their
+/// neighbours' columns (SLOPE_WINDOW levels up and down), and each overflow pass moves mass one
+/// voxel. Upward a change reaches [`support_in_voxels`] further.
 pub fn reach_in_voxels(params: &SimParams) -> u32 {
-    let sand = crate::cpu::SUPPORT_DEPTH as u32 + crate::cpu::slope::SLOPE_WINDOW as u32 + 1;
-    let slope = if params.model == crate::Model::Sand { sand } else { 0 };
+    let slope = if params.model == crate::Model::Sand { crate::cpu::slope::SLOPE_WINDOW as u32 + 1 } else { 0 };
     params.k.get() + params.has_wind() as u32 + slope + params.passes
+}
+
+/// How much further than [`reach_in_voxels`] a change reaches upward: the sand model's rest
+/// looks SUPPORT_DEPTH voxels down for the floor.
+pub fn support_in_voxels(params: &SimParams) -> u32 {
+    if params.model == crate::Model::Sand {
+        crate::cpu::SUPPORT_DEPTH as u32
+    } else {
+        0
+    }
 }
 
 /// [`reach_in_voxels`] in bricks of `edge` voxels, rounded up.
