@@ -98,10 +98,12 @@ pub enum Model {
     /// reproducing the thesis ([`SimParams::seed`]).
     Seed = 0,
     /// The seed's advection and overflow, and sand's contact rules on top (`loam.slope`):
-    /// sand resting on the floor, or on full sand that is not falling, stops dead (inelastic
-    /// contact); a surface steeper than the angle of repose fails, sliding downhill with the
-    /// speed its grains bring (so an avalanche runs out) until Coulomb friction stops it; sand
-    /// at rest has velocity exactly 0, a fixed point that sleeps. The default.
+    /// sand resting on the floor, or on full sand that is not falling and reaches the floor,
+    /// stops dead (inelastic contact); a surface steeper than the angle of repose fails,
+    /// sliding downhill with the speed its grains bring until Coulomb friction stops it; a full
+    /// block falls whole (whole-voxel vertical moves, not locked while it leaves); x and z split
+    /// together (no directional bias); sand at rest has velocity exactly 0, a fixed point that
+    /// sleeps. The default.
     #[default]
     Sand = 1,
 }
