@@ -27,9 +27,15 @@ pub fn plan_bricks(bricks: &BrickUniforms, changed_last: &[bool]) -> Vec<u32> {
 /// `mark_changed` over a whole kernel: sets the flag of every brick in which `before` and
 /// `after` differ (a field of one kernel's input and output).
 pub fn mark_changed<T: PartialEq>(bricks: &BrickUniforms, size: [u32; 3], before: &[T], after: &[T], changed: &mut [bool]) {
+    mark_where(bricks, size, before.iter().zip(after).map(|(a, b)| a != b), changed);
+}
+
+/// Sets the flag of every brick holding a voxel for which `flagged` (one item per voxel, in
+/// voxel order) is true.
+pub fn mark_where(bricks: &BrickUniforms, size: [u32; 3], flagged: impl Iterator<Item = bool>, changed: &mut [bool]) {
     let (sx, sy) = (size[0] as usize, size[1] as usize);
-    for (i, (a, b)) in before.iter().zip(after).enumerate() {
-        if a != b {
+    for (i, f) in flagged.enumerate() {
+        if f {
             let p = [i % sx, (i / sx) % sy, i / (sx * sy)].map(|v| v as u32 / bricks.edge);
             changed[(p[0] + bricks.grid[0] * (p[1] + bricks.grid[1] * p[2])) as usize] = true;
         }

@@ -104,7 +104,7 @@ impl CpuWorld {
             bricks::mark_changed(tiling, size, &before.velocity, &self.state.velocity, &mut changed);
             if kernel == Kernel::Slope {
                 // A brick that sends stays awake, as `loam.slope_flux` flags it.
-                bricks::mark_changed(tiling, size, &vec![[0; 4]; self.flux.len()], &self.flux, &mut changed);
+                bricks::mark_where(tiling, size, self.flux.iter().map(|f| *f != [0; 4]), &mut changed);
             }
         }
         changed

@@ -31,6 +31,12 @@ pub fn lube_runout(a: f64) -> f64 {
     }
 }
 
+/// The runout of a quasi-static rule (mass moved until the slope rests, no momentum): the
+/// column's volume as a cone at the angle of repose θ, R∞/R0 = (3a / tan θ)^(1/3).
+pub fn cone_runout(a: f64, repose_deg: f64) -> f64 {
+    (3.0 * a / repose_deg.to_radians().tan()).cbrt() - 1.0
+}
+
 /// What the report runs.
 struct Plan {
     repose: Vec<f32>,
@@ -205,11 +211,11 @@ fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[
         ));
     }
 
-    s.push_str("\n## Column collapse: runout against aspect ratio\n\nRunout (R∞ − R0)/R0 against a = H0/R0, beside Lube et al. (2004): 1.24·a below a ≈ 1.7, 1.6·a^0.5 above. Plotted in runout.png.\n\n| a | R0 | H0 | R∞ | runout | Lube et al. | ratio | flank | steps | ms/step |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("\n## Column collapse: runout against aspect ratio\n\nRunout (R∞ − R0)/R0 against a = H0/R0, beside Lube et al. (2004): 1.24·a below a ≈ 1.7, 1.6·a^0.5 above; and beside the quasi-static cone, (3a / tan 33°)^(1/3) − 1, what a rule without momentum leaves. Plotted in runout.png.\n\n| a | R0 | H0 | R∞ | runout | Lube et al. | ratio | quasi-static cone | flank | steps | ms/step |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for c in runout {
         let lube = lube_runout(c.aspect);
         s.push_str(&format!(
-            "| {:.2} | {:.2} | {} | {:.2} | {:.3} | {:.3} | {:.2} | {}° | {}{} | {:.1} |\n",
+            "| {:.2} | {:.2} | {} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} | {}° | {}{} | {:.1} |\n",
             c.aspect,
             c.r0,
             c.h0,
@@ -217,6 +223,7 @@ fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[
             c.runout,
             lube,
             c.runout / lube,
+            cone_runout(c.aspect, 33.0),
             opt(c.flank, 1),
             c.steps,
             if c.settled { "" } else { " (cap)" },
@@ -233,7 +240,9 @@ fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[
     if let Some(k) = short {
         s.push_str(&format!("| slope, a < 1.7 | {k:.3} | 1.24 | — | — |\n"));
     }
-    s.push_str("\nWhat holds the runout back: the deposits are close to the cone that a quasi-static rule gives, R∞/R0 = (3a / tan θ)^(1/3). Falling sand that lands on a slope does slide on with the tangential part of its speed (`loam.slope_apply`), but each time it meets sand it shares its momentum by the density-weighted mean of the seed's advection, and a part aimed at a full voxel comes back with zero velocity (the seed's locking), so the momentum that spreads a real collapse's base is lost within a few voxels. The exponent follows from the cone's geometry at these small R0; the prefactor needs momentum that survives contact.\n");
+    let off_cone = runout.iter().map(|c| (c.runout / cone_runout(c.aspect, 33.0) - 1.0).abs()).fold(0.0, f64::max);
+    s.push_str(&format!("\nWhat holds the runout back: the deposits lie within {:.0}% of the quasi-static cone's runout at every a measured.", 100.0 * off_cone));
+    s.push_str(" Falling sand that lands on a slope does slide on with the tangential part of its speed (`loam.slope_apply`), but each time it meets sand it shares its momentum by the density-weighted mean of the seed's advection, and a part aimed at a full voxel comes back with zero velocity (the seed's locking), so the momentum that spreads a real collapse's base is lost within a few voxels. The exponent follows from the cone's geometry at these small R0; the prefactor needs momentum that survives contact.\n");
 
     s.push_str("\n## Free fall\n\nA 6³ cube released 20 voxels above the floor, followed for the steps it takes to fall 18 voxels ballistically (before it lands). The ballistic box is the cube moved by g t²/2, grown by one voxel on every side. Target for a full block in the sand model: at least 90% inside and the vertical spread within 25% of the start.\n\n| model | body | steps | ballistic drop | centre-of-mass drop | inside the box | vertical spread | peak density |\n|---|---|---|---|---|---|---|---|\n");
     for (m, f) in falls {
@@ -295,8 +304,22 @@ fn runout_plot(runout: &[Collapse]) -> Result<Vec<u8>, String> {
     let mut a = 0.4;
     while a <= 10.0 {
         points.push(Point { x: a, y: lube_runout(a), front: false, series: "Lube et al. 2004".into(), tag: String::new() });
+        points.push(Point { x: a, y: cone_runout(a, 33.0), front: false, series: "quasi-static cone".into(), tag: String::new() });
         a *= 1.12;
     }
     let panel = Panel { title: "Column collapse: runout against aspect ratio".into(), x_label: "a = H0 / R0".into(), y_label: "(R∞ − R0) / R0".into(), points };
     render(&[panel], 1, 900, 560, "Axisymmetric collapses of full sand columns (repose 33°), against Lube et al. (2004)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_laws_are_the_published_ones() {
+        assert!((lube_runout(1.0) - 1.24).abs() < 1e-12 && (lube_runout(4.0) - 3.2).abs() < 1e-12);
+        // A cone at 33° holding a cylinder of a = 1: R∞³ = 3 R0³ a / tan 33°.
+        let r = cone_runout(1.0, 33.0) + 1.0;
+        assert!((r.powi(3) * 33f64.to_radians().tan() / 3.0 - 1.0).abs() < 1e-12);
+    }
 }
