@@ -11,6 +11,7 @@ override K: i32 = 1;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
+@group(0) @binding(5) var<storage, read_write> slope_resting: array<atomic<u32>>;
 
 @compute @workgroup_size(BRICK, BRICK, BRICK)
 fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -99,6 +100,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     let v_out = vec4<i32>(v_new, rest.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
     textureStore(velocity_out, STORE_AT(x), v_out);
+    mark_resting(at.brick, total, v_out.y);
     if total != m_self || any(v_out != v_self4) {
         mark_changed(at.brick);
     }

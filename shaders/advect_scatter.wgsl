@@ -22,6 +22,8 @@
 @group(0) @binding(6) var<storage, read> brick_active: array<u32>;
 // Set for the bricks a part arrives in (see resolve_bricks.wgsl).
 @group(0) @binding(7) var<storage, read_write> must_resolve: array<atomic<u32>>;
+// The sand model's resting flags (slope_flags.wgsl).
+@group(0) @binding(8) var<storage, read_write> slope_resting: array<atomic<u32>>;
 
 const ACC_WORDS: u32 = 8u;
 
@@ -176,10 +178,14 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     // Read and clear in one: the accumulators are zero again for the next step. A voxel that
     // received nothing has no momentum either (every part added is above zero).
     var w: array<u32, 8>;
-    w[0] = atomicExchange(&acc[i], 0u);
+    // Nothing else touches the accumulators in this pass, so a load and a store do what an
+    // exchange would, without a read-modify-write per word.
+    w[0] = atomicLoad(&acc[i]);
     if w[0] != 0u {
+        atomicStore(&acc[i], 0u);
         for (var k = 1u; k < ACC_WORDS; k++) {
-            w[k] = atomicExchange(&acc[i + k], 0u);
+            w[k] = atomicLoad(&acc[i + k]);
+            atomicStore(&acc[i + k], 0u);
         }
     }
     let total = w[0];
@@ -193,6 +199,7 @@ fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     let v_out = vec4<i32>(v_new, rest.y);
     textureStore(mass_out, STORE_AT(x), vec4<u32>(total, 0u, 0u, 0u));
     textureStore(velocity_out, STORE_AT(x), v_out);
+    mark_resting(at.brick, total, v_out.y);
     if total != load_mass(x) || any(v_out != load_i(velocity_in, x)) {
         mark_changed(at.brick);
     }

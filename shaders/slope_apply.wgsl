@@ -14,6 +14,23 @@
 @group(0) @binding(3) var flux_in: texture_3d<u32>;
 @group(0) @binding(4) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(5) var velocity_out: texture_storage_3d<rgba32sint, write>;
+// The flags per brick (slope_flags.wgsl, slope_flux.wgsl): sand that does not fall; a voxel sends.
+@group(0) @binding(6) var<storage, read> slope_resting: array<u32>;
+@group(0) @binding(7) var<storage, read> slope_sending: array<u32>;
+
+fn sends(p: vec3<i32>) -> bool {
+    let c = vec3<u32>(p) / bricks.edge;
+    return slope_sending[c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z)] != 0u;
+}
+
+// Whether a brick holding q or one of its eight neighbours sends: else no flux reaches q
+// (the columns outside the grid send nothing).
+fn flux_near(q: vec3<i32>) -> bool {
+    let top = vec3<i32>(u.size) - vec3<i32>(1);
+    let lo = clamp(q - vec3<i32>(1, 0, 1), vec3<i32>(0), top);
+    let hi = clamp(q + vec3<i32>(1, 0, 1), vec3<i32>(0), top);
+    return sends(lo) || sends(vec3<i32>(hi.x, q.y, lo.z)) || sends(vec3<i32>(lo.x, q.y, hi.z)) || sends(hi);
+}
 
 // The part that the flux texel `words` sends toward direction i.
 fn flux_part(words: vec4<u32>, i: u32) -> u32 {
@@ -140,19 +157,25 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     let q = at.voxel;
     let m = load_u(mass_in, q).x;
     let v_all = load_i(velocity_in, q);
-    let kept = m - sent_total(load_u(flux_in, q));
-    var total = kept;
-    var moved = kept != m;
+    // The flags let the bricks of falling sand skip the loads: a brick far from sending ones
+    // receives nothing, and one without resting sand has none to slide.
+    var total = m;
+    var moved = false;
     var acc: Momentum;
-    add_momentum(&acc, kept, v_all.xyz);
-    for (var i = 0u; i < 8u; i++) {
-        let s = q + slope_direction(i);
-        if column_in_grid(s) {
-            let part = flux_part(load_u(flux_in, s), 7u - i);
-            if part != 0u {
-                total += part;
-                moved = true;
-                add_momentum(&acc, part, load_i(velocity_in, s).xyz);
+    if flux_near(q) {
+        let kept = m - select(0u, sent_total(load_u(flux_in, q)), sends(q));
+        total = kept;
+        moved = kept != m;
+        add_momentum(&acc, kept, v_all.xyz);
+        for (var i = 0u; i < 8u; i++) {
+            let s = q + slope_direction(i);
+            if column_in_grid(s) && sends(s) {
+                let part = flux_part(load_u(flux_in, s), 7u - i);
+                if part != 0u {
+                    total += part;
+                    moved = true;
+                    add_momentum(&acc, part, load_i(velocity_in, s).xyz);
+                }
             }
         }
     }
@@ -163,7 +186,8 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     // w: for sand at rest, minus its impact beyond this step's gravity; else the fraction its
     // fall carries (contact.wgsl), kept.
     var w = max(v_all.w, 0);
-    if total != 0u && rests(q) {
+    // Sand rests only where it does not fall (a brick flagged resting) or where it just arrived.
+    if total != 0u && (moved || slope_resting[at.brick] != 0u) && rests(q) {
         let g = downhill(q);
         let norm = slope_norm(g);
         let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
@@ -188,4 +212,18 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     if total != 0u {
         mark_occupied(at.brick);
     }
+}
+
+// Puts slope_apply's result back into the texture it read, over the same bricks (the group with
+// the two copies swapped): the bricks slope_apply skips (slope_bricks.wgsl) keep advection's
+// result where it is.
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn copy_back(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let x = at.voxel;
+    textureStore(mass_out, STORE_AT(x), load_u(mass_in, x));
+    textureStore(velocity_out, STORE_AT(x), load_i(velocity_in, x));
 }

@@ -9,6 +9,9 @@
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var flux_out: texture_storage_3d<rgba32uint, write>;
+// Runs on the bricks with sand that does not fall (slope_bricks.wgsl). Flags the bricks that
+// send: slope_apply reads the flux of those only (the others' texels are stale).
+@group(0) @binding(4) var<storage, read_write> slope_sending: array<atomic<u32>>;
 
 fn exposed(p: vec3<i32>) -> bool {
     return p.y + 1 >= i32(u.size.y) || load_u(mass_in, p + vec3<i32>(0, 1, 0)).x < MASS_ONE;
@@ -42,6 +45,9 @@ fn slope_flux(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng:
     textureStore(flux_out, STORE_AT(x), words);
     // A brick that sends keeps its neighbours' flux reads fresh: it stays awake next step.
     if any(words != vec4<u32>(0u)) {
+        if atomicLoad(&slope_sending[at.brick]) == 0u {
+            atomicStore(&slope_sending[at.brick], 1u);
+        }
         mark_changed(at.brick);
     }
 }

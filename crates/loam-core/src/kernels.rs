@@ -88,7 +88,7 @@ pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint
 /// `loam.advect`: soil advection and gravity (override `K`, the neighbourhood).
 pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::ADVECT],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT],
     entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["K"],
     groups: &[
@@ -98,6 +98,7 @@ pub const ADVECT: KernelDef = KernelDef {
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "mass_out", MASS_WRITE),
             b(4, "velocity_out", VELOCITY_WRITE),
+            b(5, "slope_resting", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -106,7 +107,7 @@ pub const ADVECT: KernelDef = KernelDef {
 /// `loam.advect_scatter`: advection whose cost does not depend on K (scatter → resolve).
 pub const ADVECT_SCATTER: KernelDef = KernelDef {
     label: "loam.advect_scatter",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::ADVECT_SCATTER],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT_SCATTER],
     entry_points: &[
         EntryPoint { name: "scatter", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "resolve", workgroup: BRICK_GROUP, groups: 2 },
@@ -122,6 +123,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
             b(5, "acc", READ_WRITE),
             b(6, "brick_active", READ_ONLY),
             b(7, "must_resolve", READ_WRITE),
+            b(8, "slope_resting", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -130,7 +132,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
 /// `loam.wind`: wind on exposed voxels.
 pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::WIND],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_FLAGS, shaders::WIND],
     entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
     groups: &[
@@ -139,6 +141,7 @@ pub const WIND: KernelDef = KernelDef {
             b(1, "mass_in", MASS_READ),
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "velocity_out", VELOCITY_WRITE),
+            b(4, "slope_resting", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -159,6 +162,7 @@ pub const SLOPE_FLUX: KernelDef = KernelDef {
             b(1, "mass_in", MASS_READ),
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "flux_out", BindingKind::GridWrite(FLUX_FORMAT)),
+            b(4, "slope_sending", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -168,7 +172,10 @@ pub const SLOPE_FLUX: KernelDef = KernelDef {
 pub const SLOPE_APPLY: KernelDef = KernelDef {
     label: "loam.slope_apply",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_APPLY, shaders::SLOPE],
-    entry_points: &[EntryPoint { name: "slope_apply", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[
+        EntryPoint { name: "slope_apply", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "copy_back", workgroup: BRICK_GROUP, groups: 2 },
+    ],
     overrides: &[],
     groups: &[
         &[
@@ -178,6 +185,8 @@ pub const SLOPE_APPLY: KernelDef = KernelDef {
             b(3, "flux_in", MASS_READ),
             b(4, "mass_out", MASS_WRITE),
             b(5, "velocity_out", VELOCITY_WRITE),
+            b(6, "slope_resting", READ_ONLY),
+            b(7, "slope_sending", READ_ONLY),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -259,6 +268,26 @@ pub const RESOLVE_BRICKS: KernelDef = KernelDef {
     ]],
 };
 
+/// `loam.slope_bricks`: the bricks the sand model's slope kernels run on, and their arguments.
+pub const SLOPE_BRICKS: KernelDef = KernelDef {
+    label: "loam.slope_bricks",
+    parts: &[shaders::BRICK_UNIFORMS, shaders::SLOPE_BRICKS],
+    entry_points: &[
+        EntryPoint { name: "plan_slope_flux", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_slope_apply", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_slope", workgroup: [1, 1, 1], groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[&[
+        b(0, "bricks", BindingKind::Uniform),
+        b(1, "brick_active", READ_ONLY),
+        b(2, "slope_resting", READ_ONLY),
+        b(3, "slope_sending", READ_ONLY),
+        b(4, "slope_list", READ_WRITE),
+        b(5, "slope_args", READ_WRITE),
+    ]],
+};
+
 /// `loam.brush`: a brush stroke (pour or dig) applied on the GPU.
 pub const BRUSH: KernelDef = KernelDef {
     label: "loam.brush",
@@ -311,7 +340,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 11] = [
+pub const ALL: [&KernelDef; 12] = [
     &ADVECT,
     &ADVECT_SCATTER,
     &WIND,
@@ -321,6 +350,7 @@ pub const ALL: [&KernelDef; 11] = [
     &BRICKS,
     &OVERFLOW_BRICKS,
     &RESOLVE_BRICKS,
+    &SLOPE_BRICKS,
     &BRUSH,
     &SURFACE,
 ];

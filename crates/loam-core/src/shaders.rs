@@ -22,6 +22,9 @@ pub const CONTACT: &str = include_str!("../../../shaders/contact.wgsl");
 /// `loam.wind`.
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
 /// The sand model's slope rule, shared by `loam.slope_flux` and `loam.slope_apply`.
+/// The sand model's slope flags per brick, set by advection, wind and loam.slope_flux.
+pub const SLOPE_FLAGS: &str = include_str!("../../../shaders/slope_flags.wgsl");
+/// The sand model's slope rule, shared by loam.slope_flux and loam.slope_apply.
 pub const SLOPE: &str = include_str!("../../../shaders/slope.wgsl");
 /// `loam.slope_flux`.
 pub const SLOPE_FLUX: &str = include_str!("../../../shaders/slope_flux.wgsl");
@@ -37,6 +40,9 @@ pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
 /// `loam.overflow_bricks`: the list each overflow pass runs on.
 pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks.wgsl");
+/// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
+/// `loam.slope_bricks`: the lists the sand model's slope kernels run on.
+pub const SLOPE_BRICKS: &str = include_str!("../../../shaders/slope_bricks.wgsl");
 /// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
 pub const RESOLVE_BRICKS: &str = include_str!("../../../shaders/resolve_bricks.wgsl");
 /// `loam.brush`: pouring and digging on the GPU.

@@ -128,6 +128,14 @@ pub(crate) struct Bricks {
     resolve_list: wgpu::Buffer,
     resolve_args: wgpu::Buffer,
     resolve_plan_group: wgpu::BindGroup,
+    /// The sand model's flags, cleared at the start of each step (slope_flags.wgsl): sand that
+    /// does not fall (set by advection and wind), a voxel sending slope flux (`loam.slope_flux`).
+    pub slope_resting: wgpu::Buffer,
+    pub slope_sending: wgpu::Buffer,
+    /// The bricks of one slope kernel, [count, ids...], its indirect arguments and planner group.
+    slope_list: wgpu::Buffer,
+    slope_args: wgpu::Buffer,
+    slope_plan_group: wgpu::BindGroup,
     /// Bricks holding sand, ping-ponged like `changed`: the plan reads `occupied[last]`, the
     /// kernels set the other.
     occupied: [wgpu::Buffer; 2],
@@ -137,7 +145,7 @@ pub(crate) struct Bricks {
     overflow_plan_groups: [wgpu::BindGroup; 2],
     /// kernel[list][last][o]: the simulation kernels' group 1 over `list`, setting
     /// `changed[1 - last]` and `overfull[o]`.
-    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 4],
+    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 5],
     last: usize,
 }
 
@@ -152,6 +160,17 @@ pub(crate) enum Listed {
     Overflow = 2,
     /// The bricks scattering advection resolves.
     Resolve = 3,
+    /// The bricks of a slope kernel (slope_bricks.wgsl).
+    Slope = 4,
+}
+
+/// Which slope kernel a slope list is planned for.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum SlopeList {
+    /// `loam.slope_flux`: the active bricks with sand that does not fall.
+    Flux,
+    /// `loam.slope_apply`: those and the active bricks next to one that sends.
+    Apply,
 }
 
 impl Bricks {
@@ -179,6 +198,10 @@ impl Bricks {
         let must_resolve = buffer("loam.bricks.must_resolve", flags, U::STORAGE);
         let resolve_list = buffer("loam.bricks.resolve", flags + 4, U::STORAGE | U::COPY_DST);
         let resolve_args = buffer("loam.bricks.resolve_args", 12, U::STORAGE | U::INDIRECT);
+        let slope_resting = buffer("loam.bricks.slope_resting", flags, U::STORAGE | U::COPY_DST);
+        let slope_sending = buffer("loam.bricks.slope_sending", flags, U::STORAGE | U::COPY_DST);
+        let slope_list = buffer("loam.bricks.slope", flags + 4, U::STORAGE | U::COPY_DST);
+        let slope_args = buffer("loam.bricks.slope_args", 12, U::STORAGE | U::INDIRECT);
         let group = |label, layout, buffers: &[&wgpu::Buffer]| {
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries(buffers) })
         };
@@ -205,10 +228,12 @@ impl Bricks {
         });
         let resolve_buffers = [&uniform_buffer, &active, &must_resolve, &resolve_list, &resolve_args];
         let resolve_plan_group = group("loam.resolve_bricks.plan", &pipelines.resolve_plan_layout, &resolve_buffers);
+        let slope_buffers = [&uniform_buffer, &active, &slope_resting, &slope_sending, &slope_list, &slope_args];
+        let slope_plan_group = group("loam.slope_bricks.plan", &pipelines.slope_plan_layout, &slope_buffers);
         let kernel_group = |listed, last: usize, o: usize| {
             group("loam.bricks.kernel", &pipelines.brick_list_layout, &[&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]])
         };
-        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list].map(|l| [0, 1].map(|last| [0, 1].map(|o| kernel_group(l, last, o))));
+        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list, &slope_list].map(|l| [0, 1].map(|last| [0, 1].map(|o| kernel_group(l, last, o))));
         Self {
             uniforms,
             uniform_buffer,
@@ -226,6 +251,11 @@ impl Bricks {
             resolve_list,
             resolve_args,
             resolve_plan_group,
+            slope_resting,
+            slope_sending,
+            slope_list,
+            slope_args,
+            slope_plan_group,
             plan_groups,
             overflow_plan_groups,
             kernel_groups,
@@ -304,6 +334,33 @@ impl Bricks {
         p.dispatch_workgroups(1, 1, 1);
     }
 
+    /// Clears the sand model's flags, before a step's advection.
+    pub fn clear_slope_flags(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.clear_buffer(&self.slope_resting, 0, None);
+        encoder.clear_buffer(&self.slope_sending, 0, None);
+    }
+
+    /// Records the planning of a slope kernel's list (`list`'s flags must be set).
+    pub fn encode_slope_plan(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipelines: &super::pipelines::SimPipelines,
+        list: SlopeList,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        encoder.clear_buffer(&self.slope_list, 0, Some(4));
+        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.slope_bricks"), timestamp_writes });
+        p.set_bind_group(0, &self.slope_plan_group, &[]);
+        p.set_pipeline(match list {
+            SlopeList::Flux => &pipelines.plan_slope_flux,
+            SlopeList::Apply => &pipelines.plan_slope_apply,
+        });
+        let (x, y) = self.uniforms.plan_groups();
+        p.dispatch_workgroups(x, y, 1);
+        p.set_pipeline(&pipelines.prepare_slope);
+        p.dispatch_workgroups(1, 1, 1);
+    }
+
     /// Records the planning of scattering advection's resolve (after its scatter).
     pub fn encode_resolve_plan(
         &self,
@@ -354,6 +411,7 @@ impl Bricks {
             Listed::Sources => (&self.args, 12),
             Listed::Overflow => (&self.overflow_args, 0),
             Listed::Resolve => (&self.resolve_args, 0),
+            Listed::Slope => (&self.slope_args, 0),
         }
     }
 

@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_FLUX, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_BRICKS, SLOPE_FLUX, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -31,6 +31,11 @@ pub struct SimPipelines {
     pub(crate) prepare_overflow: wgpu::ComputePipeline,
     pub(crate) copy_back: wgpu::ComputePipeline,
     pub(crate) resolve_plan_layout: wgpu::BindGroupLayout,
+    pub(crate) slope_plan_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_slope_flux: wgpu::ComputePipeline,
+    pub(crate) plan_slope_apply: wgpu::ComputePipeline,
+    pub(crate) prepare_slope: wgpu::ComputePipeline,
+    pub(crate) slope_copy_back: wgpu::ComputePipeline,
     pub(crate) plan_resolve: wgpu::ComputePipeline,
     pub(crate) prepare_resolve: wgpu::ComputePipeline,
     pub(crate) brush_layout: wgpu::BindGroupLayout,
@@ -60,7 +65,17 @@ impl SimPipelines {
         flux_layouts[1] = brick_list_layout.clone();
         apply_layouts[1] = brick_list_layout.clone();
         let slope_flux = SLOPE_FLUX.pipeline(device, &SLOPE_FLUX.module(device, tex), &flux_layouts, "slope_flux", "loam.slope_flux", &[]);
-        let slope_apply = SLOPE_APPLY.pipeline(device, &SLOPE_APPLY.module(device, tex), &apply_layouts, "slope_apply", "loam.slope_apply", &[]);
+        let apply_module = SLOPE_APPLY.module(device, tex);
+        let slope_apply = SLOPE_APPLY.pipeline(device, &apply_module, &apply_layouts, "slope_apply", "loam.slope_apply", &[]);
+        let slope_copy_back = SLOPE_APPLY.pipeline(device, &apply_module, &apply_layouts, "copy_back", "loam.slope_apply.copy_back", &[]);
+        let slope_plan_layouts = SLOPE_BRICKS.bind_group_layouts(device, tex);
+        let slope_plan_module = SLOPE_BRICKS.module(device, tex);
+        let [plan_slope_flux, plan_slope_apply, prepare_slope] = [
+            ("plan_slope_flux", "loam.slope_bricks.flux"),
+            ("plan_slope_apply", "loam.slope_bricks.apply"),
+            ("prepare_slope", "loam.slope_bricks.prepare"),
+        ]
+        .map(|(entry, label)| SLOPE_BRICKS.pipeline(device, &slope_plan_module, &slope_plan_layouts, entry, label, &[]));
         let scatter_module = ADVECT_SCATTER.module(device, tex);
         let scatter = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &[]);
         let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
@@ -118,6 +133,11 @@ impl SimPipelines {
             prepare_overflow,
             copy_back,
             resolve_plan_layout: first(resolve_plan_layouts),
+            slope_plan_layout: first(slope_plan_layouts),
+            plan_slope_flux,
+            plan_slope_apply,
+            prepare_slope,
+            slope_copy_back,
             plan_resolve,
             prepare_resolve,
             brush_layout: first(brush_layouts),

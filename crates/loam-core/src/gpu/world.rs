@@ -6,7 +6,7 @@ mod inspect;
 
 use std::sync::Arc;
 
-use super::bricks::{BrickUniforms, Bricks, Listed, DEFAULT_BRICK_EDGE};
+use super::bricks::{BrickUniforms, Bricks, Listed, SlopeList, DEFAULT_BRICK_EDGE};
 use super::pipelines::{SimPipelines, FLUX_FORMAT, MASS_FORMAT, VELOCITY_FORMAT};
 use super::resources::{grid_texture, read_texture, write_grid_texture};
 use super::timer::GpuTimer;
@@ -186,6 +186,7 @@ impl World {
             mapped_at_creation: false,
         });
         let mut bricks = Bricks::new(device, &pipelines, brick_uniforms);
+        let (slope_resting, slope_sending) = (&bricks.slope_resting, &bricks.slope_sending);
         let group_with = |label, layout, views: &[&wgpu::TextureView], buffers: &[&wgpu::Buffer]| {
             let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }];
             for (i, v) in views.iter().enumerate() {
@@ -199,22 +200,26 @@ impl World {
         let group = |label, layout, views: &[&wgpu::TextureView]| group_with(label, layout, views, &[]);
         let mv = &mass_views;
         let advect_groups = [0, 1].map(|m| {
-            [0, 1].map(|v| group("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]]))
+            [0, 1].map(|v| group_with("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]], &[slope_resting]))
         });
         let wind_groups =
-            [0, 1].map(|m| [0, 1].map(|v| group("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]])));
+            [0, 1].map(|m| [0, 1].map(|v| group_with("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]], &[slope_resting])));
         let overflow_groups = [0, 1].map(|m| group("loam.overflow.group", &pipelines.overflow_layout, &[&mv[m], &mv[1 - m]]));
         let scatter_groups = [0, 1].map(|m| {
             [0, 1].map(|v| {
                 let views = [&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]];
-                group_with("loam.advect_scatter.group", &pipelines.scatter_layout, &views, &[&acc, &bricks.active, &bricks.must_resolve])
+                group_with("loam.advect_scatter.group", &pipelines.scatter_layout, &views, &[&acc, &bricks.active, &bricks.must_resolve, slope_resting])
             })
         });
 
-        let slope_flux_groups =
-            [0, 1].map(|m| [0, 1].map(|v| group("loam.slope_flux.group", &pipelines.slope_flux_layout, &[&mv[m], &vv[v], &flux_view])));
+        let slope_flux_groups = [0, 1].map(|m| {
+            [0, 1].map(|v| group_with("loam.slope_flux.group", &pipelines.slope_flux_layout, &[&mv[m], &vv[v], &flux_view], &[slope_sending]))
+        });
         let slope_apply_groups = [0, 1].map(|m| {
-            [0, 1].map(|v| group("loam.slope_apply.group", &pipelines.slope_apply_layout, &[&mv[m], &vv[v], &flux_view, &mv[1 - m], &vv[1 - v]]))
+            [0, 1].map(|v| {
+                let views = [&mv[m], &vv[v], &flux_view, &mv[1 - m], &vv[1 - v]];
+                group_with("loam.slope_apply.group", &pipelines.slope_apply_layout, &views, &[slope_resting, slope_sending])
+            })
         });
         bricks.write_uniforms(queue, brick_uniforms);
         bricks.wake_all(queue);
@@ -348,7 +353,11 @@ impl World {
         let plan_writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.bricks"));
         self.bricks.encode_plan(encoder, &self.pipelines.plan_bricks, &self.pipelines.prepare_bricks, plan_writes);
         let mut pass_number = 0;
-        for kernel in step_plan(&self.params) {
+        let plan = step_plan(&self.params);
+        if plan.contains(&Kernel::Slope) {
+            self.bricks.clear_slope_flags(encoder);
+        }
+        for kernel in plan {
             let (m, v) = (self.current_mass, self.current_velocity);
             match kernel {
                 Kernel::Advect { k } => {
@@ -373,13 +382,20 @@ impl World {
                     self.current_velocity = 1 - v;
                 }
                 Kernel::Slope => {
+                    // Over the bricks where sand does not fall (and their neighbours), in place:
+                    // apply, then its result copied back (slope_bricks.wgsl).
+                    let p = &self.pipelines;
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_bricks.flux"));
+                    self.bricks.encode_slope_plan(encoder, p, SlopeList::Flux, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_flux"));
-                    let (flux, apply) = (&self.pipelines.slope_flux, &self.pipelines.slope_apply);
-                    self.dispatch(encoder, "loam.slope_flux", flux, &self.slope_flux_groups[m][v], Listed::Active, 0, writes);
+                    self.dispatch(encoder, "loam.slope_flux", &p.slope_flux, &self.slope_flux_groups[m][v], Listed::Slope, 0, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_bricks.apply"));
+                    self.bricks.encode_slope_plan(encoder, p, SlopeList::Apply, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_apply"));
-                    self.dispatch(encoder, "loam.slope_apply", apply, &self.slope_apply_groups[m][v], Listed::Active, 0, writes);
-                    self.current_mass = 1 - m;
-                    self.current_velocity = 1 - v;
+                    self.dispatch(encoder, "loam.slope_apply", &p.slope_apply, &self.slope_apply_groups[m][v], Listed::Slope, 0, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_apply.copy_back"));
+                    let back = &self.slope_apply_groups[1 - m][1 - v];
+                    self.dispatch(encoder, "loam.slope_apply.copy_back", &p.slope_copy_back, back, Listed::Slope, 0, writes);
                 }
                 Kernel::Overflow(_) => {
                     // In place, near overfull voxels only: the pass, then its result copied back.
