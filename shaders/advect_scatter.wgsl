@@ -85,36 +85,31 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     if !source_active && !reaches_active(s, lo) {
         return;
     }
-    if sand_model() {
-        for (var c = 0; c < 8; c++) {
-            let o = lo + vec3<i32>(c & 1, (c >> 1u) & 1, (c >> 2u) & 1);
-            let part = share_level(m, d, o);
-            if part != 0u {
-                send_part(s, o, part, v, offset, source_active);
-            }
-        }
-        return;
-    }
-    // The eight parts, split axis by axis as share() does (x, then y, then z), skipping a
-    // half-split that is empty: a voxel at rest computes three splits, not twenty-four.
-    for (var cx = 0; cx < 2; cx++) {
-        let mx = axis_share(m, d.x, lo.x + cx);
-        if mx == 0u {
-            continue;
-        }
-        for (var cy = 0; cy < 2; cy++) {
-            let my = axis_share(mx, d.y, lo.y + cy);
-            if my == 0u {
-                continue;
-            }
-            for (var cz = 0; cz < 2; cz++) {
-                let part = axis_share(my, d.z, lo.z + cz);
-                if part != 0u {
-                    send_part(s, lo + vec3<i32>(cx, cy, cz), part, v, offset, source_active);
-                }
-            }
+    // The eight parts first, then a loop over the non-empty ones only: on a SIMD adapter the
+    // lanes of a group run a loop as long as its longest lane, so a group of voxels at rest (one
+    // part each) or of full sand falling by whole voxels sends one part, not eight (lavapipe
+    // runs the body of a branch not taken by every lane anyway).
+    var parts: array<u32, 8>;
+    var sending = 0u;
+    for (var c = 0u; c < 8u; c++) {
+        parts[c] = part_of(m, d, lo + corner(c));
+        if parts[c] != 0u {
+            sending |= 1u << c;
         }
     }
+    loop {
+        if sending == 0u {
+            break;
+        }
+        let c = countTrailingZeros(sending);
+        sending &= sending - 1u;
+        send_part(s, lo + corner(c), parts[c], v, offset, source_active);
+    }
+}
+
+// Cell c (x + 2y + 4z) of the 2x2x2 block a displaced voxel overlaps.
+fn corner(c: u32) -> vec3<i32> {
+    return vec3<i32>(vec3<u32>(c, c >> 1u, c >> 2u) & vec3<u32>(1u));
 }
 
 // Whether a cell of the 2x2x2 block at s + lo (clamped to the grid: parts outside it come

@@ -1,7 +1,8 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
 //! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
-//! [--parts] [--edges]`: `--parts` times the drop scene's parts woken, `--edges` each scene's
-//! step for bricks of 4, 8 and 16 voxels (the brick-size measurement of docs/performance.md).
+//! [--parts] [--edges] [--landed N]`: `--parts` times the drop scene's parts woken, `--edges` each
+//! scene's step for bricks of 4, 8 and 16 voxels (the brick-size measurement of
+//! docs/performance.md), `--landed N` the drop scene N steps after the release.
 
 use std::sync::Arc;
 
@@ -83,6 +84,12 @@ fn main() -> loam_core::Result<()> {
             println!("{line}");
         }
         return Ok(());
+    }
+    // `--landed N`: the drop scene N steps on (the ball landed, the pile sliding) instead.
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(steps) = args.iter().position(|a| a == "--landed").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()) {
+        let drop = scenes.pop().expect("the drop scene is the last");
+        scenes = vec![loam_bench::Scene { name: "scene: drop, landed", settle: steps, ..drop }];
     }
     for scene in scenes {
         let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
