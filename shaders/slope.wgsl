@@ -27,10 +27,21 @@ fn column_in_grid(c: vec3<i32>) -> bool {
     return c.x >= 0 && c.z >= 0 && u32(c.x) < u.size.x && u32(c.z) < u.size.z;
 }
 
-fn local_height(c: vec3<i32>) -> u32 {
+// The loops of the slope rule that load texels run `lanes(needed, n)` times: n where a voxel
+// needs them, none where it does not. On a SIMD adapter a group of voxels none of which needs a
+// loop then runs it once, masked, rather than in full: lavapipe executes the body of a branch
+// that no lane takes, but leaves a loop once every lane has. What a loop not needed returns is
+// zero, and unused.
+fn lanes(needed: bool, n: u32) -> u32 {
+    return select(0u, n, needed);
+}
+
+// The local height of column c at level c.y; 0 where not `needed`.
+fn local_height(c: vec3<i32>, needed: bool) -> u32 {
     var h = 0u;
-    for (var j = -SLOPE_WINDOW; j <= SLOPE_WINDOW; j++) {
-        let y = c.y + j;
+    let levels = i32(lanes(needed, u32(2 * SLOPE_WINDOW + 1)));
+    for (var l = 0; l < levels; l++) {
+        let y = c.y - SLOPE_WINDOW + l;
         if y < 0 {
             h += MASS_ONE;
         } else if y < i32(u.size.y) {
@@ -61,15 +72,18 @@ struct Excess {
     most: u32,
 };
 
-fn slope_excess(p: vec3<i32>) -> Excess {
+// The excess toward each direction where `needed`; all zero elsewhere.
+fn slope_excess(p: vec3<i32>, needed: bool) -> Excess {
     var x: Excess;
-    let hp = local_height(p);
     for (var i = 0u; i < 8u; i++) {
-        let n = p + slope_direction(i);
         x.e[i] = 0u;
+    }
+    let hp = local_height(p, needed);
+    for (var i = 0u; i < lanes(needed, 8u); i++) {
+        let n = p + slope_direction(i);
         if column_in_grid(n) && load_u(mass_in, n).x < MASS_ONE {
             let rise = select(u.repose_rise, u.repose_rise_diagonal, is_diagonal(i));
-            let hn = local_height(n) + rise;
+            let hn = local_height(n, needed) + rise;
             if hp > hn {
                 // In 1/256 voxel, so that mass * excess stays within 32 bits.
                 x.e[i] = (hp - hn) >> 8u;

@@ -97,15 +97,15 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
 // is |g| / 256): Sobel weights over the eight neighbour columns' local heights, exact for a
 // plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
 // mirrored scenes stay mirrored.
-fn downhill(q: vec3<i32>) -> vec2<i32> {
-    let hq = i32(local_height(q));
+fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
+    let hq = i32(local_height(q, needed));
     var g = vec2<i32>(0);
-    for (var i = 0u; i < 8u; i++) {
+    for (var i = 0u; i < lanes(needed, 8u); i++) {
         let d = slope_direction(i);
         let n = q + d;
         var h = hq;
         if column_in_grid(n) {
-            h = i32(local_height(n));
+            h = i32(local_height(n, needed));
         }
         g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));
     }
@@ -162,12 +162,13 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     var total = m;
     var moved = false;
     var acc: Momentum;
-    if flux_near(q) {
+    let near = flux_near(q);
+    if near {
         let kept = m - select(0u, sent_total(load_u(flux_in, q)), sends(q));
         total = kept;
         moved = kept != m;
         add_momentum(&acc, kept, v_all.xyz);
-        for (var i = 0u; i < 8u; i++) {
+        for (var i = 0u; i < lanes(near, 8u); i++) {
             let s = q + slope_direction(i);
             if column_in_grid(s) && sends(s) {
                 let part = flux_part(load_u(flux_in, s), 7u - i);
@@ -187,8 +188,9 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     // fall carries (contact.wgsl), kept.
     var w = max(v_all.w, 0);
     // Sand rests only where it does not fall (a brick flagged resting) or where it just arrived.
-    if total != 0u && (moved || slope_resting[at.brick] != 0u) && rests(q) {
-        let g = downhill(q);
+    let resting = total != 0u && (moved || slope_resting[at.brick] != 0u) && rests(q);
+    let g = downhill(q, resting);
+    if resting {
         let norm = slope_norm(g);
         let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
         let h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), norm);

@@ -26,18 +26,13 @@ fn slope_flux(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng:
     let p = at.voxel;
     var out: array<u32, 8>;
     let m = load_u(mass_in, p).x;
-    if m != 0u && exposed(p) && rests(p) {
-        let x = slope_excess(p);
-        if x.sum != 0u {
-            // most / 2 in mass units is (most << 8) / 2.
-            let moved = min(m, x.most << 7u);
-            for (var i = 0u; i < 8u; i++) {
-                out[i] = 0u;
-                if x.e[i] != 0u {
-                    let room = MASS_ONE - load_u(mass_in, p + slope_direction(i)).x;
-                    out[i] = min(moved * x.e[i] / x.sum, min(room, 0xFFFFu));
-                }
-            }
+    let excess = slope_excess(p, m != 0u && exposed(p) && rests(p));
+    // most / 2 in mass units is (most << 8) / 2.
+    let moved = min(m, excess.most << 7u);
+    for (var i = 0u; i < lanes(excess.sum != 0u, 8u); i++) {
+        if excess.e[i] != 0u {
+            let room = MASS_ONE - load_u(mass_in, p + slope_direction(i)).x;
+            out[i] = min(moved * excess.e[i] / excess.sum, min(room, 0xFFFFu));
         }
     }
     let words = vec4<u32>(out[0] | (out[1] << 16u), out[2] | (out[3] << 16u), out[4] | (out[5] << 16u), out[6] | (out[7] << 16u));

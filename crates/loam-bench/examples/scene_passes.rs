@@ -1,8 +1,9 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
 //! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
-//! [--parts] [--edges] [--landed N]`: `--parts` times the drop scene's parts woken, `--edges` each
+//! [--parts] [--edges] [--landed N] [--repeat R]`: `--parts` times the drop scene's parts woken, `--edges` each
 //! scene's step for bricks of 4, 8 and 16 voxels (the brick-size measurement of
-//! docs/performance.md), `--landed N` the drop scene N steps after the release.
+//! docs/performance.md), `--landed N` the drop scene N steps after the release, `--repeat R` the
+//! median of R steps.
 
 use std::sync::Arc;
 
@@ -85,8 +86,9 @@ fn main() -> loam_core::Result<()> {
         }
         return Ok(());
     }
-    // `--landed N`: the drop scene N steps on (the ball landed, the pile sliding) instead.
     let args: Vec<String> = std::env::args().collect();
+    let repeat: usize = args.iter().position(|a| a == "--repeat").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
+    // `--landed N`: the drop scene N steps on (the ball landed, the pile sliding) instead.
     if let Some(steps) = args.iter().position(|a| a == "--landed").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()) {
         let drop = scenes.pop().expect("the drop scene is the last");
         scenes = vec![loam_bench::Scene { name: "scene: drop, landed", settle: steps, ..drop }];
@@ -97,10 +99,20 @@ fn main() -> loam_core::Result<()> {
         if scene.name.ends_with("woken") {
             world.set_state(queue, &scene.state)?;
         }
-        let sample = watch.run(device, queue, |r| world.encode_step_timed(r.encoder, r.timer.as_deref_mut()))?;
+        // The median of `--repeat R` steps (default 1), per pass.
+        let mut samples = Vec::new();
+        for _ in 0..repeat {
+            samples.push(watch.run(device, queue, |r| world.encode_step_timed(r.encoder, r.timer.as_deref_mut()))?);
+        }
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
         let bricks = world.active_bricks(device, queue)?.len();
-        println!("{} ({n}³): {bricks} of {} bricks, {:.3} ms", scene.name, world.bricks().total, sample.gpu_ms(""));
-        for (label, ms) in &sample.labels {
+        let step = median(samples.iter().map(|s| s.gpu_ms("")).collect());
+        println!("{} ({n}³): {bricks} of {} bricks, {step:.3} ms", scene.name, world.bricks().total);
+        for (i, (label, _)) in samples[0].labels.iter().enumerate() {
+            let ms = median(samples.iter().map(|s| s.labels.get(i).map_or(0.0, |l| l.1)).collect());
             println!("  {label:<24} {ms:9.3}");
         }
     }
