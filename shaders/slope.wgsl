@@ -3,7 +3,8 @@
 //
 // The height of sand near a voxel is measured on the columns around it: the local height of
 // column (x, z) at level y is the sand in levels y - SLOPE_WINDOW ..= y + SLOPE_WINDOW, each
-// voxel counted up to its capacity and the levels below the floor full. Only differences of
+// voxel counted up to its capacity and the levels below the floor full (loam.slope_heights
+// measures it into `heights_in`). Only differences of
 // local heights at one level matter, so a cave or an overhang is seen where it is (3D, not a
 // height field). A surface is steeper than the angle of repose toward a neighbour column when
 // its local height exceeds that neighbour's by more than tan(repose) times the run (1 voxel,
@@ -36,19 +37,9 @@ fn lanes(needed: bool, n: u32) -> u32 {
     return select(0u, n, needed);
 }
 
-// The local height of column c at level c.y; 0 where not `needed`.
-fn local_height(c: vec3<i32>, needed: bool) -> u32 {
-    var h = 0u;
-    let levels = i32(lanes(needed, u32(2 * SLOPE_WINDOW + 1)));
-    for (var l = 0; l < levels; l++) {
-        let y = c.y - SLOPE_WINDOW + l;
-        if y < 0 {
-            h += MASS_ONE;
-        } else if y < i32(u.size.y) {
-            h += min(load_u(mass_in, vec3<i32>(c.x, y, c.z)).x, MASS_ONE);
-        }
-    }
-    return h;
+// The local height of column c at level c.y (c in the grid), as loam.slope_heights measured it.
+fn local_height(c: vec3<i32>) -> u32 {
+    return load_u(heights_in, c).x;
 }
 
 // Sand that can slide: it does not fall, and rests on the floor or on full sand that does not
@@ -78,12 +69,12 @@ fn slope_excess(p: vec3<i32>, needed: bool) -> Excess {
     for (var i = 0u; i < 8u; i++) {
         x.e[i] = 0u;
     }
-    let hp = local_height(p, needed);
+    let hp = local_height(p);
     for (var i = 0u; i < lanes(needed, 8u); i++) {
         let n = p + slope_direction(i);
         if column_in_grid(n) && load_u(mass_in, n).x < MASS_ONE {
             let rise = select(u.repose_rise, u.repose_rise_diagonal, is_diagonal(i));
-            let hn = local_height(n, needed) + rise;
+            let hn = local_height(n) + rise;
             if hp > hn {
                 // In 1/256 voxel, so that mass * excess stays within 32 bits.
                 x.e[i] = (hp - hn) >> 8u;

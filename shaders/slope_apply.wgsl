@@ -15,8 +15,9 @@
 @group(0) @binding(4) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(5) var velocity_out: texture_storage_3d<rgba32sint, write>;
 // The flags per brick (slope_flags.wgsl, slope_flux.wgsl): sand that does not fall; a voxel sends.
-@group(0) @binding(6) var<storage, read> slope_resting: array<u32>;
-@group(0) @binding(7) var<storage, read> slope_sending: array<u32>;
+@group(0) @binding(6) var heights_in: texture_3d<u32>;
+@group(0) @binding(7) var<storage, read> slope_resting: array<u32>;
+@group(0) @binding(8) var<storage, read> slope_sending: array<u32>;
 
 fn sends(p: vec3<i32>) -> bool {
     let c = vec3<u32>(p) / bricks.edge;
@@ -98,14 +99,14 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
 // plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
 // mirrored scenes stay mirrored.
 fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
-    let hq = i32(local_height(q, needed));
+    let hq = i32(local_height(q));
     var g = vec2<i32>(0);
     for (var i = 0u; i < lanes(needed, 8u); i++) {
         let d = slope_direction(i);
         let n = q + d;
         var h = hq;
         if column_in_grid(n) {
-            h = i32(local_height(n, needed));
+            h = i32(local_height(n));
         }
         g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));
     }

@@ -11,7 +11,8 @@
 @group(0) @binding(3) var flux_out: texture_storage_3d<rgba32uint, write>;
 // Runs on the bricks with sand that does not fall (slope_bricks.wgsl). Flags the bricks that
 // send: slope_apply reads the flux of those only (the others' texels are stale).
-@group(0) @binding(4) var<storage, read_write> slope_sending: array<atomic<u32>>;
+@group(0) @binding(4) var heights_in: texture_3d<u32>;
+@group(0) @binding(5) var<storage, read_write> slope_sending: array<atomic<u32>>;
 
 fn exposed(p: vec3<i32>) -> bool {
     return p.y + 1 >= i32(u.size.y) || load_u(mass_in, p + vec3<i32>(0, 1, 0)).x < MASS_ONE;

@@ -1,9 +1,9 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
 //! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
-//! [--parts] [--edges] [--landed N] [--repeat R]`: `--parts` times the drop scene's parts woken, `--edges` each
+//! [--parts] [--edges] [--landed N] [--repeat R] [--model seed]`: `--parts` times the drop scene's parts woken, `--edges` each
 //! scene's step for bricks of 4, 8 and 16 voxels (the brick-size measurement of
 //! docs/performance.md), `--landed N` the drop scene N steps after the release, `--repeat R` the
-//! median of R steps.
+//! median of R steps, `--model seed` the thesis's rules.
 
 use std::sync::Arc;
 
@@ -92,6 +92,12 @@ fn main() -> loam_core::Result<()> {
     if let Some(steps) = args.iter().position(|a| a == "--landed").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()) {
         let drop = scenes.pop().expect("the drop scene is the last");
         scenes = vec![loam_bench::Scene { name: "scene: drop, landed", settle: steps, ..drop }];
+    }
+    // `--model seed`: the thesis's rules instead of the default sand model.
+    if args.windows(2).any(|w| w[0] == "--model" && w[1] == "seed") {
+        for scene in scenes.iter_mut() {
+            scene.params = loam_core::SimParams { k: scene.params.k, ..loam_core::SimParams::seed() };
+        }
     }
     for scene in scenes {
         let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;

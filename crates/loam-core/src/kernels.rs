@@ -150,6 +150,15 @@ pub const WIND: KernelDef = KernelDef {
 /// Texture format of the sand model's slope flux (`loam.slope_flux`): eight 16-bit parts.
 pub const FLUX_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
+/// `loam.slope_heights`: the local heights the slope kernels read (sand model).
+pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
+    label: "loam.slope_heights",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_HEIGHTS],
+    entry_points: &[EntryPoint { name: "slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
+    overrides: &[],
+    groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
+};
+
 /// `loam.slope_flux`: what each voxel of a too-steep surface sends downhill (sand model).
 pub const SLOPE_FLUX: KernelDef = KernelDef {
     label: "loam.slope_flux",
@@ -162,7 +171,8 @@ pub const SLOPE_FLUX: KernelDef = KernelDef {
             b(1, "mass_in", MASS_READ),
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "flux_out", BindingKind::GridWrite(FLUX_FORMAT)),
-            b(4, "slope_sending", READ_WRITE),
+            b(4, "heights_in", MASS_READ),
+            b(5, "slope_sending", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -185,8 +195,9 @@ pub const SLOPE_APPLY: KernelDef = KernelDef {
             b(3, "flux_in", MASS_READ),
             b(4, "mass_out", MASS_WRITE),
             b(5, "velocity_out", VELOCITY_WRITE),
-            b(6, "slope_resting", READ_ONLY),
-            b(7, "slope_sending", READ_ONLY),
+            b(6, "heights_in", MASS_READ),
+            b(7, "slope_resting", READ_ONLY),
+            b(8, "slope_sending", READ_ONLY),
         ],
         BRICK_LIST_GROUP,
     ],
@@ -273,6 +284,7 @@ pub const SLOPE_BRICKS: KernelDef = KernelDef {
     label: "loam.slope_bricks",
     parts: &[shaders::BRICK_UNIFORMS, shaders::SLOPE_BRICKS],
     entry_points: &[
+        EntryPoint { name: "plan_slope_heights", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
         EntryPoint { name: "plan_slope_flux", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
         EntryPoint { name: "plan_slope_apply", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
         EntryPoint { name: "prepare_slope", workgroup: [1, 1, 1], groups: 1 },
@@ -340,10 +352,11 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
-pub const ALL: [&KernelDef; 12] = [
+pub const ALL: [&KernelDef; 13] = [
     &ADVECT,
     &ADVECT_SCATTER,
     &WIND,
+    &SLOPE_HEIGHTS,
     &SLOPE_FLUX,
     &SLOPE_APPLY,
     &OVERFLOW,

@@ -24,6 +24,8 @@ pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
 /// The sand model's slope rule, shared by `loam.slope_flux` and `loam.slope_apply`.
 /// The sand model's slope flags per brick, set by advection, wind and loam.slope_flux.
 pub const SLOPE_FLAGS: &str = include_str!("../../../shaders/slope_flags.wgsl");
+/// `loam.slope_heights`: the local heights the sand model's slope kernels read.
+pub const SLOPE_HEIGHTS: &str = include_str!("../../../shaders/slope_heights.wgsl");
 /// The sand model's slope rule, shared by loam.slope_flux and loam.slope_apply.
 pub const SLOPE: &str = include_str!("../../../shaders/slope.wgsl");
 /// `loam.slope_flux`.

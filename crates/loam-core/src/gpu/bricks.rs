@@ -167,6 +167,9 @@ pub(crate) enum Listed {
 /// Which slope kernel a slope list is planned for.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub(crate) enum SlopeList {
+    /// `loam.slope_heights`: the bricks within two (along x and z) of an active one with sand
+    /// that does not fall.
+    Heights,
     /// `loam.slope_flux`: the active bricks with sand that does not fall.
     Flux,
     /// `loam.slope_apply`: those and the active bricks next to one that sends.
@@ -352,6 +355,7 @@ impl Bricks {
         let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.slope_bricks"), timestamp_writes });
         p.set_bind_group(0, &self.slope_plan_group, &[]);
         p.set_pipeline(match list {
+            SlopeList::Heights => &pipelines.plan_slope_heights,
             SlopeList::Flux => &pipelines.plan_slope_flux,
             SlopeList::Apply => &pipelines.plan_slope_apply,
         });

@@ -1,7 +1,7 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
 //! ([`crate::kernels`]), shared by every world on it.
 
-use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_BRICKS, SLOPE_FLUX, WIND};
+use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_BRICKS, SLOPE_HEIGHTS, SLOPE_FLUX, WIND};
 use crate::params::{Heuristic, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
@@ -32,7 +32,10 @@ pub struct SimPipelines {
     pub(crate) copy_back: wgpu::ComputePipeline,
     pub(crate) resolve_plan_layout: wgpu::BindGroupLayout,
     pub(crate) slope_plan_layout: wgpu::BindGroupLayout,
+    pub(crate) plan_slope_heights: wgpu::ComputePipeline,
     pub(crate) plan_slope_flux: wgpu::ComputePipeline,
+    pub(crate) slope_heights_layout: wgpu::BindGroupLayout,
+    pub(crate) slope_heights: wgpu::ComputePipeline,
     pub(crate) plan_slope_apply: wgpu::ComputePipeline,
     pub(crate) prepare_slope: wgpu::ComputePipeline,
     pub(crate) slope_copy_back: wgpu::ComputePipeline,
@@ -55,8 +58,8 @@ impl SimPipelines {
 
     /// Compiles every simulation kernel for `device` in a given texture layout.
     pub fn with_layout(device: &wgpu::Device, tex: TextureLayout) -> Self {
-        let [advect_layouts, mut wind_layouts, mut overflow_layouts, mut scatter_layouts, mut flux_layouts, mut apply_layouts] =
-            [&ADVECT, &WIND, &OVERFLOW, &ADVECT_SCATTER, &SLOPE_FLUX, &SLOPE_APPLY].map(|k| k.bind_group_layouts(device, tex));
+        let [advect_layouts, mut wind_layouts, mut overflow_layouts, mut scatter_layouts, mut flux_layouts, mut apply_layouts, mut heights_layouts] =
+            [&ADVECT, &WIND, &OVERFLOW, &ADVECT_SCATTER, &SLOPE_FLUX, &SLOPE_APPLY, &SLOPE_HEIGHTS].map(|k| k.bind_group_layouts(device, tex));
         // One brick-list layout for all of them, so one bind group serves every kernel.
         let brick_list_layout = advect_layouts[1].clone();
         wind_layouts[1] = brick_list_layout.clone();
@@ -64,13 +67,17 @@ impl SimPipelines {
         scatter_layouts[1] = brick_list_layout.clone();
         flux_layouts[1] = brick_list_layout.clone();
         apply_layouts[1] = brick_list_layout.clone();
+        heights_layouts[1] = brick_list_layout.clone();
+        let slope_heights =
+            SLOPE_HEIGHTS.pipeline(device, &SLOPE_HEIGHTS.module(device, tex), &heights_layouts, "slope_heights", "loam.slope_heights", &[]);
         let slope_flux = SLOPE_FLUX.pipeline(device, &SLOPE_FLUX.module(device, tex), &flux_layouts, "slope_flux", "loam.slope_flux", &[]);
         let apply_module = SLOPE_APPLY.module(device, tex);
         let slope_apply = SLOPE_APPLY.pipeline(device, &apply_module, &apply_layouts, "slope_apply", "loam.slope_apply", &[]);
         let slope_copy_back = SLOPE_APPLY.pipeline(device, &apply_module, &apply_layouts, "copy_back", "loam.slope_apply.copy_back", &[]);
         let slope_plan_layouts = SLOPE_BRICKS.bind_group_layouts(device, tex);
         let slope_plan_module = SLOPE_BRICKS.module(device, tex);
-        let [plan_slope_flux, plan_slope_apply, prepare_slope] = [
+        let [plan_slope_heights, plan_slope_flux, plan_slope_apply, prepare_slope] = [
+            ("plan_slope_heights", "loam.slope_bricks.heights"),
             ("plan_slope_flux", "loam.slope_bricks.flux"),
             ("plan_slope_apply", "loam.slope_bricks.apply"),
             ("prepare_slope", "loam.slope_bricks.prepare"),
@@ -134,7 +141,10 @@ impl SimPipelines {
             copy_back,
             resolve_plan_layout: first(resolve_plan_layouts),
             slope_plan_layout: first(slope_plan_layouts),
+            plan_slope_heights,
             plan_slope_flux,
+            slope_heights_layout: first(heights_layouts),
+            slope_heights,
             plan_slope_apply,
             prepare_slope,
             slope_copy_back,

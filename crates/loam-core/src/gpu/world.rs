@@ -40,6 +40,8 @@ pub struct World {
     /// The sand model's slope: flux[mass][velocity] writes the flux texture, apply[mass][velocity]
     /// reads it and writes the other two.
     slope_flux_groups: [[wgpu::BindGroup; 2]; 2],
+    /// heights[mass]: `loam.slope_heights` from that mass texture.
+    slope_heights_groups: [wgpu::BindGroup; 2],
     slope_apply_groups: [[wgpu::BindGroup; 2]; 2],
     advection: Advection,
     /// Whether the accumulators of scattering fit the adapter's largest storage binding.
@@ -92,6 +94,8 @@ struct Allocated {
     velocity: [wgpu::Texture; 2],
     /// The sand model's slope flux (`loam.slope_flux` to `loam.slope_apply`).
     flux: wgpu::Texture,
+    /// The sand model's local heights (`loam.slope_heights` to the slope kernels).
+    heights: wgpu::Texture,
     acc: wgpu::Buffer,
     /// Whether the accumulators fit the adapter's largest storage binding (else a stand-in).
     scatter_fits: bool,
@@ -106,6 +110,7 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
     let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
     let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
     let flux = texture("loam.slope.flux", FLUX_FORMAT);
+    let heights = texture("loam.slope.heights", MASS_FORMAT);
     let voxels: u64 = size.iter().map(|&d| d as u64).product();
     // Scattering needs its accumulators in one storage binding; where the adapter's largest
     // binding is smaller (lavapipe: 128 MiB, about 160³ at 32 bytes a voxel), the world gathers (K <= 3).
@@ -128,7 +133,7 @@ fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout,
     if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
         return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
     }
-    Ok(Allocated { mass, velocity, flux, acc, scatter_fits })
+    Ok(Allocated { mass, velocity, flux, heights, acc, scatter_fits })
 }
 
 /// What a grid too large to scatter exceeds, when K needs scattering.
@@ -136,12 +141,12 @@ const SCATTER_LIMIT: &str = "what K above 3 needs: 32 bytes a voxel in one stora
 
 /// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
 const ACC_BYTES_PER_VOXEL: u64 = 8 * 4;
-/// Bytes per voxel of the sand model's slope flux (`FLUX_FORMAT`).
-const FLUX_BYTES_PER_VOXEL: u64 = 16;
+/// Bytes per voxel of the sand model's slope flux (`FLUX_FORMAT`) and local heights.
+const FLUX_BYTES_PER_VOXEL: u64 = 16 + 4;
 
 impl World {
     /// Device bytes per voxel of a world: mass and velocity, twice (ping-pong), the
-    /// accumulators of scattering advection and the sand model's slope flux.
+    /// accumulators of scattering advection and the sand model's slope flux and heights.
     pub const DEVICE_BYTES_PER_VOXEL: u64 = 2 * State::BYTES_PER_VOXEL + ACC_BYTES_PER_VOXEL + FLUX_BYTES_PER_VOXEL;
 
     /// Creates a world holding `state` on `device`, in bricks of [`DEFAULT_BRICK_EDGE`] voxels.
@@ -172,11 +177,12 @@ impl World {
         let limits = device.limits();
         check_texture_limits(&limits, pipelines.layout(), size)?;
         let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
-        let Allocated { mass, velocity, flux, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
+        let Allocated { mass, velocity, flux, heights, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let mass_views = [view(&mass[0]), view(&mass[1])];
         let flux_view = view(&flux);
+        let heights_view = view(&heights);
         let velocity_views = [view(&velocity[0]), view(&velocity[1])];
         let vv = &velocity_views;
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -212,12 +218,13 @@ impl World {
             })
         });
 
+        let slope_heights_groups = [0, 1].map(|m| group("loam.slope_heights.group", &pipelines.slope_heights_layout, &[&mv[m], &heights_view]));
         let slope_flux_groups = [0, 1].map(|m| {
-            [0, 1].map(|v| group_with("loam.slope_flux.group", &pipelines.slope_flux_layout, &[&mv[m], &vv[v], &flux_view], &[slope_sending]))
+            [0, 1].map(|v| group_with("loam.slope_flux.group", &pipelines.slope_flux_layout, &[&mv[m], &vv[v], &flux_view, &heights_view], &[slope_sending]))
         });
         let slope_apply_groups = [0, 1].map(|m| {
             [0, 1].map(|v| {
-                let views = [&mv[m], &vv[v], &flux_view, &mv[1 - m], &vv[1 - v]];
+                let views = [&mv[m], &vv[v], &flux_view, &mv[1 - m], &vv[1 - v], &heights_view];
                 group_with("loam.slope_apply.group", &pipelines.slope_apply_layout, &views, &[slope_resting, slope_sending])
             })
         });
@@ -238,6 +245,7 @@ impl World {
             wind_groups,
             overflow_groups,
             scatter_groups,
+            slope_heights_groups,
             slope_flux_groups,
             slope_apply_groups,
             advection: if scatter_fits { Advection::default_for(params_k) } else { Advection::Gather },
@@ -385,6 +393,10 @@ impl World {
                     // Over the bricks where sand does not fall (and their neighbours), in place:
                     // apply, then its result copied back (slope_bricks.wgsl).
                     let p = &self.pipelines;
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_bricks.heights"));
+                    self.bricks.encode_slope_plan(encoder, p, SlopeList::Heights, writes);
+                    let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_heights"));
+                    self.dispatch(encoder, "loam.slope_heights", &p.slope_heights, &self.slope_heights_groups[m], Listed::Slope, 0, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_bricks.flux"));
                     self.bricks.encode_slope_plan(encoder, p, SlopeList::Flux, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.slope_flux"));

@@ -1,0 +1,28 @@
+// loam.slope_heights: the local height of every voxel's column at its level (slope.wgsl), into a
+// texture, once per step before the slope kernels: loam.slope_flux and loam.slope_apply each
+// read nine of them per voxel that needs them, one texel each, where measuring them took five
+// (45 loads a voxel, twice). It runs on the bricks within two columns of bricks of one with
+// sand that does not fall (slope_bricks.wgsl): every height the slope kernels read.
+
+@group(0) @binding(0) var<uniform> u: StepUniforms;
+@group(0) @binding(1) var mass_in: texture_3d<u32>;
+@group(0) @binding(2) var heights_out: texture_storage_3d<r32uint, write>;
+
+@compute @workgroup_size(BRICK, BRICK, BRICK)
+fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let at = listed_voxel(wg, ng, lid);
+    if !at.inside {
+        return;
+    }
+    let x = at.voxel;
+    var h = 0u;
+    for (var j = -SLOPE_WINDOW; j <= SLOPE_WINDOW; j++) {
+        let y = x.y + j;
+        if y < 0 {
+            h += MASS_ONE;
+        } else if y < i32(u.size.y) {
+            h += min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);
+        }
+    }
+    textureStore(heights_out, STORE_AT(x), vec4<u32>(h, 0u, 0u, 0u));
+}
