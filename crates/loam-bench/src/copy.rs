@@ -12,13 +12,13 @@ use crate::bytes::{mass_bytes, velocity_bytes};
 /// WGSL of `loam.copy` (before the preludes and rewrite).
 pub const COPY: &str = include_str!("../../../shaders/copy.wgsl");
 
-/// `loam.copy` in the form of loam-core's kernel registry: same bindings as `loam.advect`.
+/// `loam.copy` in the form of loam-core's kernel registry: the state bindings of `loam.advect`.
 pub const COPY_KERNEL: KernelDef = KernelDef {
     label: "loam.copy",
     parts: &[COPY],
     entry_points: &[EntryPoint { name: "copy", workgroup: [BRICK, BRICK, BRICK], groups: 1 }],
     overrides: &[],
-    groups: loam_core::kernels::ADVECT.groups,
+    groups: &[loam_core::kernels::STATE_PAIR],
 };
 
 /// The full WGSL source of the copy kernel for `layout`.

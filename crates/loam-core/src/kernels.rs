@@ -80,6 +80,16 @@ const BRICK_LIST_GROUP: &[Binding] = &[
     b(4, "brick_occupied", READ_WRITE),
 ];
 
+/// A kernel that reads one copy of the state and writes the other (bindings 0-4 of `loam.advect`,
+/// which adds its flags after them): what loam-bench's roofline copy kernel declares.
+pub const STATE_PAIR: &[Binding] = &[
+    b(0, "u", BindingKind::Uniform),
+    b(1, "mass_in", MASS_READ),
+    b(2, "velocity_in", VELOCITY_READ),
+    b(3, "mass_out", MASS_WRITE),
+    b(4, "velocity_out", VELOCITY_WRITE),
+];
+
 /// Texture format of the mass field.
 pub const MASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 /// Texture format of the velocity field.
