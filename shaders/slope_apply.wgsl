@@ -46,18 +46,15 @@ fn sent_total(words: vec4<u32>) -> u32 {
     return s;
 }
 
-// floor(sqrt(n)), digit by digit: sixteen fixed steps.
+// floor(sqrt(n)) for n < 2^31: the f32 root, within one of it, corrected (the CPU port counts
+// digit by digit; the same integer, tests/gpu_matches_cpu.rs). A SIMD adapter takes the root of
+// eight lanes at once; sixteen dependent digit steps cost more there.
 fn isqrt(n: u32) -> u32 {
-    var x = n;
-    var r = 0u;
-    for (var i = 0u; i < 16u; i++) {
-        let bit = 1u << (30u - 2u * i);
-        if x >= r + bit {
-            x -= r + bit;
-            r = (r >> 1u) + bit;
-        } else {
-            r >>= 1u;
-        }
+    var r = u32(sqrt(f32(n)));
+    if r * r > n {
+        r -= 1u;
+    } else if (r + 1u) * (r + 1u) <= n {
+        r += 1u;
     }
     return r;
 }
