@@ -1,7 +1,8 @@
 // loam: the sand model's resting flag per brick (gpu/world.rs, `slope_resting`, cleared at the
-// start of each step). The kernels that write velocity before the slope rule (advection, wind)
-// flag a brick where they leave sand that does not fall: the only sand the rule can move or
-// slide (rests() in slope.wgsl). loam.slope_flux and loam.slope_apply test the flag, uniform over
+// start of each step). Advection flags a brick where it leaves sand that does not fall: the only
+// sand the rule can move or slide (rests() in slope.wgsl). Wind, which runs between them, cannot
+// stop a fall that matters there: rests() needs full sand under the voxel, which shelters it
+// from wind along y, and wind along x or z leaves the vertical speed alone. loam.slope_flux and loam.slope_apply test the flag, uniform over
 // a brick's workgroups, so the bricks of falling sand skip the rule's loads; the CPU port
 // (cpu/slope.rs) runs the rule everywhere, with the same result. Kernels that include this
 // declare `slope_resting: array<atomic<u32>>` in group 0.

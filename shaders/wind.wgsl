@@ -7,8 +7,6 @@
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var velocity_out: texture_storage_3d<rgba32sint, write>;
-// The sand model's resting flags (slope_flags.wgsl): wind can stop a fall.
-@group(0) @binding(4) var<storage, read_write> slope_resting: array<atomic<u32>>;
 
 fn is_empty(p: vec3<i32>) -> bool {
     return in_grid(p, u.size) && load_u(mass_in, p).x == 0u;
@@ -24,8 +22,7 @@ fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<
     let v_all = load_i(velocity_in, x);
     let v_in = v_all.xyz;
     var v = v_in;
-    let m = load_u(mass_in, x).x;
-    if m != 0u {
+    if load_u(mass_in, x).x != 0u {
         let w = u.wind_step;
         if w.x != 0 && is_empty(x - vec3<i32>(sign(w.x), 0, 0)) { v.x += w.x; }
         if w.y != 0 && is_empty(x - vec3<i32>(0, sign(w.y), 0)) { v.y += w.y; }
@@ -35,7 +32,6 @@ fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<
             mark_changed(at.brick);
         }
     }
-    mark_resting(at.brick, m, v.y);
     // w passes through: it holds the sand model's impact speed until loam.slope_apply.
     textureStore(velocity_out, STORE_AT(x), vec4<i32>(v, v_all.w));
 }

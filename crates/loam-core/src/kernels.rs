@@ -142,7 +142,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
 /// `loam.wind`: wind on exposed voxels.
 pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
-    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_FLAGS, shaders::WIND],
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::WIND],
     entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
     groups: &[
@@ -151,7 +151,6 @@ pub const WIND: KernelDef = KernelDef {
             b(1, "mass_in", MASS_READ),
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "velocity_out", VELOCITY_WRITE),
-            b(4, "slope_resting", READ_WRITE),
         ],
         BRICK_LIST_GROUP,
     ],

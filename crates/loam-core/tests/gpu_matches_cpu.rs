@@ -218,5 +218,11 @@ fn the_sand_model_matches_bit_for_bit() {
                 assert_identical(&c, &g, &what);
             }
         }
+        // Wind from below, stronger than gravity: it stops falling sand whose underside is
+        // exposed, after advection flagged where sand does not fall (the GPU's slope kernels
+        // run only there; such sand never rests on full sand, slope_flags.wgsl).
+        let lifting = SimParams { model: loam_core::Model::Sand, wind: [2.0, 12.0, 0.0], passes: 2, ..Default::default() };
+        let (c, g) = run_both_with(state, &lifting, 30, Advection::Scatter);
+        assert_identical(&c, &g, &format!("sand, {name}, wind from below"));
     }
 }

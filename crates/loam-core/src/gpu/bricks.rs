@@ -129,7 +129,7 @@ pub(crate) struct Bricks {
     resolve_args: wgpu::Buffer,
     resolve_plan_group: wgpu::BindGroup,
     /// The sand model's flags, cleared at the start of each step (slope_flags.wgsl): sand that
-    /// does not fall (set by advection and wind), a voxel sending slope flux (`loam.slope_flux`).
+    /// does not fall (set by advection), a voxel sending slope flux (`loam.slope_flux`).
     pub slope_resting: wgpu::Buffer,
     pub slope_sending: wgpu::Buffer,
     /// The bricks of one slope kernel, [count, ids...], its indirect arguments and planner group.

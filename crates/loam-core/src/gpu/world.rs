@@ -209,7 +209,7 @@ impl World {
             [0, 1].map(|v| group_with("loam.advect.group", &pipelines.advect_layout, &[&mv[m], &vv[v], &mv[1 - m], &vv[1 - v]], &[slope_resting]))
         });
         let wind_groups =
-            [0, 1].map(|m| [0, 1].map(|v| group_with("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]], &[slope_resting])));
+            [0, 1].map(|m| [0, 1].map(|v| group("loam.wind.group", &pipelines.wind_layout, &[&mv[m], &vv[v], &vv[1 - v]])));
         let overflow_groups = [0, 1].map(|m| group("loam.overflow.group", &pipelines.overflow_layout, &[&mv[m], &mv[1 - m]]));
         let scatter_groups = [0, 1].map(|m| {
             [0, 1].map(|v| {
