@@ -308,10 +308,25 @@ impl Bricks {
         prepare: &wgpu::ComputePipeline,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        encoder.clear_buffer(&self.list, 0, Some(4));
         encoder.clear_buffer(&self.source_list, 0, Some(4));
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.bricks"), timestamp_writes });
-        pass.set_bind_group(0, &self.plan_groups[self.last], &[]);
+        let group = &self.plan_groups[self.last];
+        self.encode_list(encoder, "loam.bricks", &self.list, group, (plan, prepare), timestamp_writes);
+    }
+
+    /// One list pass: clears `list`'s count, runs `plan` over every brick with `group`, then
+    /// `prepare` (the list's indirect arguments).
+    fn encode_list(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        list: &wgpu::Buffer,
+        group: &wgpu::BindGroup,
+        (plan, prepare): (&wgpu::ComputePipeline, &wgpu::ComputePipeline),
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        encoder.clear_buffer(list, 0, Some(4));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+        pass.set_bind_group(0, group, &[]);
         pass.set_pipeline(plan);
         let (x, y) = self.uniforms.plan_groups();
         pass.dispatch_workgroups(x, y, 1);
@@ -327,14 +342,9 @@ impl Bricks {
         pass: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        encoder.clear_buffer(&self.overflow_list, 0, Some(4));
-        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.overflow_bricks"), timestamp_writes });
-        p.set_bind_group(0, &self.overflow_plan_groups[((pass - 1) % 2) as usize], &[]);
-        p.set_pipeline(&pipelines.plan_overflow);
-        let (x, y) = self.uniforms.plan_groups();
-        p.dispatch_workgroups(x, y, 1);
-        p.set_pipeline(&pipelines.prepare_overflow);
-        p.dispatch_workgroups(1, 1, 1);
+        let group = &self.overflow_plan_groups[((pass - 1) % 2) as usize];
+        let pipelines = (&pipelines.plan_overflow, &pipelines.prepare_overflow);
+        self.encode_list(encoder, "loam.overflow_bricks", &self.overflow_list, group, pipelines, timestamp_writes);
     }
 
     /// Clears the sand model's flags, before a step's advection.
@@ -351,18 +361,13 @@ impl Bricks {
         list: SlopeList,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        encoder.clear_buffer(&self.slope_list, 0, Some(4));
-        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.slope_bricks"), timestamp_writes });
-        p.set_bind_group(0, &self.slope_plan_group, &[]);
-        p.set_pipeline(match list {
+        let plan = match list {
             SlopeList::Heights => &pipelines.plan_slope_heights,
             SlopeList::Flux => &pipelines.plan_slope_flux,
             SlopeList::Apply => &pipelines.plan_slope_apply,
-        });
-        let (x, y) = self.uniforms.plan_groups();
-        p.dispatch_workgroups(x, y, 1);
-        p.set_pipeline(&pipelines.prepare_slope);
-        p.dispatch_workgroups(1, 1, 1);
+        };
+        let pipelines = (plan, &pipelines.prepare_slope);
+        self.encode_list(encoder, "loam.slope_bricks", &self.slope_list, &self.slope_plan_group, pipelines, timestamp_writes);
     }
 
     /// Records the planning of scattering advection's resolve (after its scatter).
@@ -372,14 +377,8 @@ impl Bricks {
         pipelines: &super::pipelines::SimPipelines,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        encoder.clear_buffer(&self.resolve_list, 0, Some(4));
-        let mut p = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.resolve_bricks"), timestamp_writes });
-        p.set_bind_group(0, &self.resolve_plan_group, &[]);
-        p.set_pipeline(&pipelines.plan_resolve);
-        let (x, y) = self.uniforms.plan_groups();
-        p.dispatch_workgroups(x, y, 1);
-        p.set_pipeline(&pipelines.prepare_resolve);
-        p.dispatch_workgroups(1, 1, 1);
+        let pipelines = (&pipelines.plan_resolve, &pipelines.prepare_resolve);
+        self.encode_list(encoder, "loam.resolve_bricks", &self.resolve_list, &self.resolve_plan_group, pipelines, timestamp_writes);
     }
 
     /// Records the end of the overflow passes: their last flags become the step's.
