@@ -115,8 +115,9 @@ fn main() -> loam_core::Result<()> {
             v[v.len() / 2]
         };
         let bricks = world.active_bricks(device, queue)?.len();
+        let sources = world.source_bricks(device, queue)?.len();
         let step = median(samples.iter().map(|s| s.gpu_ms("")).collect());
-        println!("{} ({n}³): {bricks} of {} bricks, {step:.3} ms", scene.name, world.bricks().total);
+        println!("{} ({n}³): {bricks} of {} bricks ({sources} with sources), {step:.3} ms", scene.name, world.bricks().total);
         for (i, (label, _)) in samples[0].labels.iter().enumerate() {
             let ms = median(samples.iter().map(|s| s.labels.get(i).map_or(0.0, |l| l.1)).collect());
             println!("  {label:<24} {ms:9.3}");
