@@ -14,8 +14,9 @@
 @group(0) @binding(3) var flux_in: texture_3d<u32>;
 @group(0) @binding(4) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(5) var velocity_out: texture_storage_3d<rgba32sint, write>;
-// The flags per brick (slope_flags.wgsl, slope_flux.wgsl): sand that does not fall; a voxel sends.
+// The local heights (loam.slope_heights).
 @group(0) @binding(6) var heights_in: texture_3d<u32>;
+// The flags per brick (slope_flags.wgsl, slope_flux.wgsl): sand that does not fall; a voxel sends.
 @group(0) @binding(7) var<storage, read> slope_resting: array<u32>;
 @group(0) @binding(8) var<storage, read> slope_sending: array<u32>;
 
@@ -155,8 +156,8 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     let q = at.voxel;
     let m = load_u(mass_in, q).x;
     let v_all = load_i(velocity_in, q);
-    // The flags let the bricks of falling sand skip the loads: a brick far from sending ones
-    // receives nothing, and one without resting sand has none to slide.
+    // A voxel far from sending bricks receives nothing, and one in a brick without resting sand
+    // has none to slide: the flags spare them the loads (loops as slope.wgsl's lanes() says).
     var total = m;
     var moved = false;
     var acc: Momentum;

@@ -9,9 +9,10 @@
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var flux_out: texture_storage_3d<rgba32uint, write>;
-// Runs on the bricks with sand that does not fall (slope_bricks.wgsl). Flags the bricks that
-// send: slope_apply reads the flux of those only (the others' texels are stale).
+// The local heights (loam.slope_heights).
 @group(0) @binding(4) var heights_in: texture_3d<u32>;
+// This pass runs on the bricks with sand that does not fall (slope_bricks.wgsl) and flags those
+// that send: slope_apply reads the flux of those only (the others' texels are stale).
 @group(0) @binding(5) var<storage, read_write> slope_sending: array<atomic<u32>>;
 
 fn exposed(p: vec3<i32>) -> bool {
