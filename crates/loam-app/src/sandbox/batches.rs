@@ -17,8 +17,9 @@ use crate::error::{AppError, AppResult};
 /// batches become single steps.
 pub const SLOW_BATCH: Duration = Duration::from_millis(40);
 /// Most timed passes of one step: the brick list, advection (scatter, resolve list, resolve),
-/// wind, and three per overflow pass (its list, the pass, the copy back).
-const PASSES_PER_STEP: u32 = 5 + 3 * super::ui::MAX_PASSES;
+/// wind, the sand model's slope (three lists, heights, flux, apply, its copy back), and three
+/// per overflow pass (its list, the pass, the copy back).
+const PASSES_PER_STEP: u32 = 5 + 7 + 3 * super::ui::MAX_PASSES;
 
 /// A batch that landed.
 #[derive(Debug)]
