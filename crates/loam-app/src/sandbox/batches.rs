@@ -13,8 +13,9 @@ use loam_core::{FixedStep, GpuTimer, SimParams, SimPipelines, State, World};
 use super::MAX_STEPS_PER_FRAME;
 use crate::error::{AppError, AppResult};
 
-/// A batch of steps slower than this per step is followed by as long without steps, and
-/// batches become single steps.
+/// A batch of steps slower than this per step is followed by half as long without steps, and
+/// batches become single steps. (With as long, the sand model's sliding pile ran 3.7 steps/s
+/// at 37 fps on lavapipe; with half, 5.3 at 33: the frames keep 30 fps, the sand moves faster.)
 pub const SLOW_BATCH: Duration = Duration::from_millis(40);
 /// Most timed passes of one step: the brick list, advection (scatter, resolve list, resolve),
 /// wind, the sand model's slope (three lists, heights, flux, apply, its copy back), and three
@@ -52,7 +53,7 @@ pub struct Batches {
     /// Steps asked for and not launched yet.
     pending: u32,
     single_step: bool,
-    /// No batch is launched before this: after a slow batch, as long again is left to the
+    /// No batch is launched before this: after a slow batch, half as long again is left to the
     /// frames (on a software adapter the two share the same CPU cores).
     next_launch: Instant,
     /// Wall time per step, smoothed over batches, ms.
@@ -192,7 +193,7 @@ impl Batches {
         let mass = mass.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
         let wall = f.submitted.elapsed();
         if wall > SLOW_BATCH {
-            self.next_launch = Instant::now() + wall;
+            self.next_launch = Instant::now() + wall / 2;
         }
         let ms = wall.as_secs_f64() * 1e3 / f.steps.max(1) as f64;
         self.step_wall_ms = if self.step_wall_ms > 0.0 { 0.5 * (self.step_wall_ms + ms) } else { ms };
