@@ -81,18 +81,18 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     let offset = next_offset(v4, m);
     let lo = d >> vec3<u32>(FRAC_BITS);
     let source_active = brick_active[at.brick] != 0u;
-    // A source around the active bricks matters only if a part of it lands in one (the test
-    // loops over no brick for a source in an active brick: see parts_of's note on loops).
-    if !source_active && !reaches_active(s, lo, select(8u, 0u, source_active)) {
+    // A source around the active bricks matters only if a part of it lands in one.
+    if !source_active && !reaches_active(s, lo) {
         return;
     }
     // The eight parts first, then a loop over the non-empty ones only. On a SIMD adapter the
     // lanes of a group run a loop as long as its longest lane, and lavapipe runs the body of a
     // branch that no lane takes: a loop is what skips work. So a group of voxels at rest (one
     // part each) or of full sand falling by whole voxels sends one part, not eight.
-    let parts = parts_of(m, d);
+    var parts: array<u32, 8>;
     var sending = 0u;
     for (var c = 0u; c < 8u; c++) {
+        parts[c] = part_of(m, d, lo + corner(c));
         if parts[c] != 0u {
             sending |= 1u << c;
         }
@@ -107,58 +107,19 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     }
 }
 
-// The eight parts of mass m displaced by d, cell c = x + 2y + 4z of the block at d's whole
-// voxels: part_of() for each cell. The sand model's split is computed level by level, each
-// level's floors once (part_of recomputes them for every cell): the same values.
-fn parts_of(m: u32, d: vec3<i32>) -> array<u32, 8> {
-    var parts: array<u32, 8>;
-    let lo = d >> vec3<u32>(FRAC_BITS);
-    if !sand_model() {
-        for (var c = 0u; c < 8u; c++) {
-            parts[c] = share(m, d, lo + corner(c));
-        }
-        return parts;
-    }
-    let near = vec2<i32>(nearest_cell(d.x), nearest_cell(d.z));
-    let wx = vec2<u32>(axis_weight(d.x, lo.x), axis_weight(d.x, lo.x + 1));
-    let wz = vec2<u32>(axis_weight(d.z, lo.z), axis_weight(d.z, lo.z + 1));
-    for (var cy = 0u; cy < 2u; cy++) {
-        let my = axis_share(m, d.y, lo.y + i32(cy));
-        var floors: array<u32, 4>;
-        var rest = my;
-        for (var c = 0u; c < 4u; c++) {
-            let cx = c & 1u;
-            let cz = c >> 1u;
-            // level_floor's weights are never both FRAC_ONE off the nearest cell.
-            floors[c] = select(level_floor(my, wx[cx], wz[cz]), 0u, wx[cx] == 0u || wz[cz] == 0u);
-            if lo.x + i32(cx) != near.x || lo.z + i32(cz) != near.y {
-                rest -= floors[c];
-            }
-        }
-        for (var c = 0u; c < 4u; c++) {
-            let cx = c & 1u;
-            let cz = c >> 1u;
-            let is_near = lo.x + i32(cx) == near.x && lo.z + i32(cz) == near.y;
-            parts[cx + 2u * cy + 4u * cz] = select(floors[c], rest, is_near);
-        }
-    }
-    return parts;
-}
-
 // Cell c (x + 2y + 4z) of the 2x2x2 block a displaced voxel overlaps.
 fn corner(c: u32) -> vec3<i32> {
     return vec3<i32>(vec3<u32>(c, c >> 1u, c >> 2u) & vec3<u32>(1u));
 }
 
 // Whether a cell of the 2x2x2 block at s + lo (clamped to the grid: parts outside it come
-// back to the source) lies in an active brick, over the first `corners` of its (at most) eight
-// bricks.
-fn reaches_active(s: vec3<i32>, lo: vec3<i32>, corners: u32) -> bool {
+// back to the source) lies in an active brick. At most two bricks per axis.
+fn reaches_active(s: vec3<i32>, lo: vec3<i32>) -> bool {
     let top = vec3<i32>(u.size) - vec3<i32>(1);
     let b0 = vec3<u32>(clamp(s + lo, vec3<i32>(0), top)) / bricks.edge;
     let b1 = vec3<u32>(clamp(s + lo + vec3<i32>(1), vec3<i32>(0), top)) / bricks.edge;
     var reaches = false;
-    for (var c = 0u; c < corners; c++) {
+    for (var c = 0u; c < 8u; c++) {
         let b = select(b0, b1, (vec3<u32>(c, c >> 1u, c >> 2u) & vec3<u32>(1u)) == vec3<u32>(1u));
         reaches = reaches || brick_active[b.x + bricks.grid.x * (b.y + bricks.grid.y * b.z)] != 0u;
     }

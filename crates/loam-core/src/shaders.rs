@@ -21,12 +21,11 @@ pub const ADVECT_SCATTER: &str = include_str!("../../../shaders/advect_scatter.w
 pub const CONTACT: &str = include_str!("../../../shaders/contact.wgsl");
 /// `loam.wind`.
 pub const WIND: &str = include_str!("../../../shaders/wind.wgsl");
-/// The sand model's slope rule, shared by `loam.slope_flux` and `loam.slope_apply`.
-/// The sand model's slope flags per brick, set by advection, wind and loam.slope_flux.
+/// The sand model's resting flag per brick, which advection sets (`mark_resting`).
 pub const SLOPE_FLAGS: &str = include_str!("../../../shaders/slope_flags.wgsl");
 /// `loam.slope_heights`: the local heights the sand model's slope kernels read.
 pub const SLOPE_HEIGHTS: &str = include_str!("../../../shaders/slope_heights.wgsl");
-/// The sand model's slope rule, shared by loam.slope_flux and loam.slope_apply.
+/// The sand model's slope rule, shared by `loam.slope_flux` and `loam.slope_apply`.
 pub const SLOPE: &str = include_str!("../../../shaders/slope.wgsl");
 /// `loam.slope_flux`.
 pub const SLOPE_FLUX: &str = include_str!("../../../shaders/slope_flux.wgsl");
@@ -42,7 +41,6 @@ pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
 /// `loam.overflow_bricks`: the list each overflow pass runs on.
 pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks.wgsl");
-/// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
 /// `loam.slope_bricks`: the lists the sand model's slope kernels run on.
 pub const SLOPE_BRICKS: &str = include_str!("../../../shaders/slope_bricks.wgsl");
 /// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
