@@ -39,6 +39,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Per-kernel time and fraction of copy bandwidth on the current adapter.
     Bench(bench::BenchArgs),
+    /// The desktop sandbox (what `loam` alone opens), with options.
+    Sandbox(sandbox::SandboxArgs),
 }
 
 fn main() {
@@ -67,7 +69,8 @@ fn main() {
         Some(Command::Mesh(args)) => mesh::run(args),
         Some(Command::Report(args)) => report::run(args),
         Some(Command::Bench(args)) => bench::run(args),
-        None => sandbox::run(),
+        Some(Command::Sandbox(args)) => sandbox::run(args),
+        None => sandbox::run(sandbox::SandboxArgs::default()),
     };
     if let Err(e) = result {
         eprintln!("error: {}", e.one_line());

@@ -90,7 +90,7 @@ fn main() -> loam_core::Result<()> {
     let repeat: usize = args.iter().position(|a| a == "--repeat").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
     // `--landed N`: the drop scene N steps on (the ball landed, the pile sliding) instead.
     if let Some(steps) = args.iter().position(|a| a == "--landed").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()) {
-        let drop = scenes.pop().expect("the drop scene is the last");
+        let drop = scenes.into_iter().find(|s| s.name == "scene: drop, falling").expect("the drop scene is listed");
         scenes = vec![loam_bench::Scene { name: "scene: drop, landed", settle: steps, ..drop }];
     }
     // `--model seed`: the thesis's rules instead of the default sand model.

@@ -212,8 +212,8 @@ impl Meter<'_> {
 
 /// The scenes `loam bench` times a whole default step of (ms per step and multiples of a copy):
 /// a settled layer (half the grid full, at rest after 120 untimed steps), a grid in which every
-/// voxel moves (density 0.5 everywhere, moving diagonally), and [`bench_state`]'s drop while the
-/// ball is still in the air (its first steps).
+/// voxel moves (density 0.5 everywhere, moving diagonally), [`bench_state`]'s drop while the
+/// ball is still in the air (its first steps) and [`small_drop_state`]'s (issue 8's scene).
 pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let [x, y, z] = size.map(|d| d as f32);
     let mut settled = State::new(size)?;
@@ -225,7 +225,20 @@ pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
         Scene { name: "scene: all moving", state: moving.clone(), settle: 0, params: SimParams::default() },
         Scene { name: "scene: all moving, K=3", state: moving, settle: 0, params: k3 },
         Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: 0, params: SimParams::default() },
+        Scene { name: "scene: small drop, falling", state: small_drop_state(size)?, settle: 0, params: SimParams::default() },
     ])
+}
+
+/// Issue 8's drop scene (and the sandbox's): a floor four voxels deep and a ball of radius
+/// 10/64 of the smallest dimension (10 at 64³) above the centre, both at density 1.0; a quarter
+/// of [`bench_state`]'s ball by volume.
+pub fn small_drop_state(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    s.add_box([0.0, 0.0, 0.0], [x - 1.0, 3.0_f32.min(y - 1.0), z - 1.0], 1.0)?;
+    let n = x.min(y).min(z);
+    s.add_sphere([(x - 1.0) / 2.0, (y - 1.0) * 0.45, (z - 1.0) / 2.0], (n * 10.0 / 64.0).max(0.5), 1.0)?;
+    Ok(s)
 }
 
 /// One scene of [`scene_states`]: a state, steps run untimed before timing, and parameters.

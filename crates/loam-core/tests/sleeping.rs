@@ -135,6 +135,42 @@ fn a_settled_floor_sleeps_after_one_step() {
     assert_eq!(sizes, vec![world.bricks().total as usize, 0, 0, 0, 0, 0], "woken once at creation, then asleep");
 }
 
+/// The count `encode_copy_active_count` copies after the steps already submitted.
+fn active_count(dq: (&wgpu::Device, &wgpu::Queue), world: &World) -> u32 {
+    let staging = dq.0.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test.active_count"),
+        size: 4,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = dq.0.create_command_encoder(&Default::default());
+    world.encode_copy_active_count(&mut enc, &staging, 0);
+    dq.1.submit([enc.finish()]);
+    bytemuck::pod_collect_to_vec::<u8, u32>(&loam_core::gpu::resources::map_and_read(dq.0, &staging).unwrap())[0]
+}
+
+#[test]
+fn an_active_count_of_zero_means_the_steps_change_nothing_until_woken() {
+    let Some((g, _lock)) = gpu() else { return };
+    let dq = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+    let state = settled_floor([32, 16, 24], 4.0, &params);
+    let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
+    world.step(dq.0, dq.1, 1);
+    assert_eq!(active_count(dq, &world), world.bricks().total, "the first step runs on every brick");
+    assert_eq!(active_count(dq, &world) as usize, world.active_bricks(dq.0, dq.1).unwrap().len());
+    world.step(dq.0, dq.1, 1);
+    assert_eq!(active_count(dq, &world), 0, "a settled floor is asleep after one step");
+    let asleep = world.read_state(dq.0, dq.1).unwrap();
+    world.step(dq.0, dq.1, 5);
+    assert_eq!(active_count(dq, &world), 0);
+    assert_identical(&asleep, &world.read_state(dq.0, dq.1).unwrap(), "steps of a sleeping world");
+    // New parameters wake it: the count says so after the next step.
+    world.set_params(dq.1, SimParams { gravity: -9.81, ..params }).unwrap();
+    world.step(dq.0, dq.1, 1);
+    assert_eq!(active_count(dq, &world), world.bricks().total);
+}
+
 /// A scene that has come to rest on the GPU: every brick asleep.
 fn rested(dq: (&wgpu::Device, &wgpu::Queue), g: &common::Gpu, params: &SimParams) -> (World, CpuWorld) {
     let state = settled_floor([32, 20, 32], 4.0, params);

@@ -1,16 +1,18 @@
 //! The sandbox's window and event loop: input goes to the camera, the tools and the panel;
-//! each frame collects and launches the simulation's batches, applies the tools' edits,
-//! extracts the surface when the mass changed and draws it under the panel.
+//! between events a tick collects and launches the simulation's batches and applies the tools'
+//! edits; a frame is drawn when something visible changed (a batch landed, an edit, input, the
+//! camera, the panel's figures), or every frame when asked: it extracts the surface when the
+//! mass changed and draws it under the panel.
 
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use glam::Vec3;
 use loam_core::wgpu;
 use loam_render::{Frame, OrbitCamera, Renderer};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
-use winit::event_loop::ActiveEventLoop;
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
@@ -23,13 +25,19 @@ use super::{default_scene, ui, Settings, Tool};
 use crate::error::{AppError, AppResult};
 
 /// The event loop's handler: the running sandbox once the window is open, or why it stopped.
-#[derive(Default)]
 pub struct App {
+    /// The settings the window opens with.
+    initial: Settings,
     running: Option<Running>,
     error: Option<AppError>,
 }
 
 impl App {
+    /// A sandbox that opens with `settings`.
+    pub fn new(settings: Settings) -> Self {
+        Self { initial: settings, running: None, error: None }
+    }
+
     /// How the event loop ended.
     pub fn finish(self) -> AppResult<()> {
         self.error.map_or(Ok(()), Err)
@@ -41,7 +49,7 @@ impl ApplicationHandler for App {
         if self.running.is_some() {
             return;
         }
-        match Running::new(event_loop) {
+        match Running::new(event_loop, self.initial.clone()) {
             Ok(r) => self.running = Some(r),
             Err(e) => {
                 self.error = Some(e);
@@ -58,9 +66,11 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(r) = &self.running {
-            r.window.request_redraw();
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(r) = self.running.as_mut() else { return };
+        if let Err(e) = r.tick(event_loop) {
+            self.error = Some(e);
+            event_loop.exit();
         }
     }
 }
@@ -101,8 +111,27 @@ struct Running {
     mass: Vec<u32>,
     heights: Option<HeightField>,
     reset: bool,
+    last_tick: Instant,
+    /// Something visible changed since the last frame.
+    redraw: bool,
+    /// When egui asked to be drawn again (an animation, a tooltip), if it did.
+    egui_repaint_at: Option<Instant>,
+    /// When the last frame was drawn.
     last_frame: Instant,
 }
+
+/// How often the event loop wakes while the simulation runs or a tool is held, to collect and
+/// launch batches (a tick only polls: it never waits for the GPU).
+const TICK: Duration = Duration::from_millis(4);
+/// The turntable's turn rate, radians per second (a turn in 30 s).
+const TURNTABLE_RAD_PER_S: f32 = std::f32::consts::TAU / 30.0;
+/// While steps run and a frame costs more than [`COSTLY_DRAW_MS`] to draw (a software
+/// adapter: frames and steps share the CPU cores), frames are at least this far apart, so
+/// that orbiting keeps 30 fps and the steps get the rest (lavapipe, orbiting the falling
+/// ball: 42 fps drawn left it 5.6-7.6 steps/s).
+const MIN_FRAME_INTERVAL_WHILE_STEPPING: Duration = Duration::from_millis(31);
+/// See [`MIN_FRAME_INTERVAL_WHILE_STEPPING`]; a hardware GPU draws a frame in well under this.
+const COSTLY_DRAW_MS: f64 = 8.0;
 
 /// A window just opened: its device, the adapter's name, and the simulation's device.
 struct Opened {
@@ -143,11 +172,10 @@ fn open_window(event_loop: &ActiveEventLoop) -> AppResult<Opened> {
 }
 
 impl Running {
-    fn new(event_loop: &ActiveEventLoop) -> AppResult<Self> {
+    fn new(event_loop: &ActiveEventLoop, settings: Settings) -> AppResult<Self> {
         let Opened { window, gpu, adapter_line, sim_device, sim_queue } = open_window(event_loop)?;
         let renderer = Renderer::new(&gpu.device, gpu.config.format).map_err(AppError::run)?;
         let egui = ui::EguiLayer::new(&window, &gpu.device, gpu.config.format);
-        let settings = Settings::default();
         let params = settings.params().map_err(AppError::run)?;
         let state = default_scene(settings.grid);
         let batches = Batches::new(sim_device, sim_queue, &state, params, settings.max_steps)?;
@@ -171,12 +199,19 @@ impl Running {
             mass: state.mass,
             heights: None,
             reset: false,
+            last_tick: Instant::now(),
+            redraw: true,
+            egui_repaint_at: None,
             last_frame: Instant::now(),
         })
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, event: WindowEvent) -> AppResult<()> {
         let response = self.egui.on_window_event(&self.window, &event);
+        // Input, a resize or exposure may change the picture; a frame itself does not.
+        if !matches!(event, WindowEvent::RedrawRequested) {
+            self.redraw = true;
+        }
         let egui_keys = self.egui.ctx.egui_wants_keyboard_input();
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
@@ -251,24 +286,57 @@ impl Running {
                 "2" | "p" => s.tool = Tool::Pour,
                 "3" | "d" => s.tool = Tool::Dig,
                 "w" => s.wind_strength = if s.wind_strength > 0.0 { 0.0 } else { 12.0 },
+                "t" => s.turntable = !s.turntable,
                 _ => {}
             },
             _ => {}
         }
     }
 
-    /// One frame: the panel, the simulation and the tools, then the picture.
-    fn frame(&mut self) -> AppResult<()> {
+    /// Between events: the simulation and the tools, the turntable, then a frame when
+    /// something visible changed (or every time, when the panel asks for it), and when to wake.
+    fn tick(&mut self, event_loop: &ActiveEventLoop) -> AppResult<()> {
         let now = Instant::now();
-        let frame_s = (now - self.last_frame).as_secs_f64();
-        self.last_frame = now;
+        let tick_s = (now - self.last_tick).as_secs_f64();
+        self.last_tick = now;
+        self.simulate(tick_s)?;
+        self.stats.overlay.asleep = self.batches.asleep();
+        if self.settings.turntable {
+            self.camera.orbit(TURNTABLE_RAD_PER_S * tick_s as f32, 0.0);
+            self.redraw = true;
+        }
+        let egui_due = self.egui_repaint_at.is_some_and(|t| t <= now);
+        let wanted = self.redraw || egui_due || self.settings.every_frame || self.stats.due();
+        let costly = self.batches.busy() && self.stats.overlay.submit_to_idle_ms > COSTLY_DRAW_MS;
+        let too_soon = costly && now < self.last_frame + MIN_FRAME_INTERVAL_WHILE_STEPPING;
+        if wanted && !too_soon {
+            self.window.request_redraw();
+        }
+        // Ticks go on while steps are owed or a tool is held; otherwise the loop sleeps until
+        // an event, egui's next repaint or the next refresh of the figures.
+        let running = self.batches.busy() || (!self.settings.paused && !self.batches.asleep()) || self.tools.is_held();
+        let wake = if running || self.settings.turntable {
+            now + TICK
+        } else {
+            let refresh = self.stats.next_due();
+            self.egui_repaint_at.map_or(refresh, |t| t.min(refresh))
+        };
+        event_loop.set_control_flow(ControlFlow::WaitUntil(wake.max(now + Duration::from_millis(1))));
+        Ok(())
+    }
+
+    /// One frame: the panel and its settings, then the picture.
+    fn frame(&mut self) -> AppResult<()> {
+        self.redraw = false;
+        self.last_frame = Instant::now();
         self.stats.frame();
         // The window's texture first: without one there is no frame (and no egui pass to run).
         let Some(frame_tex) = self.acquire() else { return Ok(()) };
         let panel = self.egui.run(&self.window, &mut self.settings, &self.stats.overlay, self.pointer.hover, self.batches.world().steps());
+        let delay = panel.output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
+        self.egui_repaint_at = (delay < Duration::from_secs(3600)).then(|| Instant::now() + delay);
         self.act(panel.actions)?;
         self.aim(panel.output.pixels_per_point);
-        self.simulate(frame_s)?;
         self.draw(frame_tex, panel.output)
     }
 
@@ -356,8 +424,11 @@ impl Running {
     /// A batch landed: its mass goes to the view and the statistics.
     fn land(&mut self, landed: Landed) {
         self.stats.batch(&landed, self.batches.step_wall_ms());
-        self.view.update(&self.gpu.queue, &self.mass, &landed.mass);
-        self.mass = landed.mass;
+        if landed.mass != self.mass {
+            self.view.update(&self.gpu.queue, &self.mass, &landed.mass);
+            self.mass = landed.mass;
+            self.redraw = true;
+        }
     }
 
     /// The held tool's edit, when one is owed: a brush stroke on the GPU (nothing is read
@@ -374,6 +445,7 @@ impl Running {
         self.stats.edit(super::tools::Moved { poured: moved.poured, dug: moved.dug });
         self.view.update(&self.gpu.queue, &old, &self.mass);
         self.heights = Some(HeightField::from_mass(self.view.size(), &self.mass, ISO));
+        self.redraw = true;
         Ok(())
     }
 

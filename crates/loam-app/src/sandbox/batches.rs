@@ -6,11 +6,11 @@ use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use loam_core::gpu::resources::read_texture;
+use loam_core::gpu::resources::{map_and_read, read_texture};
 use loam_core::wgpu;
 use loam_core::{FixedStep, GpuTimer, SimParams, SimPipelines, State, World};
 
-use super::MAX_STEPS_PER_FRAME;
+use super::MAX_STEPS_PER_BATCH;
 use crate::error::{AppError, AppResult};
 
 /// A batch of steps slower than this per step is followed by half as long without steps, and
@@ -31,6 +31,8 @@ pub struct Landed {
     pub mass: Vec<u32>,
     /// GPU time per pass label, summed over its steps, ms, when the device has timestamps.
     pub passes_ms: Option<Vec<(&'static str, f64)>>,
+    /// Bricks its last step ran on: 0 when the world fell asleep.
+    pub active_bricks: u32,
 }
 
 /// A batch submitted, and the mass readback that follows it (made on a thread of its own, which
@@ -38,7 +40,7 @@ pub struct Landed {
 struct InFlight {
     steps: u32,
     submitted: Instant,
-    mass: mpsc::Receiver<loam_core::Result<Vec<u32>>>,
+    mass: mpsc::Receiver<loam_core::Result<(Vec<u32>, u32)>>,
 }
 
 /// The simulation's world on its own device, and the batches of steps it runs.
@@ -58,6 +60,9 @@ pub struct Batches {
     next_launch: Instant,
     /// Wall time per step, smoothed over batches, ms.
     step_wall_ms: f64,
+    /// The last batch's last step ran on no brick and nothing woke the world since: later
+    /// steps would leave the state as it is, so none is launched.
+    asleep: bool,
 }
 
 impl Batches {
@@ -65,19 +70,20 @@ impl Batches {
     pub fn new(device: wgpu::Device, queue: wgpu::Queue, state: &State, params: SimParams, max_steps: u32) -> AppResult<Self> {
         let pipelines = Arc::new(SimPipelines::new(&device));
         let world = World::new(&device, &queue, pipelines.clone(), state, params.clone())?;
-        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_FRAME * PASSES_PER_STEP);
+        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * PASSES_PER_STEP);
         Ok(Self {
             device,
             queue,
             pipelines,
             world,
             timer,
-            fixed: FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_FRAME)),
+            fixed: FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_BATCH)),
             in_flight: None,
             pending: 0,
             single_step: false,
             next_launch: Instant::now(),
             step_wall_ms: 0.0,
+            asleep: false,
         })
     }
 
@@ -101,6 +107,7 @@ impl Batches {
         self.wait()?;
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
         self.pending = 0;
+        self.asleep = false;
         Ok(())
     }
 
@@ -108,8 +115,9 @@ impl Batches {
     pub fn set_params(&mut self, params: SimParams, max_steps: u32) -> AppResult<()> {
         if params != *self.world.params() {
             self.world.set_params(&self.queue, params.clone())?;
+            self.asleep = false;
         }
-        self.fixed = FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_FRAME));
+        self.fixed = FixedStep::new(params.dt as f64, max_steps.clamp(1, MAX_STEPS_PER_BATCH));
         Ok(())
     }
 
@@ -131,7 +139,7 @@ impl Batches {
         // When one step is slower than a batch may be, batches are single steps, so the
         // stretches where frames share the cores with the simulation stay short.
         let slow = self.step_wall_ms > SLOW_BATCH.as_secs_f64() * 1e3;
-        let cap = if slow { 1 } else { max_steps.clamp(1, MAX_STEPS_PER_FRAME) };
+        let cap = if slow { 1 } else { max_steps.clamp(1, MAX_STEPS_PER_BATCH) };
         self.pending = (self.pending + steps).min(cap);
     }
 
@@ -140,9 +148,24 @@ impl Batches {
         self.in_flight.is_none()
     }
 
+    /// Whether the world is asleep: its last step ran on no brick and nothing woke it since, so
+    /// steps are not launched (they would change nothing) until an edit or new parameters.
+    pub fn asleep(&self) -> bool {
+        self.asleep
+    }
+
+    /// Whether steps are pending or in flight (the world is moving).
+    pub fn busy(&self) -> bool {
+        self.in_flight.is_some() || self.pending > 0
+    }
+
     /// Launches the pending steps when nothing is in flight and the pause after a slow batch
-    /// is over.
+    /// is over; drops them while the world is asleep.
     pub fn launch_due(&mut self) {
+        if self.asleep {
+            self.pending = 0;
+            return;
+        }
         if self.in_flight.is_none() && self.pending > 0 && Instant::now() >= self.next_launch {
             let n = std::mem::take(&mut self.pending);
             self.launch(n);
@@ -161,12 +184,24 @@ impl Batches {
         if let Some(t) = timer {
             t.resolve(&mut enc);
         }
+        let count = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.sandbox.active_count"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        self.world.encode_copy_active_count(&mut enc, &count, 0);
         self.queue.submit([enc.finish()]);
         let (tx, rx) = mpsc::channel();
         let (device, queue) = (self.device.clone(), self.queue.clone());
         let (texture, size) = (self.world.mass_texture().clone(), self.world.size());
         std::thread::spawn(move || {
-            let _ = tx.send(read_texture::<u32>(&device, &queue, &texture, size, 4));
+            let read = || -> loam_core::Result<(Vec<u32>, u32)> {
+                let mass = read_texture::<u32>(&device, &queue, &texture, size, 4)?;
+                let words: Vec<u32> = bytemuck::pod_collect_to_vec(&map_and_read(&device, &count)?);
+                Ok((mass, words[0]))
+            };
+            let _ = tx.send(read());
         });
         self.in_flight = Some(InFlight { steps, submitted, mass: rx });
     }
@@ -188,9 +223,12 @@ impl Batches {
         self.landed(mass)
     }
 
-    fn landed(&mut self, mass: loam_core::Result<Vec<u32>>) -> AppResult<Option<Landed>> {
+    fn landed(&mut self, read: loam_core::Result<(Vec<u32>, u32)>) -> AppResult<Option<Landed>> {
         let f = self.in_flight.take().expect("a batch in flight");
-        let mass = mass.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
+        let (mass, active_bricks) = read.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
+        // An edit made while the batch ran would have cleared `asleep` after this launch; edits
+        // wait for an idle world, so the count read is the world's latest.
+        self.asleep = active_bricks == 0;
         let wall = f.submitted.elapsed();
         if wall > SLOW_BATCH {
             self.next_launch = Instant::now() + wall / 2;
@@ -207,7 +245,7 @@ impl Batches {
             }
             None => None,
         };
-        Ok(Some(Landed { steps: f.steps, mass, passes_ms }))
+        Ok(Some(Landed { steps: f.steps, mass, passes_ms, active_bricks }))
     }
 
     /// The world's state (waits for the GPU); only between batches.
@@ -224,6 +262,7 @@ impl Batches {
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.brush") });
         self.world.encode_brush(&self.device, &mut enc, stroke)?;
         self.queue.submit([enc.finish()]);
+        self.asleep = false;
         Ok(())
     }
 }

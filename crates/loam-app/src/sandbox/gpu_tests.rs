@@ -12,6 +12,10 @@ use super::batches::Batches;
 use super::default_scene;
 use super::view::{GridView, ISO};
 
+/// The tests of this file take turns with the device (lavapipe and wgpu have had bugs with
+/// devices made concurrently).
+static DEVICE_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Extracts until the surface fits (growing it as the sandbox does); returns the mesh.
 fn extract(view: &mut GridView, device: &wgpu::Device, queue: &wgpu::Queue) -> Mesh {
     loop {
@@ -38,6 +42,7 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
         return;
     }
+    let _turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let ctx = loam_core::create_device_from_env().unwrap();
     eprintln!("adapter: {}", ctx.adapter_line());
     let (device, queue) = (&ctx.device, &ctx.queue);
@@ -81,4 +86,45 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         }
         assert_eq!(batches.read_state().unwrap().mass, host, "{what}: GPU strokes and the host's copy agree");
     }
+}
+
+#[test]
+fn a_world_at_rest_falls_asleep_launches_no_steps_and_an_edit_wakes_it() {
+    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
+        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
+        return;
+    }
+    let _turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let ctx = loam_core::create_device_from_env().unwrap();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut floor = loam_core::State::new([24, 16, 24]).unwrap();
+    floor.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();
+    let mut batches = Batches::new(device.clone(), queue.clone(), &floor, SimParams::default(), 2).unwrap();
+    // Schedules steps and launches them once the pause after a slow batch is over (the first
+    // batch compiles the pipelines); `None` when nothing was launched within 5 s.
+    let run_batch = |batches: &mut Batches| {
+        batches.schedule(1.0, false, 2);
+        let start = std::time::Instant::now();
+        while batches.idle() && start.elapsed().as_secs() < 5 {
+            batches.launch_due();
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        batches.wait().unwrap()
+    };
+    // The first step wakes every brick; the next finds the floor at rest.
+    let first = run_batch(&mut batches).expect("a batch ran");
+    assert_eq!((first.steps, first.active_bricks), (2, 0), "asleep after the second step");
+    assert!(batches.asleep());
+    let steps = batches.world().steps();
+    assert!(run_batch(&mut batches).is_none(), "no batch is launched while asleep");
+    assert_eq!(batches.world().steps(), steps);
+    assert!(!batches.busy());
+    // A pour wakes it: the next batch runs on the bricks the stroke changed.
+    let stroke = loam_core::gpu::brush::Stroke::sphere([24, 16, 24], [12.0, 10.0, 12.0], 2.0, 1.0, true).unwrap().unwrap();
+    batches.brush(&stroke).unwrap();
+    assert!(!batches.asleep());
+    let woken = run_batch(&mut batches).expect("the edit woke the world");
+    assert_eq!(woken.steps, 2);
+    assert!(woken.active_bricks > 0, "the poured sand falls");
+    assert_eq!(batches.world().steps(), steps + 2);
 }

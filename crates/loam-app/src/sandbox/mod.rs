@@ -30,18 +30,29 @@ use crate::error::{AppError, AppResult};
 pub const GRID_SIZES: [u32; 4] = [32, 48, 64, 96];
 /// The grid the sandbox opens with.
 pub const DEFAULT_GRID: u32 = 64;
-/// Most simulation steps in one frame.
-pub const MAX_STEPS_PER_FRAME: u32 = 8;
+/// Most simulation steps in one batch.
+pub const MAX_STEPS_PER_BATCH: u32 = 8;
+
+/// `loam sandbox`'s options (the panel's switches they set can be changed there later).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct SandboxArgs {
+    /// The camera turns about the grid on its own (a turn in 30 s).
+    #[arg(long)]
+    pub turntable: bool,
+    /// Draw a frame every time the loop wakes, not only when something visible changed.
+    #[arg(long)]
+    pub every_frame: bool,
+}
 
 /// Opens the sandbox window and runs until it is closed. Without a display it returns an error
 /// pointing to `loam render`.
-pub fn run() -> AppResult<()> {
+pub fn run(args: SandboxArgs) -> AppResult<()> {
     let no_display = || AppError::run("no display to open the sandbox window on (DISPLAY / WAYLAND_DISPLAY unset or unusable); for headless frames use `loam render --scene drop --out frame.png`");
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         return Err(no_display());
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::run(format!("{}: {e}", no_display())))?;
-    let mut app = app::App::default();
+    let mut app = app::App::new(Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() });
     event_loop.run_app(&mut app).map_err(|e| AppError::run(format!("event loop: {e}")))?;
     app.finish()
 }
@@ -80,8 +91,12 @@ pub struct Settings {
     pub brush_radius: f32,
     /// Brush strength: capacity added or removed per edit at the brush centre.
     pub brush_amount: f32,
-    /// Most steps per frame.
+    /// Most steps per batch.
     pub max_steps: u32,
+    /// The camera turns about the grid on its own.
+    pub turntable: bool,
+    /// A frame is drawn every time the loop wakes, not only when something visible changed.
+    pub every_frame: bool,
     /// The rules (seed or sand).
     pub model: loam_core::Model,
     /// The sand model's angle of repose, degrees.
@@ -102,6 +117,8 @@ impl Default for Settings {
             brush_radius: 3.0,
             brush_amount: 0.5,
             max_steps: 2,
+            turntable: false,
+            every_frame: false,
             model: loam_core::Model::Sand,
             repose: loam_core::params::DEFAULT_REPOSE,
         }

@@ -14,10 +14,16 @@ pub const READBACK_PERIOD: Duration = Duration::from_millis(500);
 /// Live figures for the overlay.
 #[derive(Clone, Debug, Default)]
 pub struct Overlay {
-    /// Frames per second (over the last readback period).
+    /// Frames drawn per second (over the last readback period): frames are drawn when
+    /// something visible changed, or every time the loop wakes when the panel asks.
     pub fps: f64,
-    /// Mean frame time, ms.
+    /// Mean time between frames drawn, ms.
     pub frame_ms: f64,
+    /// The world is asleep: its last step ran on no brick, and no step is launched until an
+    /// edit or new parameters wake it.
+    pub asleep: bool,
+    /// Bricks the last batch's last step ran on.
+    pub active_bricks: u32,
     /// Simulation steps per second of wall time.
     pub steps_per_s: f64,
     /// GPU time per pass of the last timed batch, ms, by label.
@@ -100,6 +106,11 @@ impl Stats {
         self.last_refresh.elapsed() >= READBACK_PERIOD
     }
 
+    /// When the next timed frame is due.
+    pub fn next_due(&self) -> Instant {
+        self.last_refresh + READBACK_PERIOD
+    }
+
     /// Counts a frame.
     pub fn frame(&mut self) {
         self.frames += 1;
@@ -118,6 +129,7 @@ impl Stats {
         let n = landed.steps.max(1) as f64;
         let o = &mut self.overlay;
         o.step_wall_ms = step_wall_ms;
+        o.active_bricks = landed.active_bricks;
         if let Some(passes) = &landed.passes_ms {
             o.step_ms = passes.iter().map(|(_, ms)| ms).sum::<f64>() / n;
             o.passes_ms = passes.iter().map(|(l, ms)| (*l, ms / n)).collect();
@@ -139,9 +151,11 @@ impl Stats {
         o.steps = steps;
         o.readback_ms = host_start.elapsed().as_secs_f64() * 1e3;
         log::info!(
-            "fps {:.1} | frame {:.1} ms | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}) | overflowed {} | {} triangles",
+            "fps {:.1} | frame {:.1} ms | {} ({} bricks) | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}) | overflowed {} | {} triangles",
             o.fps,
             o.frame_ms,
+            if o.asleep { "asleep" } else { "awake" },
+            o.active_bricks,
             o.step_wall_ms,
             o.step_ms,
             o.steps_per_s,

@@ -83,12 +83,16 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
                 }
             });
         });
-        ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_FRAME).text("max steps/frame"));
+        ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_BATCH).text("max steps/batch"));
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut s.turntable, "turntable");
+            ui.checkbox(&mut s.every_frame, "draw every frame");
+        });
         a.reset_camera = ui.button("Frame the grid").clicked();
         ui.separator();
         figures(ui, o, hover, steps);
         ui.separator();
-        ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind\nright drag orbit · wheel zoom · Esc quit");
+        ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
         ui.small(&o.adapter);
     });
     a
@@ -96,8 +100,8 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
 
 /// The live figures under the switches.
 fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64) {
-    ui.monospace(format!("{:.1} fps  ({:.1} ms/frame)", o.fps, o.frame_ms));
-    ui.monospace(format!("step {steps}  {:.1} steps/s", o.steps_per_s));
+    ui.monospace(format!("{:.1} fps  (drawn when it changes)", o.fps));
+    ui.monospace(format!("step {steps}  {:.1} steps/s{}", o.steps_per_s, if o.asleep { "  asleep" } else { "" }));
     ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
     ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
     if o.timestamps {

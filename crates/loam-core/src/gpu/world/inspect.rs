@@ -17,6 +17,14 @@ impl World {
         self.read_list(device, queue, &self.bricks.source_list)
     }
 
+    /// Records a copy of the number of bricks the last recorded step ran on (one u32) into
+    /// `dst` at `offset` (a COPY_DST buffer). Zero means the world is asleep: every later step
+    /// leaves the state as it is until an edit (`set_state`, `wake_box`, a brush stroke) or
+    /// `set_params` wakes it, so a caller that reads it back may stop stepping until then.
+    pub fn encode_copy_active_count(&self, encoder: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer, offset: u64) {
+        encoder.copy_buffer_to_buffer(&self.bricks.list, 0, dst, offset, 4);
+    }
+
     fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {
         let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
