@@ -213,7 +213,8 @@ impl Meter<'_> {
 /// The scenes `loam bench` times a whole default step of (ms per step and multiples of a copy):
 /// a settled layer (half the grid full, at rest after 120 untimed steps), a grid in which every
 /// voxel moves (density 0.5 everywhere, moving diagonally), [`bench_state`]'s drop while the
-/// ball is still in the air (its first steps) and [`small_drop_state`]'s (issue 8's scene).
+/// ball is still in the air ([`DROP_SETTLE`] steps after the release) and
+/// [`small_drop_state`]'s (issue 8's scene).
 pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let [x, y, z] = size.map(|d| d as f32);
     let mut settled = State::new(size)?;
@@ -224,10 +225,16 @@ pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
         Scene { name: "scene: settled", state: settled, settle: 120, params: SimParams::default() },
         Scene { name: "scene: all moving", state: moving.clone(), settle: 0, params: SimParams::default() },
         Scene { name: "scene: all moving, K=3", state: moving, settle: 0, params: k3 },
-        Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: 0, params: SimParams::default() },
-        Scene { name: "scene: small drop, falling", state: small_drop_state(size)?, settle: 0, params: SimParams::default() },
+        // Ten steps after the release: the ball still falls (it lands after about a hundred at
+        // 64³), and the first steps' transients (every brick woken by the new state, the
+        // floor settling) are behind.
+        Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
+        Scene { name: "scene: drop r10, falling", state: small_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
     ])
 }
+
+/// Untimed steps of the drop scenes before they are timed.
+pub const DROP_SETTLE: u32 = 10;
 
 /// Issue 8's drop scene (and the sandbox's): a floor four voxels deep and a ball of radius
 /// 10/64 of the smallest dimension (10 at 64³) above the centre, both at density 1.0; a quarter

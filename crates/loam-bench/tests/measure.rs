@@ -24,7 +24,7 @@ fn measure_kernels_runs_once() {
     assert_eq!(names[5..8], ["loam.advect.k1 gather", "loam.advect.k2 gather", "loam.advect.k3 gather"]);
     assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
     assert_eq!(names[14..16], ["loam.surface (MC)", "step + extract"]);
-    assert_eq!(names[16..], ["scene: settled", "scene: all moving", "scene: all moving, K=3", "scene: drop, falling", "scene: small drop, falling"]);
+    assert_eq!(names[16..], ["scene: settled", "scene: all moving", "scene: all moving, K=3", "scene: drop, falling", "scene: drop r10, falling"]);
     assert_eq!(report.rows.len(), 20);
     for r in &report.rows {
         assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
