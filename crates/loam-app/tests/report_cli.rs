@@ -196,12 +196,12 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     let out = loam(&["bench", "--size", "8", "--reps", "1", "--json", json.to_str().unwrap()]);
     ok(&out);
     let text = String::from_utf8_lossy(&out.stdout);
-    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling"] {
+    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling", "scene: drop r10, falling"] {
         assert!(text.contains(k), "{k} missing from\n{text}");
     }
     let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();
     let kernels = v["kernels"].as_array().unwrap();
-    assert_eq!(kernels.len(), 20);
+    assert_eq!(kernels.len(), 21);
     assert!(kernels.iter().all(|k| k["multiple_of_copy"].as_f64().unwrap() > 0.0));
     assert_eq!(kernels[0]["name"], "loam.copy");
     assert_eq!(kernels[0]["fraction_of_copy"], 1.0);
