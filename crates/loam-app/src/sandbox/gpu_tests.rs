@@ -111,9 +111,17 @@ fn a_world_at_rest_falls_asleep_launches_no_steps_and_an_edit_wakes_it() {
         }
         batches.wait().unwrap()
     };
-    // The first step wakes every brick; the next finds the floor at rest.
+    // The first step wakes every brick; the next finds the floor at rest (a batch is one step
+    // where steps are slow, two otherwise).
     let first = run_batch(&mut batches).expect("a batch ran");
-    assert_eq!((first.steps, first.active_bricks), (2, 0), "asleep after the second step");
+    if first.steps == 1 {
+        assert_eq!(first.active_bricks, batches.world().bricks().total, "the first step runs everywhere");
+        assert!(!batches.asleep());
+        let second = run_batch(&mut batches).expect("a second batch ran");
+        assert_eq!(second.active_bricks, 0, "asleep after the second step");
+    } else {
+        assert_eq!((first.steps, first.active_bricks), (2, 0), "asleep after the second step");
+    }
     assert!(batches.asleep());
     let steps = batches.world().steps();
     assert!(run_batch(&mut batches).is_none(), "no batch is launched while asleep");
@@ -124,7 +132,6 @@ fn a_world_at_rest_falls_asleep_launches_no_steps_and_an_edit_wakes_it() {
     batches.brush(&stroke).unwrap();
     assert!(!batches.asleep());
     let woken = run_batch(&mut batches).expect("the edit woke the world");
-    assert_eq!(woken.steps, 2);
     assert!(woken.active_bricks > 0, "the poured sand falls");
-    assert_eq!(batches.world().steps(), steps + 2);
+    assert_eq!(batches.world().steps(), steps + woken.steps as u64);
 }
