@@ -39,10 +39,15 @@ fn brick_of(p: vec3<i32>) -> u32 {
 
 // Adds a signed 64-bit value (two's complement, as lo/hi) into two u32 atomics: the carry out
 // of the low word goes into the high word, so the final pair is the exact sum in any order.
+// The high word's add is left out when it adds zero (a small positive value without a carry, a
+// small negative one with): most of them, since |part * v| is mostly below 2^32.
 fn add_wide_atomic(at: u32, v: vec2<u32>) {
     let old = atomicAdd(&acc[at], v.x);
     let carry = select(0u, 1u, old > 0xFFFFFFFFu - v.x);
-    atomicAdd(&acc[at + 1u], v.y + carry);
+    let hi = v.y + carry;
+    if hi != 0u {
+        atomicAdd(&acc[at + 1u], hi);
+    }
 }
 
 // part * v as a 64-bit two's-complement pair.

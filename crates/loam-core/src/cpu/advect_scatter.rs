@@ -11,12 +11,15 @@ use crate::StepUniforms;
 pub const ACC_WORDS: usize = 8;
 
 /// Adds a signed 64-bit value (two's complement lo/hi) to a pair of words, carrying as the
-/// shader's two atomics do.
+/// shader's two atomics do (which leave out the high word's add when it adds zero).
 fn add_wide_atomic(acc: &mut [u32], at: usize, v: [u32; 2]) {
     let old = acc[at];
     acc[at] = old.wrapping_add(v[0]);
     let carry = u32::from(old > u32::MAX - v[0]);
-    acc[at + 1] = acc[at + 1].wrapping_add(v[1].wrapping_add(carry));
+    let hi = v[1].wrapping_add(carry);
+    if hi != 0 {
+        acc[at + 1] = acc[at + 1].wrapping_add(hi);
+    }
 }
 
 fn momentum(part: u32, v: i32) -> [u32; 2] {
