@@ -20,7 +20,8 @@ struct StepUniforms {
     max_speed: i32,
     // The neighbourhood size K (eq. 3.2): displacements are held to K voxels per axis.
     k: i32,
-    // The model: MODEL_SEED or MODEL_SAND (params.rs, Model).
+    // The model: MODEL_SEED or MODEL_SAND (params.rs, Model). The CPU reference reads it; the
+    // kernels are compiled for one model each instead (MODEL in contact.wgsl).
     model: u32,
     _pad: u32,
     // The sand model's slope (slope.wgsl): how far, in mass units, a stable surface may rise
@@ -201,7 +202,3 @@ fn weighted_mean(pos: vec2<u32>, neg: vec2<u32>, total: u32) -> i32 {
     return -i32(div_wide(sub_wide(neg, pos), total));
 }
 
-// The sand model's contact rules (params.rs, Model::Sand), shared by both advection kernels.
-fn sand_model() -> bool {
-    return u.model == MODEL_SAND;
-}

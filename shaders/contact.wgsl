@@ -7,6 +7,17 @@
 // advection to loam.slope_apply within a step, for sand that came to rest, minus the impact
 // speed it brought beyond this step's gravity (w <= 0).
 
+// The model the pipeline was compiled for (params.rs, Model): the advection kernels are
+// specialised on it rather than branching on the uniform `u.model`. (lavapipe specialises a
+// shader on the uniform values its branches read and compiled the scatter again at every
+// dispatch: 3.4 ms a step from the shader cache, 148 ms without one.)
+override MODEL: u32 = MODEL_SAND;
+
+// The sand model's contact rules (params.rs, Model::Sand), shared by both advection kernels.
+fn sand_model() -> bool {
+    return MODEL == MODEL_SAND;
+}
+
 // Displacement u*dt of a voxel of mass m in 1/FRAC_ONE voxel, held within K voxels so that no
 // part of a voxel can land where no gatherer looks (mass would vanish otherwise). In the sand
 // model a full voxel moves vertically by whole voxels, the fraction carried in w: a full body

@@ -1,9 +1,10 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
 //! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
-//! [--parts] [--edges] [--landed N] [--repeat R] [--model seed]`: `--parts` times the drop scene's parts woken, `--edges` each
+//! [--parts] [--edges] [--landed N] [--repeat R] [--model seed] [--scene TEXT]`: `--parts` times the drop scene's parts woken, `--edges` each
 //! scene's step for bricks of 4, 8 and 16 voxels (the brick-size measurement of
 //! docs/performance.md), `--landed N` the drop scene N steps after the release, `--repeat R` the
-//! median of R steps, `--model seed` the thesis's rules.
+//! median of R steps, `--model seed` the thesis's rules, `--scene TEXT` only the scenes
+//! whose name contains TEXT.
 
 use std::sync::Arc;
 
@@ -99,6 +100,10 @@ fn main() -> loam_core::Result<()> {
             scene.params = loam_core::SimParams { k: scene.params.k, ..loam_core::SimParams::seed() };
         }
     }
+    // `--scene TEXT`: only the scenes whose name contains TEXT.
+    if let Some(only) = args.iter().position(|a| a == "--scene").and_then(|i| args.get(i + 1)) {
+        scenes.retain(|s| s.name.contains(only.as_str()));
+    }
     for scene in scenes {
         let mut world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
         world.step(device, queue, scene.settle + 1);
@@ -117,7 +122,16 @@ fn main() -> loam_core::Result<()> {
         let bricks = world.active_bricks(device, queue)?.len();
         let sources = world.source_bricks(device, queue)?.len();
         let step = median(samples.iter().map(|s| s.gpu_ms("")).collect());
-        println!("{} ({n}³): {bricks} of {} bricks ({sources} with sources), {step:.3} ms", scene.name, world.bricks().total);
+        // The same steps untimed, submitted and waited for one by one: wall time per step.
+        let mut walls = Vec::new();
+        for _ in 0..repeat {
+            let t = std::time::Instant::now();
+            world.step(device, queue, 1);
+            device.poll(loam_core::wgpu::PollType::wait_indefinitely()).map_err(loam_core::Error::Poll)?;
+            walls.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        let wall = median(walls);
+        println!("{} ({n}³): {bricks} of {} bricks ({sources} with sources), {step:.3} ms (timestamps), {wall:.3} ms wall", scene.name, world.bricks().total);
         for (i, (label, _)) in samples[0].labels.iter().enumerate() {
             let ms = median(samples.iter().map(|s| s.labels.get(i).map_or(0.0, |l| l.1)).collect());
             println!("  {label:<24} {ms:9.3}");

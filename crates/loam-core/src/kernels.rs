@@ -100,7 +100,7 @@ pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT],
     entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &["K"],
+    overrides: &["MODEL", "K"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -122,7 +122,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
         EntryPoint { name: "scatter", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "resolve", workgroup: BRICK_GROUP, groups: 2 },
     ],
-    overrides: &[],
+    overrides: &["MODEL"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),

@@ -226,3 +226,31 @@ fn the_sand_model_matches_bit_for_bit() {
         assert_identical(&c, &g, &format!("sand, {name}, wind from below"));
     }
 }
+
+#[test]
+fn switching_the_model_between_steps_switches_the_kernels() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    // The advection kernels are compiled for one model each (MODEL in contact.wgsl): a world
+    // whose parameters change model mid-run must run the other model's kernels from then on.
+    let mut state = loam_core::State::new([12, 16, 10]).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [11.0, 2.0, 9.0], 1.0).unwrap();
+    state.add_box([3.0, 7.0, 3.0], [8.0, 11.0, 6.0], 1.0).unwrap();
+    let seed = SimParams { gravity: 9.81 * 4.0, ..SimParams::seed() };
+    let sand = SimParams { model: loam_core::Model::Sand, ..seed.clone() };
+    for advection in [Advection::Gather, Advection::Scatter] {
+        for (first, then) in [(&seed, &sand), (&sand, &seed)] {
+            let mut world = World::new(device, queue, g.pipelines.clone(), &state, first.clone()).unwrap();
+            world.set_advection(advection);
+            let mut cpu = CpuWorld::new(state.clone(), first.clone()).unwrap();
+            world.step(device, queue, 6);
+            cpu.step_n(6);
+            world.set_params(queue, then.clone()).unwrap();
+            cpu.set_params(then.clone()).unwrap();
+            world.step(device, queue, 12);
+            cpu.step_n(12);
+            let what = format!("{:?} then {:?}, {advection:?}", first.model, then.model);
+            assert_identical(cpu.state(), &world.read_state(device, queue).unwrap(), &what);
+        }
+    }
+}

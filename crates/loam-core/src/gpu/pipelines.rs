@@ -2,7 +2,7 @@
 //! ([`crate::kernels`]), shared by every world on it.
 
 use crate::kernels::{ADVECT, ADVECT_SCATTER, BRICKS, BRUSH, OVERFLOW, OVERFLOW_BRICKS, RESOLVE_BRICKS, SLOPE_APPLY, SLOPE_BRICKS, SLOPE_HEIGHTS, SLOPE_FLUX, WIND};
-use crate::params::{Heuristic, Reach};
+use crate::params::{Heuristic, Model, Reach};
 use crate::plan::Kernel;
 use crate::shaders::TextureLayout;
 
@@ -20,8 +20,10 @@ pub struct SimPipelines {
     pub(crate) slope_apply_layout: wgpu::BindGroupLayout,
     pub(crate) slope_flux: wgpu::ComputePipeline,
     pub(crate) slope_apply: wgpu::ComputePipeline,
-    pub(crate) scatter: wgpu::ComputePipeline,
-    pub(crate) resolve: wgpu::ComputePipeline,
+    /// By model (`Model as usize`): the advection kernels are specialised on it (contact.wgsl).
+    pub(crate) scatter: [wgpu::ComputePipeline; 2],
+    /// By model (`Model as usize`), like `scatter`.
+    pub(crate) resolve: [wgpu::ComputePipeline; 2],
     /// Group 1 of every simulation kernel: the active bricks.
     pub(crate) brick_list_layout: wgpu::BindGroupLayout,
     pub(crate) plan_layout: wgpu::BindGroupLayout,
@@ -45,7 +47,8 @@ pub struct SimPipelines {
     pub(crate) brush: wgpu::ComputePipeline,
     pub(crate) prepare_bricks: wgpu::ComputePipeline,
     /// One per K, K = 1 first.
-    advect: Vec<wgpu::ComputePipeline>,
+    /// advect[K index][model].
+    advect: Vec<[wgpu::ComputePipeline; 2]>,
     wind: wgpu::ComputePipeline,
     overflow: [wgpu::ComputePipeline; 4],
 }
@@ -84,8 +87,11 @@ impl SimPipelines {
         ]
         .map(|(entry, label)| SLOPE_BRICKS.pipeline(device, &slope_plan_module, &slope_plan_layouts, entry, label, &[]));
         let scatter_module = ADVECT_SCATTER.module(device, tex);
-        let scatter = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &[]);
-        let resolve = ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &[]);
+        let model_constant = |m: Model| [("MODEL", m as u32 as f64)];
+        let scatter = Model::ALL
+            .map(|m| ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "scatter", "loam.advect.scatter", &model_constant(m)));
+        let resolve = Model::ALL
+            .map(|m| ADVECT_SCATTER.pipeline(device, &scatter_module, &scatter_layouts, "resolve", "loam.advect.resolve", &model_constant(m)));
         let brush_layouts = BRUSH.bind_group_layouts(device, tex);
         let brush = BRUSH.pipeline(device, &BRUSH.module(device, tex), &brush_layouts, "brush", "loam.brush", &[]);
         let overflow_plan_layouts = OVERFLOW_BRICKS.bind_group_layouts(device, tex);
@@ -108,7 +114,7 @@ impl SimPipelines {
         let advect = Reach::seed()
             .map(|k| {
                 let label = Kernel::Advect { k }.label();
-                ADVECT.pipeline(device, &advect_module, &advect_layouts, "advect", label, &[("K", k.get() as f64)])
+                Model::ALL.map(|m| ADVECT.pipeline(device, &advect_module, &advect_layouts, "advect", label, &[("K", k.get() as f64), ("MODEL", m as u32 as f64)]))
             })
             .collect();
         let wind = WIND.pipeline(device, &WIND.module(device, tex), &wind_layouts, "wind", Kernel::Wind.label(), &[]);
@@ -163,16 +169,21 @@ impl SimPipelines {
         self.layout
     }
 
-    /// The gathering advection kernel for `k`, compiled for the seed's K only.
-    pub(crate) fn gather(&self, k: Reach) -> Option<&wgpu::ComputePipeline> {
-        self.advect.get(k.index())
+    /// The gathering advection kernel for `k` and `model`, compiled for the seed's K only.
+    pub(crate) fn gather(&self, k: Reach, model: Model) -> Option<&wgpu::ComputePipeline> {
+        self.advect.get(k.index()).map(|by_model| &by_model[model as usize])
+    }
+
+    /// Scattering advection's two kernels for `model`: the scatter and the resolve.
+    pub(crate) fn scatter(&self, model: Model) -> (&wgpu::ComputePipeline, &wgpu::ComputePipeline) {
+        (&self.scatter[model as usize], &self.resolve[model as usize])
     }
 
     /// The pipeline of a one-pass kernel (wind, overflow); advection is [`SimPipelines::gather`]
     /// or scatter + resolve.
     pub(crate) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
         match kernel {
-            Kernel::Advect { .. } => &self.scatter,
+            Kernel::Advect { .. } => &self.scatter[Model::Sand as usize],
             Kernel::Wind => &self.wind,
             Kernel::Slope => &self.slope_apply,
             Kernel::Overflow(h) => &self.overflow[(h.number() - 1) as usize],

@@ -369,17 +369,18 @@ impl World {
             let (m, v) = (self.current_mass, self.current_velocity);
             match kernel {
                 Kernel::Advect { k } => {
-                    if let Some(gather) = self.pipelines.gather(k).filter(|_| self.advection == Advection::Gather) {
+                    if let Some(gather) = self.pipelines.gather(k, self.params.model).filter(|_| self.advection == Advection::Gather) {
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
                         self.dispatch(encoder, kernel.label(), gather, &self.advect_groups[m][v], Listed::Active, 0, writes);
                     } else {
                         let group = &self.scatter_groups[m][v];
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.scatter"));
-                        self.dispatch(encoder, "loam.advect.scatter", &self.pipelines.scatter, group, Listed::Sources, 0, writes);
+                        let (scatter, resolve) = self.pipelines.scatter(self.params.model);
+                        self.dispatch(encoder, "loam.advect.scatter", scatter, group, Listed::Sources, 0, writes);
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.resolve_bricks"));
                         self.bricks.encode_resolve_plan(encoder, &self.pipelines, writes);
                         let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.advect.resolve"));
-                        self.dispatch(encoder, "loam.advect.resolve", &self.pipelines.resolve, group, Listed::Resolve, 0, writes);
+                        self.dispatch(encoder, "loam.advect.resolve", resolve, group, Listed::Resolve, 0, writes);
                     }
                     self.current_mass = 1 - m;
                     self.current_velocity = 1 - v;
