@@ -301,6 +301,7 @@ impl Running {
         self.last_tick = now;
         self.simulate(tick_s)?;
         self.stats.overlay.asleep = self.batches.asleep();
+        self.stats.overlay.every_frame = self.settings.every_frame;
         if self.settings.turntable {
             self.camera.orbit(TURNTABLE_RAD_PER_S * tick_s as f32, 0.0);
             self.redraw = true;

@@ -29,92 +29,85 @@ pub struct Actions {
 pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64) -> Actions {
     let mut a = Actions::default();
     egui::Panel::left("loam.sandbox.panel").resizable(false).exact_size(PANEL_WIDTH).show(ui, |ui| {
-        ui.heading("Loam sandbox");
-        ui.horizontal(|ui| {
-            if ui.button(if s.paused { "▶ Run" } else { "⏸ Pause" }).clicked() {
-                s.paused = !s.paused;
-            }
-            a.step = ui.button("Step").clicked();
-            a.reset = ui.button("Reset").clicked();
-        });
-        ui.separator();
-        ui.label("Tool (left button)");
-        ui.horizontal(|ui| {
-            ui.selectable_value(&mut s.tool, Tool::Orbit, "Orbit");
-            ui.selectable_value(&mut s.tool, Tool::Pour, "Pour");
-            ui.selectable_value(&mut s.tool, Tool::Dig, "Dig");
-        });
-        ui.add(egui::Slider::new(&mut s.brush_radius, 1.0..=10.0).text("brush radius"));
-        ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
-        ui.separator();
-        ui.label("Wind");
-        ui.add(egui::Slider::new(&mut s.wind_dir_deg, -180.0..=180.0).text("direction °"));
-        ui.add(egui::Slider::new(&mut s.wind_strength, 0.0..=40.0).text("strength"));
-        ui.separator();
-        ui.label("Simulation");
-        ui.horizontal(|ui| {
-            ui.label("model");
-            for m in loam_core::Model::ALL {
-                ui.selectable_value(&mut s.model, m, m.name());
-            }
-        });
-        let repose = egui::Slider::new(&mut s.repose, loam_core::params::REPOSE_RANGE).text("angle of repose °");
-        ui.add_enabled(s.model == loam_core::Model::Sand, repose);
-        ui.horizontal(|ui| {
-            ui.label("K");
-            for k in [1, 2, 3, 8, 16] {
-                ui.selectable_value(&mut s.k, k, k.to_string());
-            }
-        });
-        ui.horizontal(|ui| {
-            ui.label("heuristic");
-            egui::ComboBox::from_id_salt("loam.sandbox.heuristic").selected_text(s.heuristic.clone()).show_ui(ui, |ui| {
-                for h in ["1", "2", "3", "4", "2,1,2,1", "3,4"] {
-                    ui.selectable_value(&mut s.heuristic, h.to_string(), h);
-                }
-            });
-        });
-        ui.add(egui::Slider::new(&mut s.passes, 0..=MAX_PASSES).text("overflow passes"));
-        ui.horizontal(|ui| {
-            ui.label("grid");
-            egui::ComboBox::from_id_salt("loam.sandbox.grid").selected_text(format!("{0}³", s.grid)).show_ui(ui, |ui| {
-                for n in GRID_SIZES {
-                    ui.selectable_value(&mut s.grid, n, format!("{n}³"));
-                }
-            });
-        });
-        ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_BATCH).text("max steps/batch"));
-        ui.horizontal(|ui| {
-            ui.checkbox(&mut s.turntable, "turntable");
-            ui.checkbox(&mut s.every_frame, "draw every frame");
-        });
-        a.reset_camera = ui.button("Frame the grid").clicked();
-        ui.separator();
-        figures(ui, o, hover, steps);
-        ui.separator();
-        ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
-        ui.small(&o.adapter);
+        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| panel_body(ui, s, o, hover, steps, &mut a));
     });
     a
 }
 
+/// The panel's switches and figures, top to bottom.
+fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64, a: &mut Actions) {
+    ui.heading("Loam sandbox");
+    ui.horizontal(|ui| {
+        if ui.button(if s.paused { "▶ Run" } else { "⏸ Pause" }).clicked() {
+            s.paused = !s.paused;
+        }
+        a.step = ui.button("Step").clicked();
+        a.reset = ui.button("Reset").clicked();
+    });
+    ui.separator();
+    ui.label("Tool (left button)");
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut s.tool, Tool::Orbit, "Orbit");
+        ui.selectable_value(&mut s.tool, Tool::Pour, "Pour");
+        ui.selectable_value(&mut s.tool, Tool::Dig, "Dig");
+    });
+    ui.add(egui::Slider::new(&mut s.brush_radius, 1.0..=10.0).text("brush radius"));
+    ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
+    ui.separator();
+    ui.label("Wind");
+    ui.add(egui::Slider::new(&mut s.wind_dir_deg, -180.0..=180.0).text("direction °"));
+    ui.add(egui::Slider::new(&mut s.wind_strength, 0.0..=40.0).text("strength"));
+    ui.separator();
+    ui.label("Simulation");
+    ui.horizontal(|ui| {
+        ui.label("model");
+        for m in loam_core::Model::ALL {
+            ui.selectable_value(&mut s.model, m, m.name());
+        }
+    });
+    let repose = egui::Slider::new(&mut s.repose, loam_core::params::REPOSE_RANGE).text("angle of repose °");
+    ui.add_enabled(s.model == loam_core::Model::Sand, repose);
+    ui.horizontal(|ui| {
+        ui.label("K");
+        for k in [1, 2, 3, 8, 16] {
+            ui.selectable_value(&mut s.k, k, k.to_string());
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("heuristic");
+        egui::ComboBox::from_id_salt("loam.sandbox.heuristic").selected_text(s.heuristic.clone()).show_ui(ui, |ui| {
+            for h in ["1", "2", "3", "4", "2,1,2,1", "3,4"] {
+                ui.selectable_value(&mut s.heuristic, h.to_string(), h);
+            }
+        });
+    });
+    ui.add(egui::Slider::new(&mut s.passes, 0..=MAX_PASSES).text("overflow passes"));
+    ui.horizontal(|ui| {
+        ui.label("grid");
+        egui::ComboBox::from_id_salt("loam.sandbox.grid").selected_text(format!("{0}³", s.grid)).show_ui(ui, |ui| {
+            for n in GRID_SIZES {
+                ui.selectable_value(&mut s.grid, n, format!("{n}³"));
+            }
+        });
+    });
+    ui.add(egui::Slider::new(&mut s.max_steps, 1..=super::MAX_STEPS_PER_BATCH).text("max steps/batch"));
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut s.turntable, "turntable");
+        ui.checkbox(&mut s.every_frame, "draw every frame");
+    });
+    a.reset_camera = ui.button("Frame the grid").clicked();
+    ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
+    ui.small(&o.adapter);
+    ui.separator();
+    figures(ui, o, hover, steps);
+}
+
 /// The live figures under the switches.
 fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64) {
-    ui.monospace(format!("{:.1} fps  (drawn when it changes)", o.fps));
+    ui.monospace(format!("{:.1} fps  ({})", o.fps, if o.every_frame { "every frame" } else { "drawn when it changes" }));
     ui.monospace(format!("step {steps}  {:.1} steps/s{}", o.steps_per_s, if o.asleep { "  asleep" } else { "" }));
     ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
     ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
-    if o.timestamps {
-        ui.monospace(format!("GPU timestamps: step {:.2} ms", o.step_ms));
-        for (label, ms) in &o.passes_ms {
-            ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
-        }
-        if o.surface_ms > 0.0 {
-            ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
-        }
-    } else {
-        ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
-    }
     ui.monospace(format!("mass {:.3} voxels", o.mass));
     ui.monospace(format!("  drift {} units", o.drift_units()));
     if o.poured_units > 0 || o.dug_units > 0 {
@@ -128,6 +121,18 @@ fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64) {
     }
     if let Some(m) = &o.message {
         ui.colored_label(egui::Color32::from_rgb(230, 90, 70), m);
+    }
+    // Last: the per-pass list is long (the panel scrolls).
+    if o.timestamps {
+        ui.monospace(format!("GPU timestamps: step {:.2} ms", o.step_ms));
+        for (label, ms) in &o.passes_ms {
+            ui.monospace(format!("  {:<16}{ms:>7.2} ms", label.trim_start_matches("loam.")));
+        }
+        if o.surface_ms > 0.0 {
+            ui.monospace(format!("  {:<16}{:>7.2} ms", "surface", o.surface_ms));
+        }
+    } else {
+        ui.monospace("GPU timestamps: none (no TIMESTAMP_QUERY)");
     }
 }
 
