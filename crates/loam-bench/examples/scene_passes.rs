@@ -1,10 +1,10 @@
 //! Where a scene's step spends its time: GPU ms per pass of one step of each `loam bench` scene,
 //! with the bricks it ran on. `cargo run --release -p loam-bench --example scene_passes [N]
-//! [--parts] [--edges] [--landed N] [--repeat R] [--model seed] [--scene TEXT]`: `--parts` times the drop scene's parts woken, `--edges` each
+//! [--parts] [--edges] [--landed N] [--repeat R] [--model seed] [--scene TEXT] [--brush]`: `--parts` times the drop scene's parts woken, `--edges` each
 //! scene's step for bricks of 4, 8 and 16 voxels (the brick-size measurement of
 //! docs/performance.md), `--landed N` the drop scene N steps after the release, `--repeat R` the
 //! median of R steps, `--model seed` the thesis's rules, `--scene TEXT` only the scenes
-//! whose name contains TEXT.
+//! whose name contains TEXT, `--brush` the wall time of brush strokes on the settled layer.
 
 use std::sync::Arc;
 
@@ -88,6 +88,26 @@ fn main() -> loam_core::Result<()> {
         return Ok(());
     }
     let args: Vec<String> = std::env::args().collect();
+    // `--brush`: wall time of brush strokes (pour, then dig, in turn) on the settled layer.
+    if args.iter().any(|a| a == "--brush") {
+        let scene = &scenes[0];
+        let world = World::new(device, queue, pipelines.clone(), &scene.state, scene.params.clone())?;
+        let c = (n as f32 - 1.0) / 2.0;
+        let mut walls = Vec::new();
+        for i in 0..16 {
+            let pour = i % 2 == 0;
+            let Some(stroke) = loam_core::gpu::brush::Stroke::sphere([n; 3], [c, n as f32 / 2.0, c], 3.0, 0.5, pour)? else { continue };
+            let t = std::time::Instant::now();
+            let mut encoder = device.create_command_encoder(&Default::default());
+            world.encode_brush(device, &mut encoder, &stroke)?;
+            queue.submit([encoder.finish()]);
+            device.poll(loam_core::wgpu::PollType::wait_indefinitely()).map_err(loam_core::Error::Poll)?;
+            walls.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        walls.sort_by(f64::total_cmp);
+        println!("brush strokes ({n}³, radius 3, pour and dig in turn): median {:.3} ms wall, range {:.3}-{:.3}", walls[walls.len() / 2], walls[0], walls[walls.len() - 1]);
+        return Ok(());
+    }
     let repeat: usize = args.iter().position(|a| a == "--repeat").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
     // `--landed N`: the drop scene N steps on (the ball landed, the pile sliding) instead.
     if let Some(steps) = args.iter().position(|a| a == "--landed").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok()) {
