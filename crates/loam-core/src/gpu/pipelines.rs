@@ -179,11 +179,12 @@ impl SimPipelines {
         (&self.scatter[model as usize], &self.resolve[model as usize])
     }
 
-    /// The pipeline of a one-pass kernel (wind, overflow); advection is [`SimPipelines::gather`]
-    /// or scatter + resolve.
-    pub(crate) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
+    /// The pipeline of a one-pass kernel (wind, overflow) in `model`; advection is
+    /// [`SimPipelines::gather`] or [`SimPipelines::scatter`] (scatter + resolve), and this
+    /// gives its scatter.
+    pub(crate) fn pipeline(&self, kernel: Kernel, model: Model) -> &wgpu::ComputePipeline {
         match kernel {
-            Kernel::Advect { .. } => &self.scatter[Model::Sand as usize],
+            Kernel::Advect { .. } => &self.scatter[model as usize],
             Kernel::Wind => &self.wind,
             Kernel::Slope => &self.slope_apply,
             Kernel::Overflow(h) => &self.overflow[(h.number() - 1) as usize],

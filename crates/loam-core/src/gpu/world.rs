@@ -387,7 +387,7 @@ impl World {
                 }
                 Kernel::Wind => {
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
-                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), &self.wind_groups[m][v], Listed::Active, 0, writes);
+                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel, self.params.model), &self.wind_groups[m][v], Listed::Active, 0, writes);
                     self.current_velocity = 1 - v;
                 }
                 Kernel::Slope => {
@@ -417,7 +417,7 @@ impl World {
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.overflow_bricks"));
                     self.bricks.encode_overflow_plan(encoder, &self.pipelines, pass_number, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label()));
-                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel), &self.overflow_groups[m], Listed::Overflow, o, writes);
+                    self.dispatch(encoder, kernel.label(), self.pipelines.pipeline(kernel, self.params.model), &self.overflow_groups[m], Listed::Overflow, o, writes);
                     let writes = timer.as_deref_mut().and_then(|t| t.pass_writes("loam.overflow.copy_back"));
                     let copy_back = &self.pipelines.copy_back;
                     self.dispatch(encoder, "loam.overflow.copy_back", copy_back, &self.overflow_groups[1 - m], Listed::Overflow, o, writes);
