@@ -301,7 +301,6 @@ impl Running {
         self.last_tick = now;
         self.simulate(tick_s)?;
         self.stats.overlay.asleep = self.batches.asleep();
-        self.stats.overlay.every_frame = self.settings.every_frame;
         if self.settings.turntable {
             self.camera.orbit(TURNTABLE_RAD_PER_S * tick_s as f32, 0.0);
             self.redraw = true;
@@ -425,11 +424,8 @@ impl Running {
     /// A batch landed: its mass goes to the view and the statistics.
     fn land(&mut self, landed: Landed) {
         self.stats.batch(&landed, self.batches.step_wall_ms());
-        if landed.mass != self.mass {
-            self.view.update(&self.gpu.queue, &self.mass, &landed.mass);
-            self.mass = landed.mass;
-            self.redraw = true;
-        }
+        self.redraw |= self.view.update(&self.gpu.queue, &self.mass, &landed.mass);
+        self.mass = landed.mass;
     }
 
     /// The held tool's edit, when one is owed: a brush stroke on the GPU (nothing is read

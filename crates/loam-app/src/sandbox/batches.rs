@@ -63,6 +63,9 @@ pub struct Batches {
     /// The last batch's last step ran on no brick and nothing woke the world since: later
     /// steps would leave the state as it is, so none is launched.
     asleep: bool,
+    /// Where each batch copies the count of bricks its last step ran on, for the readback
+    /// thread (one batch in flight at a time, and the readback unmaps it).
+    active_count: wgpu::Buffer,
 }
 
 impl Batches {
@@ -71,6 +74,12 @@ impl Batches {
         let pipelines = Arc::new(SimPipelines::new(&device));
         let world = World::new(&device, &queue, pipelines.clone(), state, params.clone())?;
         let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * PASSES_PER_STEP);
+        let active_count = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("loam.sandbox.active_count"),
+            size: 4,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
         Ok(Self {
             device,
             queue,
@@ -84,6 +93,7 @@ impl Batches {
             next_launch: Instant::now(),
             step_wall_ms: 0.0,
             asleep: false,
+            active_count,
         })
     }
 
@@ -184,13 +194,8 @@ impl Batches {
         if let Some(t) = timer {
             t.resolve(&mut enc);
         }
-        let count = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.sandbox.active_count"),
-            size: 4,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        self.world.encode_copy_active_count(&mut enc, &count, 0);
+        self.world.encode_copy_active_count(&mut enc, &self.active_count, 0);
+        let count = self.active_count.clone();
         self.queue.submit([enc.finish()]);
         let (tx, rx) = mpsc::channel();
         let (device, queue) = (self.device.clone(), self.queue.clone());

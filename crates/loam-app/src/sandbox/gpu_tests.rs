@@ -16,6 +16,16 @@ use super::view::{GridView, ISO};
 /// devices made concurrently).
 static DEVICE_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// This test's turn with a new device, or `None` when GPU tests are skipped.
+fn device_turn() -> Option<(std::sync::MutexGuard<'static, ()>, loam_core::GpuContext)> {
+    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
+        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
+        return None;
+    }
+    let turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    Some((turn, loam_core::create_device_from_env().unwrap()))
+}
+
 /// Extracts until the surface fits (growing it as the sandbox does); returns the mesh.
 fn extract(view: &mut GridView, device: &wgpu::Device, queue: &wgpu::Queue) -> Mesh {
     loop {
@@ -38,12 +48,7 @@ fn same_triangles(cpu: &Mesh, gpu: &Mesh, what: &str) {
 
 #[test]
 fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
-    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
-        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
-        return;
-    }
-    let _turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
-    let ctx = loam_core::create_device_from_env().unwrap();
+    let Some((_turn, ctx)) = device_turn() else { return };
     eprintln!("adapter: {}", ctx.adapter_line());
     let (device, queue) = (&ctx.device, &ctx.queue);
     // The simulation's own device, as in the sandbox (the same one when a second cannot be had).
@@ -90,12 +95,7 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
 
 #[test]
 fn a_world_at_rest_falls_asleep_launches_no_steps_and_an_edit_wakes_it() {
-    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
-        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
-        return;
-    }
-    let _turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
-    let ctx = loam_core::create_device_from_env().unwrap();
+    let Some((_turn, ctx)) = device_turn() else { return };
     let (device, queue) = (&ctx.device, &ctx.queue);
     let mut floor = loam_core::State::new([24, 16, 24]).unwrap();
     floor.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();

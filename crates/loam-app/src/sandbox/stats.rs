@@ -24,8 +24,6 @@ pub struct Overlay {
     pub asleep: bool,
     /// Bricks the last batch's last step ran on.
     pub active_bricks: u32,
-    /// Frames are drawn every time the loop wakes (the panel's "draw every frame").
-    pub every_frame: bool,
     /// Simulation steps per second of wall time.
     pub steps_per_s: f64,
     /// GPU time per pass of the last timed batch, ms, by label.

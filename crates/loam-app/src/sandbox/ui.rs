@@ -99,12 +99,12 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
     ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
     ui.small(&o.adapter);
     ui.separator();
-    figures(ui, o, hover, steps);
+    figures(ui, o, hover, steps, s.every_frame);
 }
 
 /// The live figures under the switches.
-fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64) {
-    ui.monospace(format!("{:.1} fps  ({})", o.fps, if o.every_frame { "every frame" } else { "drawn when it changes" }));
+fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64, every_frame: bool) {
+    ui.monospace(format!("{:.1} fps  ({})", o.fps, if every_frame { "every frame" } else { "drawn when it changes" }));
     ui.monospace(format!("step {steps}  {:.1} steps/s{}", o.steps_per_s, if o.asleep { "  asleep" } else { "" }));
     ui.monospace(format!("wall: step {:.1} surface {:.1} ms", o.step_wall_ms, o.surface_wall_ms));
     ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));

@@ -78,9 +78,13 @@ impl GridView {
 
     /// [`GridView::upload`] of `mass` where the copy held `old`: the next extraction classifies
     /// again only the cells of the blocks that changed (cost that follows the moving sand).
-    pub fn update(&mut self, queue: &wgpu::Queue, old: &[u32], mass: &[u32]) {
+    /// Returns whether a block changed; when none did, nothing is written.
+    pub fn update(&mut self, queue: &wgpu::Queue, old: &[u32], mass: &[u32]) -> bool {
         let was_dirty = self.dirty;
         let mut blocks = changed_blocks(self.size, old, mass);
+        if blocks.is_empty() {
+            return false;
+        }
         write_grid_texture(queue, &self.mass, self.size, bytemuck::cast_slice(mass), 4);
         self.dirty = true;
         self.changed = match (was_dirty, self.changed.take()) {
@@ -91,6 +95,7 @@ impl GridView {
             }
             (true, None) => None,
         };
+        true
     }
 
     /// Records the extraction into `encoder` when the mass changed. With `timed`, it is
