@@ -236,9 +236,9 @@ pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
 /// Untimed steps of the drop scenes before they are timed.
 pub const DROP_SETTLE: u32 = 10;
 
-/// Issue 8's drop scene (and the sandbox's): a floor four voxels deep and a ball of radius
-/// 10/64 of the smallest dimension (10 at 64³) above the centre, both at density 1.0; a quarter
-/// of [`bench_state`]'s ball by volume.
+/// Issue 8's drop scene: a floor four voxels deep and a ball of radius 10/64 of the smallest
+/// dimension (10 at 64³) above the centre, both at density 1.0; a quarter of [`bench_state`]'s
+/// ball by volume. (The sandbox opens on the same layout with a ball of radius N/7, 9.1 at 64³.)
 pub fn small_drop_state(size: [u32; 3]) -> Result<State> {
     let mut s = State::new(size)?;
     let [x, y, z] = size.map(|d| d as f32);
