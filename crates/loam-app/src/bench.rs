@@ -46,16 +46,16 @@ pub fn table(report: &KernelReport, adapter: &str) -> String {
 
 /// The closing note on the byte model, with the numbers from `loam_bench::bytes`.
 fn byte_model_note() -> String {
-    use loam_core::plan::Kernel;
+    use loam_core::plan::Stage;
     let bpv = loam_bench::bytes_per_voxel;
     let vertex = std::mem::size_of::<loam_core::surface::SurfaceVertex>();
     format!(
         "\nbytes/voxel: the least a kernel must read + write per voxel (copy {}, advect {}; wind {}; overflow {} per pass;\n\
          marching cubes {} + what it wrote: 8 per active cell, {} per triangle; a step the sum). \"of copy\": effective bandwidth over the copy's.\n",
         loam_bench::copy_bytes_per_voxel(),
-        bpv(Kernel::Advect { k: loam_core::Reach::ONE }),
-        bpv(Kernel::Wind),
-        bpv(Kernel::Overflow(loam_core::Heuristic::PushUp)),
+        bpv(Stage::Advect { k: loam_core::Reach::ONE }),
+        bpv(Stage::Wind),
+        bpv(Stage::Overflow(loam_core::Heuristic::PushUp)),
         loam_bench::bytes::mass_bytes(),
         3 * vertex,
     )

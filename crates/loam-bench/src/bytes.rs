@@ -16,7 +16,7 @@
 //! fast as a copy does.
 
 use loam_core::gpu::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
-use loam_core::plan::{step_plan, Kernel};
+use loam_core::plan::{step_plan, Stage};
 use loam_core::surface::{SurfaceCounts, SurfaceVertex};
 use loam_core::SimParams;
 
@@ -40,16 +40,16 @@ pub fn copy_bytes_per_voxel() -> u64 {
     2 * (mass_bytes() + velocity_bytes())
 }
 
-/// Bytes `kernel` must minimally read + write per voxel.
-pub fn bytes_per_voxel(kernel: Kernel) -> u64 {
+/// Bytes `stage` must minimally read + write per voxel.
+pub fn bytes_per_voxel(stage: Stage) -> u64 {
     let (m, v) = (mass_bytes(), velocity_bytes());
-    match kernel {
-        Kernel::Advect { .. } => 2 * (m + v),
-        Kernel::Wind => m + 2 * v,
+    match stage {
+        Stage::Advect { .. } => 2 * (m + v),
+        Stage::Wind => m + 2 * v,
         // Flux: mass and velocity in, the flux texel out; apply: those and the flux in, mass
         // and velocity out.
-        Kernel::Slope => (m + v + texel_bytes(loam_core::gpu::pipelines::FLUX_FORMAT)) * 2 + m + v,
-        Kernel::Overflow(_) => 2 * m,
+        Stage::Slope => (m + v + texel_bytes(loam_core::gpu::pipelines::FLUX_FORMAT)) * 2 + m + v,
+        Stage::Overflow(_) => 2 * m,
     }
 }
 
@@ -86,6 +86,6 @@ mod tests {
         assert_eq!(step_bytes_per_voxel(&p), 40 + 36 + 2 * 8);
         // The sand model's slope: flux (20 in, 16 out) and apply (20 + 16 in, 20 out).
         assert_eq!(step_bytes_per_voxel(&SimParams::default()), 40 + 92 + 4 * 8);
-        assert_eq!(bytes_per_voxel(Kernel::Overflow(Heuristic::Spread)), 8);
+        assert_eq!(bytes_per_voxel(Stage::Overflow(Heuristic::Spread)), 8);
     }
 }

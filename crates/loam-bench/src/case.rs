@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use loam_core::plan::Kernel;
+use loam_core::plan::Stage;
 use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
 use loam_core::{Error, Heuristic, Reach, Result, SimParams, SimPipelines, World};
 
@@ -113,8 +113,8 @@ impl CaseRunner {
         };
         let world = World::new(device, queue, pipelines.clone(), &state, params.clone())?;
         runner.last_bytes_per_voxel = match &case {
-            Case::Overflow { h, passes } => (bytes_per_voxel(Kernel::Overflow(*h)) * *passes as u64) as f64,
-            Case::Advect { k } => bytes_per_voxel(Kernel::Advect { k: *k }) as f64,
+            Case::Overflow { h, passes } => (bytes_per_voxel(Stage::Overflow(*h)) * *passes as u64) as f64,
+            Case::Advect { k } => bytes_per_voxel(Stage::Advect { k: *k }) as f64,
             _ => step_bytes_per_voxel(&params) as f64,
         };
         if matches!(case, Case::Extract | Case::StepExtract) {

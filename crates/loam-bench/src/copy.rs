@@ -16,7 +16,7 @@ pub const COPY: &str = include_str!("../../../shaders/copy.wgsl");
 pub const COPY_KERNEL: KernelDef = KernelDef {
     label: "loam.copy",
     parts: &[COPY],
-    entry_points: &[EntryPoint { name: "copy", workgroup: [BRICK, BRICK, BRICK], groups: 1 }],
+    entry_points: &[EntryPoint { name: "copy", label: "loam.copy", workgroup: [BRICK, BRICK, BRICK], groups: 1 }],
     overrides: &[],
     groups: &[loam_core::kernels::STATE_PAIR],
 };
@@ -38,7 +38,7 @@ impl CopyKernel {
     /// Compiles `loam.copy` for `device` in the layout the simulation uses there.
     pub fn new(device: &wgpu::Device, layout: TextureLayout) -> Self {
         let layouts = COPY_KERNEL.bind_group_layouts(device, layout);
-        let pipeline = COPY_KERNEL.pipeline(device, &COPY_KERNEL.module(device, layout), &layouts, "copy", "loam.copy", &[]);
+        let pipeline = COPY_KERNEL.pipeline(device, &COPY_KERNEL.module(device, layout), &layouts, "copy", &[]).pipeline;
         let group_layout = layouts.into_iter().next().expect("one group");
         Self { layout, group_layout, pipeline }
     }

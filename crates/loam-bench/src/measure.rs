@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use loam_core::plan::Kernel;
+use loam_core::plan::Stage;
 use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
 use loam_core::params::MAX_K;
 use loam_core::{Advection, Heuristic, Reach, Result, SimParams, SimPipelines, State, World};
@@ -156,15 +156,15 @@ impl Meter<'_> {
             if k == Reach::ONE {
                 advect1 = ms;
             }
-            self.row(Kernel::Advect { k }.label().into(), ms, bytes_per_voxel(Kernel::Advect { k }) as f64, "");
+            self.row(Stage::Advect { k }.label().into(), ms, bytes_per_voxel(Stage::Advect { k }) as f64, "");
         }
         for k in Reach::seed() {
             let ms = self.step(SimParams { k, ..base.clone() }, Advection::Gather, "loam.advect")?;
-            self.row(format!("{} gather", Kernel::Advect { k }.label()), ms, bytes_per_voxel(Kernel::Advect { k }) as f64, "");
+            self.row(format!("{} gather", Stage::Advect { k }.label()), ms, bytes_per_voxel(Stage::Advect { k }) as f64, "");
         }
         let ms = self.step(SimParams { wind: [20.0, 0.0, 0.0], ..base.clone() }, Advection::Scatter, "loam.wind")?;
         let (ms, note) = if self.gpu { (ms, "") } else { ((ms - advect1).max(1e-6), "wall(step with wind) - wall(advect)") };
-        self.row(Kernel::Wind.label().into(), ms, bytes_per_voxel(Kernel::Wind) as f64, note);
+        self.row(Stage::Wind.label().into(), ms, bytes_per_voxel(Stage::Wind) as f64, note);
         // Overflow on a grid in which every voxel moves and is above capacity: each pass runs
         // everywhere (with nothing above capacity a pass dispatches nothing; see the scenes).
         let overfull = moving_state_of(self.moving.size(), 1.5)?;
@@ -175,7 +175,7 @@ impl Meter<'_> {
             let per_pass = |s: &Sample| s.gpu_ms("loam.overflow") / passes as f64;
             let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &per_pass)?;
             let (ms, note) = if self.gpu { (ms, "per pass") } else { (((ms - advect1) / passes as f64).max(1e-6), "per pass, (wall(step) - wall(advect)) / 4") };
-            let kernel = Kernel::Overflow(h);
+            let kernel = Stage::Overflow(h);
             self.row(kernel.label().into(), ms, bytes_per_voxel(kernel) as f64, note);
         }
         Ok(())

@@ -118,6 +118,9 @@ pub enum Error {
     /// Waiting for the GPU failed.
     #[error("waiting for the GPU failed: {0}")]
     Poll(#[source] wgpu::PollError),
+    /// A bind group made from resources that do not match the kernel registry (a bug in Loam).
+    #[error("bind group {0}")]
+    Binding(String),
     /// A GPU validation error was caught.
     #[error("GPU validation error: {0}")]
     Validation(String),

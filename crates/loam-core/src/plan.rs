@@ -1,35 +1,39 @@
-//! What one step dispatches, decided once for the GPU world and the CPU reference alike, so that
-//! a scene that does not use a feature does not pay for it.
+//! What one step runs: its stages in order, decided once for the GPU world and the CPU reference
+//! alike, so that a scene that does not use a feature does not pay for it. A stage is a Rust
+//! file in `gpu/stages/` (its pipelines, lists, bind groups and `encode`), its WGSL in
+//! `shaders/` and its CPU port in `cpu/` under the same names.
 
 use crate::params::{Heuristic, Reach, SimParams};
 
-/// One kernel dispatch of a step.
+/// One stage of a step.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Kernel {
-    /// `loam.advect` with neighbourhood K (includes gravity).
+pub enum Stage {
+    /// Advection with neighbourhood K (includes gravity): `loam.advect` (gather) or
+    /// `loam.advect.scatter` then `loam.advect.resolve`.
     Advect {
         /// Neighbourhood size.
         k: Reach,
     },
     /// `loam.wind`: only when the wind is non-zero.
     Wind,
-    /// The sand model's slope and contact: `loam.slope_flux`, then `loam.slope_apply`.
+    /// The sand model's slope rule: `loam.slope_heights`, `loam.slope_flux`, then
+    /// `loam.slope_apply` (each over its list).
     Slope,
     /// One `loam.overflow` pass.
     Overflow(Heuristic),
 }
 
-/// The kernels of one step, in order.
-pub fn step_plan(params: &SimParams) -> Vec<Kernel> {
-    let mut plan = vec![Kernel::Advect { k: params.k }];
+/// The stages of one step, in order.
+pub fn step_plan(params: &SimParams) -> Vec<Stage> {
+    let mut plan = vec![Stage::Advect { k: params.k }];
     if params.has_wind() {
-        plan.push(Kernel::Wind);
+        plan.push(Stage::Wind);
     }
     if params.model == crate::Model::Sand {
-        plan.push(Kernel::Slope);
+        plan.push(Stage::Slope);
     }
     for pass in 0..params.passes {
-        plan.push(Kernel::Overflow(params.heuristic_of_pass(pass)));
+        plan.push(Stage::Overflow(params.heuristic_of_pass(pass)));
     }
     plan
 }
@@ -54,17 +58,18 @@ const ADVECT_LABELS: [&str; crate::params::MAX_K as usize] = [
     "loam.advect.k16",
 ];
 
-impl Kernel {
-    /// The kernel's label (`loam.advect`, `loam.wind`, `loam.overflow.h2`).
+impl Stage {
+    /// The stage's label (`loam.advect.k1`, `loam.wind`, `loam.slope`, `loam.overflow.h2`): its
+    /// passes' label where it is one kernel.
     pub fn label(&self) -> &'static str {
         match self {
-            Kernel::Advect { k } => ADVECT_LABELS[k.index()],
-            Kernel::Wind => "loam.wind",
-            Kernel::Slope => "loam.slope",
-            Kernel::Overflow(Heuristic::PushUp) => "loam.overflow.h1",
-            Kernel::Overflow(Heuristic::Spread) => "loam.overflow.h2",
-            Kernel::Overflow(Heuristic::SpreadAbove) => "loam.overflow.h3",
-            Kernel::Overflow(Heuristic::SpreadLevel) => "loam.overflow.h4",
+            Stage::Advect { k } => ADVECT_LABELS[k.index()],
+            Stage::Wind => "loam.wind",
+            Stage::Slope => "loam.slope",
+            Stage::Overflow(Heuristic::PushUp) => "loam.overflow.h1",
+            Stage::Overflow(Heuristic::Spread) => "loam.overflow.h2",
+            Stage::Overflow(Heuristic::SpreadAbove) => "loam.overflow.h3",
+            Stage::Overflow(Heuristic::SpreadLevel) => "loam.overflow.h4",
         }
     }
 }
@@ -76,17 +81,17 @@ mod tests {
     #[test]
     fn a_scene_pays_only_for_what_it_uses() {
         let calm = SimParams { passes: 0, ..SimParams::seed() };
-        assert_eq!(step_plan(&calm), vec![Kernel::Advect { k: Reach::ONE }], "no wind, no passes: advection only");
+        assert_eq!(step_plan(&calm), vec![Stage::Advect { k: Reach::ONE }], "no wind, no passes: advection only");
         let k3 = Reach::new(3).unwrap();
         let windy = SimParams { k: k3, wind: [5.0, 0.0, 0.0], passes: 3, heuristics: Heuristic::parse_sequence("2,1").unwrap(), ..SimParams::seed() };
         assert_eq!(
             step_plan(&windy),
             vec![
-                Kernel::Advect { k: k3 },
-                Kernel::Wind,
-                Kernel::Overflow(Heuristic::Spread),
-                Kernel::Overflow(Heuristic::PushUp),
-                Kernel::Overflow(Heuristic::Spread)
+                Stage::Advect { k: k3 },
+                Stage::Wind,
+                Stage::Overflow(Heuristic::Spread),
+                Stage::Overflow(Heuristic::PushUp),
+                Stage::Overflow(Heuristic::Spread)
             ]
         );
         // A wind too weak to change a velocity unit in one step dispatches nothing.
@@ -94,6 +99,6 @@ mod tests {
         assert_eq!(step_plan(&whisper).len(), 1);
         // The sand model adds its slope kernel after wind, before the passes.
         let sand = SimParams { wind: [5.0, 0.0, 0.0], passes: 1, ..SimParams::default() };
-        assert_eq!(step_plan(&sand), vec![Kernel::Advect { k: Reach::ONE }, Kernel::Wind, Kernel::Slope, Kernel::Overflow(Heuristic::PushUp)]);
+        assert_eq!(step_plan(&sand), vec![Stage::Advect { k: Reach::ONE }, Stage::Wind, Stage::Slope, Stage::Overflow(Heuristic::PushUp)]);
     }
 }

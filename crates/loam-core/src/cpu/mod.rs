@@ -14,7 +14,7 @@ pub use advect::{advect, SUPPORT_DEPTH};
 pub use overflow::overflow;
 pub use wind::wind;
 
-use crate::plan::{step_plan, Kernel};
+use crate::plan::{step_plan, Stage};
 use crate::{Result, SimParams, State};
 
 /// A world stepped on the CPU by the reference kernels. Same results as [`crate::World`], bit for bit.
@@ -24,7 +24,9 @@ pub struct CpuWorld {
     params: SimParams,
     spare_mass: Vec<u32>,
     spare_velocity: Vec<[i32; 4]>,
-    /// The sand model's slope flux (`slope::slope_flux`), between its two kernels.
+    /// The sand model's local heights (`slope::slope_heights`) and slope flux
+    /// (`slope::slope_flux`), between the slope stage's kernels.
+    heights: Vec<u32>,
     flux: Vec<slope::Flux>,
 }
 
@@ -35,8 +37,9 @@ impl CpuWorld {
         let n = state.len();
         let spare_mass = crate::state::filled(n, 0, "the CPU world's spare mass field")?;
         let spare_velocity = crate::state::filled(n, [0; 4], "the CPU world's spare velocity field")?;
+        let heights = crate::state::filled(n, 0, "the CPU world's local heights field")?;
         let flux = crate::state::filled(n, [0; 4], "the CPU world's slope flux field")?;
-        Ok(Self { state, params, spare_mass, spare_velocity, flux })
+        Ok(Self { state, params, spare_mass, spare_velocity, heights, flux })
     }
 
     /// Replaces the parameters of later steps.
@@ -56,34 +59,36 @@ impl CpuWorld {
         &self.state
     }
 
-    /// Advances one step: the same kernels in the same order as the GPU world.
+    /// Advances one step: the same stages, of the same kernels, in the same order as the GPU
+    /// world (`World::encode_step`), from the same plan.
     pub fn step(&mut self) {
         let u = self.params.uniforms(self.state.size());
-        for kernel in step_plan(&self.params) {
-            self.run_kernel(kernel, &u);
+        for stage in step_plan(&self.params) {
+            self.run_stage(stage, &u);
         }
     }
 
-    fn run_kernel(&mut self, kernel: Kernel, u: &crate::StepUniforms) {
+    fn run_stage(&mut self, stage: Stage, u: &crate::StepUniforms) {
         let s = &mut self.state;
-        match kernel {
-            Kernel::Advect { k } => {
+        match stage {
+            Stage::Advect { k } => {
                 advect(u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
-            Kernel::Wind => {
+            Stage::Wind => {
                 wind(u, &s.mass, &s.velocity, &mut self.spare_velocity);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
-            Kernel::Slope => {
-                slope::slope_flux(u, &s.mass, &s.velocity, &mut self.flux);
-                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..]);
+            Stage::Slope => {
+                slope::slope_heights(u, &s.mass, &mut self.heights);
+                slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights), &mut self.flux);
+                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..]);
                 slope::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
-            Kernel::Overflow(h) => {
+            Stage::Overflow(h) => {
                 overflow(u, h.number(), &s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
             }
@@ -97,12 +102,12 @@ impl CpuWorld {
         let mut changed = vec![false; tiling.total as usize];
         let u = self.params.uniforms(self.state.size());
         let size = self.state.size();
-        for kernel in step_plan(&self.params) {
+        for stage in step_plan(&self.params) {
             let before = self.state.clone();
-            self.run_kernel(kernel, &u);
+            self.run_stage(stage, &u);
             bricks::mark_changed(tiling, size, &before.mass, &self.state.mass, &mut changed);
             bricks::mark_changed(tiling, size, &before.velocity, &self.state.velocity, &mut changed);
-            if kernel == Kernel::Slope {
+            if stage == Stage::Slope {
                 // A brick that sends stays awake, as `loam.slope_flux` flags it.
                 bricks::mark_where(tiling, size, self.flux.iter().map(|f| *f != [0; 4]), &mut changed);
             }

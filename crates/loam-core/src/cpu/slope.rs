@@ -1,5 +1,7 @@
-//! CPU port of the sand model's slope rule: `shaders/slope.wgsl` (shared), `slope_flux.wgsl`
-//! (`loam.slope_flux`) and `slope_apply.wgsl` (`loam.slope_apply`). Same names, same steps.
+//! CPU port of the sand model's slope stage: `slope_heights.wgsl` (`loam.slope_heights`),
+//! `shaders/slope.wgsl` (shared), `slope_flux.wgsl` (`loam.slope_flux`) and `slope_apply.wgsl`
+//! (`loam.slope_apply`). Same names, same steps; the CPU runs each over the whole grid where the
+//! GPU runs it over the bricks its lists hold (the results agree wherever they are read).
 
 use super::common::*;
 use crate::units::MASS_ONE;
@@ -37,7 +39,14 @@ fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-fn local_height(u: &StepUniforms, mass_in: &[u32], c: V3) -> u32 {
+/// `loam.slope_heights` over the whole grid: each voxel's local height, the sand its column
+/// holds from SLOPE_WINDOW levels below to SLOPE_WINDOW above (below the floor counts as full),
+/// in mass units. The slope rule compares these heights between neighbouring columns.
+pub fn slope_heights(u: &StepUniforms, mass_in: &[u32], heights_out: &mut [u32]) {
+    for_each_voxel(u, |p| heights_out[index(p, u.size)] = measure_height(u, mass_in, p));
+}
+
+fn measure_height(u: &StepUniforms, mass_in: &[u32], c: V3) -> u32 {
     let mut h = 0u32;
     for j in -SLOPE_WINDOW..=SLOPE_WINDOW {
         let y = c[1] + j;
@@ -48,6 +57,11 @@ fn local_height(u: &StepUniforms, mass_in: &[u32], c: V3) -> u32 {
         }
     }
     h
+}
+
+/// The local height at `c`, as `slope_heights` measured it.
+fn local_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
+    heights_in[index(c, u.size)]
 }
 
 fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> bool {
@@ -68,15 +82,15 @@ struct Excess {
     most: u32,
 }
 
-fn slope_excess(u: &StepUniforms, mass_in: &[u32], p: V3) -> Excess {
+fn slope_excess(u: &StepUniforms, mass_in: &[u32], heights_in: &[u32], p: V3) -> Excess {
     let mut x = Excess::default();
-    let hp = local_height(u, mass_in, p);
+    let hp = local_height(u, heights_in, p);
     for i in 0..8u32 {
         let n = add(p, slope_direction(i));
         x.e[i as usize] = 0;
         if column_in_grid(n, u) && mass_at(mass_in, u, n) < MASS_ONE {
             let rise = if is_diagonal(i) { u.repose_rise_diagonal } else { u.repose_rise };
-            let hn = local_height(u, mass_in, n) + rise;
+            let hn = local_height(u, heights_in, n) + rise;
             if hp > hn {
                 x.e[i as usize] = (hp - hn) >> 8;
             }
@@ -93,12 +107,12 @@ fn exposed(u: &StepUniforms, mass_in: &[u32], p: V3) -> bool {
 
 /// `loam.slope_flux` over the whole grid: what each voxel sends in each direction.
 #[allow(clippy::needless_range_loop, clippy::manual_checked_ops)] // the WGSL's loop, as written there
-pub fn slope_flux(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], flux_out: &mut [Flux]) {
+pub fn slope_flux(u: &StepUniforms, (mass_in, velocity_in, heights_in): (&[u32], &[[i32; 4]], &[u32]), flux_out: &mut [Flux]) {
     for_each_voxel(u, |p| {
         let mut out = [0u32; 8];
         let m = mass_at(mass_in, u, p);
         if m != 0 && exposed(u, mass_in, p) && rests(u, mass_in, velocity_in, p) {
-            let x = slope_excess(u, mass_in, p);
+            let x = slope_excess(u, mass_in, heights_in, p);
             if x.sum != 0 {
                 let moved = m.min(x.most << 7);
                 for i in 0..8 {
@@ -169,13 +183,13 @@ fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
     }
 }
 
-fn downhill(u: &StepUniforms, mass_in: &[u32], q: V3) -> [i32; 2] {
-    let hq = local_height(u, mass_in, q) as i32;
+fn downhill(u: &StepUniforms, heights_in: &[u32], q: V3) -> [i32; 2] {
+    let hq = local_height(u, heights_in, q) as i32;
     let mut g = [0i32; 2];
     for i in 0..8u32 {
         let d = slope_direction(i);
         let n = add(q, d);
-        let h = if column_in_grid(n, u) { local_height(u, mass_in, n) as i32 } else { hq };
+        let h = if column_in_grid(n, u) { local_height(u, heights_in, n) as i32 } else { hq };
         let w = if is_diagonal(i) { 1 } else { 2 };
         g[0] += d[0] * ((hq - h) * w);
         g[1] += d[2] * ((hq - h) * w);
@@ -216,7 +230,7 @@ fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
 /// `loam.slope_apply` over the whole grid: moves what `slope_flux` sends, then sand's contact.
 pub fn slope_apply(
     u: &StepUniforms,
-    (mass_in, velocity_in, flux_in): (&[u32], &[[i32; 4]], &[Flux]),
+    (mass_in, velocity_in, flux_in, heights_in): (&[u32], &[[i32; 4]], &[Flux], &[u32]),
     mass_out: &mut [u32],
     velocity_out: &mut [[i32; 4]],
 ) {
@@ -246,7 +260,7 @@ pub fn slope_apply(
         }
         let mut w = v_all[3].max(0);
         if total != 0 && rests(u, mass_in, velocity_in, q) {
-            let g = downhill(u, mass_in, q);
+            let g = downhill(u, heights_in, q);
             let norm = slope_norm(g);
             let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
             let s = slide(sliding_impact(u, impact, g), g, norm);

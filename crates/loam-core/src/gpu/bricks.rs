@@ -2,8 +2,10 @@
 //! bricks each step runs on, built on the GPU by `loam.bricks` (see `shaders/bricks.wgsl`) and
 //! dispatched indirectly, so nothing is read back to decide what runs.
 
+use super::timer::GpuTimer;
+use crate::kernels::{self, ComputeKernel, KernelDef, Resource, BRICKS};
 use crate::params::SimParams;
-use crate::shaders::{BRICK, LIST_GROUP, MAX_GROUPS};
+use crate::shaders::{TextureLayout, BRICK, LIST_GROUP, MAX_GROUPS};
 use crate::{Error, Result};
 
 /// Brick edge (voxels) of a world made with [`crate::World::new`]; see `docs/performance.md`
@@ -98,172 +100,169 @@ pub fn split_groups(groups: u32) -> (u32, u32) {
     (x, if x == 0 { 1 } else { groups.div_ceil(x) })
 }
 
-/// A world's brick buffers and bind groups.
+/// A list of bricks a kernel runs on, [count, packed coordinates...], with its indirect
+/// arguments and the kernels' group 1 over it. The tiling's own lists (active bricks and
+/// advection's sources) live in [`Bricks`]; a stage that plans a list of its own owns it.
+#[derive(Debug)]
+pub(crate) struct BrickList {
+    /// [count, packed coordinates...].
+    pub list: wgpu::Buffer,
+    /// Indirect dispatch arguments over the list: buffer and offset.
+    args: (wgpu::Buffer, u64),
+    /// group[last][o]: group 1 over this list, setting `changed[1 - last]` and `overfull[o]`.
+    groups: [[wgpu::BindGroup; 2]; 2],
+}
+
+impl BrickList {
+    /// The indirect arguments of a dispatch over the list: buffer and offset.
+    pub fn indirect(&self) -> (&wgpu::Buffer, u64) {
+        (&self.args.0, self.args.1)
+    }
+
+    /// Group 1 of a kernel over the list in a step whose plan read `changed[last]`, setting
+    /// `overfull[o]`.
+    pub fn kernel_group(&self, last: usize, overfull: usize) -> &wgpu::BindGroup {
+        &self.groups[last][overfull]
+    }
+}
+
+/// A list's planning kernels: `plan` over every brick, then `prepare` (the indirect arguments).
+pub(crate) type ListPlanner<'a> = (&'a ComputeKernel, &'a ComputeKernel);
+
+/// The tiling's pipelines (per device): `loam.bricks`, and the layout of group 1 that every
+/// simulation kernel shares, so one bind group over a list serves all of them.
+#[derive(Debug)]
+pub(crate) struct BrickPipelines {
+    pub list_layout: wgpu::BindGroupLayout,
+    plan_layout: wgpu::BindGroupLayout,
+    plan: ComputeKernel,
+    prepare: ComputeKernel,
+}
+
+impl BrickPipelines {
+    pub fn new(device: &wgpu::Device, tex: TextureLayout) -> Self {
+        let list_layout = kernels::ADVECT.bind_group_layouts(device, tex).swap_remove(1);
+        let layouts = BRICKS.bind_group_layouts(device, tex);
+        let module = BRICKS.module(device, tex);
+        let plan = BRICKS.pipeline(device, &module, &layouts, "plan_bricks", &[]);
+        let prepare = BRICKS.pipeline(device, &module, &layouts, "prepare_bricks", &[]);
+        Self { list_layout, plan_layout: first_group(layouts), plan, prepare }
+    }
+
+    /// A simulation kernel's bind-group layouts, with the shared group 1.
+    pub fn kernel_layouts(&self, device: &wgpu::Device, tex: TextureLayout, def: &KernelDef) -> Vec<wgpu::BindGroupLayout> {
+        let mut layouts = def.bind_group_layouts(device, tex);
+        layouts[1] = self.list_layout.clone();
+        layouts
+    }
+}
+
+/// A world's tiling in bricks (a service the stages use): the change, occupancy and overfull
+/// flags the kernels set, the list of active bricks and advection's sources that `loam.bricks`
+/// plans each step, and the sand model's per-brick flags.
 #[derive(Debug)]
 pub(crate) struct Bricks {
     pub uniforms: BrickUniforms,
     uniform_buffer: wgpu::Buffer,
     /// Change flags, ping-ponged: a step's plan reads `changed[last]`, its kernels set the other.
     changed: [wgpu::Buffer; 2],
-    /// The active bricks, [count, ids...].
-    pub list: wgpu::Buffer,
-    /// The active bricks and the sources of advection around them, [count, ids...].
-    pub source_list: wgpu::Buffer,
-    /// The bricks of one overflow pass, [count, ids...].
-    overflow_list: wgpu::Buffer,
+    /// The active bricks (arguments at offset 0 of `args`).
+    pub active_list: BrickList,
+    /// The active bricks and the sources of advection around them (arguments at offset 12).
+    pub source_list: BrickList,
     /// 1 per active brick.
     pub active: wgpu::Buffer,
-    /// Indirect dispatch arguments over the active list (offset 0) and the sources (12).
-    pub args: wgpu::Buffer,
-    /// Indirect dispatch arguments of one overflow pass.
-    pub overflow_args: wgpu::Buffer,
     /// Bricks holding a voxel above capacity, ping-ponged over a step's passes: advection sets
     /// `overfull[0]`, pass p reads `overfull[(p - 1) % 2]` and sets the other.
-    overfull: [wgpu::Buffer; 2],
+    pub overfull: [wgpu::Buffer; 2],
     /// The same at the end of the last step.
     overfull_end: wgpu::Buffer,
     /// Active bricks that scattering advection's resolve must run on (see resolve_bricks.wgsl).
     pub must_resolve: wgpu::Buffer,
-    /// The bricks of the resolve, [count, ids...], and its indirect arguments.
-    resolve_list: wgpu::Buffer,
-    resolve_args: wgpu::Buffer,
-    resolve_plan_group: wgpu::BindGroup,
     /// The sand model's flags, cleared at the start of each step (slope_flags.wgsl): sand that
     /// does not fall (set by advection), a voxel sending slope flux (`loam.slope_flux`).
     pub slope_resting: wgpu::Buffer,
     pub slope_sending: wgpu::Buffer,
-    /// The bricks of one slope kernel, [count, ids...], its indirect arguments and planner group.
-    slope_list: wgpu::Buffer,
-    slope_args: wgpu::Buffer,
-    slope_plan_group: wgpu::BindGroup,
     /// Bricks holding sand, ping-ponged like `changed`: the plan reads `occupied[last]`, the
     /// kernels set the other.
     occupied: [wgpu::Buffer; 2],
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
-    /// overflow_plan[o]: the group of the overflow pass reading `overfull[o]`.
-    overflow_plan_groups: [wgpu::BindGroup; 2],
-    /// kernel[list][last][o]: the simulation kernels' group 1 over `list`, setting
-    /// `changed[1 - last]` and `overfull[o]`.
-    kernel_groups: [[[wgpu::BindGroup; 2]; 2]; 5],
     last: usize,
 }
 
-/// Which list a kernel runs on.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Listed {
-    /// The active bricks.
-    Active = 0,
-    /// The active bricks and the sources of advection around them.
-    Sources = 1,
-    /// The bricks of this overflow pass.
-    Overflow = 2,
-    /// The bricks scattering advection resolves.
-    Resolve = 3,
-    /// The bricks of a slope kernel (slope_bricks.wgsl).
-    Slope = 4,
+/// A flag per brick, or a list of bricks ([count, ids...]), of a tiling of `total` bricks.
+fn flags_bytes(total: u32) -> u64 {
+    total as u64 * 4
 }
 
-/// Which slope kernel a slope list is planned for.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum SlopeList {
-    /// `loam.slope_heights`: the bricks within two (along x and z) of an active one with sand
-    /// that does not fall.
-    Heights,
-    /// `loam.slope_flux`: the active bricks with sand that does not fall.
-    Flux,
-    /// `loam.slope_apply`: those and the active bricks next to one that sends.
-    Apply,
+fn buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
 }
 
 impl Bricks {
-    pub fn new(
-        device: &wgpu::Device,
-        pipelines: &super::pipelines::SimPipelines,
-        uniforms: BrickUniforms,
-    ) -> Self {
-        let buffer = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
-        };
+    pub fn new(device: &wgpu::Device, pipelines: &BrickPipelines, uniforms: BrickUniforms) -> Result<Self> {
         use wgpu::BufferUsages as U;
-        let flags = uniforms.total as u64 * 4;
-        let uniform_buffer = buffer("loam.bricks.uniforms", std::mem::size_of::<BrickUniforms>() as u64, U::UNIFORM | U::COPY_DST);
-        let changed = [0, 1].map(|_| buffer("loam.bricks.changed", flags, U::STORAGE | U::COPY_DST));
-        let list = buffer("loam.bricks.list", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
-        let source_list = buffer("loam.bricks.sources", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
-        let overflow_list = buffer("loam.bricks.overflow", flags + 4, U::STORAGE | U::COPY_DST);
-        let active = buffer("loam.bricks.active", flags, U::STORAGE);
-        let args = buffer("loam.bricks.args", 24, U::STORAGE | U::INDIRECT);
-        let overflow_args = buffer("loam.bricks.overflow_args", 12, U::STORAGE | U::INDIRECT);
-        let overfull = [0, 1].map(|_| buffer("loam.bricks.overfull", flags, U::STORAGE | U::COPY_SRC));
-        let overfull_end = buffer("loam.bricks.overfull_end", flags, U::STORAGE | U::COPY_DST);
-        let occupied = [0, 1].map(|_| buffer("loam.bricks.occupied", flags, U::STORAGE | U::COPY_DST));
-        let must_resolve = buffer("loam.bricks.must_resolve", flags, U::STORAGE);
-        let resolve_list = buffer("loam.bricks.resolve", flags + 4, U::STORAGE | U::COPY_DST);
-        let resolve_args = buffer("loam.bricks.resolve_args", 12, U::STORAGE | U::INDIRECT);
-        let slope_resting = buffer("loam.bricks.slope_resting", flags, U::STORAGE | U::COPY_DST);
-        let slope_sending = buffer("loam.bricks.slope_sending", flags, U::STORAGE | U::COPY_DST);
-        let slope_list = buffer("loam.bricks.slope", flags + 4, U::STORAGE | U::COPY_DST);
-        let slope_args = buffer("loam.bricks.slope_args", 12, U::STORAGE | U::INDIRECT);
-        let group = |label, layout, buffers: &[&wgpu::Buffer]| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries(buffers) })
-        };
-        let plan_groups = [0, 1].map(|last| {
-            let buffers = [
-                &uniform_buffer,
-                &changed[last],
-                &changed[1 - last],
-                &list,
-                &source_list,
-                &active,
-                &args,
-                &overfull_end,
-                &overfull[0],
-                &occupied[last],
-                &occupied[1 - last],
-                &must_resolve,
+        let flags = flags_bytes(uniforms.total);
+        let uniform_buffer = buffer(device, "loam.bricks.uniforms", std::mem::size_of::<BrickUniforms>() as u64, U::UNIFORM | U::COPY_DST);
+        let changed = [0, 1].map(|_| buffer(device, "loam.bricks.changed", flags, U::STORAGE | U::COPY_DST));
+        let list = buffer(device, "loam.bricks.list", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let sources = buffer(device, "loam.bricks.sources", flags + 4, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let active = buffer(device, "loam.bricks.active", flags, U::STORAGE);
+        let args = buffer(device, "loam.bricks.args", 24, U::STORAGE | U::INDIRECT);
+        let overfull = [0, 1].map(|_| buffer(device, "loam.bricks.overfull", flags, U::STORAGE | U::COPY_SRC));
+        let overfull_end = buffer(device, "loam.bricks.overfull_end", flags, U::STORAGE | U::COPY_DST);
+        let occupied = [0, 1].map(|_| buffer(device, "loam.bricks.occupied", flags, U::STORAGE | U::COPY_DST));
+        let must_resolve = buffer(device, "loam.bricks.must_resolve", flags, U::STORAGE);
+        let slope_resting = buffer(device, "loam.bricks.slope_resting", flags, U::STORAGE | U::COPY_DST);
+        let slope_sending = buffer(device, "loam.bricks.slope_sending", flags, U::STORAGE | U::COPY_DST);
+        let plan_groups = pair(|last| {
+            use Resource::Buffer as B;
+            let resources = [
+                ("bricks", B("bricks", &uniform_buffer)),
+                ("changed_last", B("changed", &changed[last])),
+                ("changed_now", B("changed", &changed[1 - last])),
+                ("active_list", B("active_list", &list)),
+                ("source_list", B("source_list", &sources)),
+                ("brick_active", B("active", &active)),
+                ("dispatch_args", B("dispatch_args", &args)),
+                ("overfull_end", B("overfull_end", &overfull_end)),
+                ("overfull_start", B("overfull", &overfull[0])),
+                ("occupied_last", B("occupied", &occupied[last])),
+                ("occupied_now", B("occupied", &occupied[1 - last])),
+                ("must_resolve", B("must_resolve", &must_resolve)),
             ];
-            group("loam.bricks.plan", &pipelines.plan_layout, &buffers)
-        });
-        let overflow_plan_groups = [0, 1].map(|o| {
-            let buffers = [&uniform_buffer, &overfull[o], &overfull[1 - o], &overflow_list, &overflow_args];
-            group("loam.overflow_bricks.plan", &pipelines.overflow_plan_layout, &buffers)
-        });
-        let resolve_buffers = [&uniform_buffer, &active, &must_resolve, &resolve_list, &resolve_args];
-        let resolve_plan_group = group("loam.resolve_bricks.plan", &pipelines.resolve_plan_layout, &resolve_buffers);
-        let slope_buffers = [&uniform_buffer, &active, &slope_resting, &slope_sending, &slope_list, &slope_args];
-        let slope_plan_group = group("loam.slope_bricks.plan", &pipelines.slope_plan_layout, &slope_buffers);
-        let kernel_group = |listed, last: usize, o: usize| {
-            group("loam.bricks.kernel", &pipelines.brick_list_layout, &[&uniform_buffer, listed, &changed[1 - last], &overfull[o], &occupied[1 - last]])
-        };
-        let kernel_groups = [&list, &source_list, &overflow_list, &resolve_list, &slope_list].map(|l| [0, 1].map(|last| [0, 1].map(|o| kernel_group(l, last, o))));
-        Self {
+            BRICKS.bind_group(device, &pipelines.plan_layout, 0, &resources)
+        })?;
+        let flagged = (&uniform_buffer, &changed, &overfull, &occupied);
+        let active_list = BrickList { groups: list_groups(device, pipelines, flagged, "active_list", &list)?, list, args: (args.clone(), 0) };
+        let source_list = BrickList { groups: list_groups(device, pipelines, flagged, "source_list", &sources)?, list: sources, args: (args, 12) };
+        Ok(Self {
             uniforms,
             uniform_buffer,
             changed,
-            list,
+            active_list,
             source_list,
-            overflow_list,
             active,
-            args,
-            overflow_args,
             overfull,
             overfull_end,
             occupied,
             must_resolve,
-            resolve_list,
-            resolve_args,
-            resolve_plan_group,
             slope_resting,
             slope_sending,
-            slope_list,
-            slope_args,
-            slope_plan_group,
             plan_groups,
-            overflow_plan_groups,
-            kernel_groups,
             last: 0,
-        }
+        })
+    }
+
+    /// A new list of the tiling's size for a stage to plan (`holds`: what it holds, like
+    /// `overflow_list`), with 12 bytes of indirect arguments.
+    pub fn new_list(&self, device: &wgpu::Device, pipelines: &BrickPipelines, holds: &'static str) -> Result<BrickList> {
+        use wgpu::BufferUsages as U;
+        let list = buffer(device, &format!("loam.bricks.{holds}"), flags_bytes(self.uniforms.total) + 4, U::STORAGE | U::COPY_DST);
+        let args = buffer(device, &format!("loam.bricks.{holds}.args"), 12, U::STORAGE | U::INDIRECT);
+        let flagged = (&self.uniform_buffer, &self.changed, &self.overfull, &self.occupied);
+        Ok(BrickList { groups: list_groups(device, pipelines, flagged, holds, &list)?, list, args: (args, 0) })
     }
 
     /// Writes the tiling (after a parameter change, whose reach may differ).
@@ -300,51 +299,26 @@ impl Bricks {
         }
     }
 
-    /// Records the planning of one step: the list, then the indirect arguments over it.
-    pub fn encode_plan(
-        &mut self,
-        encoder: &mut wgpu::CommandEncoder,
-        plan: &wgpu::ComputePipeline,
-        prepare: &wgpu::ComputePipeline,
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
-        encoder.clear_buffer(&self.source_list, 0, Some(4));
-        let group = &self.plan_groups[self.last];
-        self.encode_list(encoder, "loam.bricks", &self.list, group, (plan, prepare), timestamp_writes);
+    /// Records the planning of one step: the active list and advection's sources, then the
+    /// indirect arguments over them.
+    pub fn encode_plan(&self, encoder: &mut wgpu::CommandEncoder, pipelines: &BrickPipelines, timer: Option<&mut GpuTimer>) {
+        encoder.clear_buffer(&self.source_list.list, 0, Some(4));
+        self.encode_list(encoder, (&pipelines.plan, &pipelines.prepare), &self.plan_groups[self.last], &self.active_list, timer);
     }
 
-    /// One list pass: clears `list`'s count, runs `plan` over every brick with `group`, then
-    /// `prepare` (the list's indirect arguments).
-    fn encode_list(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        label: &str,
-        list: &wgpu::Buffer,
-        group: &wgpu::BindGroup,
-        (plan, prepare): (&wgpu::ComputePipeline, &wgpu::ComputePipeline),
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
-        encoder.clear_buffer(list, 0, Some(4));
+    /// One list pass (labelled after `planner.plan`): clears `list`'s count, runs `plan` over
+    /// every brick with `group`, then `prepare` (the list's indirect arguments).
+    pub fn encode_list(&self, encoder: &mut wgpu::CommandEncoder, (plan, prepare): ListPlanner<'_>, group: &wgpu::BindGroup, list: &BrickList, timer: Option<&mut GpuTimer>) {
+        encoder.clear_buffer(&list.list, 0, Some(4));
+        let label = plan.label;
+        let timestamp_writes = timer.and_then(|t| t.pass_writes(label));
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
         pass.set_bind_group(0, group, &[]);
-        pass.set_pipeline(plan);
+        pass.set_pipeline(&plan.pipeline);
         let (x, y) = self.uniforms.plan_groups();
         pass.dispatch_workgroups(x, y, 1);
-        pass.set_pipeline(prepare);
+        pass.set_pipeline(&prepare.pipeline);
         pass.dispatch_workgroups(1, 1, 1);
-    }
-
-    /// Records the planning of overflow pass `pass` (from 1) of this step.
-    pub fn encode_overflow_plan(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        pipelines: &super::pipelines::SimPipelines,
-        pass: u32,
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
-        let group = &self.overflow_plan_groups[((pass - 1) % 2) as usize];
-        let pipelines = (&pipelines.plan_overflow, &pipelines.prepare_overflow);
-        self.encode_list(encoder, "loam.overflow_bricks", &self.overflow_list, group, pipelines, timestamp_writes);
     }
 
     /// Clears the sand model's flags, before a step's advection.
@@ -353,37 +327,9 @@ impl Bricks {
         encoder.clear_buffer(&self.slope_sending, 0, None);
     }
 
-    /// Records the planning of a slope kernel's list (`list`'s flags must be set).
-    pub fn encode_slope_plan(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        pipelines: &super::pipelines::SimPipelines,
-        list: SlopeList,
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
-        let plan = match list {
-            SlopeList::Heights => &pipelines.plan_slope_heights,
-            SlopeList::Flux => &pipelines.plan_slope_flux,
-            SlopeList::Apply => &pipelines.plan_slope_apply,
-        };
-        let pipelines = (plan, &pipelines.prepare_slope);
-        self.encode_list(encoder, "loam.slope_bricks", &self.slope_list, &self.slope_plan_group, pipelines, timestamp_writes);
-    }
-
-    /// Records the planning of scattering advection's resolve (after its scatter).
-    pub fn encode_resolve_plan(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        pipelines: &super::pipelines::SimPipelines,
-        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-    ) {
-        let pipelines = (&pipelines.plan_resolve, &pipelines.prepare_resolve);
-        self.encode_list(encoder, "loam.resolve_bricks", &self.resolve_list, &self.resolve_plan_group, pipelines, timestamp_writes);
-    }
-
-    /// Records the end of the overflow passes: their last flags become the step's.
+    /// Records the end of a step's overflow passes: their last flags become the step's.
     pub fn encode_overflow_end(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
-        let flags = self.uniforms.total as u64 * 4;
+        let flags = flags_bytes(self.uniforms.total);
         encoder.copy_buffer_to_buffer(&self.overfull[(passes % 2) as usize], 0, &self.overfull_end, 0, flags);
     }
 
@@ -402,20 +348,9 @@ impl Bricks {
         &self.uniform_buffer
     }
 
-    /// Group 1 of this step's simulation kernels running on `listed`, setting `overfull[o]`.
-    pub fn kernel_group(&self, listed: Listed, overfull: usize) -> &wgpu::BindGroup {
-        &self.kernel_groups[listed as usize][self.last][overfull]
-    }
-
-    /// The indirect arguments of a dispatch over `listed`: buffer and offset.
-    pub fn indirect(&self, listed: Listed) -> (&wgpu::Buffer, u64) {
-        match listed {
-            Listed::Active => (&self.args, 0),
-            Listed::Sources => (&self.args, 12),
-            Listed::Overflow => (&self.overflow_args, 0),
-            Listed::Resolve => (&self.resolve_args, 0),
-            Listed::Slope => (&self.slope_args, 0),
-        }
+    /// Which copy of the change flags this step's plan reads (the kernels set the other).
+    pub fn last(&self) -> usize {
+        self.last
     }
 
     /// Ends a step: its flags become the last step's.
@@ -424,6 +359,33 @@ impl Bricks {
     }
 }
 
-fn entries<'a>(buffers: &[&'a wgpu::Buffer]) -> Vec<wgpu::BindGroupEntry<'a>> {
-    buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect()
+/// The tiling's flags a kernel sets: uniforms, changed, overfull, occupied.
+type Flagged<'a> = (&'a wgpu::Buffer, &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2]);
+
+/// group[last][o]: group 1 of the simulation kernels over `list`, setting `changed[1 - last]`,
+/// `overfull[o]` and `occupied[1 - last]`.
+fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, changed, overfull, occupied): Flagged<'_>, holds: &'static str, list: &wgpu::Buffer) -> Result<[[wgpu::BindGroup; 2]; 2]> {
+    use Resource::Buffer as B;
+    pair(|last| {
+        pair(|o| {
+            let resources = [
+                ("bricks", B("bricks", uniforms)),
+                ("brick_list", B(holds, list)),
+                ("brick_changed", B("changed", &changed[1 - last])),
+                ("brick_overfull", B("overfull", &overfull[o])),
+                ("brick_occupied", B("occupied", &occupied[1 - last])),
+            ];
+            kernels::ADVECT.bind_group(device, &pipelines.list_layout, 1, &resources)
+        })
+    })
+}
+
+/// Group 0's layout of a kernel's layouts.
+pub(crate) fn first_group(layouts: Vec<wgpu::BindGroupLayout>) -> wgpu::BindGroupLayout {
+    layouts.into_iter().next().expect("every kernel declares group 0")
+}
+
+/// `[f(0), f(1)]`, or the first error.
+pub(crate) fn pair<T>(mut f: impl FnMut(usize) -> Result<T>) -> Result<[T; 2]> {
+    Ok([f(0)?, f(1)?])
 }

@@ -5,5 +5,6 @@ pub mod brush;
 pub mod device;
 pub mod pipelines;
 pub mod resources;
+pub(crate) mod stages;
 pub mod timer;
 pub mod world;

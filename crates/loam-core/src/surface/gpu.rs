@@ -102,7 +102,7 @@ impl SurfacePipelines {
         });
         let module = SURFACE.module(device, layout);
         let pipelines = ENTRY_POINTS.map(|entry| {
-            SURFACE.pipeline(device, &module, &layouts, entry, &format!("loam.surface.{entry}"), &[])
+            SURFACE.pipeline(device, &module, &layouts, entry, &[]).pipeline
         });
         let [bind_group_layout, dispatch_layout, blocks_layout]: [wgpu::BindGroupLayout; 3] =
             layouts.try_into().expect("the registry declares three surface groups");

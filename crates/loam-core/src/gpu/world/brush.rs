@@ -21,7 +21,7 @@ impl World {
         if stroke.amounts.len() as u64 != voxels {
             return Err(Error::FieldLength { field: "brush amounts", got: stroke.amounts.len(), expected: voxels as usize });
         }
-        let (m, v) = (self.current_mass, self.current_velocity);
+        let (m, v) = (self.current.mass, self.current.velocity);
         let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.brush.stroke"),
             contents: bytemuck::bytes_of(&stroke.uniforms()),
@@ -32,21 +32,28 @@ impl World {
             contents: bytemuck::cast_slice(&stroke.amounts),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let views = [&self.mass_views[m], &self.velocity_views[v], &self.mass_views[1 - m], &self.velocity_views[1 - v]];
-        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() }];
-        for (i, view) in views.iter().enumerate() {
-            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 1, resource: wgpu::BindingResource::TextureView(view) });
-        }
-        let buffers =
-            [&stroke_uniforms, &amounts, &self.brush_moved, self.bricks.next_flags(), self.bricks.uniform_buffer(), self.bricks.next_occupied()];
-        for (i, b) in buffers.iter().enumerate() {
-            entries.push(wgpu::BindGroupEntry { binding: i as u32 + 5, resource: b.as_entire_binding() });
-        }
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("loam.brush"), layout: &self.pipelines.brush_layout, entries: &entries });
+        use crate::kernels::Resource::Buffer as B;
+        let r = &self.resources;
+        let bricks = &self.bricks;
+        let resources = [
+            ("u", r.uniforms()),
+            ("mass_in", r.mass(m)),
+            ("velocity_in", r.velocity(v)),
+            ("mass_out", r.mass(1 - m)),
+            ("velocity_out", r.velocity(1 - v)),
+            ("stroke", B("stroke", &stroke_uniforms)),
+            ("amounts", B("amounts", &amounts)),
+            ("moved", B("moved", &self.brush_moved)),
+            ("woken", B("changed", bricks.next_flags())),
+            ("bricks", B("bricks", bricks.uniform_buffer())),
+            ("occupied", B("occupied", bricks.next_occupied())),
+        ];
+        let brush = &self.pipelines.brush;
+        let group = crate::kernels::BRUSH.bind_group(device, &brush.layout, 0, &resources)?;
         let groups = stroke.extent.map(|e| e.div_ceil(crate::shaders::BRICK));
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.brush"), timestamp_writes: None });
-            pass.set_pipeline(&self.pipelines.brush);
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(brush.brush.label), timestamp_writes: None });
+            pass.set_pipeline(&brush.brush.pipeline);
             pass.set_bind_group(0, &group, &[]);
             pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
         }

@@ -7,14 +7,14 @@ impl World {
     /// The bricks the last submitted step ran on, by id (x fastest), in increasing order; waits
     /// for the GPU. For statistics and tests: stepping never reads anything back.
     pub fn active_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
-        self.read_list(device, queue, &self.bricks.list)
+        self.read_list(device, queue, &self.bricks.active_list.list)
     }
 
     /// The bricks the last submitted step's scattering advection took sources from: those
     /// holding sand among the active bricks and the ones within K of them, by id, in increasing
     /// order; waits for the GPU.
     pub fn source_bricks(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u32>> {
-        self.read_list(device, queue, &self.bricks.source_list)
+        self.read_list(device, queue, &self.bricks.source_list.list)
     }
 
     /// Records a copy of the number of bricks the last recorded step ran on (one u32) into
@@ -22,7 +22,7 @@ impl World {
     /// leaves the state as it is until an edit (`set_state`, `wake_box`, a brush stroke) or
     /// `set_params` wakes it, so a caller that reads it back may stop stepping until then.
     pub fn encode_copy_active_count(&self, encoder: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer, offset: u64) {
-        encoder.copy_buffer_to_buffer(&self.bricks.list, 0, dst, offset, 4);
+        encoder.copy_buffer_to_buffer(&self.bricks.active_list.list, 0, dst, offset, 4);
     }
 
     fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {

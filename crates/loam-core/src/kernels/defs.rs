@@ -1,63 +1,7 @@
-//! The kernel registry: every compute kernel Loam compiles is declared here once — its label,
-//! WGSL parts, entry points with their workgroup sizes, override constants and bindings — and
-//! its bind-group layouts and pipelines are built from that declaration. `tests/shaders.rs`
-//! checks each declaration against naga's reflection of the assembled WGSL (bindings, their
-//! types, workgroup sizes, overrides), so a kernel and its table cannot drift apart.
+//! The declarations of every kernel (see the parent module for what a declaration holds).
 
-use crate::shaders::{self, TextureLayout, BRICK, LIST_GROUP};
-
-/// What a binding holds, as the host sees it.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum BindingKind {
-    /// A uniform buffer.
-    Uniform,
-    /// A grid texture read with `textureLoad` (3D, or a 2D array on GL).
-    GridRead(wgpu::TextureSampleType),
-    /// A write-only grid storage texture of this format.
-    GridWrite(wgpu::TextureFormat),
-    /// A storage buffer.
-    Storage {
-        /// Read-only in the shader.
-        read_only: bool,
-    },
-}
-
-/// One binding of a kernel's bind group.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub struct Binding {
-    /// `@binding(n)`.
-    pub binding: u32,
-    /// The WGSL variable's name.
-    pub name: &'static str,
-    /// What it holds.
-    pub kind: BindingKind,
-}
-
-/// One entry point of a kernel module.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub struct EntryPoint {
-    /// The WGSL function (the CPU reference has the same name).
-    pub name: &'static str,
-    /// `@workgroup_size`.
-    pub workgroup: [u32; 3],
-    /// Bind groups the entry point uses: groups `0..groups` of the kernel.
-    pub groups: usize,
-}
-
-/// A compute kernel: one WGSL module and everything needed to build its pipelines.
-#[derive(Copy, Clone, Debug)]
-pub struct KernelDef {
-    /// Label prefix of the module, layouts and pipelines (`loam.advect`).
-    pub label: &'static str,
-    /// WGSL parts after the generated preludes, concatenated in order.
-    pub parts: &'static [&'static str],
-    /// Entry points.
-    pub entry_points: &'static [EntryPoint],
-    /// Pipeline-overridable constants (`override NAME`).
-    pub overrides: &'static [&'static str],
-    /// Bindings of each bind group, group 0 first.
-    pub groups: &'static [&'static [Binding]],
-}
+use super::{Binding, BindingKind, EntryPoint, KernelDef};
+use crate::shaders::{self, BRICK, LIST_GROUP};
 
 const fn b(binding: u32, name: &'static str, kind: BindingKind) -> Binding {
     Binding { binding, name, kind }
@@ -99,7 +43,7 @@ pub const VELOCITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Sint
 pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT],
-    entry_points: &[EntryPoint { name: "advect", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[EntryPoint { name: "advect", label: "loam.advect", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["MODEL", "K"],
     groups: &[
         &[
@@ -119,8 +63,8 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
     label: "loam.advect_scatter",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT_SCATTER],
     entry_points: &[
-        EntryPoint { name: "scatter", workgroup: BRICK_GROUP, groups: 2 },
-        EntryPoint { name: "resolve", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "scatter", label: "loam.advect.scatter", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "resolve", label: "loam.advect.resolve", workgroup: BRICK_GROUP, groups: 2 },
     ],
     overrides: &["MODEL"],
     groups: &[
@@ -143,7 +87,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
 pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::WIND],
-    entry_points: &[EntryPoint { name: "wind", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[EntryPoint { name: "wind", label: "loam.wind", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
     groups: &[
         &[
@@ -163,7 +107,7 @@ pub const FLUX_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
     label: "loam.slope_heights",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_HEIGHTS],
-    entry_points: &[EntryPoint { name: "slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[EntryPoint { name: "slope_heights", label: "loam.slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
     groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
 };
@@ -172,7 +116,7 @@ pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
 pub const SLOPE_FLUX: KernelDef = KernelDef {
     label: "loam.slope_flux",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_FLUX, shaders::SLOPE],
-    entry_points: &[EntryPoint { name: "slope_flux", workgroup: BRICK_GROUP, groups: 2 }],
+    entry_points: &[EntryPoint { name: "slope_flux", label: "loam.slope_flux", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &[],
     groups: &[
         &[
@@ -192,8 +136,8 @@ pub const SLOPE_APPLY: KernelDef = KernelDef {
     label: "loam.slope_apply",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_APPLY, shaders::SLOPE],
     entry_points: &[
-        EntryPoint { name: "slope_apply", workgroup: BRICK_GROUP, groups: 2 },
-        EntryPoint { name: "copy_back", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "slope_apply", label: "loam.slope_apply", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "copy_back", label: "loam.slope_apply.copy_back", workgroup: BRICK_GROUP, groups: 2 },
     ],
     overrides: &[],
     groups: &[
@@ -217,8 +161,8 @@ pub const OVERFLOW: KernelDef = KernelDef {
     label: "loam.overflow",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::OVERFLOW],
     entry_points: &[
-        EntryPoint { name: "overflow", workgroup: BRICK_GROUP, groups: 2 },
-        EntryPoint { name: "copy_back", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "overflow", label: "loam.overflow", workgroup: BRICK_GROUP, groups: 2 },
+        EntryPoint { name: "copy_back", label: "loam.overflow.copy_back", workgroup: BRICK_GROUP, groups: 2 },
     ],
     overrides: &["HEURISTIC"],
     groups: &[
@@ -232,8 +176,8 @@ pub const BRICKS: KernelDef = KernelDef {
     label: "loam.bricks",
     parts: &[shaders::BRICK_UNIFORMS, shaders::BRICKS],
     entry_points: &[
-        EntryPoint { name: "plan_bricks", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "prepare_bricks", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_bricks", label: "loam.bricks", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_bricks", label: "loam.bricks.prepare", workgroup: [1, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[&[
@@ -257,8 +201,8 @@ pub const OVERFLOW_BRICKS: KernelDef = KernelDef {
     label: "loam.overflow_bricks",
     parts: &[shaders::BRICK_UNIFORMS, shaders::OVERFLOW_BRICKS],
     entry_points: &[
-        EntryPoint { name: "plan_overflow", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "prepare_overflow", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_overflow", label: "loam.overflow_bricks", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_overflow", label: "loam.overflow_bricks.prepare", workgroup: [1, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[&[
@@ -275,8 +219,8 @@ pub const RESOLVE_BRICKS: KernelDef = KernelDef {
     label: "loam.resolve_bricks",
     parts: &[shaders::BRICK_UNIFORMS, shaders::RESOLVE_BRICKS],
     entry_points: &[
-        EntryPoint { name: "plan_resolve", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "prepare_resolve", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_resolve", label: "loam.resolve_bricks", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_resolve", label: "loam.resolve_bricks.prepare", workgroup: [1, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[&[
@@ -293,10 +237,10 @@ pub const SLOPE_BRICKS: KernelDef = KernelDef {
     label: "loam.slope_bricks",
     parts: &[shaders::BRICK_UNIFORMS, shaders::SLOPE_BRICKS],
     entry_points: &[
-        EntryPoint { name: "plan_slope_heights", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "plan_slope_flux", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "plan_slope_apply", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "prepare_slope", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_slope_heights", label: "loam.slope_bricks.heights", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_slope_flux", label: "loam.slope_bricks.flux", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "plan_slope_apply", label: "loam.slope_bricks.apply", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_slope", label: "loam.slope_bricks.prepare", workgroup: [1, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[&[
@@ -313,7 +257,7 @@ pub const SLOPE_BRICKS: KernelDef = KernelDef {
 pub const BRUSH: KernelDef = KernelDef {
     label: "loam.brush",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRUSH],
-    entry_points: &[EntryPoint { name: "brush", workgroup: BRICK_GROUP, groups: 1 }],
+    entry_points: &[EntryPoint { name: "brush", label: "loam.brush", workgroup: BRICK_GROUP, groups: 1 }],
     overrides: &[],
     groups: &[&[
         b(0, "u", BindingKind::Uniform),
@@ -336,12 +280,12 @@ pub const SURFACE: KernelDef = KernelDef {
     label: "loam.surface",
     parts: &[shaders::MARCHING_CUBES],
     entry_points: &[
-        EntryPoint { name: "classify", workgroup: BRICK_GROUP, groups: 1 },
-        EntryPoint { name: "prepare_generate", workgroup: [1, 1, 1], groups: 2 },
-        EntryPoint { name: "generate", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
-        EntryPoint { name: "prepare_draw", workgroup: [1, 1, 1], groups: 1 },
-        EntryPoint { name: "classify_blocks", workgroup: BRICK_GROUP, groups: 3 },
-        EntryPoint { name: "compact", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "classify", label: "loam.surface.classify", workgroup: BRICK_GROUP, groups: 1 },
+        EntryPoint { name: "prepare_generate", label: "loam.surface.prepare_generate", workgroup: [1, 1, 1], groups: 2 },
+        EntryPoint { name: "generate", label: "loam.surface.generate", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
+        EntryPoint { name: "prepare_draw", label: "loam.surface.prepare_draw", workgroup: [1, 1, 1], groups: 1 },
+        EntryPoint { name: "classify_blocks", label: "loam.surface.classify_blocks", workgroup: BRICK_GROUP, groups: 3 },
+        EntryPoint { name: "compact", label: "loam.surface.compact", workgroup: [LIST_GROUP, 1, 1], groups: 1 },
     ],
     overrides: &[],
     groups: &[
@@ -376,88 +320,3 @@ pub const ALL: [&KernelDef; 13] = [
     &BRUSH,
     &SURFACE,
 ];
-
-impl Binding {
-    /// The wgpu layout entry of this binding for grids in `layout`.
-    pub fn layout_entry(&self, layout: TextureLayout) -> wgpu::BindGroupLayoutEntry {
-        let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
-        let ty = match self.kind {
-            BindingKind::Uniform => buffer(wgpu::BufferBindingType::Uniform),
-            BindingKind::Storage { read_only } => buffer(wgpu::BufferBindingType::Storage { read_only }),
-            BindingKind::GridRead(sample_type) => {
-                wgpu::BindingType::Texture { sample_type, view_dimension: layout.view_dimension(), multisampled: false }
-            }
-            BindingKind::GridWrite(format) => wgpu::BindingType::StorageTexture {
-                access: wgpu::StorageTextureAccess::WriteOnly,
-                format,
-                view_dimension: layout.view_dimension(),
-            },
-        };
-        wgpu::BindGroupLayoutEntry { binding: self.binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
-    }
-}
-
-impl KernelDef {
-    /// The kernel's full WGSL for `layout` (see [`shaders::assemble`]).
-    pub fn source(&self, layout: TextureLayout) -> String {
-        shaders::assemble(layout, self.parts)
-    }
-
-    /// The entry point called `name`.
-    pub fn entry(&self, name: &str) -> Option<&EntryPoint> {
-        self.entry_points.iter().find(|e| e.name == name)
-    }
-
-    /// The kernel's bind-group layouts for grids in `layout`, group 0 first.
-    pub fn bind_group_layouts(&self, device: &wgpu::Device, layout: TextureLayout) -> Vec<wgpu::BindGroupLayout> {
-        self.groups
-            .iter()
-            .enumerate()
-            .map(|(g, bindings)| {
-                let entries: Vec<_> = bindings.iter().map(|b| b.layout_entry(layout)).collect();
-                let label = format!("{}.group{g}", self.label);
-                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(&label), entries: &entries })
-            })
-            .collect()
-    }
-
-    /// Compiles the module for `layout`.
-    pub fn module(&self, device: &wgpu::Device, layout: TextureLayout) -> wgpu::ShaderModule {
-        device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(self.label),
-            source: wgpu::ShaderSource::Wgsl(self.source(layout).into()),
-        })
-    }
-
-    /// A pipeline of entry point `entry` labelled `label`, with override `constants`, over the
-    /// kernel's first `groups` bind-group layouts (`layouts` from [`KernelDef::bind_group_layouts`]).
-    ///
-    /// # Panics
-    /// If `entry` is not one of the kernel's entry points: the registry is static, so that is a
-    /// bug in Loam, not bad input.
-    pub fn pipeline(
-        &self,
-        device: &wgpu::Device,
-        module: &wgpu::ShaderModule,
-        layouts: &[wgpu::BindGroupLayout],
-        entry: &str,
-        label: &str,
-        constants: &[(&str, f64)],
-    ) -> wgpu::ComputePipeline {
-        let groups = self.entry(entry).unwrap_or_else(|| panic!("{}: no entry point {entry}", self.label)).groups;
-        let groups: Vec<Option<&wgpu::BindGroupLayout>> = layouts[..groups].iter().map(Some).collect();
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &groups,
-            immediate_size: 0,
-        });
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pipeline_layout),
-            module,
-            entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-            cache: None,
-        })
-    }
-}

@@ -1,0 +1,161 @@
+//! The advection stage (with gravity): `loam.advect` gathers from the (2K+1)³ neighbourhood
+//! (the seed's K only), or `loam.advect_scatter` scatters each voxel's parts with integer
+//! atomics, then resolves them over the bricks `loam.resolve_bricks` plans. The CPU port is
+//! [`crate::cpu::advect`]; both ways give its bits.
+
+use super::{StepEncoder, WorldResources};
+use crate::gpu::bricks::{first_group, pair, BrickList, BrickPipelines, Bricks};
+use crate::kernels::{ComputeKernel, Resource, ADVECT, ADVECT_SCATTER, RESOLVE_BRICKS};
+use crate::params::{Model, Reach};
+use crate::plan::Stage;
+use crate::shaders::TextureLayout;
+use crate::Result;
+
+/// How the GPU world computes advection. Both give the same bits (the CPU reference's).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Advection {
+    /// Each voxel gathers from its (2K+1)³ neighbourhood (`loam.advect`): cost grows with K³.
+    /// Compiled for the seed's K (1 to 3); a larger K scatters.
+    Gather,
+    /// Each voxel scatters its eight parts with integer atomics (`loam.advect_scatter`): cost
+    /// independent of K.
+    Scatter,
+}
+
+impl Advection {
+    /// What a world uses unless told otherwise, for neighbourhood `k`: measured in
+    /// docs/performance.md.
+    pub fn default_for(_k: Reach) -> Self {
+        Advection::Scatter
+    }
+}
+
+/// Advection's pipelines on one device.
+#[derive(Debug)]
+pub(crate) struct AdvectPipelines {
+    gather_layout: wgpu::BindGroupLayout,
+    scatter_layout: wgpu::BindGroupLayout,
+    resolve_plan_layout: wgpu::BindGroupLayout,
+    /// gather[K index][model], for the seed's K: the kernels are specialised on both.
+    gather: Vec<[ComputeKernel; 2]>,
+    /// By model (`Model as usize`), like `gather`.
+    scatter: [ComputeKernel; 2],
+    resolve: [ComputeKernel; 2],
+    plan_resolve: ComputeKernel,
+    prepare_resolve: ComputeKernel,
+}
+
+impl AdvectPipelines {
+    pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
+        let model_constant = |m: Model| [("MODEL", m as u32 as f64)];
+        let gather_layouts = bricks.kernel_layouts(device, tex, &ADVECT);
+        let module = ADVECT.module(device, tex);
+        let gather = Reach::seed()
+            .map(|k| {
+                let constants = |m: Model| [("K", k.get() as f64), ("MODEL", m as u32 as f64)];
+                Model::ALL.map(|m| ADVECT.pipeline_labelled(device, &module, &gather_layouts, "advect", Stage::Advect { k }.label(), &constants(m)))
+            })
+            .collect();
+        let scatter_layouts = bricks.kernel_layouts(device, tex, &ADVECT_SCATTER);
+        let module = ADVECT_SCATTER.module(device, tex);
+        let scatter = Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "scatter", &model_constant(m)));
+        let resolve = Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "resolve", &model_constant(m)));
+        let plan_layouts = RESOLVE_BRICKS.bind_group_layouts(device, tex);
+        let module = RESOLVE_BRICKS.module(device, tex);
+        let plan_resolve = RESOLVE_BRICKS.pipeline(device, &module, &plan_layouts, "plan_resolve", &[]);
+        let prepare_resolve = RESOLVE_BRICKS.pipeline(device, &module, &plan_layouts, "prepare_resolve", &[]);
+        Self {
+            gather_layout: first_group(gather_layouts),
+            scatter_layout: first_group(scatter_layouts),
+            resolve_plan_layout: first_group(plan_layouts),
+            gather,
+            scatter,
+            resolve,
+            plan_resolve,
+            prepare_resolve,
+        }
+    }
+
+    /// The gathering kernel for `k` and `model`, compiled for the seed's K only.
+    fn gather(&self, k: Reach, model: Model) -> Option<&ComputeKernel> {
+        self.gather.get(k.index()).map(|by_model| &by_model[model as usize])
+    }
+}
+
+/// Advection's bind groups and list in one world.
+#[derive(Debug)]
+pub(crate) struct AdvectStage {
+    /// gather[mass_in][velocity_in]: writes the other two.
+    gather_groups: [[wgpu::BindGroup; 2]; 2],
+    /// scatter[mass_in][velocity_in]: accumulates, then resolves into the other two.
+    scatter_groups: [[wgpu::BindGroup; 2]; 2],
+    resolve_list: BrickList,
+    resolve_plan_group: wgpu::BindGroup,
+}
+
+impl AdvectStage {
+    pub fn new(device: &wgpu::Device, p: &AdvectPipelines, brick_pipelines: &BrickPipelines, bricks: &Bricks, r: &WorldResources) -> Result<Self> {
+        let resting = Resource::Buffer("slope_resting", &bricks.slope_resting);
+        let gather_groups = pair(|m| {
+            pair(|v| {
+                let resources = [
+                    ("u", r.uniforms()),
+                    ("mass_in", r.mass(m)),
+                    ("velocity_in", r.velocity(v)),
+                    ("mass_out", r.mass(1 - m)),
+                    ("velocity_out", r.velocity(1 - v)),
+                    ("slope_resting", resting),
+                ];
+                ADVECT.bind_group(device, &p.gather_layout, 0, &resources)
+            })
+        })?;
+        let scatter_groups = pair(|m| {
+            pair(|v| {
+                let resources = [
+                    ("u", r.uniforms()),
+                    ("mass_in", r.mass(m)),
+                    ("velocity_in", r.velocity(v)),
+                    ("mass_out", r.mass(1 - m)),
+                    ("velocity_out", r.velocity(1 - v)),
+                    ("acc", Resource::Buffer("acc", &r.acc)),
+                    ("brick_active", Resource::Buffer("active", &bricks.active)),
+                    ("must_resolve", Resource::Buffer("must_resolve", &bricks.must_resolve)),
+                    ("slope_resting", resting),
+                ];
+                ADVECT_SCATTER.bind_group(device, &p.scatter_layout, 0, &resources)
+            })
+        })?;
+        let resolve_list = bricks.new_list(device, brick_pipelines, "resolve_list")?;
+        let resolve_plan_group = RESOLVE_BRICKS.bind_group(
+            device,
+            &p.resolve_plan_layout,
+            0,
+            &[
+                ("bricks", Resource::Buffer("bricks", bricks.uniform_buffer())),
+                ("brick_active", Resource::Buffer("active", &bricks.active)),
+                ("must_resolve", Resource::Buffer("must_resolve", &bricks.must_resolve)),
+                ("resolve_list", Resource::Buffer("resolve_list", &resolve_list.list)),
+                ("resolve_args", Resource::Buffer("resolve_args", resolve_list.indirect().0)),
+            ],
+        )?;
+        Ok(Self { gather_groups, scatter_groups, resolve_list, resolve_plan_group })
+    }
+
+    /// Records advection with neighbourhood `k` in `model`, gathering where `advection` asks it
+    /// and the seed's K allows, scattering otherwise. Writes the other copy of both fields.
+    pub fn encode(&self, p: &AdvectPipelines, step: &mut StepEncoder<'_>, k: Reach, model: Model, advection: Advection) {
+        let (m, v) = (step.current.mass, step.current.velocity);
+        let bricks = step.bricks;
+        match p.gather(k, model).filter(|_| advection == Advection::Gather) {
+            Some(gather) => step.dispatch(gather, &self.gather_groups[m][v], &bricks.active_list, 0),
+            None => {
+                let group = &self.scatter_groups[m][v];
+                step.dispatch(&p.scatter[model as usize], group, &bricks.source_list, 0);
+                step.plan((&p.plan_resolve, &p.prepare_resolve), &self.resolve_plan_group, &self.resolve_list);
+                step.dispatch(&p.resolve[model as usize], group, &self.resolve_list, 0);
+            }
+        }
+        step.current.mass = 1 - m;
+        step.current.velocity = 1 - v;
+    }
+}

@@ -1,0 +1,83 @@
+//! The stages of a GPU step. Each stage owns its pipelines (compiled once per device, held in
+//! [`super::pipelines::SimPipelines`]) and, per world, its bind groups and the brick lists it
+//! plans; it records itself with one `encode` call into a [`StepEncoder`]. The brick tiling
+//! ([`super::bricks::Bricks`]) is a service they share. `World::encode_step` is the plan's list
+//! of stages ([`crate::plan`]); the CPU reference ([`crate::cpu::CpuWorld`]) runs the same
+//! stages under the same names.
+
+pub(crate) mod advect;
+pub(crate) mod overflow;
+pub(crate) mod slope;
+pub(crate) mod wind;
+
+use super::bricks::{BrickList, Bricks, ListPlanner};
+use super::timer::GpuTimer;
+use crate::kernels::{ComputeKernel, Resource};
+
+/// Which copy of each ping-ponged field holds the current state.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Current {
+    pub mass: usize,
+    pub velocity: usize,
+}
+
+/// A world's resources as the stages bind them, each named by what it holds.
+#[derive(Debug)]
+pub(crate) struct WorldResources {
+    /// The step uniforms (`u` in the kernels).
+    pub uniforms: wgpu::Buffer,
+    pub mass: [wgpu::TextureView; 2],
+    pub velocity: [wgpu::TextureView; 2],
+    /// The sand model's slope flux and local heights.
+    pub flux: wgpu::TextureView,
+    pub heights: wgpu::TextureView,
+    /// Scattering advection's accumulators.
+    pub acc: wgpu::Buffer,
+}
+
+impl WorldResources {
+    pub fn uniforms(&self) -> Resource<'_> {
+        Resource::Buffer("u", &self.uniforms)
+    }
+    pub fn mass(&self, copy: usize) -> Resource<'_> {
+        Resource::Texture("mass", &self.mass[copy])
+    }
+    pub fn velocity(&self, copy: usize) -> Resource<'_> {
+        Resource::Texture("velocity", &self.velocity[copy])
+    }
+    pub fn flux(&self) -> Resource<'_> {
+        Resource::Texture("flux", &self.flux)
+    }
+    pub fn heights(&self) -> Resource<'_> {
+        Resource::Texture("heights", &self.heights)
+    }
+}
+
+/// What a stage records into: the caller's encoder, the timer if any, the brick tiling, and
+/// which copies of the fields are current (a stage that writes the other copy flips them).
+pub(crate) struct StepEncoder<'a> {
+    pub encoder: &'a mut wgpu::CommandEncoder,
+    pub timer: Option<&'a mut GpuTimer>,
+    pub bricks: &'a Bricks,
+    pub current: Current,
+}
+
+impl StepEncoder<'_> {
+    /// One compute pass of `kernel` (labelled and timed after it) with `group` as group 0, over
+    /// the bricks of `list`, setting the overfull flags `overfull` (0 for advection, the pass's
+    /// parity for overflow).
+    pub fn dispatch(&mut self, kernel: &ComputeKernel, group: &wgpu::BindGroup, list: &BrickList, overfull: usize) {
+        let timestamp_writes = self.timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label));
+        let mut pass = self.encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label), timestamp_writes });
+        pass.set_pipeline(&kernel.pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.set_bind_group(1, list.kernel_group(self.bricks.last(), overfull), &[]);
+        let (args, offset) = list.indirect();
+        pass.dispatch_workgroups_indirect(args, offset);
+    }
+
+    /// Plans `list` with `planner` and its `group` (one pass labelled after the planner).
+    pub fn plan(&mut self, planner: ListPlanner<'_>, group: &wgpu::BindGroup, list: &BrickList) {
+        self.bricks.encode_list(self.encoder, planner, group, list, self.timer.as_deref_mut());
+    }
+}
