@@ -13,7 +13,7 @@ override K: i32 = 1;
 @group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
 @group(0) @binding(5) var<storage, read_write> slope_resting: array<atomic<u32>>;
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

@@ -25,7 +25,6 @@
 // The sand model's resting flags (slope_flags.wgsl).
 @group(0) @binding(8) var<storage, read_write> slope_resting: array<atomic<u32>>;
 
-const ACC_WORDS: u32 = 8u;
 
 fn voxel_index(p: vec3<i32>) -> u32 {
     let q = vec3<u32>(p);
@@ -69,7 +68,7 @@ fn add_part(t: vec3<i32>, part: u32, v: vec3<i32>, offset: u32) {
     if offset != 0u { atomicMax(&acc[at + 7u], offset); }
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {
@@ -167,7 +166,7 @@ fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
     return -i32(div_wide(vec2<u32>(nlo, nhi), total));
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn resolve(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

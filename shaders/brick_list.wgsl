@@ -1,7 +1,7 @@
 // loam: the active bricks a simulation kernel runs on (group 1 of advect, wind and overflow).
 // The grid is tiled in bricks of `bricks.edge` voxels; loam.bricks lists, each step, the bricks
 // that can change (see bricks.wgsl), and every kernel of the step is dispatched indirectly over
-// that list: `bricks.groups_edge`^3 workgroups of BRICK^3 voxels per listed brick. A kernel
+// that list: `bricks.groups_edge`^3 workgroups of WORKGROUP_EDGE^3 voxels per listed brick. A kernel
 // marks a brick changed when it writes a voxel of it that differs from what the voxel held, so
 // the next step's list follows the sand that moves. Skipping the other bricks is exact: a brick
 // whose neighbourhood did not change in the last step cannot change in this one.
@@ -38,7 +38,7 @@ fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
     let c = unpack_brick(brick_list[1u + slot]);
     let mask = bricks.groups_edge - 1u;
     let sub = vec3<u32>(w & mask, (w >> shift) & mask, (w >> (2u * shift)) & mask);
-    let v = c * bricks.edge + sub * BRICK + lid;
+    let v = c * bricks.edge + sub * WORKGROUP_EDGE + lid;
     let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
     return ListedVoxel(vec3<i32>(v), b, all(v < u.size));
 }

@@ -2,9 +2,9 @@
 struct BrickUniforms {
     // Bricks per axis.
     grid: vec3<u32>,
-    // Voxels per brick edge: a multiple of BRICK.
+    // Voxels per brick edge: a multiple of WORKGROUP_EDGE.
     edge: u32,
-    // Workgroups per brick edge: edge / BRICK.
+    // Workgroups per brick edge: edge / WORKGROUP_EDGE.
     groups_edge: u32,
     // How far (in bricks) a change reaches in one step: advection's K, wind and the passes.
     reach: u32,
@@ -22,11 +22,11 @@ struct BrickUniforms {
 // A brick on a list: its coordinates packed in 10 bits each (x, then y, then z), so that the
 // kernels find their voxels with shifts rather than divisions.
 fn pack_brick(c: vec3<u32>) -> u32 {
-    return c.x | (c.y << 10u) | (c.z << 20u);
+    return c.x | (c.y << BRICK_COORD_BITS) | (c.z << (2u * BRICK_COORD_BITS));
 }
 
 fn unpack_brick(p: u32) -> vec3<u32> {
-    return vec3<u32>(p & 1023u, (p >> 10u) & 1023u, p >> 20u);
+    return vec3<u32>(p & BRICK_COORD_MASK, (p >> BRICK_COORD_BITS) & BRICK_COORD_MASK, p >> (2u * BRICK_COORD_BITS));
 }
 
 // The brick of invocation `gid` of a one-invocation-per-brick pass of `ng` workgroups.

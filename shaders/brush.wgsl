@@ -36,7 +36,7 @@ fn count_moved(at: u32, n: u32) {
     atomicAdd(&moved[at + 1u], select(0u, 1u, old > 0xFFFFFFFFu - n));
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= stroke.extent) {
         return;

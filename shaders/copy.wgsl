@@ -14,7 +14,7 @@ struct CopyUniforms {
 @group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn copy(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.size) {
         return;

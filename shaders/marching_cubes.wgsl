@@ -13,7 +13,7 @@
 //   prepare_draw      one invocation: the indirect draw arguments
 // Both lists count what they needed (counters) and never write past their capacity.
 
-// MASS_ONE, BRICK, LIST_GROUP and MAX_GROUPS come from the generated constants prelude.
+// MASS_ONE, WORKGROUP_EDGE, LIST_GROUP and MAX_GROUPS come from the generated constants prelude.
 const MASS_ONE_F: f32 = f32(MASS_ONE);
 
 // Mirrors surface::gpu::SurfaceUniforms.
@@ -118,7 +118,7 @@ fn append_active(gid: vec3<u32>, case_index: u32) {
 }
 
 // Every cell: its case, and the active list in the same pass (no compact needed).
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= u.cells) {
         return;
@@ -126,14 +126,14 @@ fn classify(@builtin(global_invocation_id) gid: vec3<u32>) {
     append_active(gid, classify_cell(gid));
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn classify_blocks(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let w = wg.x + wg.y * ng.x;
     if w >= blocks[0] {
         return;
     }
     let p = blocks[1u + w];
-    let gid = vec3<u32>(p & 1023u, (p >> 10u) & 1023u, p >> 20u) * BRICK + lid;
+    let gid = vec3<u32>(p & BRICK_COORD_MASK, (p >> BRICK_COORD_BITS) & BRICK_COORD_MASK, p >> (2u * BRICK_COORD_BITS)) * WORKGROUP_EDGE + lid;
     if any(gid >= u.cells) {
         return;
     }

@@ -87,7 +87,7 @@ fn overflow_share(e: u32, o: vec3<i32>) -> u32 {
     }
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {
@@ -124,7 +124,7 @@ fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: v
 
 // After a pass, over the same bricks, with the two textures swapped: puts what the pass wrote
 // back into the texture it read, so that the passes run in place and skip what they skip.
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn copy_back(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

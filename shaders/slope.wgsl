@@ -55,7 +55,7 @@ fn rests(p: vec3<i32>) -> bool {
     return load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0;
 }
 
-// How much (mass units, 1/256 of a voxel's height) the surface at p is steeper than the angle
+// How much (height units, 1/HEIGHT_ONE of a voxel) the surface at p is steeper than the angle
 // of repose toward each direction: 0 where it is not, or where the neighbour has no room.
 struct Excess {
     e: array<u32, 8>,
@@ -76,8 +76,8 @@ fn slope_excess(p: vec3<i32>, needed: bool) -> Excess {
             let rise = select(u.repose_rise, u.repose_rise_diagonal, is_diagonal(i));
             let hn = local_height(n) + rise;
             if hp > hn {
-                // In 1/256 voxel, so that mass * excess stays within 32 bits.
-                x.e[i] = (hp - hn) >> 8u;
+                // In height units (1/HEIGHT_ONE voxel), so that mass * excess stays within 32 bits.
+                x.e[i] = (hp - hn) >> MASS_TO_HEIGHT;
             }
         }
         x.sum += x.e[i];

@@ -36,7 +36,7 @@ fn flux_near(q: vec3<i32>) -> bool {
 
 // The part that the flux texel `words` sends toward direction i.
 fn flux_part(words: vec4<u32>, i: u32) -> u32 {
-    return (words[i >> 1u] >> ((i & 1u) * 16u)) & 0xFFFFu;
+    return (words[i >> 1u] >> ((i & 1u) * FLUX_PART_BITS)) & FLUX_PART_MAX;
 }
 
 fn sent_total(words: vec4<u32>) -> u32 {
@@ -92,8 +92,8 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
     }
 }
 
-// The surface's downhill gradient at q in 1/256 voxel of height per voxel (so tan of its slope
-// is |g| / 256): Sobel weights over the eight neighbour columns' local heights, exact for a
+// The surface's downhill gradient at q in height units per voxel (1/HEIGHT_ONE voxel, so tan
+// of its slope is |g| / HEIGHT_ONE): Sobel weights over the eight neighbour columns' local heights, exact for a
 // plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
 // mirrored scenes stay mirrored.
 fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
@@ -108,13 +108,14 @@ fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
         }
         g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));
     }
-    // Sobel's 1/8, and mass units to 1/256 voxel.
-    return g / 2048;
+    // Sobel's 1/8 (GRADIENT_WEIGHTS), and mass units to height units.
+    return g / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT);
 }
 
-// 256² (1 + tan² of the slope): the normal of a slope with gradient g is 256 / sqrt of it.
+// HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope with gradient g is HEIGHT_ONE / sqrt
+// of it.
 fn slope_norm(g: vec2<i32>) -> u32 {
-    return 65536u + u32(g.x * g.x) + u32(g.y * g.y);
+    return HEIGHT_ONE * HEIGHT_ONE + u32(g.x * g.x) + u32(g.y * g.y);
 }
 
 // The impact speed turned along the surface: a grain that lands (or that gravity pulls, one
@@ -125,13 +126,13 @@ fn slide(impact: u32, g: vec2<i32>, norm: u32) -> vec2<i32> {
         return vec2<i32>(0);
     }
     let s = i32(impact);
-    return vec2<i32>(scale(s, u32(abs(g.x)) * 256u, norm) * sign(g.x), scale(s, u32(abs(g.y)) * 256u, norm) * sign(g.y));
+    return vec2<i32>(scale(s, u32(abs(g.x)) * HEIGHT_ONE, norm) * sign(g.x), scale(s, u32(abs(g.y)) * HEIGHT_ONE, norm) * sign(g.y));
 }
 
 // What of the impact slides: all of it on a slope steeper than the angle of repose; none on a
 // gentler one, where static friction holds the grains that land and gravity's pull alike.
 fn sliding_impact(impact: u32, g: vec2<i32>) -> u32 {
-    let rise = u.repose_rise >> 8u;
+    let rise = u.repose_rise >> MASS_TO_HEIGHT;
     return select(0u, impact, u32(g.x * g.x) + u32(g.y * g.y) > rise * rise);
 }
 
@@ -140,14 +141,14 @@ fn sliding_impact(impact: u32, g: vec2<i32>) -> u32 {
 // repose it balances the pull of slide() exactly.
 fn friction(v: vec2<i32>, norm: u32) -> vec2<i32> {
     let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
-    let f = div_wide(mul_wide(u32(u.friction_step), 65536u), norm);
+    let f = div_wide(mul_wide(u32(u.friction_step), HEIGHT_ONE * HEIGHT_ONE), norm);
     if speed <= f {
         return vec2<i32>(0);
     }
     return vec2<i32>(scale(v.x, speed - f, speed), scale(v.y, speed - f, speed));
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {
@@ -218,7 +219,7 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
 // Puts slope_apply's result back into the texture it read, over the same bricks (the group with
 // the two copies swapped): the bricks slope_apply skips (slope_bricks.wgsl) keep advection's
 // result where it is.
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn copy_back(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

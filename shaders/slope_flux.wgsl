@@ -19,7 +19,7 @@ fn exposed(p: vec3<i32>) -> bool {
     return p.y + 1 >= i32(u.size.y) || load_u(mass_in, p + vec3<i32>(0, 1, 0)).x < MASS_ONE;
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn slope_flux(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {
@@ -29,15 +29,20 @@ fn slope_flux(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng:
     var out: array<u32, 8>;
     let m = load_u(mass_in, p).x;
     let excess = slope_excess(p, m != 0u && exposed(p) && rests(p));
-    // most / 2 in mass units is (most << 8) / 2.
-    let moved = min(m, excess.most << 7u);
+    // Half the steepest excess, from height units back to mass units.
+    let moved = min(m, excess.most << (MASS_TO_HEIGHT - 1u));
     for (var i = 0u; i < lanes(excess.sum != 0u, 8u); i++) {
         if excess.e[i] != 0u {
             let room = MASS_ONE - load_u(mass_in, p + slope_direction(i)).x;
-            out[i] = min(moved * excess.e[i] / excess.sum, min(room, 0xFFFFu));
+            out[i] = min(moved * excess.e[i] / excess.sum, min(room, FLUX_PART_MAX));
         }
     }
-    let words = vec4<u32>(out[0] | (out[1] << 16u), out[2] | (out[3] << 16u), out[4] | (out[5] << 16u), out[6] | (out[7] << 16u));
+    let words = vec4<u32>(
+        out[0] | (out[1] << FLUX_PART_BITS),
+        out[2] | (out[3] << FLUX_PART_BITS),
+        out[4] | (out[5] << FLUX_PART_BITS),
+        out[6] | (out[7] << FLUX_PART_BITS),
+    );
     let x = p;
     textureStore(flux_out, STORE_AT(x), words);
     // A brick that sends keeps its neighbours' flux reads fresh: it stays awake next step.

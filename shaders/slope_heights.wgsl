@@ -8,7 +8,7 @@
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var heights_out: texture_storage_3d<r32uint, write>;
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

@@ -12,7 +12,7 @@ fn is_empty(p: vec3<i32>) -> bool {
     return in_grid(p, u.size) && load_u(mass_in, p).x == 0u;
 }
 
-@compute @workgroup_size(BRICK, BRICK, BRICK)
+@compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn wind(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let at = listed_voxel(wg, ng, lid);
     if !at.inside {

@@ -46,7 +46,7 @@ pub fn table(report: &KernelReport, adapter: &str) -> String {
 
 /// The closing note on the byte model, with the numbers from `loam_bench::bytes`.
 fn byte_model_note() -> String {
-    use loam_core::plan::Stage;
+    use loam_bench::Stage;
     let bpv = loam_bench::bytes_per_voxel;
     let vertex = std::mem::size_of::<loam_core::surface::SurfaceVertex>();
     format!(

@@ -96,7 +96,7 @@ fn main() -> loam_core::Result<()> {
         let mut walls = Vec::new();
         for i in 0..16 {
             let pour = i % 2 == 0;
-            let Some(stroke) = loam_core::gpu::brush::Stroke::sphere([n; 3], [c, n as f32 / 2.0, c], 3.0, 0.5, pour)? else { continue };
+            let Some(stroke) = loam_core::Stroke::sphere([n; 3], [c, n as f32 / 2.0, c], 3.0, 0.5, pour)? else { continue };
             let t = std::time::Instant::now();
             let mut encoder = device.create_command_encoder(&Default::default());
             world.encode_brush(device, &mut encoder, &stroke)?;

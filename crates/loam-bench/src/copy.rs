@@ -4,7 +4,8 @@
 use loam_core::gpu::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
 use loam_core::gpu::resources::{grid_texture, write_grid_texture};
 use loam_core::kernels::{EntryPoint, KernelDef};
-use loam_core::shaders::{TextureLayout, BRICK};
+use loam_core::model::WORKGROUP_EDGE;
+use loam_core::shaders::TextureLayout;
 use loam_core::{Error, GpuTimer, Result, State};
 
 use crate::bytes::{mass_bytes, velocity_bytes};
@@ -16,7 +17,7 @@ pub const COPY: &str = include_str!("../../../shaders/copy.wgsl");
 pub const COPY_KERNEL: KernelDef = KernelDef {
     label: "loam.copy",
     parts: &[COPY],
-    entry_points: &[EntryPoint { name: "copy", label: "loam.copy", workgroup: [BRICK, BRICK, BRICK], groups: 1 }],
+    entry_points: &[EntryPoint { name: "copy", label: "loam.copy", workgroup: [WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE], groups: 1 }],
     overrides: &[],
     groups: &[loam_core::kernels::STATE_PAIR],
 };
@@ -108,7 +109,7 @@ impl CopyGrid {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("loam.copy"), timestamp_writes });
         pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &self.groups[self.current], &[]);
-        let g = self.size.map(|d| d.div_ceil(BRICK));
+        let g = self.size.map(|d| d.div_ceil(WORKGROUP_EDGE));
         pass.dispatch_workgroups(g[0], g[1], g[2]);
         drop(pass);
         self.current = 1 - self.current;
@@ -127,7 +128,7 @@ mod tests {
             naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
                 .validate(&module)
                 .unwrap_or_else(|e| panic!("{layout:?}: {e:?}"));
-            assert!(module.entry_points.iter().any(|e| e.name == "copy" && e.workgroup_size == [BRICK; 3]));
+            assert!(module.entry_points.iter().any(|e| e.name == "copy" && e.workgroup_size == [WORKGROUP_EDGE; 3]));
         }
     }
 }

@@ -16,6 +16,7 @@ pub mod measure;
 pub mod stability;
 pub mod stopwatch;
 
+pub use loam_core::plan::Stage;
 pub use bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
 pub use case::{Case, CaseRunner};
 pub use copy::{CopyGrid, CopyKernel};

@@ -24,26 +24,57 @@
 //! # Ok(()) }
 //! ```
 
+/// Declares modules a host does not need: public with the `internals` feature (loam-bench, this
+/// crate's tests), crate-private otherwise.
+macro_rules! internal_modules {
+    ($($(#[$attr:meta])* mod $name:ident;)*) => {
+        $(
+            $(#[$attr])*
+            #[cfg(feature = "internals")]
+            pub mod $name;
+            $(#[$attr])*
+            #[cfg(not(feature = "internals"))]
+            #[allow(dead_code, unreachable_pub)]
+            pub(crate) mod $name;
+        )*
+    };
+}
+
+pub mod analysis;
 pub mod cpu;
 mod error;
 pub mod gpu;
-pub mod kernels;
-pub mod measure;
+pub mod model;
 pub mod npy;
 pub mod params;
-pub mod plan;
-pub mod shaders;
 pub mod state;
 pub mod step;
+pub mod stroke;
 pub mod surface;
 pub mod units;
 
+internal_modules! {
+    /// The kernel registry: every compute kernel's WGSL parts, entry points and bindings.
+    mod kernels;
+    /// The step's stages in order, shared by the GPU world and the CPU reference.
+    mod plan;
+    /// WGSL sources and the generated constants prelude.
+    mod shaders;
+    /// How a grid is tiled in bricks.
+    mod tiling;
+}
+
+pub use cpu::CpuWorld;
 pub use error::{Error, Result};
 pub use gpu::device::{adapter_line, create_device_from_env, GpuContext};
 pub use gpu::pipelines::SimPipelines;
 pub use gpu::timer::GpuTimer;
 pub use gpu::world::{Advection, World};
-pub use params::{Heuristic, Model, Reach, SimParams, StepUniforms};
+pub use model::Model;
+pub use params::{Heuristic, Reach, SimParams, StepUniforms};
+pub use shaders::TextureLayout;
 pub use state::{State, Stats};
 pub use step::FixedStep;
+pub use stroke::{Moved, Stroke};
+pub use tiling::BrickUniforms;
 pub use wgpu;

@@ -1,7 +1,10 @@
 //! Simulation parameters, their validation, and the integer per-step constants derived from them.
 
+use crate::model::FAILURE_OVER_REST;
 use crate::units::{speed_to_units, MASS_ONE, VEL_ONE};
 use crate::{Error, Result};
+
+pub use crate::model::Model;
 
 /// Default time step: 1/60 s.
 pub const DEFAULT_DT: f32 = 1.0 / 60.0;
@@ -17,12 +20,6 @@ pub const MAX_DT: f32 = 10.0;
 pub const MAX_ACCELERATION: f32 = 1.0e6;
 /// The sand model's default angle of repose, in degrees (dry sand).
 pub const DEFAULT_REPOSE: f32 = 33.0;
-/// How much steeper (in tan) a surface must be to fail than the slope it comes to rest at: an
-/// avalanche overshoots (granular hysteresis, the angle of motion above the angle of repose),
-/// so the slope rule fails a surface at tan(repose) times this, and the deposit it leaves lies
-/// at the angle asked for. Measured by `loam report fidelity` (docs/fidelity.md): with the
-/// failure at tan(repose) itself, deposits came to rest at 0.92 of it for 25°, 33° and 40°.
-pub const FAILURE_OVER_REST: f64 = 1.087;
 /// Angles of repose accepted, in degrees.
 pub const REPOSE_RANGE: std::ops::RangeInclusive<f32> = 10.0..=60.0;
 
@@ -87,52 +84,6 @@ impl TryFrom<u32> for Reach {
 impl std::fmt::Display for Reach {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         self.0.fmt(f)
-    }
-}
-
-/// Which rules a step follows.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Model {
-    /// The thesis's rules exactly: a voxel at capacity is locked against all inflow but its own;
-    /// resting sand keeps the downward speed its returned flow leaves (√g voxels/s). For
-    /// reproducing the thesis ([`SimParams::seed`]).
-    Seed = 0,
-    /// The seed's advection and overflow, and sand's contact rules on top (`loam.slope`):
-    /// sand resting on the floor, or on full sand that is not falling and reaches the floor,
-    /// stops dead (inelastic contact); a surface steeper than the angle of repose fails,
-    /// sliding downhill with the speed its grains bring until Coulomb friction stops it; a full
-    /// block falls whole (whole-voxel vertical moves, not locked while it leaves); x and z split
-    /// together (no directional bias); sand at rest has velocity exactly 0, a fixed point that
-    /// sleeps. The default.
-    #[default]
-    Sand = 1,
-}
-
-impl Model {
-    /// Both, seed first.
-    pub const ALL: [Model; 2] = [Model::Seed, Model::Sand];
-
-    /// `seed` or `sand`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Seed => "seed",
-            Model::Sand => "sand",
-        }
-    }
-
-    /// Parses `seed` or `sand`.
-    pub fn parse(text: &str) -> Result<Self> {
-        match text.trim() {
-            "seed" => Ok(Model::Seed),
-            "sand" => Ok(Model::Sand),
-            other => Err(Error::OutOfRange(format!("model '{other}' is not seed or sand"))),
-        }
-    }
-}
-
-impl std::fmt::Display for Model {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 

@@ -59,6 +59,17 @@ const ADVECT_LABELS: [&str; crate::params::MAX_K as usize] = [
 ];
 
 impl Stage {
+    /// The compute passes the GPU records for this stage (scattering advection's three; the
+    /// gather records one): what a timer needs room for.
+    pub fn gpu_passes(&self) -> u32 {
+        match self {
+            Stage::Advect { .. } => 3,
+            Stage::Wind => 1,
+            Stage::Slope => 7,
+            Stage::Overflow(_) => 3,
+        }
+    }
+
     /// The stage's label (`loam.advect.k1`, `loam.wind`, `loam.slope`, `loam.overflow.h2`): its
     /// passes' label where it is one kernel.
     pub fn label(&self) -> &'static str {

@@ -5,6 +5,10 @@
 
 use std::fmt::Write as _;
 
+use crate::model::{
+    Model, ACC_WORDS, BRICK_COORD_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, MAX_BRICKS_PER_AXIS, SLOPE_WINDOW,
+    SUPPORT_DEPTH, WORKGROUP_EDGE,
+};
 use crate::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
 
 /// Definitions shared by all simulation kernels.
@@ -50,8 +54,6 @@ pub const BRUSH: &str = include_str!("../../../shaders/brush.wgsl");
 /// `loam.surface`: marching cubes.
 pub const MARCHING_CUBES: &str = include_str!("../../../shaders/marching_cubes.wgsl");
 
-/// Workgroup edge of every 3D kernel: one workgroup covers one `BRICK`³ brick of the grid.
-pub const BRICK: u32 = 4;
 /// Workgroup size of 1D kernels over a list (marching cubes' `generate`).
 pub const LIST_GROUP: u32 = 64;
 /// Most workgroups per dispatch dimension (WebGPU's `maxComputeWorkgroupsPerDimension`).
@@ -67,12 +69,20 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("FRAC_ONE", "i32", FRAC_ONE as i64),
         ("FRAC_HALF", "u32", FRAC_HALF as i64),
         ("FRAC_MASK", "u32", FRAC_MASK as i64),
-        ("BRICK", "u32", BRICK as i64),
+        ("WORKGROUP_EDGE", "u32", WORKGROUP_EDGE as i64),
         ("LIST_GROUP", "u32", LIST_GROUP as i64),
         ("MAX_GROUPS", "u32", MAX_GROUPS as i64),
-        ("MODEL_SAND", "u32", crate::params::Model::Sand as i64),
-        ("SLOPE_WINDOW", "i32", crate::cpu::slope::SLOPE_WINDOW as i64),
-        ("SUPPORT_DEPTH", "i32", crate::cpu::SUPPORT_DEPTH as i64),
+        ("MODEL_SAND", "u32", Model::Sand as i64),
+        ("SLOPE_WINDOW", "i32", SLOPE_WINDOW as i64),
+        ("SUPPORT_DEPTH", "i32", SUPPORT_DEPTH as i64),
+        ("HEIGHT_ONE", "u32", HEIGHT_ONE as i64),
+        ("MASS_TO_HEIGHT", "u32", MASS_TO_HEIGHT as i64),
+        ("GRADIENT_WEIGHTS", "i32", GRADIENT_WEIGHTS as i64),
+        ("FLUX_PART_BITS", "u32", FLUX_PART_BITS as i64),
+        ("FLUX_PART_MAX", "u32", FLUX_PART_MAX as i64),
+        ("ACC_WORDS", "u32", ACC_WORDS as i64),
+        ("BRICK_COORD_BITS", "u32", BRICK_COORD_BITS as i64),
+        ("BRICK_COORD_MASK", "u32", (MAX_BRICKS_PER_AXIS - 1) as i64),
     ]
 }
 

@@ -325,7 +325,7 @@ fn a_column_collapses_to_its_angle_of_repose_and_rests() {
     // A cylinder of radius 7 and height 7 (a = 1) on the floor: in the sand model it collapses
     // into a cone whose flank lies at the angle of repose (within 2°), every velocity 0 at rest;
     // in the seed's it stands.
-    use loam_core::measure::Deposit;
+    use loam_core::analysis::Deposit;
     let size = [40u32, 10, 40];
     let mut state = State::new(size).unwrap();
     state.add_height_field(1.0, |x, z| if ((x - 19.5).powi(2) + (z - 19.5).powi(2)).sqrt() <= 7.0 { 7.0 } else { 0.0 }).unwrap();
@@ -352,7 +352,7 @@ fn in_the_sand_model_a_full_block_falls_whole_then_piles() {
     // A 6³ block of full sand released 20 voxels above the floor: it keeps at least 90% of its
     // mass inside its ballistic box (±1 voxel) and its height until it lands (the seed's peels:
     // `a_full_block_in_the_air_peels_layer_by_layer`), then lands, locks and comes to rest.
-    use loam_core::measure::{mass_share_in_box, vertical_extent};
+    use loam_core::analysis::{mass_share_in_box, vertical_extent};
     let (g, dt) = (9.81f64, 1.0f64 / 60.0);
     let mut state = State::new([14, 28, 14]).unwrap();
     state.add_box([4.0, 20.0, 4.0], [9.0, 25.0, 9.0], 1.0).unwrap();

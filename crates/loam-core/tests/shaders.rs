@@ -145,19 +145,30 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     // values Rust uses (a WGSL file that redefined one would fail to parse: naga rejects
     // redefinitions) and that the values are the ones the fixed-point arithmetic assumes.
     use loam_core::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
-    let rust: [(&str, i64); 12] = [
+    use loam_core::model as m;
+    assert_eq!(m::MAX_BRICKS_PER_AXIS, 1 << m::BRICK_COORD_BITS);
+    assert_eq!(m::HEIGHT_ONE << m::MASS_TO_HEIGHT, MASS_ONE, "heights are mass units over 2^MASS_TO_HEIGHT");
+    let rust: [(&str, i64); 20] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
         ("FRAC_ONE", FRAC_ONE as i64),
         ("FRAC_HALF", FRAC_HALF as i64),
         ("FRAC_MASK", FRAC_MASK as i64),
-        ("BRICK", shaders::BRICK as i64),
+        ("WORKGROUP_EDGE", loam_core::model::WORKGROUP_EDGE as i64),
         ("LIST_GROUP", shaders::LIST_GROUP as i64),
         ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
         ("MODEL_SAND", loam_core::Model::Sand as i64),
-        ("SLOPE_WINDOW", loam_core::cpu::slope::SLOPE_WINDOW as i64),
-        ("SUPPORT_DEPTH", loam_core::cpu::SUPPORT_DEPTH as i64),
+        ("SLOPE_WINDOW", loam_core::model::SLOPE_WINDOW as i64),
+        ("SUPPORT_DEPTH", loam_core::model::SUPPORT_DEPTH as i64),
+        ("HEIGHT_ONE", m::HEIGHT_ONE as i64),
+        ("MASS_TO_HEIGHT", m::MASS_TO_HEIGHT as i64),
+        ("GRADIENT_WEIGHTS", m::GRADIENT_WEIGHTS as i64),
+        ("FLUX_PART_BITS", m::FLUX_PART_BITS as i64),
+        ("FLUX_PART_MAX", m::FLUX_PART_MAX as i64),
+        ("ACC_WORDS", m::ACC_WORDS as i64),
+        ("BRICK_COORD_BITS", m::BRICK_COORD_BITS as i64),
+        ("BRICK_COORD_MASK", (m::MAX_BRICKS_PER_AXIS - 1) as i64),
     ];
     assert_eq!(shaders::shared_constants().len(), rust.len(), "every shared constant is checked here");
     for (k, layout) in each_kernel_and_layout() {
@@ -173,15 +184,36 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
 
 #[test]
 fn no_kernel_writes_a_shared_constant_as_a_literal() {
-    // The shifts and masks of the fixed-point split depend on FRAC_BITS: the kernels must use
-    // the name, so changing the Rust constant changes them too.
-    for src in [shaders::COMMON, shaders::ADVECT, shaders::WIND, shaders::OVERFLOW, shaders::MARCHING_CUBES] {
-        for line in src.lines().filter(|l| !l.trim_start().starts_with("//")) {
-            for literal in ["65536", "32768", "@workgroup_size(4", "@workgroup_size(64"] {
-                assert!(!line.contains(literal), "literal {literal} in: {line}");
+    // Every constant shared by Rust and WGSL comes through the generated prelude: the kernels use
+    // its name, so changing the Rust constant changes them too. Checked on every file in
+    // shaders/, comments aside: the fixed-point split (65536, 32768), the slope rule's height
+    // units (256, the shift of 8 from mass units, the half of 7, Sobel's 2048), the brick
+    // packing (10-bit coordinates, 1023), the flux parts (16 bits, 0xFFFF), the workgroup sizes
+    // and the accumulator words.
+    let banned = [
+        "65536", "32768", "256u", ">> 8u", "<< 7u", "2048", "1023", "<< 10u", ">> 10u", "<< 20u", ">> 20u", "@workgroup_size(4", "@workgroup_size(64", "const ACC_WORDS",
+        "const HEIGHT", "BRICK,",
+    ];
+    // 0xFFFF is also the low half of a u32: the wide arithmetic of common.wgsl and marching cubes'
+    // packed cells (16-bit cell coordinates) use it as that, not as a flux part.
+    let halves_allowed = ["common.wgsl", "marching_cubes.wgsl"];
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shaders");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let src = std::fs::read_to_string(&path).unwrap();
+        for line in src.lines().map(|l| l.split("//").next().unwrap()) {
+            for literal in banned {
+                assert!(!line.contains(literal), "{name}: literal {literal} in: {line}");
+            }
+            if !halves_allowed.contains(&name.as_str()) {
+                assert!(!line.contains("0xFFFFu") && !line.contains("16u"), "{name}: a 16-bit part as a literal in: {line}");
             }
         }
+        checked += 1;
     }
+    assert!(checked >= 23, "read the shaders/ folder ({checked} files)");
     let axis_share = shaders::COMMON.split("fn axis_share").nth(1).unwrap().split("\n}").next().unwrap();
     assert!(axis_share.contains("FRAC_BITS") && axis_share.contains("FRAC_MASK") && !axis_share.contains("16u"), "{axis_share}");
 }
@@ -221,7 +253,7 @@ fn wgsl_struct(k: &KernelDef, name: &str) -> (usize, Vec<(String, u32)>) {
 
 #[test]
 fn brick_uniform_layout_matches_rust() {
-    use loam_core::gpu::bricks::BrickUniforms;
+    use loam_core::tiling::BrickUniforms;
     use std::mem::offset_of;
     let (size, wgsl) = wgsl_struct(&kernels::BRICKS, "BrickUniforms");
     assert_eq!(size, std::mem::size_of::<BrickUniforms>());
@@ -242,7 +274,7 @@ fn brick_uniform_layout_matches_rust() {
 
 #[test]
 fn brush_uniform_layout_matches_rust() {
-    use loam_core::gpu::brush::BrushUniforms;
+    use loam_core::stroke::BrushUniforms;
     use std::mem::offset_of;
     let (size, wgsl) = wgsl_struct(&kernels::BRUSH, "BrushUniforms");
     assert_eq!(size, std::mem::size_of::<BrushUniforms>());

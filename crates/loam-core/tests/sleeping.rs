@@ -246,8 +246,9 @@ fn new_parameters_wake_every_brick() {
 
 #[test]
 fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
-    use loam_core::cpu::brush::{brush, Moved};
-    use loam_core::gpu::brush::Stroke;
+    use loam_core::cpu::brush::brush;
+    use loam_core::Moved;
+    use loam_core::Stroke;
     let Some((g, _lock)) = gpu() else { return };
     let dq = (&g.ctx.device, &g.ctx.queue);
     let params = SimParams::default();

@@ -262,7 +262,7 @@ impl Batches {
 
     /// Records a brush stroke on the GPU (no readback; it wakes the bricks it changes); only
     /// between batches.
-    pub fn brush(&mut self, stroke: &loam_core::gpu::brush::Stroke) -> AppResult<()> {
+    pub fn brush(&mut self, stroke: &loam_core::Stroke) -> AppResult<()> {
         debug_assert!(self.idle());
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.brush") });
         self.world.encode_brush(&self.device, &mut enc, stroke)?;

@@ -84,7 +84,7 @@ fn the_view_of_48_and_96_cubed_grids_holds_the_worlds_mass_and_surface() {
         let mut host = world.mass.clone();
         let c = n as f32 / 2.0;
         for (pour, y) in [(false, 4.0), (true, 12.0)] {
-            let stroke = loam_core::gpu::brush::Stroke::sphere(world.size(), [c, y, c], 4.0, 0.8, pour).unwrap().unwrap();
+            let stroke = loam_core::Stroke::sphere(world.size(), [c, y, c], 4.0, 0.8, pour).unwrap().unwrap();
             batches.brush(&stroke).unwrap();
             let moved = loam_core::cpu::brush::brush_fields(&stroke, world.size(), &mut host, None);
             assert!(moved.poured + moved.dug > 0, "{what}: the stroke moved mass");
@@ -128,7 +128,7 @@ fn a_world_at_rest_falls_asleep_launches_no_steps_and_an_edit_wakes_it() {
     assert_eq!(batches.world().steps(), steps);
     assert!(!batches.busy());
     // A pour wakes it: the next batch runs on the bricks the stroke changed.
-    let stroke = loam_core::gpu::brush::Stroke::sphere([24, 16, 24], [12.0, 10.0, 12.0], 2.0, 1.0, true).unwrap().unwrap();
+    let stroke = loam_core::Stroke::sphere([24, 16, 24], [12.0, 10.0, 12.0], 2.0, 1.0, true).unwrap().unwrap();
     batches.brush(&stroke).unwrap();
     assert!(!batches.asleep());
     let woken = run_batch(&mut batches).expect("the edit woke the world");

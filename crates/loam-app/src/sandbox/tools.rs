@@ -1,5 +1,5 @@
 //! The sandbox's tools: pouring or digging sand around a point as brush strokes
-//! ([`loam_core::gpu::brush::Stroke`], applied on the GPU by `loam.brush` and on the host's
+//! ([`loam_core::Stroke`], applied on the GPU by `loam.brush` and on the host's
 //! copy of the mass by its CPU port, with the mass each edit moves counted exactly), and
 //! [`ToolState`], which turns a held mouse button into edits at a steady rate whether or not
 //! the mouse moves.
@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use glam::Vec3;
-use loam_core::gpu::brush::Stroke;
+use loam_core::Stroke;
 #[cfg(test)]
 use loam_core::State;
 

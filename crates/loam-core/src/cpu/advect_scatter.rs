@@ -2,13 +2,13 @@
 //! same names and order. Dense (every voxel a source and every voxel active). The CPU world
 //! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
 
-use super::advect::{at_rest, displacement, is_locked, next_offset};
+use super::contact::{at_rest, displacement, is_locked, next_offset};
 use super::common::*;
 use crate::units::FRAC_BITS;
 use crate::StepUniforms;
 
-/// Words per voxel of the accumulators: total mass, the three momenta as (lo, hi), the offset.
-pub const ACC_WORDS: usize = 8;
+/// Words per voxel of the accumulators ([`crate::model::ACC_WORDS`]).
+const ACC_WORDS: usize = crate::model::ACC_WORDS as usize;
 
 /// Adds a signed 64-bit value (two's complement lo/hi) to a pair of words, carrying as the
 /// shader's two atomics do (which leave out the high word's add when it adds zero).
@@ -55,7 +55,7 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
         let d = displacement(u, k, vt, m);
         let offset = next_offset(u, k, vt, m);
         let lo = d.map(|c| c >> FRAC_BITS);
-        if u.model == crate::params::Model::Sand as u32 {
+        if u.model == crate::model::Model::Sand as u32 {
             for c in 0..8 {
                 let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
                 let part = share_level(m, d, o);
@@ -166,7 +166,7 @@ mod tests {
 
     #[test]
     fn scattering_equals_gathering_bit_for_bit_for_every_k() {
-        for (k, model) in [1, 2, 3, 5, 8, 16].into_iter().flat_map(|k| crate::params::Model::ALL.map(|m| (k, m))) {
+        for (k, model) in [1, 2, 3, 5, 8, 16].into_iter().flat_map(|k| crate::model::Model::ALL.map(|m| (k, m))) {
             let size = [13, 11, 9];
             let state = random_state(size, k as u64, 2.0 * 60.0 * k as f32);
             let params = SimParams { k: Reach::new(k).unwrap(), gravity: 9.81, model, ..Default::default() };

@@ -2,7 +2,7 @@
 //! (`shaders/brick_list.wgsl`): which bricks a step runs on. The CPU world itself stays dense;
 //! these say what the GPU world's list must be, for the tests.
 
-use crate::gpu::bricks::BrickUniforms;
+use crate::tiling::BrickUniforms;
 
 /// `loam.bricks.plan_bricks`: the bricks within `reach` (Chebyshev, in bricks; `reach + lift`
 /// above a change) of a brick flagged in `changed_last`, in increasing id (the GPU list holds

@@ -1,17 +1,8 @@
 //! CPU port of `shaders/brush.wgsl` (`loam.brush`): the same edit of the state, bit for bit.
 
-use crate::gpu::brush::Stroke;
+use crate::stroke::{Moved, Stroke};
 use crate::units::MASS_ONE;
 use crate::State;
-
-/// Mass a stroke moved, in mass units.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
-pub struct Moved {
-    /// Added by pouring.
-    pub poured: u64,
-    /// Removed by digging.
-    pub dug: u64,
-}
 
 /// `loam.brush` over the stroke's box: applies it to `state`, returns the mass it moved.
 pub fn brush(stroke: &Stroke, state: &mut State) -> Moved {

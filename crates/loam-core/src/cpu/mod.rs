@@ -6,11 +6,12 @@ pub mod advect_scatter;
 pub mod bricks;
 pub mod brush;
 pub(crate) mod common;
+pub(crate) mod contact;
 pub(crate) mod overflow;
 pub mod slope;
 pub(crate) mod wind;
 
-pub use advect::{advect, SUPPORT_DEPTH};
+pub use advect::advect;
 pub use overflow::overflow;
 pub use wind::wind;
 
@@ -98,7 +99,7 @@ impl CpuWorld {
     /// [`CpuWorld::step`], also returning the bricks (of `bricks`' tiling) that some kernel of
     /// the step changed: what the GPU world's kernels flag, so the next step's list is
     /// [`bricks::plan_bricks`] of it.
-    pub fn step_tracked(&mut self, tiling: &crate::gpu::bricks::BrickUniforms) -> Vec<bool> {
+    pub fn step_tracked(&mut self, tiling: &crate::tiling::BrickUniforms) -> Vec<bool> {
         let mut changed = vec![false; tiling.total as usize];
         let u = self.params.uniforms(self.state.size());
         let size = self.state.size();

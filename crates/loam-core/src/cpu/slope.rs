@@ -4,11 +4,13 @@
 //! GPU runs it over the bricks its lists hold (the results agree wherever they are read).
 
 use super::common::*;
+use crate::model::{FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW};
 use crate::units::MASS_ONE;
 use crate::StepUniforms;
 
-/// Levels above and below a voxel that its column's local height counts.
-pub const SLOPE_WINDOW: i32 = 2;
+
+/// What `slope_apply` reads: mass, velocity, the flux `slope_flux` wrote, the local heights.
+pub type ApplyInputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a [Flux], &'a [u32]);
 
 /// What `slope_flux` writes per voxel: four words of two 16-bit parts, direction 2w low, 2w+1 high.
 pub type Flux = [u32; 4];
@@ -64,6 +66,8 @@ fn local_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
     heights_in[index(c, u.size)]
 }
 
+/// Whether the sand at `p` rests, so that the slope rule may move it: it is not falling, and it
+/// lies on the floor or on full sand that is not falling either.
 fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> bool {
     if velocity_at(velocity_in, u, p)[1] < 0 {
         return false;
@@ -75,6 +79,8 @@ fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> 
     mass_at(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0
 }
 
+/// How much steeper than the angle of repose the surface at a voxel is, toward each of its eight
+/// neighbour columns, in height units, with their sum and the largest.
 #[derive(Default)]
 struct Excess {
     e: [u32; 8],
@@ -88,11 +94,14 @@ fn slope_excess(u: &StepUniforms, mass_in: &[u32], heights_in: &[u32], p: V3) ->
     for i in 0..8u32 {
         let n = add(p, slope_direction(i));
         x.e[i as usize] = 0;
+        // Sand can only go where there is room: a neighbour inside the grid, not full.
         if column_in_grid(n, u) && mass_at(mass_in, u, n) < MASS_ONE {
+            // The neighbour column, raised by the rise the angle of repose allows over the
+            // distance to it (one voxel, or √2 along a diagonal): what stands above that fails.
             let rise = if is_diagonal(i) { u.repose_rise_diagonal } else { u.repose_rise };
             let hn = local_height(u, heights_in, n) + rise;
             if hp > hn {
-                x.e[i as usize] = (hp - hn) >> 8;
+                x.e[i as usize] = (hp - hn) >> MASS_TO_HEIGHT;
             }
         }
         x.sum += x.e[i as usize];
@@ -101,6 +110,7 @@ fn slope_excess(u: &StepUniforms, mass_in: &[u32], heights_in: &[u32], p: V3) ->
     x
 }
 
+/// Whether the voxel at `p` is at the surface: the top of the grid or not full sand above.
 fn exposed(u: &StepUniforms, mass_in: &[u32], p: V3) -> bool {
     p[1] + 1 >= u.size[1] as i32 || mass_at(mass_in, u, [p[0], p[1] + 1, p[2]]) < MASS_ONE
 }
@@ -111,24 +121,31 @@ pub fn slope_flux(u: &StepUniforms, (mass_in, velocity_in, heights_in): (&[u32],
     for_each_voxel(u, |p| {
         let mut out = [0u32; 8];
         let m = mass_at(mass_in, u, p);
+        // Only resting sand at the surface fails: buried sand is held by what lies on it, and
+        // falling sand is advection's.
         if m != 0 && exposed(u, mass_in, p) && rests(u, mass_in, velocity_in, p) {
             let x = slope_excess(u, mass_in, heights_in, p);
             if x.sum != 0 {
-                let moved = m.min(x.most << 7);
+                // Half the steepest excess moves (in mass units): enough to bring the slope back
+                // toward the angle of repose in one step without overshooting it.
+                let moved = m.min(x.most << (MASS_TO_HEIGHT - 1));
                 for i in 0..8 {
                     if x.e[i] != 0 {
+                        // Shared in proportion to the excess toward each neighbour, and never more
+                        // than the neighbour has room for (mass exact, nothing above capacity).
                         let room = MASS_ONE - mass_at(mass_in, u, add(p, slope_direction(i as u32)));
-                        out[i] = (moved * x.e[i] / x.sum).min(room.min(0xFFFF));
+                        out[i] = (moved * x.e[i] / x.sum).min(room.min(FLUX_PART_MAX));
                     }
                 }
             }
         }
-        flux_out[index(p, u.size)] = [0, 2, 4, 6].map(|i| out[i] | (out[i + 1] << 16));
+        flux_out[index(p, u.size)] = [0, 2, 4, 6].map(|i| out[i] | (out[i + 1] << FLUX_PART_BITS));
     });
 }
 
+/// The part of the flux `words` sent toward direction `i`.
 fn flux_part(words: Flux, i: u32) -> u32 {
-    (words[(i >> 1) as usize] >> ((i & 1) * 16)) & 0xFFFF
+    (words[(i >> 1) as usize] >> ((i & 1) * FLUX_PART_BITS)) & FLUX_PART_MAX
 }
 
 fn sent_total(words: Flux) -> u32 {
@@ -183,6 +200,10 @@ fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
     }
 }
 
+/// The surface's downhill gradient at `q` (x, z) in height units per voxel, so tan of its slope
+/// is |g| / HEIGHT_ONE: Sobel weights over the eight neighbour columns' local heights, exact for
+/// a plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
+/// mirrored scenes stay mirrored.
 fn downhill(u: &StepUniforms, heights_in: &[u32], q: V3) -> [i32; 2] {
     let hq = local_height(u, heights_in, q) as i32;
     let mut g = [0i32; 2];
@@ -194,23 +215,30 @@ fn downhill(u: &StepUniforms, heights_in: &[u32], q: V3) -> [i32; 2] {
         g[0] += d[0] * ((hq - h) * w);
         g[1] += d[2] * ((hq - h) * w);
     }
-    g.map(|c| c / 2048)
+    g.map(|c| c / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT))
 }
 
+/// HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope of gradient g is HEIGHT_ONE over
+/// its square root.
 fn slope_norm(g: [i32; 2]) -> u32 {
-    65536 + (g[0] * g[0]) as u32 + (g[1] * g[1]) as u32
+    HEIGHT_ONE * HEIGHT_ONE + (g[0] * g[0]) as u32 + (g[1] * g[1]) as u32
 }
 
+/// The impact speed turned along the surface: a grain that lands (or that gravity pulls, one
+/// step's worth) on a slope keeps the tangential part of its speed, sin a, whose horizontal part
+/// is sin a cos a = tan a / (1 + tan² a) of it, downhill.
 fn slide(impact: u32, g: [i32; 2], norm: u32) -> [i32; 2] {
     if impact == 0 {
         return [0, 0];
     }
     let s = impact as i32;
-    g.map(|c| scale(s, c.unsigned_abs() * 256, norm) * c.signum())
+    g.map(|c| scale(s, c.unsigned_abs() * HEIGHT_ONE, norm) * c.signum())
 }
 
+/// What of the impact slides: all of it on a slope steeper than the angle of repose; none on a
+/// gentler one, where static friction holds the grains that land and gravity's pull alike.
 fn sliding_impact(u: &StepUniforms, impact: u32, g: [i32; 2]) -> u32 {
-    let rise = u.repose_rise >> 8;
+    let rise = u.repose_rise >> MASS_TO_HEIGHT;
     if (g[0] * g[0]) as u32 + (g[1] * g[1]) as u32 > rise * rise {
         impact
     } else {
@@ -218,9 +246,12 @@ fn sliding_impact(u: &StepUniforms, impact: u32, g: [i32; 2]) -> u32 {
     }
 }
 
+/// Coulomb friction on the horizontal speed (vx, vz): the horizontal part of tan(repose) g cos a
+/// along the slope, friction_step cos² a per step; stopped rather than reversed. At the angle of
+/// repose it balances the pull of `slide` exactly.
 fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
     let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
-    let f = div_wide(mul_wide(u.friction_step as u32, 65536), norm);
+    let f = div_wide(mul_wide(u.friction_step as u32, HEIGHT_ONE * HEIGHT_ONE), norm);
     if speed <= f {
         return [0, 0];
     }
@@ -230,7 +261,7 @@ fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
 /// `loam.slope_apply` over the whole grid: moves what `slope_flux` sends, then sand's contact.
 pub fn slope_apply(
     u: &StepUniforms,
-    (mass_in, velocity_in, flux_in, heights_in): (&[u32], &[[i32; 4]], &[Flux], &[u32]),
+    (mass_in, velocity_in, flux_in, heights_in): ApplyInputs<'_>,
     mass_out: &mut [u32],
     velocity_out: &mut [[i32; 4]],
 ) {
@@ -238,6 +269,8 @@ pub fn slope_apply(
         let i = index(q, u.size);
         let m = mass_in[i];
         let v_all = velocity_in[i];
+        // What the voxel keeps, plus what its neighbours send it (direction 7 - d is the
+        // opposite of d): mass moves exactly, each part once.
         let kept = m - sent_total(flux_in[i]);
         let mut total = kept;
         let mut moved = kept != m;
@@ -254,10 +287,13 @@ pub fn slope_apply(
                 }
             }
         }
+        // Where sand moved, its velocity is the mass-weighted mean of what arrived.
         let mut v = [v_all[0], v_all[1], v_all[2]];
         if moved {
             v = [0, 1, 2].map(|a| weighted_mean(acc.pos[a], acc.neg[a], total));
         }
+        // Resting sand slides with the impact it brings (the fall advection stopped, or one
+        // step of gravity) where the slope is steep enough, then friction slows it.
         let mut w = v_all[3].max(0);
         if total != 0 && rests(u, mass_in, velocity_in, q) {
             let g = downhill(u, heights_in, q);

@@ -1,7 +1,6 @@
 //! The simulation on wgpu: device creation, pipelines (per device), worlds (per simulation).
 
-pub mod bricks;
-pub mod brush;
+pub(crate) mod bricks;
 pub mod device;
 pub mod pipelines;
 pub mod resources;

@@ -11,7 +11,9 @@ use std::sync::Arc;
 
 use allocate::{allocate, check_texture_limits, Allocated, ACC_BYTES_PER_VOXEL, FLUX_BYTES_PER_VOXEL, SCATTER_LIMIT};
 
-use super::bricks::{BrickUniforms, Bricks, DEFAULT_BRICK_EDGE};
+use super::bricks::Bricks;
+use crate::model::DEFAULT_BRICK_EDGE;
+use crate::tiling::BrickUniforms;
 use super::pipelines::SimPipelines;
 use super::resources::{read_texture, write_grid_texture};
 use super::stages::advect::AdvectStage;
@@ -222,9 +224,10 @@ impl World {
         &self.velocity[self.current.velocity]
     }
 
-    /// The stages one step runs with the current parameters.
-    pub fn plan(&self) -> Vec<Stage> {
-        step_plan(&self.params)
+    /// The most compute passes one step records with `params` (the brick list's, then each
+    /// stage's): the capacity a [`GpuTimer`] needs to time every pass of a step.
+    pub fn passes_per_step(params: &SimParams) -> u32 {
+        1 + step_plan(params).iter().map(|s| s.gpu_passes()).sum::<u32>()
     }
 
     /// Records one step into `encoder`: the active-brick list (`loam.bricks`), then advection

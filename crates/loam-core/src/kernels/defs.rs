@@ -1,13 +1,14 @@
 //! The declarations of every kernel (see the parent module for what a declaration holds).
 
 use super::{Binding, BindingKind, EntryPoint, KernelDef};
-use crate::shaders::{self, BRICK, LIST_GROUP};
+use crate::model::WORKGROUP_EDGE;
+use crate::shaders::{self, LIST_GROUP};
 
 const fn b(binding: u32, name: &'static str, kind: BindingKind) -> Binding {
     Binding { binding, name, kind }
 }
 
-const BRICK_GROUP: [u32; 3] = [BRICK, BRICK, BRICK];
+const BRICK_GROUP: [u32; 3] = [WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE];
 const MASS_READ: BindingKind = BindingKind::GridRead(wgpu::TextureSampleType::Uint);
 const VELOCITY_READ: BindingKind = BindingKind::GridRead(wgpu::TextureSampleType::Sint);
 const MASS_WRITE: BindingKind = BindingKind::GridWrite(MASS_FORMAT);

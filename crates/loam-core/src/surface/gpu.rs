@@ -50,7 +50,7 @@ const PREPARE_DRAW: usize = 3;
 const CLASSIFY_BLOCKS: usize = 4;
 const COMPACT: usize = 5;
 
-/// Workgroup of `generate` (1D); `classify` uses BRICK³ like the simulation kernels.
+/// Workgroup of `generate` (1D); `classify` uses WORKGROUP_EDGE³ like the simulation kernels.
 pub const GENERATE_GROUP: u32 = crate::shaders::LIST_GROUP;
 
 const VERTEX_BYTES: u64 = std::mem::size_of::<SurfaceVertex>() as u64;

@@ -13,7 +13,7 @@
 pub mod runs;
 
 use loam_core::cpu::CpuWorld;
-use loam_core::measure::power_law_fit;
+use loam_core::analysis::power_law_fit;
 use loam_core::{Heuristic, Model, Reach, SimParams, World};
 
 use self::runs::{collapse, free_fall, Collapse, FreeFall};

@@ -74,8 +74,8 @@ pub(super) fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: Tex
 /// What a grid too large to scatter exceeds, when K needs scattering.
 pub(super) const SCATTER_LIMIT: &str = "what K above 3 needs: 32 bytes a voxel in one storage binding, and the adapter's largest binding in bytes is";
 
-/// Bytes per voxel of advection's accumulators (`ACC_WORDS` u32 in advect_scatter.wgsl).
-pub(super) const ACC_BYTES_PER_VOXEL: u64 = 8 * 4;
+/// Bytes per voxel of advection's accumulators.
+pub(super) const ACC_BYTES_PER_VOXEL: u64 = crate::model::ACC_WORDS as u64 * 4;
 /// Bytes per voxel of the sand model's slope flux (`FLUX_FORMAT`) and local heights.
 pub(super) const FLUX_BYTES_PER_VOXEL: u64 = 16 + 4;
 

@@ -1,12 +1,12 @@
 //! Brush strokes on a world: pour and dig on the GPU (`loam.brush`).
 
 use super::World;
-use crate::gpu::brush::Stroke;
+use crate::stroke::{Moved, Stroke};
 use crate::{Error, Result};
 
 impl World {
     /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
-    /// and wakes the bricks it changed. The same edit as [`crate::cpu::brush::brush`], bit for
+    /// and wakes the bricks it changed. The same edit as `cpu::brush::brush`, bit for
     /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps. Fails,
     /// recording nothing, when the stroke's box leaves the grid or its amounts do not fill it.
     pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) -> Result<()> {
@@ -50,7 +50,7 @@ impl World {
         ];
         let brush = &self.pipelines.brush;
         let group = crate::kernels::BRUSH.bind_group(device, &brush.layout, 0, &resources)?;
-        let groups = stroke.extent.map(|e| e.div_ceil(crate::shaders::BRICK));
+        let groups = stroke.extent.map(|e| e.div_ceil(crate::model::WORKGROUP_EDGE));
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(brush.brush.label), timestamp_writes: None });
             pass.set_pipeline(&brush.brush.pipeline);
@@ -77,7 +77,7 @@ impl World {
     }
 
     /// The mass brush strokes moved since the world was made (waits for the GPU).
-    pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<crate::cpu::brush::Moved> {
+    pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Moved> {
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.brush.readback"),
             size: 16,
@@ -89,7 +89,7 @@ impl World {
         queue.submit([encoder.finish()]);
         let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
         let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
-        Ok(crate::cpu::brush::Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
+        Ok(Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
     }
 }
 

@@ -39,7 +39,7 @@ impl World {
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
         let count = (words[0] as usize).min(words.len() - 1);
         let grid = self.bricks.uniforms.grid;
-        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| crate::gpu::bricks::unpack_brick_id(p, grid)).collect();
+        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| crate::tiling::unpack_brick_id(p, grid)).collect();
         ids.sort_unstable();
         Ok(ids)
     }

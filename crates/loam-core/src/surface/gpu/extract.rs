@@ -31,7 +31,7 @@ impl Surface {
     /// The 4³ blocks of cells whose cases the voxel blocks `changed` affect, packed as
     /// `classify_blocks` reads them (a voxel is a corner of the cells at it and one below it).
     fn cell_blocks(&self, changed: &[[u32; 3]]) -> Vec<u32> {
-        let brick = crate::shaders::BRICK;
+        let brick = crate::model::WORKGROUP_EDGE;
         let grid = self.size.map(|d| (d + 1).div_ceil(brick));
         let mut marked = vec![false; (grid[0] * grid[1] * grid[2]) as usize];
         let mut out = vec![0];
@@ -108,18 +108,18 @@ impl Surface {
             pass.set_bind_group(0, &group, &[]);
             match entry {
                 CLASSIFY => {
-                    let g = self.size.map(|d| (d + 1).div_ceil(crate::shaders::BRICK));
+                    let g = self.size.map(|d| (d + 1).div_ceil(crate::model::WORKGROUP_EDGE));
                     pass.dispatch_workgroups(g[0], g[1], g[2]);
                 }
                 CLASSIFY_BLOCKS => {
                     let (count, blocks_group) = blocks.as_ref().expect("blocks made above");
                     pass.set_bind_group(1, &dispatch_group, &[]);
                     pass.set_bind_group(2, blocks_group, &[]);
-                    let (x, y) = crate::gpu::bricks::split_groups(*count);
+                    let (x, y) = crate::tiling::split_groups(*count);
                     pass.dispatch_workgroups(x, y, 1);
                 }
                 COMPACT => {
-                    let (x, y) = crate::gpu::bricks::split_groups(cells.div_ceil(GENERATE_GROUP));
+                    let (x, y) = crate::tiling::split_groups(cells.div_ceil(GENERATE_GROUP));
                     pass.dispatch_workgroups(x, y, 1);
                 }
                 PREPARE_GENERATE => {

@@ -1,10 +1,20 @@
-//! Brush strokes: pouring or digging in a sphere of the grid, on the GPU (`loam.brush`) or on
-//! the CPU ([`crate::cpu::brush`]), with the same bits. The host turns a sphere into the mass
+//! Brush strokes: pouring or digging in a sphere of the grid, on the GPU
+//! ([`crate::World::encode_brush`], `loam.brush`) or on the CPU ([`crate::cpu::brush`]), with the
+//! same bits. The host turns a sphere into the mass
 //! units each voxel of its box is to gain or lose; the kernel applies them against the state,
 //! so nothing is read back, and wakes the bricks it changed.
 
 use crate::units::MASS_ONE;
 use crate::{Error, Result};
+
+/// Mass a stroke moved, in mass units.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Moved {
+    /// Added by pouring.
+    pub poured: u64,
+    /// Removed by digging.
+    pub dug: u64,
+}
 
 /// A brush stroke: mass units to add (pour) or take (dig) per voxel of a box.
 #[derive(Clone, Debug, PartialEq)]
