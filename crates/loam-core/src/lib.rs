@@ -7,6 +7,13 @@
 //! State is fixed point (see [`units`]): mass is an integer count of 1/65536 of a voxel's
 //! capacity, so no step creates or destroys mass.
 //!
+//! A host needs [`State`], [`World`] (or [`CpuWorld`], the CPU reference, same bits),
+//! [`SimParams`] and its types, [`surface::Surface`], [`Error`], the [`units`], the device
+//! helpers ([`create_device_from_env`], [`gpu::device`], [`gpu::resources`]) and step timing
+//! ([`FixedStep`], [`GpuTimer`]). The kernel registry, the WGSL, the step plan and the brick
+//! tiling's internals are crate-private; the `internals` feature makes them public for
+//! loam-bench and the tests.
+//!
 //! ```no_run
 //! use std::sync::Arc;
 //! use loam_core::{SimParams, SimPipelines, State, World};

@@ -1,5 +1,5 @@
 //! The models and the constants they share: one home for what the CPU reference, the GPU
-//! kernels (through the generated WGSL prelude, [`crate::shaders::shared_constants`]) and the
+//! kernels (through the generated WGSL prelude, `shaders::shared_constants`) and the
 //! brick tiling need, so that no side imports it from another.
 
 use crate::units::MASS_ONE;

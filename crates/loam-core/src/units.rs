@@ -2,7 +2,7 @@
 //!
 //! Mass and velocity are integers so that every adapter and the CPU reference compute the same
 //! bits, and so that no step can create or destroy mass by rounding. The kernels see these
-//! constants through a WGSL prelude generated from them ([`crate::shaders::constants_prelude`]),
+//! constants through a WGSL prelude generated from them (`shaders::constants_prelude`),
 //! so they are written once.
 
 /// Bits of the fractional part of a displacement (and of an overlap weight).

@@ -1,5 +1,5 @@
 //! Compute pipelines of the simulation: built once per device from the kernel registry
-//! ([`crate::kernels`]), one set per stage ([`super::stages`]), shared by every world on it.
+//! (`kernels`), one set per stage (`gpu/stages/`), shared by every world on it.
 
 use super::bricks::{first_group, BrickPipelines};
 use super::stages::advect::AdvectPipelines;

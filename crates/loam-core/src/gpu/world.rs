@@ -29,7 +29,7 @@ use crate::{Error, Result, SimParams, State, StepUniforms};
 pub use super::stages::advect::Advection;
 
 /// One simulation on the GPU. Mass and velocity live in ping-ponged 3D storage textures. Each
-/// step runs only on the bricks that can change (see [`super::bricks`]): a settled region sleeps
+/// step runs only on the bricks that can change (see `gpu/bricks.rs`): a settled region sleeps
 /// until sand moves near it, an edit touches it or the parameters change.
 #[derive(Debug)]
 pub struct World {

@@ -30,7 +30,11 @@ use wgpu::util::DeviceExt;
 use super::tables::tables;
 use super::SurfaceVertex;
 use crate::gpu::timer::GpuTimer;
-use crate::kernels::SURFACE;
+use crate::kernels::{ComputeKernel, Resource, SURFACE};
+
+/// Why making a surface bind group cannot fail: its resources are named after the registry's
+/// `loam.surface` bindings, which every surface test builds (a mismatch is a bug in Loam).
+const REGISTRY_MATCH: &str = "the surface's resources match the kernel registry";
 use crate::shaders::TextureLayout;
 use crate::{Error, Result};
 
@@ -74,7 +78,7 @@ pub struct SurfaceUniforms {
     pub _pad: [u32; 3],
 }
 
-/// The full WGSL for a texture layout (see [`crate::kernels::SURFACE`]).
+/// The full WGSL for a texture layout (see `loam.surface` in the kernel registry).
 pub fn source(layout: TextureLayout) -> String {
     SURFACE.source(layout)
 }
@@ -87,7 +91,7 @@ pub struct SurfacePipelines {
     dispatch_layout: wgpu::BindGroupLayout,
     blocks_layout: wgpu::BindGroupLayout,
     tables: wgpu::Buffer,
-    pipelines: [wgpu::ComputePipeline; 6],
+    pipelines: [ComputeKernel; 6],
 }
 
 impl SurfacePipelines {
@@ -102,7 +106,7 @@ impl SurfacePipelines {
         });
         let module = SURFACE.module(device, layout);
         let pipelines = ENTRY_POINTS.map(|entry| {
-            SURFACE.pipeline(device, &module, &layouts, entry, &[]).pipeline
+            SURFACE.pipeline(device, &module, &layouts, entry, &[])
         });
         let [bind_group_layout, dispatch_layout, blocks_layout]: [wgpu::BindGroupLayout; 3] =
             layouts.try_into().expect("the registry declares three surface groups");
@@ -290,11 +294,9 @@ impl Surface {
         let dispatch = cache
             .dispatch
             .get_or_insert_with(|| {
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("loam.surface.dispatch_group"),
-                    layout: &pipelines.dispatch_layout,
-                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.dispatch.as_entire_binding() }],
-                })
+                SURFACE
+                    .bind_group(device, &pipelines.dispatch_layout, 1, &[("dispatch_args", Resource::Buffer("dispatch_args", &self.dispatch))])
+                    .expect(REGISTRY_MATCH)
             })
             .clone();
         if cache.uniforms.as_ref().is_none_or(|(bits, _)| *bits != iso.to_bits()) {
@@ -318,21 +320,18 @@ impl Surface {
             return (g.clone(), dispatch);
         }
         let uniforms = &cache.uniforms.as_ref().expect("uniforms set above").1;
-        let entries = [
-            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: pipelines.tables.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(mass_view) },
-            wgpu::BindGroupEntry { binding: 3, resource: self.counters.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 4, resource: self.buffers.active.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 5, resource: self.cases.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 6, resource: self.buffers.vertices.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 7, resource: self.draw.as_entire_binding() },
+        use Resource::Buffer as B;
+        let resources = [
+            ("u", B("u", uniforms)),
+            ("tables", B("tables", &pipelines.tables)),
+            ("mass", Resource::Texture("mass", mass_view)),
+            ("counters", B("counters", &self.counters)),
+            ("active_cells", B("active_cells", &self.buffers.active)),
+            ("cases", B("cases", &self.cases)),
+            ("vertices", B("vertices", &self.buffers.vertices)),
+            ("draw_args", B("draw_args", &self.draw)),
         ];
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("loam.surface.group"),
-            layout: &pipelines.bind_group_layout,
-            entries: &entries,
-        });
+        let group = SURFACE.bind_group(device, &pipelines.bind_group_layout, 0, &resources).expect(REGISTRY_MATCH);
         if cache.groups.len() >= 2 {
             cache.groups.remove(0);
         }

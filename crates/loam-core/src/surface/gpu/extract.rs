@@ -81,30 +81,24 @@ impl Surface {
                 contents: bytemuck::cast_slice(&words),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("loam.surface.blocks"),
-                layout: &pipelines.blocks_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
-            });
+            let resources = [("blocks", crate::kernels::Resource::Buffer("blocks", &buffer))];
+            let group = crate::kernels::SURFACE.bind_group(device, &pipelines.blocks_layout, 2, &resources).expect(super::REGISTRY_MATCH);
             (words[0], group)
         });
         encoder.clear_buffer(&self.counters, 0, None);
         let cells = self.cells as u32;
         let mut plan = vec![];
         if blocks.is_some() {
-            plan.extend([(CLASSIFY_BLOCKS, "loam.surface.classify_blocks"), (COMPACT, "loam.surface.compact")]);
+            plan.extend([CLASSIFY_BLOCKS, COMPACT]);
         } else {
-            plan.push((CLASSIFY, "loam.surface.classify"));
+            plan.push(CLASSIFY);
         }
-        plan.extend([
-            (PREPARE_GENERATE, "loam.surface.prepare_generate"),
-            (GENERATE, "loam.surface.generate"),
-            (PREPARE_DRAW, "loam.surface.prepare_draw"),
-        ]);
-        for (entry, label) in plan {
-            let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(label));
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-            pass.set_pipeline(&pipelines.pipelines[entry]);
+        plan.extend([PREPARE_GENERATE, GENERATE, PREPARE_DRAW]);
+        for entry in plan {
+            let kernel = &pipelines.pipelines[entry];
+            let timestamp_writes = timer.as_deref_mut().and_then(|t| t.pass_writes(kernel.label));
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label), timestamp_writes });
+            pass.set_pipeline(&kernel.pipeline);
             pass.set_bind_group(0, &group, &[]);
             match entry {
                 CLASSIFY => {
