@@ -16,7 +16,7 @@ pub use overflow::overflow;
 pub use wind::wind;
 
 use crate::plan::{step_plan, Stage};
-use crate::{Result, SimParams, State};
+use crate::{Advection, Result, SimParams, State};
 
 /// A world stepped on the CPU by the reference kernels. Same results as [`crate::World`], bit for bit.
 #[derive(Clone, Debug)]
@@ -29,6 +29,10 @@ pub struct CpuWorld {
     /// (`slope::slope_flux`), between the slope stage's kernels.
     heights: Vec<u32>,
     flux: Vec<slope::Flux>,
+    /// How advection is computed: gathering (`advect::advect`, the default) or scattering
+    /// (`advect_scatter`, as the GPU world does by default, with its accumulators). Same bits.
+    advection: Advection,
+    acc: Vec<u32>,
 }
 
 impl CpuWorld {
@@ -40,7 +44,7 @@ impl CpuWorld {
         let spare_velocity = crate::state::filled(n, [0; 4], "the CPU world's spare velocity field")?;
         let heights = crate::state::filled(n, 0, "the CPU world's local heights field")?;
         let flux = crate::state::filled(n, [0; 4], "the CPU world's slope flux field")?;
-        Ok(Self { state, params, spare_mass, spare_velocity, heights, flux })
+        Ok(Self { state, params, spare_mass, spare_velocity, heights, flux, advection: Advection::Gather, acc: Vec::new() })
     }
 
     /// Replaces the parameters of later steps.
@@ -48,6 +52,23 @@ impl CpuWorld {
         params.validate()?;
         self.params = params;
         Ok(())
+    }
+
+    /// Chooses how advection is computed: [`Advection::Gather`] (the default, any K) or
+    /// [`Advection::Scatter`] (the GPU world's default; 32 more bytes a voxel). Same bits either
+    /// way; fails only when the scatter's accumulators cannot be allocated.
+    pub fn set_advection(&mut self, advection: Advection) -> Result<()> {
+        if advection == Advection::Scatter && self.acc.is_empty() {
+            let words = self.state.len() * crate::model::ACC_WORDS as usize;
+            self.acc = crate::state::filled(words, 0, "the CPU world's scatter accumulators")?;
+        }
+        self.advection = advection;
+        Ok(())
+    }
+
+    /// How advection is computed.
+    pub fn advection(&self) -> Advection {
+        self.advection
     }
 
     /// The parameters.
@@ -73,7 +94,13 @@ impl CpuWorld {
         let s = &mut self.state;
         match stage {
             Stage::Advect { k } => {
-                advect(u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity);
+                match self.advection {
+                    Advection::Gather => advect(u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity),
+                    Advection::Scatter => {
+                        advect_scatter::scatter(u, &s.mass, &s.velocity, &mut self.acc);
+                        advect_scatter::resolve(u, (&s.mass, &s.velocity), &mut self.acc, &mut self.spare_mass, &mut self.spare_velocity);
+                    }
+                }
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
@@ -121,5 +148,26 @@ impl CpuWorld {
         for _ in 0..n {
             self.step();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cpu_world_scatters_or_gathers_to_the_same_bits() {
+        let mut state = State::new([12, 20, 10]).unwrap();
+        state.add_box([0.0, 0.0, 0.0], [11.0, 3.0, 9.0], 1.0).unwrap();
+        state.add_sphere([6.0, 12.0, 5.0], 4.0, 0.8).unwrap();
+        let params = SimParams { wind: [6.0, 0.0, 2.0], ..SimParams::default() };
+        let mut gather = CpuWorld::new(state.clone(), params.clone()).unwrap();
+        let mut scatter = CpuWorld::new(state, params).unwrap();
+        scatter.set_advection(Advection::Scatter).unwrap();
+        gather.step_n(30);
+        scatter.step_n(30);
+        assert_eq!(gather.state().mass, scatter.state().mass);
+        assert_eq!(gather.state().velocity, scatter.state().velocity);
+        assert_ne!(gather.state().velocity.iter().filter(|v| **v != [0; 4]).count(), 0, "the ball is still moving");
     }
 }
