@@ -98,30 +98,20 @@ impl AdvectStage {
         let resting = Resource::Buffer("slope_resting", &bricks.slope_resting);
         let gather_groups = pair(|m| {
             pair(|v| {
-                let resources = [
-                    ("u", r.uniforms()),
-                    ("mass_in", r.mass(m)),
-                    ("velocity_in", r.velocity(v)),
-                    ("mass_out", r.mass(1 - m)),
-                    ("velocity_out", r.velocity(1 - v)),
-                    ("slope_resting", resting),
-                ];
+                let mut resources = r.state_pair(m, v);
+                resources.push(("slope_resting", resting));
                 ADVECT.bind_group(device, &p.gather_layout, 0, &resources)
             })
         })?;
         let scatter_groups = pair(|m| {
             pair(|v| {
-                let resources = [
-                    ("u", r.uniforms()),
-                    ("mass_in", r.mass(m)),
-                    ("velocity_in", r.velocity(v)),
-                    ("mass_out", r.mass(1 - m)),
-                    ("velocity_out", r.velocity(1 - v)),
+                let mut resources = r.state_pair(m, v);
+                resources.extend([
                     ("acc", Resource::Buffer("acc", &r.acc)),
                     ("brick_active", Resource::Buffer("active", &bricks.active)),
                     ("must_resolve", Resource::Buffer("must_resolve", &bricks.must_resolve)),
                     ("slope_resting", resting),
-                ];
+                ]);
                 ADVECT_SCATTER.bind_group(device, &p.scatter_layout, 0, &resources)
             })
         })?;

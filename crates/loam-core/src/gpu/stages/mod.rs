@@ -51,6 +51,19 @@ impl WorldResources {
     pub fn heights(&self) -> Resource<'_> {
         Resource::Texture("heights", &self.heights)
     }
+
+    /// The bindings of a kernel that reads copy `m` of the mass and `v` of the velocity and
+    /// writes the others: the step uniforms and the four state textures, by name (a kernel's
+    /// own bindings are added after them).
+    pub fn state_pair(&self, m: usize, v: usize) -> Vec<(&'static str, Resource<'_>)> {
+        vec![
+            ("u", self.uniforms()),
+            ("mass_in", self.mass(m)),
+            ("velocity_in", self.velocity(v)),
+            ("mass_out", self.mass(1 - m)),
+            ("velocity_out", self.velocity(1 - v)),
+        ]
+    }
 }
 
 /// What a stage records into: the caller's encoder, the timer if any, the brick tiling, and

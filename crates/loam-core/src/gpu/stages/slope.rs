@@ -101,17 +101,8 @@ impl SlopeStage {
         })?;
         let apply_groups = pair(|m| {
             pair(|v| {
-                let resources = [
-                    ("u", r.uniforms()),
-                    ("mass_in", r.mass(m)),
-                    ("velocity_in", r.velocity(v)),
-                    ("flux_in", r.flux()),
-                    ("mass_out", r.mass(1 - m)),
-                    ("velocity_out", r.velocity(1 - v)),
-                    ("heights_in", r.heights()),
-                    ("slope_resting", resting),
-                    ("slope_sending", sending),
-                ];
+                let mut resources = r.state_pair(m, v);
+                resources.extend([("flux_in", r.flux()), ("heights_in", r.heights()), ("slope_resting", resting), ("slope_sending", sending)]);
                 SLOPE_APPLY.bind_group(device, &p.apply_layout, 0, &resources)
             })
         })?;

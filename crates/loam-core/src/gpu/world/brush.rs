@@ -35,19 +35,15 @@ impl World {
         use crate::kernels::Resource::Buffer as B;
         let r = &self.resources;
         let bricks = &self.bricks;
-        let resources = [
-            ("u", r.uniforms()),
-            ("mass_in", r.mass(m)),
-            ("velocity_in", r.velocity(v)),
-            ("mass_out", r.mass(1 - m)),
-            ("velocity_out", r.velocity(1 - v)),
+        let mut resources = r.state_pair(m, v);
+        resources.extend([
             ("stroke", B("stroke", &stroke_uniforms)),
             ("amounts", B("amounts", &amounts)),
             ("moved", B("moved", &self.brush_moved)),
             ("woken", B("changed", bricks.next_flags())),
             ("bricks", B("bricks", bricks.uniform_buffer())),
             ("occupied", B("occupied", bricks.next_occupied())),
-        ];
+        ]);
         let brush = &self.pipelines.brush;
         let group = crate::kernels::BRUSH.bind_group(device, &brush.layout, 0, &resources)?;
         let groups = stroke.extent.map(|e| e.div_ceil(crate::model::WORKGROUP_EDGE));
