@@ -4,15 +4,14 @@
 //! code), and with the analytic value for a slab touching the walls. Bad inputs exit with code 2,
 //! one line on stderr, and no output file.
 
+mod common;
+
+use common::skip::gpu_or_skip;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_loam");
-
-fn gpu_available() -> bool {
-    std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() != Ok("1")
-}
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("loam-mesh-cli-{}", std::process::id()));
@@ -302,7 +301,7 @@ fn noise_field() -> Field {
 
 #[test]
 fn obj_and_ply_are_closed_and_match_an_independent_mesher() {
-    let backends: &[&str] = if gpu_available() { &["gpu", "cpu"] } else { &["cpu"] };
+    let backends: &[&str] = if gpu_or_skip(Some("its gpu backend, ran the cpu one")) { &["gpu", "cpu"] } else { &["cpu"] };
     for (name, field) in [("sphere", sphere_field()), ("noise", noise_field())] {
         let npy = tmp(&format!("{name}.npy"));
         field.write(&npy);
@@ -363,7 +362,7 @@ fn slab_touching_the_walls_is_closed_with_the_analytic_area_and_volume() {
         + 4.0 * 0.5f64.sqrt() * (fa + fb + fc - 3.0)
         + 3f64.sqrt();
     let (mt_area, mt_volume) = marching_tetrahedra(&field, 0.5);
-    let backend = if gpu_available() { "gpu" } else { "cpu" };
+    let backend = if gpu_or_skip(Some("its gpu backend, ran the cpu one")) { "gpu" } else { "cpu" };
     let out = tmp("slab.ply");
     mesh_ok(&npy, &out, &["--backend", backend]);
     let mesh = parse_ply(&out);

@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::skip::gpu_or_skip;
 use common::{loam, one_line_error};
 use std::path::{Path, PathBuf};
 
@@ -57,6 +58,9 @@ fn project(frame: &Frame, w: u32, h: u32, p: glam::Vec3) -> (u32, u32) {
 
 #[test]
 fn a_sand_column_renders_sand_over_sky_with_colour_rising_with_altitude() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("column");
     let scene = d.join("column.toml");
     // A 8 x 32 x 8 column of sand in a 24 x 40 x 24 grid, seen almost from the side.
@@ -113,6 +117,9 @@ fn a_sand_column_renders_sand_over_sky_with_colour_rising_with_altitude() {
 
 #[test]
 fn a_simulated_scene_and_a_density_file_render() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("drop");
     let out_png = d.join("drop.png");
     let out = loam()

@@ -1,8 +1,12 @@
 //! `loam report stability|thesis|accuracy --quick` and `loam bench` as a user runs them: the
 //! files exist, parse, name the adapter and build, and hold what the reports promise; bad input
 //! is one line, exit 2, and writes nothing. The reports run one at a time (each is about a
-//! minute on lavapipe in a debug build).
+//! minute on lavapipe in a debug build). Every report and the bench need a GPU: without one
+//! (or with LOAM_SKIP_GPU_TESTS=1) they are reported as skipped.
 
+mod common;
+
+use common::skip::gpu_or_skip;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::Mutex;
@@ -69,6 +73,9 @@ fn names_adapter_and_build(md: &str) {
 
 #[test]
 fn stability_quick_passes_every_case_and_writes_a_row_each() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("stability");
     let out = loam(&["report", "stability", "--quick", "--out", d.to_str().unwrap()]);
     ok(&out);
@@ -89,6 +96,9 @@ fn stability_quick_passes_every_case_and_writes_a_row_each() {
 
 #[test]
 fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("fidelity");
     let out = loam(&["report", "fidelity", "--quick", "--out", d.to_str().unwrap()]);
     ok(&out);
@@ -114,6 +124,9 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
 
 #[test]
 fn thesis_quick_writes_all_six_tables_beside_the_thesis_numbers() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("thesis");
     let out = loam(&["report", "thesis", "--quick", "--out", d.to_str().unwrap()]);
     ok(&out);
@@ -145,6 +158,9 @@ fn thesis_quick_writes_all_six_tables_beside_the_thesis_numbers() {
 
 #[test]
 fn accuracy_quick_writes_csv_png_and_a_recommendation() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("accuracy");
     let out = loam(&["report", "accuracy", "--quick", "--out", d.to_str().unwrap()]);
     ok(&out);
@@ -157,8 +173,12 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
     let (err, mass, ms, front, scene) = (col(&h, "error_m"), col(&h, "mass_error_units"), col(&h, "ms_per_step"), col(&h, "pareto"), col(&h, "scene"));
     for r in &rows {
         assert_eq!(r[mass], "0", "mass must be exact: {r:?}");
+        // Errors in metres (one voxel of the 16-voxel grid): the ballistic RMS within a tenth
+        // of a voxel (at most 0.026 measured), the RMS height against the reference within one
+        // voxel (at most 0.73, on the 12-voxel grid; 0.06 on the others).
         let e: f64 = r[err].parse().unwrap();
-        assert!(e.is_finite() && e >= 0.0, "{r:?}");
+        let bound = if r[scene] == "free_fall" { 0.1 } else { 1.0 };
+        assert!(e < bound, "error {e} m, more than {bound} m: {r:?}");
         assert!(r[ms].parse::<f64>().unwrap() > 0.0);
     }
     for s in ["free_fall", "column", "wind_pile", "drop"] {
@@ -176,11 +196,11 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
     let (model, repose, group) = (col(&h, "model"), col(&h, "repose_error_deg"), col(&h, "group"));
     for r in &rows {
         if r[model] == "sand" {
+            // |flank - repose|: within 2° at the default settings (0.55° measured), within 5°
+            // at dt = 1/30 s or K = 2 (2.96° and 0.55° measured).
             let e: f64 = r[repose].parse().unwrap();
-            assert!(e.is_finite() && e >= 0.0, "{r:?}");
-            if r[group] == "base" {
-                assert!(e <= 2.0, "the default settings put the pile at the angle asked for: {r:?}");
-            }
+            let bound = if r[group] == "base" { 2.0 } else { 5.0 };
+            assert!(e <= bound, "the pile within {bound}° of the angle asked for: {r:?}");
         } else {
             assert_eq!(r[repose], "", "the seed's column does not collapse: {r:?}");
         }
@@ -190,6 +210,9 @@ fn accuracy_quick_writes_csv_png_and_a_recommendation() {
 
 #[test]
 fn bench_prints_the_roofline_table_and_writes_json() {
+    if !gpu_or_skip(None) {
+        return;
+    }
     let d = dir("bench");
     std::fs::create_dir_all(&d).unwrap();
     let json = d.join("bench.json");
@@ -204,8 +227,18 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     assert_eq!(kernels.len(), 21);
     assert!(kernels.iter().all(|k| k["multiple_of_copy"].as_f64().unwrap() > 0.0));
     assert_eq!(kernels[0]["name"], "loam.copy");
-    assert_eq!(kernels[0]["fraction_of_copy"], 1.0);
-    assert!(kernels.iter().all(|k| k["ms"].as_f64().unwrap() > 0.0 && k["fraction_of_copy"].as_f64().unwrap() > 0.0));
+    // Each row's bandwidth is its bytes over its time on the 8³ grid, and its fraction and
+    // multiple of the copy follow from its bandwidth and time against the copy's.
+    let field = |k: &serde_json::Value, name: &str| k[name].as_f64().unwrap_or_else(|| panic!("{name} in {k}"));
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    let copy = &kernels[0];
+    for k in kernels {
+        let ms = field(k, "ms");
+        assert!(ms.is_finite() && ms > 0.0, "{k}");
+        assert!(rel(field(k, "gb_per_s"), field(k, "bytes_per_voxel") * 512.0 / ms / 1e6) < 1e-9, "{k}");
+        assert!(rel(field(k, "fraction_of_copy"), field(k, "gb_per_s") / field(copy, "gb_per_s")) < 1e-9, "{k}");
+        assert!(rel(field(k, "multiple_of_copy"), ms / field(copy, "ms")) < 1e-9, "{k}");
+    }
     assert!(v["adapter"].as_str().unwrap().len() > 3 && (v["build"] == "debug" || v["build"] == "release"));
 }
 

@@ -2,6 +2,7 @@
 
 mod common;
 
+use common::skip::gpu_or_skip;
 use common::{loam, one_line_error};
 use std::path::{Path, PathBuf};
 
@@ -43,7 +44,8 @@ fn simulate_writes_fields_and_stats_with_exact_mass_on_both_backends() {
     let input = d.join("in.npy");
     write(&input, &encode_npy(&[12, 10, 8], &pile(12, 10, 8)));
     let mut results = Vec::new();
-    for backend in ["gpu", "cpu"] {
+    let backends: &[&str] = if gpu_or_skip(Some("its gpu backend and the comparison with it, ran the cpu one")) { &["gpu", "cpu"] } else { &["cpu"] };
+    for &backend in backends {
         let (od, ov, st) = (d.join(format!("d-{backend}.npy")), d.join(format!("v-{backend}.npy")), d.join(format!("s-{backend}.json")));
         let out = loam()
             .args(["simulate", "--density"])
@@ -76,13 +78,19 @@ fn simulate_writes_fields_and_stats_with_exact_mass_on_both_backends() {
         }
         results.push((std::fs::read(&od).unwrap(), std::fs::read(&ov).unwrap()));
     }
-    assert!(results[0] == results[1], "GPU and CPU outputs are identical files");
+    assert!(results.iter().all(|r| *r == results[0]), "GPU and CPU outputs are identical files");
 }
 
 #[test]
 fn simulate_runs_scenes() {
     let d = dir("scene");
-    let out = loam().args(["simulate", "--scene", "blob", "--steps", "5", "--out-density"]).arg(d.join("b.npy")).output().unwrap();
+    // The default backend (the GPU) where there is one, else the CPU.
+    let mut blob = loam();
+    blob.args(["simulate", "--scene", "blob", "--steps", "5", "--out-density"]).arg(d.join("b.npy"));
+    if !gpu_or_skip(Some("the default (gpu) backend, ran the cpu one")) {
+        blob.args(["--backend", "cpu"]);
+    }
+    let out = blob.output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let file = d.join("mine.toml");
     std::fs::write(&file, "size = [8, 8, 8]\n[params]\npasses = 0\n[[shape]]\nkind = \"box\"\nmin = [2, 2, 2]\nmax = [5, 5, 5]\n").unwrap();
@@ -95,7 +103,7 @@ fn bad_input_gets_one_clear_line_and_no_output() {
     let d = dir("bad");
     let good = d.join("good.npy");
     write(&good, &encode_npy(&[4, 4, 4], &pile(4, 4, 4)));
-    let cases: Vec<(&str, Vec<u8>, Vec<&str>, &str)> = vec![
+    let mut cases: Vec<(&str, Vec<u8>, Vec<&str>, &str)> = vec![
         ("text.npy", b"not numpy at all".to_vec(), vec![], "not a .npy file"),
         ("int.npy", int32_npy(), vec![], "dtype '<i4'"),
         ("shape2.npy", encode_npy(&[8, 8], &[0.0; 64]), vec![], "shape (X, Y, Z)"),
@@ -116,6 +124,10 @@ fn bad_input_gets_one_clear_line_and_no_output() {
         ("dtinf.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--dt", "inf"], "dt"),
         ("wind.npy", encode_npy(&[4, 4, 4], &pile(4, 4, 4)), vec!["--wind", "1,2"], "three numbers"),
     ];
+    // A grid beyond the adapter's limits is bad input only where there is an adapter.
+    if !gpu_or_skip(Some("its case of a grid beyond the adapter's limits")) {
+        cases.retain(|c| c.0 != "huge.npy");
+    }
     for (name, bytes, extra, expect) in cases {
         let input = d.join(name);
         write(&input, &bytes);

@@ -1,5 +1,6 @@
 //! The measuring code behind `loam bench` and the criterion benchmarks, run once on small grids
-//! (`cargo test` covers it). Needs an adapter unless LOAM_SKIP_GPU_TESTS=1.
+//! (`cargo test` covers it). Without an adapter (or with LOAM_SKIP_GPU_TESTS=1) the tests are
+//! reported as skipped.
 
 // The device opener and random states loam-core's tests use: one definition for both crates.
 #[path = "../../loam-core/tests/common/mod.rs"]
@@ -32,11 +33,16 @@ fn measure_kernels_runs_once() {
     }
     // The extraction wrote triangles, so its byte model exceeds the 4-byte read.
     assert!(report.rows[14].bytes_per_voxel > 4.0, "{:?}", report.rows[14]);
-    assert!((report.rows[0].fraction_of_copy - 1.0).abs() < 1e-9);
-    assert!((report.rows[0].copies - 1.0).abs() < 1e-9);
-    // A scene's multiple of the copy is its time over the copy's.
-    for r in &report.rows[16..] {
-        assert!((r.copies - r.ms / report.rows[0].ms).abs() < 1e-9 * r.copies.max(1.0), "{r:?}");
+    // The copy moves the byte model's bytes per voxel; each row's bandwidth is its bytes over
+    // its time on the 8 x 12 x 8 grid, and its fraction and multiple of the copy follow from its
+    // bandwidth and time against the copy's.
+    let copy = &report.rows[0];
+    assert_eq!(copy.bytes_per_voxel, loam_bench::copy_bytes_per_voxel() as f64);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    for r in &report.rows {
+        assert!(rel(r.gb_per_s, r.bytes_per_voxel * (8 * 12 * 8) as f64 / r.ms / 1e6) < 1e-9, "{r:?}");
+        assert!(rel(r.fraction_of_copy, r.gb_per_s / copy.gb_per_s) < 1e-9, "{r:?}");
+        assert!(rel(r.copies, r.ms / copy.ms) < 1e-9, "{r:?}");
     }
 }
 

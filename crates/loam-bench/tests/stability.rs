@@ -1,9 +1,11 @@
 //! Stability under extreme input (`loam_bench::stability`, the cases of `loam report
 //! stability`): dt up to 0.5 s, gravity x100, wind far past gravity, a full grid, a single
 //! voxel, 50x capacity, checkerboards, densities of exactly 0.5 and 1.0, speeds far beyond K/dt,
-//! and 1x1x1, 1x64x1 and 256x2x256 grids. After every step: all values finite, no negative
-//! density, mass exact, speed within K/dt·√3 + (|g| + |wind|)·dt. The CPU reference runs every
-//! case for every K and heuristic; the GPU runs each case and must match the CPU bit for bit.
+//! and 1x1x1, 1x64x1 and 256x2x256 grids. After every step: mass exact, no voxel holding more
+//! than the whole world or 2^31 units (a mass that wrapped below 0), speed within
+//! K/dt·√3 + (|g| + |wind|)·dt.
+//! The CPU reference runs every case for every K and heuristic; the GPU runs each case and must
+//! match the CPU bit for bit.
 
 // The device opener and random states loam-core's tests use: one definition for both crates.
 #[path = "../../loam-core/tests/common/mod.rs"]
@@ -19,11 +21,13 @@ fn cases() -> Vec<loam_bench::stability::Case> {
 
 /// Panics with the case, parameters and step when a check fails.
 fn check(what: &str, step: u32, s: &State, mass0: u64, bound: f32) {
-    for (i, d) in s.densities().iter().enumerate() {
-        assert!(d.is_finite() && *d >= 0.0, "{what}, step {step}: density {d} at {:?}", s.position(i));
-    }
-    for v in s.velocities() {
-        assert!(v.iter().all(|c| c.is_finite()), "{what}, step {step}: velocity {v:?}");
+    // Mass and velocity are integers (always finite, mass never negative): what can go wrong is
+    // a mass that wrapped below 0 and reads as nearly 2^32 units. No voxel may hold more than
+    // the world's mass, nor more than 2^31 units (32768 capacities; the most any case starts
+    // with in one voxel is 50).
+    let most = mass0.min(1 << 31);
+    if let Some(i) = s.mass.iter().position(|&m| m as u64 > most) {
+        panic!("{what}, step {step}: {} mass units at {:?}, more than {most} (the world holds {mass0})", s.mass[i], s.position(i));
     }
     assert_eq!(s.total_mass(), mass0, "{what}, step {step}: mass changed");
     let speed = s.stats().max_speed;
@@ -31,7 +35,7 @@ fn check(what: &str, step: u32, s: &State, mass0: u64, bound: f32) {
 }
 
 #[test]
-fn every_case_stays_finite_exact_and_bounded_on_the_cpu_for_every_k_and_heuristic() {
+fn every_case_stays_exact_and_bounded_on_the_cpu_for_every_k_and_heuristic() {
     let mut runs = 0;
     for case in cases() {
         let mass0 = case.state.total_mass();

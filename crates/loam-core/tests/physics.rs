@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::random_state;
+use common::{random_state, run_to_rest};
 use loam_core::cpu::CpuWorld;
 use loam_core::units::{MASS_ONE, VEL_ONE};
 use loam_core::{Heuristic, Model, Reach, SimParams, State};
@@ -126,6 +126,11 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
     }
 }
 
+/// How far (voxels) the blob's centre of mass may lie from the documented step order's ballistic
+/// path: about a ninth of the 0.46 voxel that separates the two step orders at the last step
+/// checked (measured: at most 0.031 in both models).
+const BALLISTIC_TOLERANCE: f64 = 0.05;
+
 #[test]
 fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
     let (g, dt) = (9.81f64, 1.0f64 / 60.0);
@@ -137,18 +142,29 @@ fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
         let params = SimParams { k: Reach::new(2).unwrap(), dt: dt as f32, gravity: g as f32, passes: 4, model, ..Default::default() };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         let mut checked = 0;
+        let (mut worst, mut last) = (0f64, (0u32, 0f64, 0f64));
         for n in 1..=200u32 {
             world.step();
-            // Step n advects with the velocity after n - 1 gravity kicks: y_n = y0 - g dt^2 n(n-1)/2.
+            // The documented order (shaders/advect.wgsl, cpu/advect.rs): a step advects, then
+            // adds this step's gravity, so step n moves with the velocity of n - 1 kicks:
+            //   y_n = y0 - g dt^2 n(n-1)/2.
+            // Gravity before the move would give y0 - g dt^2 n(n+1)/2, lower by g dt^2 n: 0.46
+            // voxel at the last step checked (n = 169), more than 0.05 voxel from n = 19 on.
             let analytic = y0 - g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+            let other_order = y0 - g * dt * dt * (n as f64) * (n as f64 + 1.0) / 2.0;
             if analytic < 5.0 + 8.0 {
                 break; // the blob (radius 5, plus its numerical spread) reaches the floor
             }
             let com = world.state().centre_of_mass().unwrap();
-            assert!((com[1] - analytic).abs() < 0.5, "{model}, step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
+            worst = worst.max((com[1] - analytic).abs());
+            last = (n, com[1] - analytic, com[1] - other_order);
+            assert!((com[1] - analytic).abs() < BALLISTIC_TOLERANCE, "{model}, step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
             assert!((com[0] - 11.5).abs() < 1e-9 && (com[2] - 11.5).abs() < 1e-9, "{model}: no sideways drift");
             checked += 1;
         }
+        eprintln!("{model}: {checked} steps, worst |y - documented| {worst:.4}; at step {}: {:+.4} from the documented order, {:+.4} from the other", last.0, last.1, last.2);
+        // The tolerance tells the orders apart: by the last step the other order lies outside it.
+        assert!(last.2.abs() > BALLISTIC_TOLERANCE, "{model}, step {}: the other step order fits too ({:+.4})", last.0, last.2);
         assert!(checked > 80, "{model}: followed the fall for {checked} steps");
         assert_eq!(world.state().total_mass(), state.total_mass());
     }
@@ -304,20 +320,6 @@ fn the_sand_model_has_no_directional_bias() {
         }
         assert!(world.state().mass != state.mass, "repose {repose}: the column collapsed");
     }
-}
-
-/// Runs `state` until it is a fixed point (checked every 30 steps), at most `max` steps.
-fn run_to_rest(world: &mut CpuWorld, max: u32) -> u32 {
-    let mut steps = 0;
-    while steps < max {
-        let before = world.state().clone();
-        world.step_n(30);
-        steps += 30;
-        if *world.state() == before {
-            return steps;
-        }
-    }
-    panic!("not at rest after {max} steps");
 }
 
 #[test]

@@ -12,26 +12,46 @@ use super::batches::Batches;
 use super::default_scene;
 use super::view::{GridView, ISO};
 
+/// What a skipped GPU test reports (`SKIPPED <test>: <why>`), shared with every test binary of
+/// the workspace.
+#[path = "../../../loam-core/tests/common/skip.rs"]
+pub(super) mod skip;
+
 /// The tests of this file take turns with the device (lavapipe and wgpu have had bugs with
 /// devices made concurrently).
 static DEVICE_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// This test's turn with a new device, or `None` when GPU tests are skipped.
-fn device_turn() -> Option<(std::sync::MutexGuard<'static, ()>, loam_core::GpuContext)> {
-    if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") {
-        eprintln!("skipped: LOAM_SKIP_GPU_TESTS=1");
+/// This test's turn with a new device, or `None` (the test reported as skipped) when
+/// `LOAM_SKIP_GPU_TESTS=1` or no adapter opens.
+pub(super) fn device_turn() -> Option<(std::sync::MutexGuard<'static, ()>, loam_core::GpuContext)> {
+    if let Some(why) = skip::skip_requested() {
+        skip::skipped(&why);
         return None;
     }
     let turn = DEVICE_TURN.lock().unwrap_or_else(|e| e.into_inner());
-    Some((turn, loam_core::create_device_from_env().unwrap()))
+    match loam_core::create_device_from_env() {
+        Ok(ctx) => Some((turn, ctx)),
+        Err(e) => {
+            skip::skipped(&e.to_string());
+            None
+        }
+    }
 }
 
-/// Extracts until the surface fits (growing it as the sandbox does); returns the mesh.
+/// Extracts until the surface fits (growing it as the sandbox does); returns the mesh. Each
+/// timed extraction's GPU time is the sum of its passes' timestamps, so it lies within the wall
+/// time of its submission (above 0), or is exactly 0 on a device without timestamps.
 fn extract(view: &mut GridView, device: &wgpu::Device, queue: &wgpu::Queue) -> Mesh {
+    let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
     loop {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.test.extract") });
         let Some(times) = view.extract(device, queue, &mut encoder, true).unwrap() else { break };
-        assert!(times.wall_ms > 0.0 && times.gpu_ms >= 0.0, "{times:?}");
+        assert!(times.wall_ms.is_finite() && times.wall_ms > 0.0, "{times:?}");
+        if timestamps {
+            assert!(times.gpu_ms > 0.0 && times.gpu_ms <= times.wall_ms, "GPU time of the passes within the submission's wall time: {times:?}");
+        } else {
+            assert_eq!(times.gpu_ms, 0.0, "no timestamps, no GPU time: {times:?}");
+        }
         queue.submit([encoder.finish()]);
         view.check_capacity(device, queue).unwrap();
     }

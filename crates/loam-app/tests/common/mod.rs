@@ -1,5 +1,10 @@
-//! Shared by the command tests: the binary, a scratch folder, the one-line error check.
+//! Shared by the command tests: the binary, a scratch folder, the one-line error check, and
+//! the report of tests skipped for want of a GPU ([`skip`]).
 #![allow(dead_code)]
+
+/// What a skipped GPU test reports, shared with every test binary of the workspace.
+#[path = "../../../loam-core/tests/common/skip.rs"]
+pub mod skip;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -1,6 +1,10 @@
 //! Shared test support: one device per test binary, handed out under a lock so GPU tests run
-//! one at a time (lavapipe and wgpu have had concurrency bugs), and random states.
+//! one at a time (lavapipe and wgpu have had concurrency bugs), random states, and the report
+//! of skipped GPU tests ([`skip`]).
 #![allow(dead_code)]
+
+#[path = "skip.rs"]
+pub mod skip;
 
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
@@ -11,29 +15,35 @@ pub struct Gpu {
     pub pipelines: Arc<SimPipelines>,
 }
 
-static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
+/// The test device, or why there is none.
+static GPU: OnceLock<Result<Gpu, String>> = OnceLock::new();
 static LOCK: Mutex<()> = Mutex::new(());
 
-/// The test device, or `None` when `LOAM_SKIP_GPU_TESTS=1` and no adapter exists.
-/// Without that variable a missing adapter fails the test.
+/// The test device and this test's turn with it; `None` (the test reported as skipped, see
+/// [`skip`]) when `LOAM_SKIP_GPU_TESTS=1` or no adapter opens.
 pub fn gpu() -> Option<(&'static Gpu, MutexGuard<'static, ()>)> {
+    if let Some(why) = skip::skip_requested() {
+        skip::skipped(&why);
+        return None;
+    }
     let gpu = GPU.get_or_init(|| {
         std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
         match loam_core::create_device_from_env() {
             Ok(ctx) => {
                 eprintln!("loam tests: adapter {}", ctx.adapter_line());
                 let pipelines = Arc::new(SimPipelines::new(&ctx.device));
-                Some(Gpu { ctx, pipelines })
+                Ok(Gpu { ctx, pipelines })
             }
-            Err(e) if std::env::var("LOAM_SKIP_GPU_TESTS").as_deref() == Ok("1") => {
-                eprintln!("loam tests: skipping GPU tests ({e}) because LOAM_SKIP_GPU_TESTS=1");
-                None
-            }
-            Err(e) => panic!("no GPU adapter for the GPU tests: {e}. Install mesa-vulkan-drivers, or set LOAM_SKIP_GPU_TESTS=1 to skip them."),
+            Err(e) => Err(e.to_string()),
         }
     });
-    let guard = LOCK.lock().unwrap_or_else(|p| p.into_inner());
-    gpu.as_ref().map(|g| (g, guard))
+    match gpu {
+        Ok(g) => Some((g, LOCK.lock().unwrap_or_else(|p| p.into_inner()))),
+        Err(why) => {
+            skip::skipped(why);
+            None
+        }
+    }
 }
 
 /// A small deterministic generator (xorshift64*), so failures reproduce.
@@ -78,4 +88,19 @@ pub fn random_state(size: [u32; 3], seed: u64, fill: f32, speed: f32) -> State {
     let velocity: Vec<[f32; 3]> = (0..n).map(|_| [rng.range(-speed, speed), rng.range(-speed, speed), rng.range(-speed, speed)]).collect();
     state.set_velocities(&velocity).unwrap();
     state
+}
+
+/// Steps `world` until it is a fixed point (checked every 30 steps), at most `max` steps;
+/// returns the steps taken.
+pub fn run_to_rest(world: &mut loam_core::cpu::CpuWorld, max: u32) -> u32 {
+    let mut steps = 0;
+    while steps < max {
+        let before = world.state().clone();
+        world.step_n(30);
+        steps += 30;
+        if *world.state() == before {
+            return steps;
+        }
+    }
+    panic!("not at rest after {max} steps");
 }
