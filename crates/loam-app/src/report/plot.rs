@@ -1,4 +1,5 @@
-//! Log-log scatter plots with `plotters` into an RGB buffer, written as PNG with the `png` crate.
+//! Log-log plots with `plotters` into an RGB buffer, written as PNG with the `png` crate: points
+//! (measurements, optionally a Pareto front ringed and joined) and curves (laws, as lines).
 //! Text is drawn by `ab_glyph` with DejaVu Sans bundled in the binary (`assets/`, Bitstream Vera
 //! licence), so a machine without system fonts draws the same picture.
 
@@ -36,6 +37,50 @@ pub struct Panel {
     pub y_label: String,
     /// The points.
     pub points: Vec<Point>,
+    /// The curves, drawn as lines under the points.
+    pub curves: Vec<Curve>,
+}
+
+/// A curve of a panel: a law drawn as a line through its samples.
+#[derive(Clone, Debug)]
+pub struct Curve {
+    /// The series it belongs to: its colour and its legend entry.
+    pub series: String,
+    /// Its samples (x, y), joined in this order; a law with a jump is two curves of one series.
+    pub samples: Vec<(f64, f64)>,
+}
+
+/// `n` ≥ 2 values from `lo` to `hi` (both positive), evenly spaced on a log axis: the x of a
+/// curve's samples.
+pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let n = n.max(2);
+    (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
+}
+
+/// One line of the legend: a series and how it is drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegendEntry {
+    /// The series' name.
+    pub series: String,
+    /// It has points (a dot in the legend).
+    pub dots: bool,
+    /// It has curves (a line in the legend).
+    pub line: bool,
+}
+
+/// What the legend lists for `panels`: each series drawn, as dots and/or a line, in the
+/// colours' order; and whether a Pareto front is drawn (some point is on it).
+pub fn legend_entries(panels: &[Panel]) -> (Vec<LegendEntry>, bool) {
+    let names: BTreeSet<&str> = panels.iter().flat_map(|p| p.points.iter().map(|q| q.series.as_str()).chain(p.curves.iter().map(|c| c.series.as_str()))).collect();
+    let entries = names
+        .into_iter()
+        .map(|name| LegendEntry {
+            series: name.to_string(),
+            dots: panels.iter().any(|p| p.points.iter().any(|q| q.series == name)),
+            line: panels.iter().any(|p| p.curves.iter().any(|c| c.series == name)),
+        })
+        .collect();
+    (entries, panels.iter().any(|p| p.points.iter().any(|q| q.front)))
 }
 
 /// Colours that stay apart on white (Tableau 10).
@@ -63,7 +108,7 @@ fn register() -> Result<(), String> {
 }
 
 /// The colour of `series` among `all` (in their sorted order).
-fn colour(all: &[String], series: &str) -> RGBColor {
+pub fn colour(all: &[String], series: &str) -> RGBColor {
     let i = all.iter().position(|s| s == series).unwrap_or(0);
     COLOURS[i % COLOURS.len()]
 }
@@ -83,8 +128,9 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 fn draw_panel(area: &Area, p: &Panel, series: &[String]) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
-    let xr = log_range(p.points.iter().map(|q| q.x));
-    let yr = log_range(p.points.iter().map(|q| q.y));
+    let samples = || p.curves.iter().flat_map(|c| c.samples.iter().copied());
+    let xr = log_range(p.points.iter().map(|q| q.x).chain(samples().map(|s| s.0)));
+    let yr = log_range(p.points.iter().map(|q| q.y).chain(samples().map(|s| s.1)));
     let (x0, y0) = (xr.start, yr.start);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FAMILY, 18))
@@ -106,6 +152,10 @@ fn draw_panel(area: &Area, p: &Panel, series: &[String]) -> Result<(), String> {
         .draw()
         .map_err(err)?;
     let at = |q: &Point| (if q.x > 0.0 { q.x } else { x0 }, if q.y > 0.0 { q.y } else { y0 });
+    for c in &p.curves {
+        let line = c.samples.iter().copied().filter(|&(x, y)| x > 0.0 && y > 0.0);
+        chart.draw_series(LineSeries::new(line, colour(series, &c.series).stroke_width(CURVE_WIDTH))).map_err(err)?;
+    }
     let mut front: Vec<(f64, f64)> = p.points.iter().filter(|q| q.front).map(at).collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
     chart.draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1))).map_err(err)?;
@@ -122,35 +172,49 @@ fn draw_panel(area: &Area, p: &Panel, series: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-/// The legend, in a column right of the panels: one colour per series, then the front's marks.
-fn draw_legend(area: &Area, series: &[String]) -> Result<(), String> {
+/// Width of a curve's line, pixels.
+const CURVE_WIDTH: u32 = 2;
+
+/// The legend, in a column right of the panels: each series as it is drawn (a dot, a line, or
+/// a line through a dot), then the front's marks when a front is drawn.
+fn draw_legend(area: &Area, series: &[String], entries: &[LegendEntry], front: bool) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
     let font = (FAMILY, 13).into_font().color(&BLACK);
     area.draw_text("legend", &(FAMILY, 14).into_font().color(&BLACK), (12, 36)).map_err(err)?;
     let row = |i: usize| 62 + 22 * i as i32;
-    for (i, s) in series.iter().enumerate() {
-        area.draw(&Circle::new((20, row(i)), 5, colour(series, s).filled())).map_err(err)?;
-        area.draw_text(s, &font, (32, row(i) - 7)).map_err(err)?;
+    for (i, e) in entries.iter().enumerate() {
+        let c = colour(series, &e.series);
+        if e.line {
+            area.draw(&PathElement::new(vec![(8, row(i)), (32, row(i))], c.stroke_width(CURVE_WIDTH))).map_err(err)?;
+        }
+        if e.dots {
+            area.draw(&Circle::new((20, row(i)), 5, c.filled())).map_err(err)?;
+        }
+        area.draw_text(&e.series, &font, (38, row(i) - 7)).map_err(err)?;
     }
-    let y = row(series.len()) + 6;
-    area.draw(&Circle::new((20, y), 9, BLACK.stroke_width(2))).map_err(err)?;
-    area.draw(&PathElement::new(vec![(8, y + 22), (32, y + 22)], BLACK.mix(0.5))).map_err(err)?;
-    area.draw_text("pareto front:", &font, (36, y - 7)).map_err(err)?;
-    area.draw_text("ringed, joined", &font, (36, y + 15)).map_err(err)?;
+    if front {
+        let y = row(entries.len()) + 6;
+        area.draw(&Circle::new((20, y), 9, BLACK.stroke_width(2))).map_err(err)?;
+        area.draw(&PathElement::new(vec![(8, y + 22), (32, y + 22)], BLACK.mix(0.5))).map_err(err)?;
+        area.draw_text("pareto front:", &font, (38, y - 7)).map_err(err)?;
+        area.draw_text("ringed, joined", &font, (38, y + 15)).map_err(err)?;
+    }
     Ok(())
 }
 
 /// Width of the legend column.
-const LEGEND_W: u32 = 150;
+pub const LEGEND_W: u32 = 150;
 
 /// Renders `panels` in a grid of `cols` columns, each `pw` x `ph` pixels (less a legend column
-/// at the right), with a caption line below; points are coloured by series and labelled.
+/// at the right), with a caption line below; points and curves are coloured by series, points
+/// labelled.
 pub fn render(panels: &[Panel], cols: usize, pw: usize, ph: usize, caption: &str) -> Result<Vec<u8>, String> {
     register()?;
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
     let (w, h) = ((cols * pw) as u32, (rows * ph + 30) as u32);
-    let series: Vec<String> = panels.iter().flat_map(|p| p.points.iter().map(|q| q.series.clone())).collect::<BTreeSet<_>>().into_iter().collect();
+    let (entries, front) = legend_entries(panels);
+    let series: Vec<String> = entries.iter().map(|e| e.series.clone()).collect();
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
@@ -158,7 +222,7 @@ pub fn render(panels: &[Panel], cols: usize, pw: usize, ph: usize, caption: &str
         root.fill(&WHITE).map_err(err)?;
         let (top, footer) = root.split_vertically((rows * ph) as u32);
         let (grid, legend) = top.split_horizontally(w.saturating_sub(LEGEND_W));
-        draw_legend(&legend, &series)?;
+        draw_legend(&legend, &series, &entries, front)?;
         for (p, area) in panels.iter().zip(grid.split_evenly((rows, cols))) {
             draw_panel(&area, p, &series)?;
         }
@@ -208,6 +272,7 @@ mod tests {
             x_label: "ms per step".into(),
             y_label: "error (m)".into(),
             points: vec![pt(0.5, 0.1, true, "K", "K=2"), pt(5.0, 0.01, true, "dt", "dt=1/30"), pt(2.0, 0.2, false, "K", "K=3"), pt(1.0, 0.0, false, "base", "base")],
+            curves: Vec::new(),
         };
         let bytes = render(&[panel], 1, 400, 300, "caption").unwrap();
         // Left for a look: the temp folder's loam-plot-test.png.

@@ -5,6 +5,7 @@
 //! - `app`: the window, its event loop and the frame, which only orchestrates the rest;
 //! - `batches`: the simulation's batches of steps on a device of their own;
 //! - `view`: the window device's copy of the mass and the surface extracted from it;
+//! - `handoff`: how a batch's mass reaches the view (on the GPU when the devices are one);
 //! - `tools`: pouring and digging, and the held button's edits over time;
 //! - `pick`: the soil point under the cursor;
 //! - `stats`: the overlay's figures; `ui`: the egui panel.
@@ -15,6 +16,7 @@ mod app;
 mod batches;
 #[cfg(test)]
 mod gpu_tests;
+mod handoff;
 mod pick;
 mod stats;
 mod tools;
@@ -42,6 +44,10 @@ pub struct SandboxArgs {
     /// Draw a frame every time the loop wakes, not only when something visible changed.
     #[arg(long)]
     pub every_frame: bool,
+    /// Run the simulation on the window's device rather than a second one (its mass is then
+    /// copied on the GPU instead of through the host).
+    #[arg(long)]
+    pub one_device: bool,
 }
 
 /// Opens the sandbox window and runs until it is closed. Without a display it returns an error
@@ -52,7 +58,8 @@ pub fn run(args: SandboxArgs) -> AppResult<()> {
         return Err(no_display());
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::run(format!("{}: {e}", no_display())))?;
-    let mut app = app::App::new(Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() });
+    let settings = Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() };
+    let mut app = app::App::new(settings, args.one_device);
     event_loop.run_app(&mut app).map_err(|e| AppError::run(format!("event loop: {e}")))?;
     app.finish()
 }

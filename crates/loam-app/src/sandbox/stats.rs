@@ -11,7 +11,10 @@ use super::tools::Moved;
 /// How often the statistics are refreshed (and the frame timed), seconds.
 pub const READBACK_PERIOD: Duration = Duration::from_millis(500);
 
-/// Live figures for the overlay.
+/// Live figures for the overlay. One field per figure the panel and the log line show, more
+/// than fifteen: they are set at different moments (a batch landing, an edit, a timed frame,
+/// the refresh) but read together, row by row, by the panel (`ui.rs`), so grouping them
+/// would only lengthen the names it reads.
 #[derive(Clone, Debug, Default)]
 pub struct Overlay {
     /// Frames drawn per second (over the last readback period): frames are drawn when

@@ -1,6 +1,6 @@
 //! What the window's device draws of the world: its own copy of the mass texture, refreshed
-//! when a batch of steps lands or a tool edits the state, and the surface marching cubes
-//! extracts from it.
+//! when a batch of steps lands or a tool edits the state (uploaded from the host, or copied on
+//! the GPU when the world shares the device), and the surface marching cubes extracts from it.
 
 use std::time::Instant;
 
@@ -80,13 +80,34 @@ impl GridView {
     /// again only the cells of the blocks that changed (cost that follows the moving sand).
     /// Returns whether a block changed; when none did, nothing is written.
     pub fn update(&mut self, queue: &wgpu::Queue, old: &[u32], mass: &[u32]) -> bool {
-        let was_dirty = self.dirty;
-        let mut blocks = changed_blocks(self.size, old, mass);
+        let blocks = changed_blocks(self.size, old, mass);
         if blocks.is_empty() {
             return false;
         }
         write_grid_texture(queue, &self.mass, self.size, bytemuck::cast_slice(mass), 4);
-        self.dirty = true;
+        self.mark_changed(blocks);
+        true
+    }
+
+    /// [`GridView::update`] from `source`, a mass texture of this view's device, size and
+    /// layout that holds `mass` (the world's, when the simulation shares the window's
+    /// device): copied on the GPU, not uploaded; `mass` and `old` only say which blocks changed.
+    pub fn update_on_gpu(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Texture, old: &[u32], mass: &[u32]) -> bool {
+        let blocks = changed_blocks(self.size, old, mass);
+        if blocks.is_empty() {
+            return false;
+        }
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.mass_copy") });
+        encoder.copy_texture_to_texture(source.as_image_copy(), self.mass.as_image_copy(), self.mass.size());
+        queue.submit([encoder.finish()]);
+        self.mark_changed(blocks);
+        true
+    }
+
+    /// The copy changed in `blocks` since it was written last: with the extraction pending,
+    /// they join the blocks already owed (or everything stays owed).
+    fn mark_changed(&mut self, mut blocks: Vec<[u32; 3]>) {
+        let was_dirty = std::mem::replace(&mut self.dirty, true);
         self.changed = match (was_dirty, self.changed.take()) {
             (false, _) => Some(blocks),
             (true, Some(mut pending)) => {
@@ -95,7 +116,6 @@ impl GridView {
             }
             (true, None) => None,
         };
-        true
     }
 
     /// Records the extraction into `encoder` when the mass changed. With `timed`, it is

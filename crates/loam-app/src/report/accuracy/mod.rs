@@ -169,6 +169,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             x_label: "ms per step".into(),
             y_label: if scene == SceneKind::FreeFall { "com error vs ballistic (m)".into() } else { "height rms vs reference (m)".into() },
             points: f.iter().map(|(r, on)| Point { x: r.ms, y: r.error, front: *on, series: r.config.group.to_string(), tag: r.config.tag() }).collect(),
+            curves: Vec::new(),
         });
     }
     let png = render(&panels, 2, 640, 420, "loam accuracy: error against ms per step, log axes; colour: the parameter varied from base; ringed and joined: pareto front; zero error sits on the bottom axis")

@@ -92,12 +92,14 @@ pub fn panels(runs: &[PhysicsRun]) -> Vec<Panel> {
             x_label: "ms per step".into(),
             y_label: "degrees".into(),
             points: repose.iter().zip(&front).map(|(r, &f)| point(r, r.repose_error.unwrap_or(0.0), f)).collect(),
+            curves: Vec::new(),
         },
         Panel {
             title: "collapse runout vs Lube et al. (a = 4)".into(),
             x_label: "ms per step".into(),
             y_label: "relative error".into(),
             points: runs.iter().zip(&runout_front).map(|(r, &f)| point(r, r.runout_error, f)).collect(),
+            curves: Vec::new(),
         },
     ]
 }

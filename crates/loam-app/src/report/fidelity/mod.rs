@@ -10,14 +10,15 @@
 //!
 //! Writes fidelity.md, fidelity.csv and runout.png; only once everything has run.
 
+mod output;
 pub mod runs;
 
 use loam_core::cpu::CpuWorld;
 use loam_core::measure::power_law_fit;
 use loam_core::{Heuristic, Model, Reach, SimParams, World};
 
-use self::runs::{collapse, free_fall, Collapse, FreeFall};
-use super::plot::{render, Panel, Point};
+use self::output::{csv, markdown, runout_plot};
+use self::runs::{collapse, free_fall, Collapse};
 use super::{check_out, header, write_outputs, CommonArgs, Progress, StepClock};
 use crate::error::{AppError, AppResult};
 use crate::sim::Gpu;
@@ -172,7 +173,8 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let head = header(Some(&gpu), None);
     let md = markdown(&head, args.quick, &repose, &runout, &falls, &exact, &costs);
     let csv = csv(&repose, &runout, &falls);
-    let png = runout_plot(&runout).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
+    let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
+    let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
     let lost = repose.iter().map(|r| &r.1).chain(&runout).any(|c| !c.mass_exact);
@@ -181,134 +183,6 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
         return Err(AppError::run(format!("{} GPU/CPU or mass checks failed (see fidelity.md)", broken.len() + lost as usize)));
     }
     Ok(())
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or("—".into(), |x| format!("{x:.digits$}"))
-}
-
-fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[Collapse], falls: &[(Model, FreeFall)], exact: &[Exactness], costs: &[Cost]) -> String {
-    let mut s = String::from("# Loam fidelity report: the sand model against granular physics\n\n");
-    for h in head {
-        s.push_str(&format!("- {h}\n"));
-    }
-    s.push_str(&format!("- mode: {}\n\n", if quick { "--quick (smaller columns, fewer aspect ratios)" } else { "full" }));
-    s.push_str("Columns are cylinders of full sand (density 1) released at rest on the floor, run until the state is a fixed point (checked every 30 steps), dt = 1/60 s, g = 9.81 voxels/s², K = 1, heuristic 1, 4 passes. The deposit is measured on its height field (sum of densities per column), averaged in rings of one voxel about the vertical through its centre of mass: R∞ is where that profile falls below 0.25 voxel, R0 is the cylinder's from its floor area, and the flank angle is the least-squares slope of the profile between 20% and 80% of its peak.\n\n");
-
-    s.push_str("## Angle of repose\n\nA column of aspect ratio 1; target: flank within ±2° of `--repose`.\n\n| --repose | R0 (voxels) | flank | error | steps to rest | mass exact |\n|---|---|---|---|---|---|\n");
-    for (r, c) in repose {
-        let err = c.flank.map(|f| f - *r as f64);
-        let ok = err.is_some_and(|e| e.abs() <= 2.0);
-        s.push_str(&format!(
-            "| {r}° | {:.2} | {}° | {}{}° | {}{} | {} |\n",
-            c.r0,
-            opt(c.flank, 2),
-            if err.unwrap_or(0.0) >= 0.0 { "+" } else { "" },
-            opt(err, 2),
-            c.steps,
-            if c.settled { "" } else { " (cap)" },
-            if ok && c.mass_exact { "yes" } else if c.mass_exact { "yes (angle off target)" } else { "**no**" }
-        ));
-    }
-
-    s.push_str("\n## Column collapse: runout against aspect ratio\n\nRunout (R∞ − R0)/R0 against a = H0/R0, beside Lube et al. (2004): 1.24·a below a ≈ 1.7, 1.6·a^0.5 above; and beside the quasi-static cone, (3a / tan 33°)^(1/3) − 1, what a rule without momentum leaves. Plotted in runout.png.\n\n| a | R0 | H0 | R∞ | runout | Lube et al. | ratio | quasi-static cone | flank | steps | ms/step |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for c in runout {
-        let lube = lube_runout(c.aspect);
-        s.push_str(&format!(
-            "| {:.2} | {:.2} | {} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} | {}° | {}{} | {:.1} |\n",
-            c.aspect,
-            c.r0,
-            c.h0,
-            c.r_inf,
-            c.runout,
-            lube,
-            c.runout / lube,
-            cone_runout(c.aspect, 33.0),
-            opt(c.flank, 1),
-            c.steps,
-            if c.settled { "" } else { " (cap)" },
-            c.ms_per_step
-        ));
-    }
-    let tall = fit_tall(runout);
-    let short = fit_short(runout);
-    s.push_str("\n| fit | measured | Lube et al. | target | met |\n|---|---|---|---|---|\n");
-    if let Some((c, p)) = tall {
-        s.push_str(&format!("| exponent, a ≥ 2 | {p:.3} | 0.5 | ±0.15 | {} |\n", if (p - 0.5).abs() <= 0.15 { "yes" } else { "no" }));
-        s.push_str(&format!("| prefactor, a ≥ 2 | {c:.3} | 1.6 | ±30% | {} |\n", if (c / 1.6 - 1.0).abs() <= 0.3 { "yes" } else { "no" }));
-    }
-    if let Some(k) = short {
-        s.push_str(&format!("| slope, a < 1.7 | {k:.3} | 1.24 | — | — |\n"));
-    }
-    let off_cone = runout.iter().map(|c| (c.runout / cone_runout(c.aspect, 33.0) - 1.0).abs()).fold(0.0, f64::max);
-    s.push_str(&format!("\nWhat holds the runout back: the deposits lie within {:.0}% of the quasi-static cone's runout at every a measured.", 100.0 * off_cone));
-    s.push_str(" Falling sand that lands on a slope does slide on with the tangential part of its speed (`loam.slope_apply`), but each time it meets sand it shares its momentum by the density-weighted mean of the seed's advection, and a part aimed at a full voxel comes back with zero velocity (the seed's locking), so the momentum that spreads a real collapse's base is lost within a few voxels. The exponent follows from the cone's geometry at these small R0; the prefactor needs momentum that survives contact.\n");
-
-    s.push_str("\n## Free fall\n\nA 6³ cube released 20 voxels above the floor, followed for the steps it takes to fall 18 voxels ballistically (before it lands). The ballistic box is the cube moved by g t²/2, grown by one voxel on every side. Target for a full block in the sand model: at least 90% inside and the vertical spread within 25% of the start.\n\n| model | body | steps | ballistic drop | centre-of-mass drop | inside the box | vertical spread | peak density |\n|---|---|---|---|---|---|---|---|\n");
-    for (m, f) in falls {
-        s.push_str(&format!(
-            "| {m} | {} | {} | {:.2} | {:.2} | {:.1}% | {:.2}× | {:.2} |\n",
-            f.body,
-            f.steps,
-            f.ballistic_drop,
-            f.drop,
-            100.0 * f.in_box,
-            f.spread,
-            f.peak
-        ));
-    }
-    if let Some((_, f)) = falls.iter().find(|(m, f)| *m == Model::Sand && f.density >= 1.0) {
-        let met = f.in_box >= 0.9 && f.spread <= 1.25;
-        s.push_str(&format!(
-            "\nThe sand model's full block: {:.1}% inside, spread {:.2}× — target {}. In the sand model a full voxel falls by whole voxels (the fraction carried in its velocity's w), a full voxel that moves all of itself away is not locked against what arrives in its place, and sand rests only on full sand that reaches the floor (within 8 voxels): so a block released in the air falls as one piece. Below capacity the sand model keeps the seed's fractional motion (the 0.6-density cube spreads as in the seed), which is what lets slopes settle at the angle of repose. The seed's locking peels a block from below in both rows of the seed model.\n",
-            100.0 * f.in_box,
-            f.spread,
-            if met { "met" } else { "**not met**" }
-        ));
-    }
-
-    s.push_str("\n## Exactness in the sand model\n\nThe GPU's state after 40 steps against the CPU reference's, on a small collapsing column with a ball of density 0.8 (20×14×18).\n\n| configuration | GPU = CPU | mass exact |\n|---|---|---|\n");
-    for e in exact {
-        s.push_str(&format!("| {} | {} | {} |\n", e.what, if e.identical { "yes" } else { "**no**" }, if e.mass_exact { "yes" } else { "**no**" }));
-    }
-
-    s.push_str("\n## Cost of the sand model\n\nThe fastest of 5 steps after 3 warm-up steps, each model on the same scene in this run.\n\n| scene | seed (ms/step) | sand (ms/step) | sand / seed | times |\n|---|---|---|---|---|\n");
-    for c in costs {
-        s.push_str(&format!("| {} | {:.2} | {:.2} | {:.2} | {} |\n", c.scene, c.seed_ms, c.sand_ms, c.sand_ms / c.seed_ms, c.source));
-    }
-    s
-}
-
-fn csv(repose: &[(f32, Collapse)], runout: &[Collapse], falls: &[(Model, FreeFall)]) -> String {
-    let mut s = String::from("experiment,parameter,value,measured,reference,steps\n");
-    for (r, c) in repose {
-        s.push_str(&format!("repose_flank_deg,repose,{r},{},{r},{}\n", opt(c.flank, 4), c.steps));
-    }
-    for c in runout {
-        s.push_str(&format!("collapse_runout,aspect,{:.4},{:.4},{:.4},{}\n", c.aspect, c.runout, lube_runout(c.aspect), c.steps));
-    }
-    for (m, f) in falls {
-        let body = f.body.replace(' ', "_");
-        s.push_str(&format!("free_fall_in_box,{m}/{body},{},{:.4},0.9,{}\n", f.density, f.in_box, f.steps));
-        s.push_str(&format!("free_fall_spread,{m}/{body},{},{:.4},1.25,{}\n", f.density, f.spread, f.steps));
-        s.push_str(&format!("free_fall_drop,{m}/{body},{},{:.4},{:.4},{}\n", f.density, f.drop, f.ballistic_drop, f.steps));
-    }
-    s
-}
-
-fn runout_plot(runout: &[Collapse]) -> Result<Vec<u8>, String> {
-    let mut points: Vec<Point> = runout
-        .iter()
-        .map(|c| Point { x: c.aspect, y: c.runout, front: false, series: "Loam, sand model".into(), tag: format!("a={:.1}", c.aspect) })
-        .collect();
-    let mut a = 0.4;
-    while a <= 10.0 {
-        points.push(Point { x: a, y: lube_runout(a), front: false, series: "Lube et al. 2004".into(), tag: String::new() });
-        points.push(Point { x: a, y: cone_runout(a, 33.0), front: false, series: "quasi-static cone".into(), tag: String::new() });
-        a *= 1.12;
-    }
-    let panel = Panel { title: "Column collapse: runout against aspect ratio".into(), x_label: "a = H0 / R0".into(), y_label: "(R∞ − R0) / R0".into(), points };
-    render(&[panel], 1, 900, 560, "Axisymmetric collapses of full sand columns (repose 33°), against Lube et al. (2004)")
 }
 
 #[cfg(test)]

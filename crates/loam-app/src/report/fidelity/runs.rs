@@ -41,8 +41,7 @@ pub struct Collapse {
 /// deposit (estimated from Lube et al.'s law with 50% to spare).
 pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
     let a = h0 / r0;
-    let runout = if a < 1.7 { 1.24 * a } else { 1.6 * a.sqrt() };
-    let half = (r0 * (1.0 + 1.5 * runout)).ceil() as u32 + MARGIN;
+    let half = (r0 * (1.0 + 1.5 * super::lube_runout(a))).ceil() as u32 + MARGIN;
     let side = 2 * half;
     let height = h0.ceil() as u32 + 4;
     let mut s = State::new([side, height, side])?;

@@ -1,0 +1,82 @@
+//! One frame: the panel and the settings it changed, the surface extracted when the mass
+//! changed, the picture and the panel drawn and presented; on the timed frame (twice a second),
+//! the figures refreshed.
+
+use std::time::{Duration, Instant};
+
+use loam_core::wgpu;
+use loam_render::Frame;
+
+use super::super::pick::HeightField;
+use super::super::ui;
+use super::super::view::ISO;
+use super::Running;
+use crate::error::{AppError, AppResult};
+
+impl Running {
+    /// One frame: the panel and its settings, then the picture.
+    pub(super) fn frame(&mut self) -> AppResult<()> {
+        self.pacing.frame_started();
+        self.stats.frame();
+        // The window's texture first: without one there is no frame (and no egui pass to run).
+        let Some(frame_tex) = self.screen.acquire() else { return Ok(()) };
+        let steps = self.batches.world().steps();
+        let panel = self.egui.run(&self.screen.window, &mut self.settings, &self.stats.overlay, self.pointer.hover, steps);
+        let delay = panel.output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
+        self.pacing.egui_repaint_after(delay);
+        self.act(panel.actions)?;
+        self.aim(panel.output.pixels_per_point);
+        self.draw(frame_tex, panel.output)
+    }
+
+    /// Centres the picture right of the panel and finds the soil point under the cursor.
+    fn aim(&mut self, pixels_per_point: f32) {
+        let [w, h] = self.screen.size().map(|d| d as f32);
+        self.camera.shift = glam::Vec2::new((ui::PANEL_WIDTH * pixels_per_point / w).min(0.5), 0.0);
+        self.pointer.hover = match (self.pointer.cursor, &self.host.heights) {
+            (Some((x, y)), Some(hf)) => {
+                let (o, d) = self.camera.ray(x, y, w, h);
+                hf.ray_hit(o, d)
+            }
+            _ => None,
+        };
+    }
+
+    /// Extracts the surface when the mass changed, draws it and the panel, presents; on the
+    /// timed frame, times the stages and refreshes the statistics.
+    fn draw(&mut self, frame_tex: wgpu::SurfaceTexture, output: egui::FullOutput) -> AppResult<()> {
+        let timed = self.stats.due();
+        let (device, queue) = (&self.screen.device, &self.screen.queue);
+        let size = self.screen.size();
+        let view = frame_tex.texture.create_view(&Default::default());
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.frame") });
+        if let Some(t) = self.view.extract(device, queue, &mut encoder, timed)? {
+            (self.stats.overlay.surface_wall_ms, self.stats.overlay.surface_ms) = (t.wall_ms, t.gpu_ms);
+        }
+        let mut frame = Frame::new(self.view.size(), self.camera);
+        frame.bounding_box = true;
+        self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh())).map_err(AppError::run)?;
+        let extra = self.egui.paint(device, queue, &mut encoder, &view, size, output);
+        let submitted = Instant::now();
+        queue.submit(extra.into_iter().chain([encoder.finish()]));
+        self.screen.window.pre_present_notify();
+        queue.present(frame_tex);
+        if timed {
+            self.refresh(submitted)?;
+        }
+        Ok(())
+    }
+
+    /// Twice a second: timings, mass and overflow, the height field for picking, and whether
+    /// the surface outgrew its buffers.
+    fn refresh(&mut self, submitted: Instant) -> AppResult<()> {
+        let (device, queue) = (&self.screen.device, &self.screen.queue);
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
+        self.stats.overlay.submit_to_idle_ms = submitted.elapsed().as_secs_f64() * 1e3;
+        let triangles = self.view.check_capacity(device, queue)?;
+        let host = Instant::now();
+        self.host.heights = Some(HeightField::from_mass(self.view.size(), &self.host.mass, ISO));
+        self.stats.refresh(&self.host.mass, self.batches.world().steps(), triangles, host);
+        Ok(())
+    }
+}
