@@ -5,7 +5,7 @@ use loam_core::gpu::pipelines::{MASS_FORMAT, VELOCITY_FORMAT};
 use loam_core::gpu::resources::{grid_texture, write_grid_texture};
 use loam_core::kernels::{EntryPoint, KernelDef};
 use loam_core::model::WORKGROUP_EDGE;
-use loam_core::shaders::TextureLayout;
+use loam_core::TextureLayout;
 use loam_core::{Error, GpuTimer, Result, State};
 
 use crate::bytes::{mass_bytes, velocity_bytes};

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use common::{gpu, Gpu, Rng};
 use loam_core::gpu::device::validated;
-use loam_core::shaders::TextureLayout;
+use loam_core::TextureLayout;
 use loam_core::surface::{cpu, gpu as sgpu, Mesh, Surface, SurfaceCounts, SurfacePipelines, SurfaceUniforms};
 use loam_core::{SimParams, State, World};
 

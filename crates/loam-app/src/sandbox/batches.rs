@@ -17,10 +17,12 @@ use crate::error::{AppError, AppResult};
 /// batches become single steps. (With as long, the sand model's sliding pile ran 3.7 steps/s
 /// at 37 fps on lavapipe; with half, 5.3 at 33: the frames keep 30 fps, the sand moves faster.)
 pub const SLOW_BATCH: Duration = Duration::from_millis(40);
-/// Most timed passes of one step: the brick list, advection (scatter, resolve list, resolve),
-/// wind, the sand model's slope (three lists, heights, flux, apply, its copy back), and three
-/// per overflow pass (its list, the pass, the copy back).
-const PASSES_PER_STEP: u32 = 5 + 7 + 3 * super::ui::MAX_PASSES;
+/// Most timed passes of one step: loam-core's count for the sand model with wind and the
+/// panel's most overflow passes.
+fn passes_per_step() -> u32 {
+    let most = loam_core::SimParams { wind: [1.0, 0.0, 0.0], passes: super::ui::MAX_PASSES, model: loam_core::Model::Sand, ..Default::default() };
+    World::passes_per_step(&most)
+}
 
 /// A batch that landed.
 #[derive(Debug)]
@@ -73,7 +75,7 @@ impl Batches {
     pub fn new(device: wgpu::Device, queue: wgpu::Queue, state: &State, params: SimParams, max_steps: u32) -> AppResult<Self> {
         let pipelines = Arc::new(SimPipelines::new(&device));
         let world = World::new(&device, &queue, pipelines.clone(), state, params.clone())?;
-        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * PASSES_PER_STEP);
+        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * passes_per_step());
         let active_count = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.sandbox.active_count"),
             size: 4,
