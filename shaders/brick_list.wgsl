@@ -1,4 +1,5 @@
-// loam: the active bricks a simulation kernel runs on (group 1 of advect, wind and overflow).
+// loam: the active bricks a simulation kernel runs on (group 1 of every simulation kernel: the
+// advections, wind, the slope kernels and overflow; each stage binds it over its own list).
 // The grid is tiled in bricks of `bricks.edge` voxels; loam.bricks lists, each step, the bricks
 // that can change (see bricks.wgsl), and every kernel of the step is dispatched indirectly over
 // that list: `bricks.groups_edge`^3 workgroups of WORKGROUP_EDGE^3 voxels per listed brick. A kernel

@@ -1,6 +1,6 @@
 // loam.brush: pour or dig sand in a box of the grid (the sandbox's tools, any embedder's edits)
 // without reading the state back. The host gives the mass units each voxel of the box is to
-// gain or lose (a sphere, weighted towards its centre: gpu/brush.rs); this kernel applies them
+// gain or lose (a sphere, weighted towards its centre: stroke.rs); this kernel applies them
 // against the state: pouring never fills a voxel beyond its capacity, digging never takes more
 // than a voxel holds, and soil that appears or empties a voxel is at rest. It counts the mass
 // it moved exactly (64-bit, from two u32 atomics) and marks the bricks it changed, so they wake.

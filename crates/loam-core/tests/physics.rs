@@ -188,7 +188,7 @@ fn a_settled_layer_stays_at_rest_bit_for_bit() {
 #[test]
 fn a_full_block_in_the_air_peels_layer_by_layer() {
     // Under the seed's locking rule every full voxel is locked, so only the bottom layer of a
-    // full block can leave at first; the block falls apart from below (README, "What you see").
+    // full block can leave at first; the block falls apart from below (docs/ARCHITECTURE.md, "What you see").
     let mut state = State::new([8, 32, 8]).unwrap();
     state.add_box([2.0, 20.0, 2.0], [5.0, 27.0, 5.0], 1.0).unwrap();
     let mut world = CpuWorld::new(state.clone(), SimParams { passes: 0, ..SimParams::seed() }).unwrap();
