@@ -26,7 +26,7 @@ struct BrushUniforms {
 // [poured lo, hi, dug lo, hi] since the brush's counters were last cleared.
 @group(0) @binding(7) var<storage, read_write> moved: array<atomic<u32>>;
 // The world's change flags that the next step plans from.
-@group(0) @binding(8) var<storage, read_write> woken: array<atomic<u32>>;
+@group(0) @binding(8) var<storage, read_write> changed_next: array<atomic<u32>>;
 @group(0) @binding(9) var<uniform> bricks: BrickUniforms;
 // The world's occupancy flags that the next step plans from.
 @group(0) @binding(10) var<storage, read_write> occupied: array<atomic<u32>>;
@@ -74,7 +74,7 @@ fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
     if m != m_in {
         let c = p / bricks.edge;
         let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
-        atomicOr(&woken[b], 1u);
+        atomicOr(&changed_next[b], 1u);
         if m != 0u {
             atomicOr(&occupied[b], 1u);
         }

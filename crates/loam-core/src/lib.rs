@@ -41,7 +41,6 @@ macro_rules! internal_modules {
             pub mod $name;
             $(#[$attr])*
             #[cfg(not(feature = "internals"))]
-            #[allow(dead_code, unreachable_pub)]
             pub(crate) mod $name;
         )*
     };

@@ -25,8 +25,7 @@ fn a_default_sand_step_records_its_stages_in_order() {
     let params = SimParams::default();
     let mut world = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
     let Some(labels) = pass_labels(&mut world, device, queue) else {
-        eprintln!("no TIMESTAMP_QUERY on this adapter: the pass list is not checked");
-        return;
+        return common::skip::skipped("no TIMESTAMP_QUERY on this adapter: the pass list is not checked");
     };
     let mut expected = vec![
         "loam.bricks",
@@ -58,7 +57,9 @@ fn a_seed_step_that_gathers_with_wind_records_the_gather_and_wind() {
     let params = SimParams { k: Reach::new(2).unwrap(), wind: [30.0, 0.0, 0.0], passes: 2, heuristics, ..SimParams::seed() };
     let mut world = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
     world.set_advection(Advection::Gather);
-    let Some(labels) = pass_labels(&mut world, device, queue) else { return };
+    let Some(labels) = pass_labels(&mut world, device, queue) else {
+        return common::skip::skipped("no TIMESTAMP_QUERY on this adapter: the pass list is not checked");
+    };
     let expected = [
         "loam.bricks",
         "loam.advect.k2",

@@ -27,6 +27,7 @@ const BRICK_LIST_GROUP: &[Binding] = &[
 
 /// A kernel that reads one copy of the state and writes the other (bindings 0-4 of `loam.advect`,
 /// which adds its flags after them): what loam-bench's roofline copy kernel declares.
+#[cfg_attr(not(feature = "internals"), allow(dead_code))]
 pub const STATE_PAIR: &[Binding] = &[
     b(0, "u", BindingKind::Uniform),
     b(1, "mass_in", MASS_READ),
@@ -269,7 +270,7 @@ pub const BRUSH: KernelDef = KernelDef {
         b(5, "stroke", BindingKind::Uniform),
         b(6, "amounts", READ_ONLY),
         b(7, "moved", READ_WRITE),
-        b(8, "woken", READ_WRITE),
+        b(8, "changed_next", READ_WRITE),
         b(9, "bricks", BindingKind::Uniform),
         b(10, "occupied", READ_WRITE),
     ]],
@@ -306,6 +307,7 @@ pub const SURFACE: KernelDef = KernelDef {
 };
 
 /// Every kernel of loam-core (the naga test walks this list).
+#[cfg_attr(not(feature = "internals"), allow(dead_code))]
 pub const ALL: [&KernelDef; 13] = [
     &ADVECT,
     &ADVECT_SCATTER,

@@ -61,7 +61,8 @@ pub struct KernelDef {
     pub parts: &'static [&'static str],
     /// Entry points.
     pub entry_points: &'static [EntryPoint],
-    /// Pipeline-overridable constants (`override NAME`).
+    /// Pipeline-overridable constants (`override NAME`); read by the naga test (tests/shaders.rs).
+    #[cfg_attr(not(feature = "internals"), allow(dead_code))]
     pub overrides: &'static [&'static str],
     /// Bindings of each bind group, group 0 first.
     pub groups: &'static [&'static [Binding]],
@@ -250,11 +251,8 @@ impl Binding {
     /// What the binding holds: its name without a `brick_` prefix or a direction suffix
     /// (`_in`, `_out`, `_last`, `_now`, `_next`, `_start`), so `mass_in` and `mass_out` hold
     /// mass and `heights_in` heights. `brick_list` (group 1 of the simulation kernels) holds
-    /// any list, the brush's `woken` the change flags.
+    /// any list.
     pub fn holds(&self) -> &'static str {
-        if self.name == "woken" {
-            return "changed";
-        }
         let name = self.name.strip_prefix("brick_").unwrap_or(self.name);
         ["_in", "_out", "_last", "_now", "_next", "_start"].iter().find_map(|s| name.strip_suffix(s)).unwrap_or(name)
     }

@@ -40,7 +40,7 @@ impl World {
             ("stroke", B("stroke", &stroke_uniforms)),
             ("amounts", B("amounts", &amounts)),
             ("moved", B("moved", &self.brush_moved)),
-            ("woken", B("changed", bricks.next_flags())),
+            ("changed_next", B("changed", bricks.next_flags())),
             ("bricks", B("bricks", bricks.uniform_buffer())),
             ("occupied", B("occupied", bricks.next_occupied())),
         ]);
