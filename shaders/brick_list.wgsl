@@ -19,6 +19,25 @@
 // One flag per brick, set when a kernel leaves sand in a voxel of it: where the next step's
 // advection has sources (bricks.wgsl lists only those).
 @group(1) @binding(4) var<storage, read_write> brick_occupied: array<atomic<u32>>;
+// The rock (loam-core's solid.rs): bit i & 31 of word i >> 5 is voxel i (x fastest). Static: a
+// world writes it when its state is set, so it never wakes a brick. Read only when bricks.rock.
+@group(1) @binding(5) var<storage, read> solid: array<u32>;
+
+// Whether voxel p (inside the grid) is rock.
+fn is_rock(p: vec3<i32>) -> bool {
+    if bricks.rock == 0u {
+        return false;
+    }
+    let q = vec3<u32>(p);
+    let i = q.x + u.size.x * (q.y + u.size.y * q.z);
+    return ((solid[i >> 5u] >> (i & 31u)) & 1u) != 0u;
+}
+
+// Whether sand may be at p: inside the grid and not rock. Rock bounds the sand as the grid's
+// faces do, in every kernel.
+fn is_open(p: vec3<i32>) -> bool {
+    return in_grid(p, u.size) && !is_rock(p);
+}
 
 struct ListedVoxel {
     voxel: vec3<i32>,

@@ -14,7 +14,8 @@ struct BrickUniforms {
     source_reach: u32,
     // How much further (in bricks) a change reaches upward: the sand model's rest looks down.
     lift: u32,
-    _pad0: u32,
+    // 1 when the grid holds rock (`solid`, brick_list.wgsl): else no kernel loads it.
+    rock: u32,
     _pad1: u32,
     _pad2: u32,
 };

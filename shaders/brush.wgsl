@@ -2,7 +2,9 @@
 // without reading the state back. The host gives the mass units each voxel of the box is to
 // gain or lose (a sphere, weighted towards its centre: stroke.rs); this kernel applies them
 // against the state: pouring never fills a voxel beyond its capacity, digging never takes more
-// than a voxel holds, and soil that appears or empties a voxel is at rest. It counts the mass
+// than a voxel holds, and soil that appears in an empty voxel takes the stroke's velocity (0 for
+// a brush: at rest), soil that empties one leaves it at rest. Sources and sinks are strokes a
+// world applies every step (exchange.rs). It counts the mass
 // it moved exactly (64-bit, from two u32 atomics) and marks the bricks it changed, so they wake.
 
 struct BrushUniforms {
@@ -13,6 +15,8 @@ struct BrushUniforms {
     // Voxels of the box per axis.
     extent: vec3<u32>,
     _pad: u32,
+    // The velocity of sand poured into an empty voxel (a source's; 0 for the brush).
+    velocity: vec4<i32>,
 };
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
@@ -54,7 +58,7 @@ fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
         let add = min(amount, select(0u, MASS_ONE - m, m < MASS_ONE));
         if add > 0u {
             if m == 0u {
-                v = vec4<i32>(0);
+                v = stroke.velocity;
             }
             m += add;
             count_moved(0u, add);

@@ -65,14 +65,18 @@ fn part_of(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
     return share(m, d, o);
 }
 
-// Whether the voxels below x are full down to the floor, or for SUPPORT_DEPTH voxels: what rests
-// on a block in the air does not rest (a block released at rest falls whole, not from below).
+// Whether the voxels below x are full down to the floor or rock, or for SUPPORT_DEPTH voxels:
+// what rests on a block in the air does not rest (a block released at rest falls whole, not from
+// below).
 fn supported(x: vec3<i32>) -> bool {
     var full = true;
+    var ground = false;
     for (var j = 1; j <= SUPPORT_DEPTH; j++) {
         let y = x.y - j;
-        if y >= 0 && full {
-            full = load_mass(vec3<i32>(x.x, y, x.z)) >= MASS_ONE;
+        if y >= 0 && full && !ground {
+            let p = vec3<i32>(x.x, y, x.z);
+            ground = is_rock(p);
+            full = ground || load_mass(p) >= MASS_ONE;
         }
     }
     return full;
@@ -82,11 +86,11 @@ fn load_mass(p: vec3<i32>) -> u32 {
     return load_u(mass_in, p).x;
 }
 
-// A voxel at capacity is locked; the outside of the grid is locked too. In the sand model a full
+// A voxel at capacity is locked; rock and the outside of the grid are locked too. In the sand model a full
 // voxel that moves all of itself away this step (no overlap with its own cell) is not: what
 // arrives takes its place, so a falling block falls whole.
 fn is_locked(p: vec3<i32>) -> bool {
-    if !in_grid(p, u.size) {
+    if !is_open(p) {
         return true;
     }
     let m = load_mass(p);
@@ -100,7 +104,7 @@ fn is_locked(p: vec3<i32>) -> bool {
     return axis_weight(d.x, 0) != 0u && axis_weight(d.y, 0) != 0u && axis_weight(d.z, 0) != 0u;
 }
 
-// Sand: the downward speed of sand on the floor or on full sand that does not fall stops dead.
+// Sand: the downward speed of sand on the floor, on rock or on full sand that does not fall stops dead.
 // Returns (the new vy, the new w): for sand that stops, minus the impact speed it lost beyond
 // this step's gravity (loam.slope_apply turns the impact into sliding where the surface is too
 // steep, slope.wgsl); for sand that moves on, `offset`, the fraction it carries.
@@ -112,7 +116,7 @@ fn at_rest(x: vec3<i32>, total: u32, vy: i32, offset: u32) -> vec2<i32> {
         return vec2<i32>(vy, i32(offset));
     }
     let below = x - vec3<i32>(0, 1, 0);
-    if below.y < 0 || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0 && supported(x)) {
+    if below.y < 0 || is_rock(below) || (load_mass(below) >= MASS_ONE && load_i(velocity_in, below).y >= 0 && supported(x)) {
         return vec2<i32>(0, -max(0, -vy - u.gravity_step));
     }
     return vec2<i32>(vy, i32(offset));

@@ -3,7 +3,7 @@
 // the result into the texture the pass read: the passes run in place, and cost nothing when no
 // voxel is above capacity.
 // A voxel above capacity sends its excess (mass - MASS_ONE) to the receivers of the heuristic;
-// a receiver outside the grid refuses, and that share stays. Each invocation gathers what its
+// a receiver outside the grid or in rock refuses, and that share stays. Each invocation gathers what its
 // senders send it, so the pass needs no atomics. Integer shares; the remainder of a division
 // goes to the voxel above (heuristics 2 and 3) or stays (heuristic 4), so nothing is ever dropped.
 //
@@ -14,8 +14,8 @@
 //   4: evenly to the 4 face neighbours on the same level (+-x, +-z); remainder stays.
 //
 // A voxel's senders are the voxels at minus the receiver offsets, so an invocation loads only
-// the masses of its own senders (1, 6, 9 or 4 of them); its outgoing shares need only in-grid
-// checks of its receivers.
+// the masses of its own senders (1, 6, 9 or 4 of them); its outgoing shares need only to know
+// which receivers are open (is_open).
 
 override HEURISTIC: u32 = 1u;
 
@@ -97,12 +97,16 @@ fn overflow(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: v
     let m_in = load_u(mass_in, x).x;
     var m = m_in;
     let e_self = select(0u, m_in - MASS_ONE, m_in > MASS_ONE);
+    let receiving = !is_rock(x);
     let r = receivers();
     for (var k = r.x; k < r.x + r.y; k++) {
         let o = RECEIVERS[k];
-        // Outgoing: only to receivers inside the grid (no load).
-        if e_self != 0u && in_grid(x + o, u.size) {
+        // Outgoing: only to open receivers.
+        if e_self != 0u && is_open(x + o) {
             m -= overflow_share(e_self, o);
+        }
+        if !receiving {
+            continue;
         }
         // Incoming: from the sender for which this voxel is the receiver at offset o.
         let e = excess_at(x - o);

@@ -3,7 +3,7 @@
 //
 // The height of sand near a voxel is measured on the columns around it: the local height of
 // column (x, z) at level y is the sand in levels y - SLOPE_WINDOW ..= y + SLOPE_WINDOW, each
-// voxel counted up to its capacity and the levels below the floor full (loam.slope_heights
+// voxel counted up to its capacity and the levels below the floor and of rock full (loam.slope_heights
 // measures it into `heights_in`). Only differences of
 // local heights at one level matter, so a cave or an overhang is seen where it is (3D, not a
 // height field). A surface is steeper than the angle of repose toward a neighbour column when
@@ -42,8 +42,8 @@ fn local_height(c: vec3<i32>) -> u32 {
     return load_u(heights_in, c).x;
 }
 
-// Sand that can slide: it does not fall, and rests on the floor or on full sand that does not
-// fall (at_rest's test, on this step's velocities).
+// Sand that can slide: it does not fall, and rests on the floor, on rock or on full sand that
+// does not fall (at_rest's test, on this step's velocities).
 fn rests(p: vec3<i32>) -> bool {
     if load_i(velocity_in, p).y < 0 {
         return false;
@@ -52,7 +52,7 @@ fn rests(p: vec3<i32>) -> bool {
         return true;
     }
     let below = p - vec3<i32>(0, 1, 0);
-    return load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0;
+    return is_rock(below) || load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0;
 }
 
 // How much (height units, 1/HEIGHT_ONE of a voxel) the surface at p is steeper than the angle
@@ -72,7 +72,7 @@ fn slope_excess(p: vec3<i32>, needed: bool) -> Excess {
     let hp = local_height(p);
     for (var i = 0u; i < lanes(needed, 8u); i++) {
         let n = p + slope_direction(i);
-        if column_in_grid(n) && load_u(mass_in, n).x < MASS_ONE {
+        if column_in_grid(n) && !is_rock(n) && load_u(mass_in, n).x < MASS_ONE {
             let rise = select(u.repose_rise, u.repose_rise_diagonal, is_diagonal(i));
             let hn = local_height(n) + rise;
             if hp > hn {

@@ -15,8 +15,10 @@
 // that send: slope_apply reads the flux of those only (the others' texels are stale).
 @group(0) @binding(5) var<storage, read_write> slope_sending: array<atomic<u32>>;
 
+// At the surface: the top of the grid, or neither full sand nor rock above.
 fn exposed(p: vec3<i32>) -> bool {
-    return p.y + 1 >= i32(u.size.y) || load_u(mass_in, p + vec3<i32>(0, 1, 0)).x < MASS_ONE;
+    let above = p + vec3<i32>(0, 1, 0);
+    return p.y + 1 >= i32(u.size.y) || (!is_rock(above) && load_u(mass_in, above).x < MASS_ONE);
 }
 
 @compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)

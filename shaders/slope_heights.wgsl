@@ -18,7 +18,7 @@ fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) 
     var h = 0u;
     for (var j = -SLOPE_WINDOW; j <= SLOPE_WINDOW; j++) {
         let y = x.y + j;
-        if y < 0 {
+        if y < 0 || (y < i32(u.size.y) && is_rock(vec3<i32>(x.x, y, x.z))) {
             h += MASS_ONE;
         } else if y < i32(u.size.y) {
             h += min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);

@@ -1,6 +1,6 @@
 // loam.wind: wind acceleration on exposed voxels (seed section 3.1.1).
 // A non-empty voxel is exposed along an axis when its neighbour on the upwind side of that axis
-// (where the wind comes from) is inside the grid and empty; it then gains that axis's wind.
+// (where the wind comes from) is inside the grid, not rock and empty; it then gains that axis's wind.
 // Dispatched only when the wind is non-zero.
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
@@ -9,7 +9,7 @@
 @group(0) @binding(3) var velocity_out: texture_storage_3d<rgba32sint, write>;
 
 fn is_empty(p: vec3<i32>) -> bool {
-    return in_grid(p, u.size) && load_u(mass_in, p).x == 0u;
+    return is_open(p) && load_u(mass_in, p).x == 0u;
 }
 
 @compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)

@@ -41,6 +41,12 @@ pub enum Error {
         /// Values needed.
         expected: usize,
     },
+    /// Sand was given inside rock (a state's solid field and its density disagree).
+    #[error("{voxels} voxels hold sand inside rock: sand and rock cannot share a voxel")]
+    SandInRock {
+        /// How many voxels are rock and hold sand.
+        voxels: u64,
+    },
     /// A parameter or field value is NaN or infinite.
     #[error("{0} is not finite")]
     NonFinite(String),

@@ -1,5 +1,9 @@
 //! The simulation state on the host: grid size, mass and velocity per voxel, in fixed point.
 
+pub(crate) use crate::memory::{filled, voxel_count};
+use crate::memory::available_host_memory;
+use crate::shape::Shape;
+use crate::solid::Solid;
 use crate::units::{density_to_mass, mass_to_density, speed_to_units, units_to_speed, MASS_ONE, MAX_INITIAL_DENSITY};
 use crate::{Error, Result};
 
@@ -16,6 +20,8 @@ pub struct State {
     pub mass: Vec<u32>,
     /// Velocity per voxel (x, y, z, unused) in units of 1/`VEL_ONE` voxel per second.
     pub velocity: Vec<[i32; 4]>,
+    /// Which voxels are rock (none unless set): static, and never holding sand.
+    solid: Solid,
 }
 
 /// Summary statistics of a state.
@@ -48,7 +54,7 @@ impl State {
         if let Some(available) = available_host_memory().filter(|&a| bytes > a) {
             return Err(Error::HostMemory { what: "the grid's state", bytes, available: Some(available) });
         }
-        Ok(Self { size, mass: filled(n, 0, "the mass field")?, velocity: filled(n, [0; 4], "the velocity field")? })
+        Ok(Self { size, mass: filled(n, 0, "the mass field")?, velocity: filled(n, [0; 4], "the velocity field")?, solid: Solid::empty(size) })
     }
 
     /// Host bytes per voxel of a state: mass (u32) and velocity (4 × i32).
@@ -65,7 +71,7 @@ impl State {
         if velocity.len() != n {
             return Err(Error::FieldLength { field: "velocity", got: velocity.len(), expected: n });
         }
-        Ok(Self { size, mass, velocity })
+        Ok(Self { size, mass, velocity, solid: Solid::empty(size) })
     }
 
     /// A grid from densities (fractions of capacity), x fastest. Rejects NaN, infinities,
@@ -229,11 +235,78 @@ impl State {
                 let h = h.clamp(0.0, sy as f32);
                 for y in 0..sy {
                     let fill = (h - y as f32).clamp(0.0, 1.0);
-                    if fill > 0.0 {
-                        let i = self.index([x, y, z]);
+                    let i = self.index([x, y, z]);
+                    if fill > 0.0 && !self.solid.contains(i) {
                         self.mass[i] = self.mass[i].saturating_add(density_to_mass(density * fill));
                     }
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds `density` to every open voxel (not rock) whose centre lies inside `shape`.
+    pub fn fill(&mut self, shape: &Shape, density: f32) -> Result<()> {
+        shape.check()?;
+        check_shape_value(shape.kind(), &[], density)?;
+        self.add_where(density, |p| shape.contains(p))
+    }
+
+    /// Which voxels are rock.
+    pub fn solid(&self) -> &Solid {
+        &self.solid
+    }
+
+    /// Replaces the rock. Fails, changing nothing, on another grid size or where a voxel that
+    /// would be rock holds sand (the message says how many).
+    pub fn set_solid(&mut self, solid: Solid) -> Result<()> {
+        if solid.size() != self.size {
+            return Err(Error::SizeMismatch { got: solid.size(), expected: self.size });
+        }
+        let inside = self.mass.iter().enumerate().filter(|&(i, &m)| m != 0 && solid.contains(i)).count() as u64;
+        if inside != 0 {
+            return Err(Error::SandInRock { voxels: inside });
+        }
+        self.solid = solid;
+        Ok(())
+    }
+
+    /// The rock of a state read back from a world, which never puts sand in it.
+    pub(crate) fn set_solid_unchecked(&mut self, solid: Solid) {
+        self.solid = solid;
+    }
+
+    /// Makes every voxel whose centre lies inside `shape` rock. Sand already there is pushed up
+    /// its column to the first open voxel (down, where rock reaches the top), never deleted:
+    /// the total mass is unchanged. Fails, changing nothing, where a column has no open voxel.
+    pub fn add_rock(&mut self, shape: &Shape) -> Result<()> {
+        shape.check()?;
+        self.set_rock_where(|p| shape.contains(p))
+    }
+
+    /// [`State::add_rock`] for any predicate of a voxel's centre.
+    pub fn set_rock_where(&mut self, inside: impl Fn([f32; 3]) -> bool) -> Result<()> {
+        let mut solid = self.solid.clone();
+        for i in 0..self.mass.len() {
+            if inside(self.position(i).map(|c| c as f32)) {
+                solid.set(i, true)?;
+            }
+        }
+        let mut mass = self.mass.clone();
+        let mut velocity = self.velocity.clone();
+        push_out_of_rock(self.size, &solid, &mut mass, &mut velocity)?;
+        self.solid = solid;
+        self.mass = mass;
+        self.velocity = velocity;
+        Ok(())
+    }
+
+    /// Makes voxels open again (no longer rock) where `shape` holds their centre; their mass is 0.
+    pub fn clear_rock(&mut self, shape: &Shape) -> Result<()> {
+        shape.check()?;
+        for i in 0..self.mass.len() {
+            if shape.contains(self.position(i).map(|c| c as f32)) {
+                self.solid.set(i, false)?;
             }
         }
         Ok(())
@@ -243,12 +316,40 @@ impl State {
         let m = density_to_mass(density);
         for i in 0..self.mass.len() {
             let p = self.position(i).map(|c| c as f32);
-            if inside(p) {
+            if inside(p) && !self.solid.contains(i) {
                 self.mass[i] = self.mass[i].saturating_add(m);
             }
         }
         Ok(())
     }
+}
+
+/// Moves the sand of every rock voxel up its column to the first open voxel (else down to the
+/// nearest one), adding to what is there: the overflow heuristics spread what ends above
+/// capacity. Fails where a column holding sand in rock is rock from top to bottom.
+pub(crate) fn push_out_of_rock(size: [u32; 3], solid: &Solid, mass: &mut [u32], velocity: &mut [[i32; 4]]) -> Result<()> {
+    if solid.is_empty() {
+        return Ok(());
+    }
+    let [sx, sy, _] = size.map(|d| d as usize);
+    let index = |x: usize, y: usize, z: usize| x + sx * (y + sy * z);
+    for i in 0..mass.len() {
+        if mass[i] == 0 || !solid.contains(i) {
+            continue;
+        }
+        let (x, y, z) = (i % sx, (i / sx) % sy, i / (sx * sy));
+        let above = (y + 1..sy).map(|y| index(x, y, z)).find(|&j| !solid.contains(j));
+        let Some(to) = above.or_else(|| (0..y).rev().map(|y| index(x, y, z)).find(|&j| !solid.contains(j))) else {
+            return Err(Error::OutOfRange(format!("column ({x}, {z}) is rock from floor to top: its sand has nowhere to go")));
+        };
+        if mass[to] == 0 {
+            velocity[to] = [0; 4];
+        }
+        mass[to] = mass[to].saturating_add(mass[i]);
+        mass[i] = 0;
+        velocity[i] = [0; 4];
+    }
+    Ok(())
 }
 
 fn check_shape_value(shape: &str, coords: &[f32], density: f32) -> Result<()> {
@@ -273,41 +374,6 @@ pub fn check_size(size: [u32; 3]) -> Result<()> {
         return Err(Error::GridTooLarge { size, what: "Loam's voxel limit", limit: 1 << 30 });
     }
     Ok(())
-}
-
-/// `n` copies of `value` in a vector allocated fallibly: a grid too large for the host is an
-/// error naming what it needed, never an abort.
-pub(crate) fn filled<T: Clone>(n: usize, value: T, what: &'static str) -> Result<Vec<T>> {
-    let mut v = Vec::new();
-    reserve(&mut v, n, what)?;
-    v.resize(n, value);
-    Ok(v)
-}
-
-fn reserve<T>(v: &mut Vec<T>, n: usize, what: &'static str) -> Result<()> {
-    v.try_reserve_exact(n).map_err(|_| Error::HostMemory {
-        what,
-        bytes: (n as u64).saturating_mul(std::mem::size_of::<T>() as u64),
-        available: available_host_memory(),
-    })
-}
-
-/// Free host memory, or the process's address-space limit when lower (Linux; None elsewhere).
-fn available_host_memory() -> Option<u64> {
-    let kib_field = |text: &str, key: &str| -> Option<u64> {
-        let line = text.lines().find(|l| l.starts_with(key))?;
-        line[key.len()..].split_whitespace().next()?.parse::<u64>().ok()
-    };
-    let free = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| kib_field(&t, "MemAvailable:")).map(|k| k * 1024);
-    let limit = std::fs::read_to_string("/proc/self/limits").ok().and_then(|t| kib_field(&t, "Max address space"));
-    match (free, limit) {
-        (Some(f), Some(l)) => Some(f.min(l)),
-        (f, l) => f.or(l),
-    }
-}
-
-pub(crate) fn voxel_count(size: [u32; 3]) -> usize {
-    size.iter().map(|&d| d as usize).product()
 }
 
 #[cfg(test)]

@@ -27,6 +27,9 @@ pub struct Stroke {
     pub extent: [u32; 3],
     /// Mass units per voxel of the box, x fastest: at most the amount asked, less towards the rim.
     pub amounts: Vec<u32>,
+    /// The velocity (velocity units) of sand poured into an empty voxel: 0 for a brush, a
+    /// source's own velocity ([`crate::exchange::Source`]).
+    pub velocity: [i32; 3],
 }
 
 /// Largest brush radius, voxels.
@@ -62,12 +65,32 @@ impl Stroke {
                 }
             }
         }
-        Ok(Some(Self { pour, origin, extent, amounts }))
+        Ok(Some(Self { pour, origin, extent, amounts, velocity: [0; 3] }))
+    }
+
+    /// The stroke with nothing for the voxels that are rock: sand is never poured into rock, and
+    /// rock holds none to dig. A world applies it to every stroke it is given.
+    pub fn outside_rock(&self, solid: &crate::Solid) -> Stroke {
+        let mut stroke = self.clone();
+        if solid.is_empty() {
+            return stroke;
+        }
+        let [sx, sy, _] = solid.size().map(|d| d as usize);
+        let e = self.extent.map(|d| d as usize);
+        for (j, amount) in stroke.amounts.iter_mut().enumerate() {
+            let (x, y, z) = (j % e[0], (j / e[0]) % e[1], j / (e[0] * e[1]));
+            let p = [self.origin[0] as usize + x, self.origin[1] as usize + y, self.origin[2] as usize + z];
+            if p[0] < sx && p[1] < sy && solid.contains(p[0] + sx * (p[1] + sy * p[2])) {
+                *amount = 0;
+            }
+        }
+        stroke
     }
 
     /// The stroke's uniforms (`BrushUniforms` in `shaders/brush.wgsl`).
     pub fn uniforms(&self) -> BrushUniforms {
-        BrushUniforms { origin: self.origin, pour: self.pour as u32, extent: self.extent, _pad: 0 }
+        let v = self.velocity;
+        BrushUniforms { origin: self.origin, pour: self.pour as u32, extent: self.extent, _pad: 0, velocity: [v[0], v[1], v[2], 0] }
     }
 }
 
@@ -83,4 +106,6 @@ pub struct BrushUniforms {
     pub extent: [u32; 3],
     /// Padding to the WGSL struct size.
     pub _pad: u32,
+    /// The velocity of sand poured into an empty voxel (x, y, z, 0).
+    pub velocity: [i32; 4],
 }

@@ -35,8 +35,10 @@ pub struct BrickUniforms {
     /// Bricks a change reaches upward beyond `reach`: the sand model's rest looks down
     /// SUPPORT_DEPTH voxels, so what lies above a change may change with it.
     pub lift: u32,
+    /// 1 when the grid holds rock: the kernels read the solid field only then.
+    pub rock: u32,
     /// Padding to the WGSL struct size.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 impl BrickUniforms {
@@ -54,7 +56,7 @@ impl BrickUniforms {
         let source_reach = params.k.get().div_ceil(edge);
         let reach = reach_in_bricks(params, edge);
         let lift = (reach_in_voxels(params) + support_in_voxels(params)).div_ceil(edge) - reach;
-        Ok(Self { grid, edge, groups_edge: edge / WORKGROUP_EDGE, reach, total, source_reach, lift, _pad: [0; 3] })
+        Ok(Self { grid, edge, groups_edge: edge / WORKGROUP_EDGE, reach, total, source_reach, lift, rock: 0, _pad: [0; 2] })
     }
 
     /// Workgroups of `plan_bricks` (one invocation per brick), as (x, y).

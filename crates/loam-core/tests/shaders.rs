@@ -265,9 +265,9 @@ fn brick_uniform_layout_matches_rust() {
         ("total", offset_of!(BrickUniforms, total)),
         ("source_reach", offset_of!(BrickUniforms, source_reach)),
         ("lift", offset_of!(BrickUniforms, lift)),
-        ("_pad0", offset_of!(BrickUniforms, _pad)),
-        ("_pad1", offset_of!(BrickUniforms, _pad) + 4),
-        ("_pad2", offset_of!(BrickUniforms, _pad) + 8),
+        ("rock", offset_of!(BrickUniforms, rock)),
+        ("_pad1", offset_of!(BrickUniforms, _pad)),
+        ("_pad2", offset_of!(BrickUniforms, _pad) + 4),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }
@@ -283,6 +283,7 @@ fn brush_uniform_layout_matches_rust() {
         ("pour", offset_of!(BrushUniforms, pour)),
         ("extent", offset_of!(BrushUniforms, extent)),
         ("_pad", offset_of!(BrushUniforms, _pad)),
+        ("velocity", offset_of!(BrushUniforms, velocity)),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }

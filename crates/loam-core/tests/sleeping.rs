@@ -286,9 +286,9 @@ fn brush_strokes_on_the_gpu_are_the_cpus_and_wake_what_they_change() {
     // A stroke made by hand that leaves the grid, or whose amounts do not fill its box, is an
     // error and records nothing.
     let mut encoder = dq.0.create_command_encoder(&Default::default());
-    let outside = Stroke { pour: true, origin: [30, 0, 0], extent: [4, 1, 1], amounts: vec![1; 4] };
+    let outside = Stroke { pour: true, origin: [30, 0, 0], extent: [4, 1, 1], amounts: vec![1; 4], velocity: [0; 3] };
     assert!(world.encode_brush(dq.0, &mut encoder, &outside).is_err());
-    let short = Stroke { pour: true, origin: [0, 0, 0], extent: [2, 2, 2], amounts: vec![1; 3] };
+    let short = Stroke { pour: true, origin: [0, 0, 0], extent: [2, 2, 2], amounts: vec![1; 3], velocity: [0; 3] };
     assert!(world.encode_brush(dq.0, &mut encoder, &short).is_err());
     dq.1.submit([encoder.finish()]);
 }

@@ -1,13 +1,14 @@
 //! CPU port of `shaders/advect.wgsl` (`loam.advect`): same names, same loop order.
 
 use super::common::*;
-use super::contact::{at_rest, displacement, is_locked, load_mass, next_offset, part_of};
+use super::contact::{at_rest, displacement, is_locked, load_mass, next_offset, part_of, Inputs};
 use crate::StepUniforms;
 
 /// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity;
 /// the velocity's w is the impact speed of `at_rest`.
-pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3) -> (u32, [i32; 4]) {
-    let locked = is_locked(mass_in, velocity_in, u, x);
+pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, (mass_in, velocity_in, solid): Inputs<'_>, x: V3) -> (u32, [i32; 4]) {
+    // Rock is locked: it takes only its own mass, none.
+    let locked = is_locked(mass_in, velocity_in, u, solid, x);
     let mut total = 0u32;
     let mut offset = 0u32;
     let mut pos = [[0u32; 2]; 3];
@@ -58,7 +59,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
                 continue;
             }
             let part = part_of(u, m_self, d, o);
-            if part != 0 && is_locked(mass_in, velocity_in, u, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
+            if part != 0 && is_locked(mass_in, velocity_in, u, solid, [x[0] + o[0], x[1] + o[1], x[2] + o[2]]) {
                 total = total.wrapping_add(part);
             }
         }
@@ -72,7 +73,7 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
         v_new[1] = v_new[1].wrapping_sub(u.gravity_step);
     }
     let mut v_new = v_new.map(|c| c.clamp(-u.max_speed, u.max_speed));
-    let rest = at_rest(u, mass_in, velocity_in, x, total, v_new[1], offset);
+    let rest = at_rest(u, (mass_in, velocity_in, solid), x, total, v_new[1], offset);
     v_new[1] = rest[0];
     (total, [v_new[0], v_new[1], v_new[2], rest[1]])
 }
@@ -81,13 +82,12 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, mass_in: &[u32], velocity_i
 pub fn advect(
     u: &StepUniforms,
     k: u32,
-    mass_in: &[u32],
-    velocity_in: &[[i32; 4]],
+    inputs: Inputs<'_>,
     mass_out: &mut [u32],
     velocity_out: &mut [[i32; 4]],
 ) {
     for_each_voxel(u, |x| {
-        let (m, v) = advect_voxel(u, k as i32, mass_in, velocity_in, x);
+        let (m, v) = advect_voxel(u, k as i32, inputs, x);
         let i = index(x, u.size);
         mass_out[i] = m;
         velocity_out[i] = v;

@@ -2,7 +2,7 @@
 //! same names and order. Dense (every voxel a source and every voxel active). The CPU world
 //! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
 
-use super::contact::{at_rest, displacement, is_locked, next_offset};
+use super::contact::{at_rest, displacement, is_locked, next_offset, Inputs};
 use super::common::*;
 use crate::units::FRAC_BITS;
 use crate::StepUniforms;
@@ -43,7 +43,8 @@ fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3, offset: 
 }
 
 /// `scatter` over the whole grid: every non-empty voxel adds its eight parts into `acc`.
-pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc: &mut [u32]) {
+pub fn scatter(u: &StepUniforms, inputs: Inputs<'_>, acc: &mut [u32]) {
+    let (mass_in, velocity_in, _) = inputs;
     let k = u.k;
     for_each_voxel(u, |s| {
         let m = mass_in[index(s, u.size)];
@@ -60,7 +61,7 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
                 let o = [lo[0] + (c & 1), lo[1] + ((c >> 1) & 1), lo[2] + ((c >> 2) & 1)];
                 let part = share_level(m, d, o);
                 if part != 0 {
-                    send_part(u, (mass_in, velocity_in), acc, s, o, part, (v, offset));
+                    send_part(u, inputs, acc, s, o, part, (v, offset));
                 }
             }
             return;
@@ -79,7 +80,7 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
                     let part = axis_share(my, d[2], lo[2] + cz);
                     if part != 0 {
                         let o = [lo[0] + cx, lo[1] + cy, lo[2] + cz];
-                        send_part(u, (mass_in, velocity_in), acc, s, o, part, (v, offset));
+                        send_part(u, inputs, acc, s, o, part, (v, offset));
                     }
                 }
             }
@@ -88,11 +89,11 @@ pub fn scatter(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], acc:
 }
 
 /// Where one part (velocity v) of source `s` goes, as `send_part` does.
-fn send_part(u: &StepUniforms, (mass_in, velocity_in): (&[u32], &[[i32; 4]]), acc: &mut [u32], s: V3, o: V3, part: u32, (v, offset): (V3, u32)) {
+fn send_part(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, acc: &mut [u32], s: V3, o: V3, part: u32, (v, offset): (V3, u32)) {
     let t = [s[0] + o[0], s[1] + o[1], s[2] + o[2]];
     if o == [0, 0, 0] {
         add_part(acc, u, s, part, v, offset);
-    } else if is_locked(mass_in, velocity_in, u, t) {
+    } else if is_locked(mass_in, velocity_in, u, solid, t) {
         let at = index(s, u.size) * ACC_WORDS;
         acc[at] = acc[at].wrapping_add(part);
     } else {
@@ -116,7 +117,7 @@ fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
 /// model, rest against the step's input `mass_in` / `velocity_in`); clears `acc`.
 pub fn resolve(
     u: &StepUniforms,
-    (mass_in, velocity_in): (&[u32], &[[i32; 4]]),
+    inputs: Inputs<'_>,
     acc: &mut [u32],
     mass_out: &mut [u32],
     velocity_out: &mut [[i32; 4]],
@@ -136,7 +137,7 @@ pub fn resolve(
             v[1] = v[1].wrapping_sub(u.gravity_step);
         }
         let mut v = v.map(|c| c.clamp(-u.max_speed, u.max_speed));
-        let rest = at_rest(u, mass_in, velocity_in, x, total, v[1], w[7]);
+        let rest = at_rest(u, inputs, x, total, v[1], w[7]);
         v[1] = rest[0];
         mass_out[i] = total;
         velocity_out[i] = [v[0], v[1], v[2], rest[1]];
@@ -173,11 +174,12 @@ mod tests {
             let u = params.uniforms(size);
             let n = state.len();
             let (mut gm, mut gv) = (vec![0; n], vec![[0; 4]; n]);
-            super::super::advect(&u, k, &state.mass, &state.velocity, &mut gm, &mut gv);
+            let inputs = (&state.mass[..], &state.velocity[..], state.solid());
+            super::super::advect(&u, k, inputs, &mut gm, &mut gv);
             let mut acc = vec![0; n * ACC_WORDS];
             let (mut sm, mut sv) = (vec![0; n], vec![[0; 4]; n]);
-            scatter(&u, &state.mass, &state.velocity, &mut acc);
-            resolve(&u, (&state.mass, &state.velocity), &mut acc, &mut sm, &mut sv);
+            scatter(&u, inputs, &mut acc);
+            resolve(&u, inputs, &mut acc, &mut sm, &mut sv);
             assert!(acc.iter().all(|&w| w == 0), "resolve clears the accumulators");
             assert_eq!(sm, gm, "mass, K={k} {model}");
             assert_eq!(sv, gv, "velocity, K={k} {model}");

@@ -9,6 +9,11 @@ pub(crate) fn in_grid(p: V3, size: [u32; 3]) -> bool {
     (0..3).all(|a| p[a] >= 0 && (p[a] as u32) < size[a])
 }
 
+/// `is_open` of brick_list.wgsl: a voxel sand may occupy, inside the grid and not rock.
+pub(crate) fn is_open(solid: &crate::Solid, p: V3, size: [u32; 3]) -> bool {
+    in_grid(p, size) && !solid.at(p)
+}
+
 /// floor(m * w / FRAC_ONE) for w <= FRAC_ONE, computed as the shader does.
 pub(crate) fn mul_frac(m: u32, w: u32) -> u32 {
     (m >> FRAC_BITS).wrapping_mul(w).wrapping_add(((m & FRAC_MASK).wrapping_mul(w)) >> FRAC_BITS)

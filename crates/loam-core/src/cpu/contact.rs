@@ -7,7 +7,10 @@
 use super::common::*;
 use crate::model::SUPPORT_DEPTH;
 use crate::units::{FRAC_ONE, MASS_ONE};
-use crate::StepUniforms;
+use crate::{Solid, StepUniforms};
+
+/// A kernel's inputs: the mass and velocity it reads, and the rock.
+pub(crate) type Inputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a Solid);
 
 /// `displacement` of contact.wgsl: u * dt held within K, the vertical whole in the sand model.
 pub(crate) fn displacement(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> V3 {
@@ -44,8 +47,8 @@ pub(crate) fn load_mass(mass_in: &[u32], u: &StepUniforms, p: V3) -> u32 {
 }
 
 /// `is_locked` of contact.wgsl.
-pub(crate) fn is_locked(mass_in: &[u32], velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> bool {
-    if !in_grid(p, u.size) {
+pub(crate) fn is_locked(mass_in: &[u32], velocity_in: &[[i32; 4]], u: &StepUniforms, solid: &Solid, p: V3) -> bool {
+    if !is_open(solid, p, u.size) {
         return true;
     }
     let m = load_mass(mass_in, u, p);
@@ -77,14 +80,17 @@ pub(crate) fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> 
     [v[0], v[1], v[2]]
 }
 
-/// `supported` of contact.wgsl: full sand for SUPPORT_DEPTH voxels below `x`, or the floor
-/// within them.
-fn supported(mass_in: &[u32], u: &StepUniforms, x: V3) -> bool {
+/// `supported` of contact.wgsl: full sand for SUPPORT_DEPTH voxels below `x`, or the floor or
+/// rock within them.
+fn supported(mass_in: &[u32], u: &StepUniforms, solid: &Solid, x: V3) -> bool {
     let mut full = true;
+    let mut ground = false;
     for j in 1..=SUPPORT_DEPTH {
         let y = x[1] - j;
-        if y >= 0 && full {
-            full = load_mass(mass_in, u, [x[0], y, x[2]]) >= MASS_ONE;
+        if y >= 0 && full && !ground {
+            let p = [x[0], y, x[2]];
+            ground = solid.at(p);
+            full = ground || load_mass(mass_in, u, p) >= MASS_ONE;
         }
     }
     full
@@ -93,7 +99,7 @@ fn supported(mass_in: &[u32], u: &StepUniforms, x: V3) -> bool {
 /// `at_rest` of contact.wgsl: sand falling onto the floor, or onto full sand that is not falling
 /// and is supported, stops dead (inelastic contact); returns (the new vy, the new w: the impact
 /// speed, which the slope rule turns into sliding).
-pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], x: V3, total: u32, vy: i32, offset: u32) -> [i32; 2] {
+pub(crate) fn at_rest(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, x: V3, total: u32, vy: i32, offset: u32) -> [i32; 2] {
     if !sand_model(u) || total == 0 {
         return [vy, 0];
     }
@@ -101,7 +107,7 @@ pub(crate) fn at_rest(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]
         return [vy, offset as i32];
     }
     let below = [x[0], x[1] - 1, x[2]];
-    if below[1] < 0 || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0 && supported(mass_in, u, x)) {
+    if below[1] < 0 || solid.at(below) || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0 && supported(mass_in, u, solid, x)) {
         return [0, -(vy.wrapping_neg().wrapping_sub(u.gravity_step)).max(0)];
     }
     [vy, offset as i32]

@@ -33,6 +33,10 @@ pub struct CpuWorld {
     /// (`advect_scatter`, as the GPU world does by default, with its accumulators). Same bits.
     advection: Advection,
     acc: Vec<u32>,
+    /// Sources and sinks, their strokes under the current parameters, and what they moved.
+    exchange: crate::Exchange,
+    exchange_strokes: Vec<crate::Stroke>,
+    exchanged: crate::Exchanged,
 }
 
 impl CpuWorld {
@@ -44,14 +48,43 @@ impl CpuWorld {
         let spare_velocity = crate::state::filled(n, [0; 4], "the CPU world's spare velocity field")?;
         let heights = crate::state::filled(n, 0, "the CPU world's local heights field")?;
         let flux = crate::state::filled(n, [0; 4], "the CPU world's slope flux field")?;
-        Ok(Self { state, params, spare_mass, spare_velocity, heights, flux, advection: Advection::Gather, acc: Vec::new() })
+        Ok(Self { state, params, spare_mass, spare_velocity, heights, flux, advection: Advection::Gather,
+            acc: Vec::new(),
+            exchange: crate::Exchange::default(),
+            exchange_strokes: Vec::new(),
+            exchanged: crate::Exchanged::default(),
+        })
     }
 
     /// Replaces the parameters of later steps.
     pub fn set_params(&mut self, params: SimParams) -> Result<()> {
         params.validate()?;
+        self.exchange_strokes = self.exchange.strokes(self.state.size(), self.state.solid(), &params)?;
         self.params = params;
         Ok(())
+    }
+
+    /// Sets the sources and sinks applied after every later step (as [`crate::World::set_exchange`])
+    /// and zeroes their counters. Fails, changing nothing, on what that refuses.
+    pub fn set_exchange(&mut self, exchange: crate::Exchange) -> Result<()> {
+        self.exchange_strokes = exchange.strokes(self.state.size(), self.state.solid(), &self.params)?;
+        self.exchange = exchange;
+        self.exchanged = crate::Exchanged::default();
+        Ok(())
+    }
+
+    /// What the sources poured and the sinks drained since they were set.
+    pub fn exchanged(&self) -> crate::Exchanged {
+        self.exchanged
+    }
+
+    /// The sources' and sinks' strokes, after a step's stages.
+    fn run_exchange(&mut self) {
+        for stroke in &self.exchange_strokes {
+            let moved = brush::brush(stroke, &mut self.state);
+            self.exchanged.poured += moved.poured;
+            self.exchanged.drained += moved.dug;
+        }
     }
 
     /// Chooses how advection is computed: [`Advection::Gather`] (the default, any K) or
@@ -88,6 +121,7 @@ impl CpuWorld {
         for stage in step_plan(&self.params) {
             self.run_stage(stage, &u);
         }
+        self.run_exchange();
     }
 
     fn run_stage(&mut self, stage: Stage, u: &crate::StepUniforms) {
@@ -95,29 +129,30 @@ impl CpuWorld {
         match stage {
             Stage::Advect { k } => {
                 match self.advection {
-                    Advection::Gather => advect(u, k.get(), &s.mass, &s.velocity, &mut self.spare_mass, &mut self.spare_velocity),
+                    Advection::Gather => advect(u, k.get(), (&s.mass, &s.velocity, s.solid()), &mut self.spare_mass, &mut self.spare_velocity),
                     Advection::Scatter => {
-                        advect_scatter::scatter(u, &s.mass, &s.velocity, &mut self.acc);
-                        advect_scatter::resolve(u, (&s.mass, &s.velocity), &mut self.acc, &mut self.spare_mass, &mut self.spare_velocity);
+                        let inputs = (&s.mass[..], &s.velocity[..], s.solid());
+                        advect_scatter::scatter(u, inputs, &mut self.acc);
+                        advect_scatter::resolve(u, inputs, &mut self.acc, &mut self.spare_mass, &mut self.spare_velocity);
                     }
                 }
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Wind => {
-                wind(u, &s.mass, &s.velocity, &mut self.spare_velocity);
+                wind(u, (&s.mass, &s.velocity, s.solid()), &mut self.spare_velocity);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Slope => {
-                slope::slope_heights(u, &s.mass, &mut self.heights);
-                slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights), &mut self.flux);
-                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..]);
+                slope::slope_heights(u, (&s.mass, s.solid()), &mut self.heights);
+                slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights, s.solid()), &mut self.flux);
+                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..], s.solid());
                 slope::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Overflow(h) => {
-                overflow(u, h.number(), &s.mass, &mut self.spare_mass);
+                overflow(u, h.number(), (&s.mass, s.solid()), &mut self.spare_mass);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
             }
         }
@@ -140,6 +175,9 @@ impl CpuWorld {
                 bricks::mark_where(tiling, size, self.flux.iter().map(|f| *f != [0; 4]), &mut changed);
             }
         }
+        let before = self.state.clone();
+        self.run_exchange();
+        bricks::mark_changed(tiling, size, &before.mass, &self.state.mass, &mut changed);
         changed
     }
 

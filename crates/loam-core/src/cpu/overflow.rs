@@ -57,15 +57,21 @@ pub(crate) fn overflow_share(heuristic: u32, e: u32, o: V3) -> u32 {
 }
 
 /// `loam.overflow` (one pass) over the whole grid.
-pub fn overflow(u: &StepUniforms, heuristic: u32, mass_in: &[u32], mass_out: &mut [u32]) {
+/// Rock refuses like the outside of the grid: a sender keeps the share it would send there,
+/// and a rock voxel takes nothing.
+pub fn overflow(u: &StepUniforms, heuristic: u32, (mass_in, solid): (&[u32], &crate::Solid), mass_out: &mut [u32]) {
     for_each_voxel(u, |x| {
         let mut m = mass_in[index(x, u.size)];
         let e_self = m.saturating_sub(MASS_ONE);
+        let receiving = !solid.at(x);
         for o in &RECEIVERS[receivers(heuristic)] {
-            // Outgoing: only to receivers inside the grid (no load).
+            // Outgoing: only to open receivers.
             let r = [x[0] + o[0], x[1] + o[1], x[2] + o[2]];
-            if e_self != 0 && in_grid(r, u.size) {
+            if e_self != 0 && is_open(solid, r, u.size) {
                 m = m.wrapping_sub(overflow_share(heuristic, e_self, *o));
+            }
+            if !receiving {
+                continue;
             }
             // Incoming: from the sender for which this voxel is the receiver at offset o.
             let e = excess_at(mass_in, u, [x[0] - o[0], x[1] - o[1], x[2] - o[2]]);
@@ -173,7 +179,7 @@ mod tests {
                 let (mut ours, mut dense) = (start.clone(), start);
                 let (mut ours_out, mut dense_out) = (vec![0; n], vec![0; n]);
                 for pass in 0..6 {
-                    overflow(&u, heuristic, &ours, &mut ours_out);
+                    overflow(&u, heuristic, (&ours, &crate::Solid::empty(size)), &mut ours_out);
                     dense_overflow(&u, heuristic, &dense, &mut dense_out);
                     assert_eq!(ours_out, dense_out, "size {size:?}, heuristic {heuristic}, pass {pass}");
                     std::mem::swap(&mut ours, &mut ours_out);

@@ -6,11 +6,17 @@
 use super::common::*;
 use crate::model::{FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW};
 use crate::units::MASS_ONE;
-use crate::StepUniforms;
+use crate::{Solid, StepUniforms};
+
+/// The mass, velocity and rock a kernel reads.
+type Inputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a Solid);
 
 
 /// What `slope_apply` reads: mass, velocity, the flux `slope_flux` wrote, the local heights.
-pub type ApplyInputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a [Flux], &'a [u32]);
+pub type ApplyInputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a [Flux], &'a [u32], &'a Solid);
+
+/// What `slope_flux` reads: mass, velocity, the local heights and the rock.
+pub type FluxInputs<'a> = (&'a [u32], &'a [[i32; 4]], &'a [u32], &'a Solid);
 
 /// What `slope_flux` writes per voxel: four words of two 16-bit parts, direction 2w low, 2w+1 high.
 pub type Flux = [u32; 4];
@@ -42,17 +48,18 @@ fn add(a: V3, b: V3) -> V3 {
 }
 
 /// `loam.slope_heights` over the whole grid: each voxel's local height, the sand its column
-/// holds from SLOPE_WINDOW levels below to SLOPE_WINDOW above (below the floor counts as full),
-/// in mass units. The slope rule compares these heights between neighbouring columns.
-pub fn slope_heights(u: &StepUniforms, mass_in: &[u32], heights_out: &mut [u32]) {
-    for_each_voxel(u, |p| heights_out[index(p, u.size)] = measure_height(u, mass_in, p));
+/// holds from SLOPE_WINDOW levels below to SLOPE_WINDOW above (below the floor and rock count
+/// as full: both support sand), in mass units. The slope rule compares these heights between
+/// neighbouring columns.
+pub fn slope_heights(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), heights_out: &mut [u32]) {
+    for_each_voxel(u, |p| heights_out[index(p, u.size)] = measure_height(u, (mass_in, solid), p));
 }
 
-fn measure_height(u: &StepUniforms, mass_in: &[u32], c: V3) -> u32 {
+fn measure_height(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), c: V3) -> u32 {
     let mut h = 0u32;
     for j in -SLOPE_WINDOW..=SLOPE_WINDOW {
         let y = c[1] + j;
-        if y < 0 {
+        if y < 0 || (y < u.size[1] as i32 && solid.at([c[0], y, c[2]])) {
             h += MASS_ONE;
         } else if y < u.size[1] as i32 {
             h += mass_at(mass_in, u, [c[0], y, c[2]]).min(MASS_ONE);
@@ -67,8 +74,8 @@ fn local_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
 }
 
 /// Whether the sand at `p` rests, so that the slope rule may move it: it is not falling, and it
-/// lies on the floor or on full sand that is not falling either.
-fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> bool {
+/// lies on the floor, on rock or on full sand that is not falling either.
+fn rests(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, p: V3) -> bool {
     if velocity_at(velocity_in, u, p)[1] < 0 {
         return false;
     }
@@ -76,7 +83,7 @@ fn rests(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], p: V3) -> 
         return true;
     }
     let below = [p[0], p[1] - 1, p[2]];
-    mass_at(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0
+    solid.at(below) || mass_at(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0
 }
 
 /// How much steeper than the angle of repose the surface at a voxel is, toward each of its eight
@@ -88,14 +95,14 @@ struct Excess {
     most: u32,
 }
 
-fn slope_excess(u: &StepUniforms, mass_in: &[u32], heights_in: &[u32], p: V3) -> Excess {
+fn slope_excess(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), heights_in: &[u32], p: V3) -> Excess {
     let mut x = Excess::default();
     let hp = local_height(u, heights_in, p);
     for i in 0..8u32 {
         let n = add(p, slope_direction(i));
         x.e[i as usize] = 0;
-        // Sand can only go where there is room: a neighbour inside the grid, not full.
-        if column_in_grid(n, u) && mass_at(mass_in, u, n) < MASS_ONE {
+        // Sand can only go where there is room: a neighbour inside the grid, not rock, not full.
+        if column_in_grid(n, u) && !solid.at(n) && mass_at(mass_in, u, n) < MASS_ONE {
             // The neighbour column, raised by the rise the angle of repose allows over the
             // distance to it (one voxel, or √2 along a diagonal): what stands above that fails.
             let rise = if is_diagonal(i) { u.repose_rise_diagonal } else { u.repose_rise };
@@ -110,21 +117,23 @@ fn slope_excess(u: &StepUniforms, mass_in: &[u32], heights_in: &[u32], p: V3) ->
     x
 }
 
-/// Whether the voxel at `p` is at the surface: the top of the grid or not full sand above.
-fn exposed(u: &StepUniforms, mass_in: &[u32], p: V3) -> bool {
-    p[1] + 1 >= u.size[1] as i32 || mass_at(mass_in, u, [p[0], p[1] + 1, p[2]]) < MASS_ONE
+/// Whether the voxel at `p` is at the surface: the top of the grid, or neither full sand nor
+/// rock above.
+fn exposed(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), p: V3) -> bool {
+    let above = [p[0], p[1] + 1, p[2]];
+    p[1] + 1 >= u.size[1] as i32 || (!solid.at(above) && mass_at(mass_in, u, above) < MASS_ONE)
 }
 
 /// `loam.slope_flux` over the whole grid: what each voxel sends in each direction.
 #[allow(clippy::needless_range_loop, clippy::manual_checked_ops)] // the WGSL's loop, as written there
-pub fn slope_flux(u: &StepUniforms, (mass_in, velocity_in, heights_in): (&[u32], &[[i32; 4]], &[u32]), flux_out: &mut [Flux]) {
+pub fn slope_flux(u: &StepUniforms, (mass_in, velocity_in, heights_in, solid): FluxInputs<'_>, flux_out: &mut [Flux]) {
     for_each_voxel(u, |p| {
         let mut out = [0u32; 8];
         let m = mass_at(mass_in, u, p);
         // Only resting sand at the surface fails: buried sand is held by what lies on it, and
         // falling sand is advection's.
-        if m != 0 && exposed(u, mass_in, p) && rests(u, mass_in, velocity_in, p) {
-            let x = slope_excess(u, mass_in, heights_in, p);
+        if m != 0 && exposed(u, (mass_in, solid), p) && rests(u, (mass_in, velocity_in, solid), p) {
+            let x = slope_excess(u, (mass_in, solid), heights_in, p);
             if x.sum != 0 {
                 // Half the steepest excess moves (in mass units): enough to bring the slope back
                 // toward the angle of repose in one step without overshooting it.
@@ -261,7 +270,7 @@ fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
 /// `loam.slope_apply` over the whole grid: moves what `slope_flux` sends, then sand's contact.
 pub fn slope_apply(
     u: &StepUniforms,
-    (mass_in, velocity_in, flux_in, heights_in): ApplyInputs<'_>,
+    (mass_in, velocity_in, flux_in, heights_in, solid): ApplyInputs<'_>,
     mass_out: &mut [u32],
     velocity_out: &mut [[i32; 4]],
 ) {
@@ -295,7 +304,7 @@ pub fn slope_apply(
         // Resting sand slides with the impact it brings (the fall advection stopped, or one
         // step of gravity) where the slope is steep enough, then friction slows it.
         let mut w = v_all[3].max(0);
-        if total != 0 && rests(u, mass_in, velocity_in, q) {
+        if total != 0 && rests(u, (mass_in, velocity_in, solid), q) {
             let g = downhill(u, heights_in, q);
             let norm = slope_norm(g);
             let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;

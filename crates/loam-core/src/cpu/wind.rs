@@ -3,12 +3,13 @@
 use super::common::*;
 use crate::StepUniforms;
 
-fn is_empty(mass_in: &[u32], u: &StepUniforms, p: V3) -> bool {
-    in_grid(p, u.size) && mass_in[index(p, u.size)] == 0
+/// Inside the grid, not rock (wind does not blow through it) and holding no sand.
+fn is_empty(mass_in: &[u32], u: &StepUniforms, solid: &crate::Solid, p: V3) -> bool {
+    is_open(solid, p, u.size) && mass_in[index(p, u.size)] == 0
 }
 
 /// `loam.wind` over the whole grid.
-pub fn wind(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], velocity_out: &mut [[i32; 4]]) {
+pub fn wind(u: &StepUniforms, (mass_in, velocity_in, solid): super::contact::Inputs<'_>, velocity_out: &mut [[i32; 4]]) {
     for_each_voxel(u, |x| {
         let i = index(x, u.size);
         let vt = velocity_in[i];
@@ -19,7 +20,7 @@ pub fn wind(u: &StepUniforms, mass_in: &[u32], velocity_in: &[[i32; 4]], velocit
                 if w[a] != 0 {
                     let mut up = x;
                     up[a] -= w[a].signum();
-                    if is_empty(mass_in, u, up) {
+                    if is_empty(mass_in, u, solid, up) {
                         v[a] = v[a].wrapping_add(w[a]);
                     }
                 }

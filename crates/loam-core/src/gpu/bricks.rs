@@ -96,6 +96,8 @@ pub(crate) struct Bricks {
     occupied: [wgpu::Buffer; 2],
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
+    /// The rock, a bit per voxel (`solid` in brick_list.wgsl), sized for the whole grid.
+    solid: wgpu::Buffer,
     last: usize,
 }
 
@@ -109,7 +111,7 @@ fn buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsag
 }
 
 impl Bricks {
-    pub fn new(device: &wgpu::Device, pipelines: &BrickPipelines, uniforms: BrickUniforms) -> Result<Self> {
+    pub fn new(device: &wgpu::Device, pipelines: &BrickPipelines, uniforms: BrickUniforms, voxels: usize) -> Result<Self> {
         use wgpu::BufferUsages as U;
         let flags = flags_bytes(uniforms.total);
         let uniform_buffer = buffer(device, "loam.bricks.uniforms", std::mem::size_of::<BrickUniforms>() as u64, U::UNIFORM | U::COPY_DST);
@@ -124,6 +126,7 @@ impl Bricks {
         let must_resolve = buffer(device, "loam.bricks.must_resolve", flags, U::STORAGE);
         let slope_resting = buffer(device, "loam.bricks.slope_resting", flags, U::STORAGE | U::COPY_DST);
         let slope_sending = buffer(device, "loam.bricks.slope_sending", flags, U::STORAGE | U::COPY_DST);
+        let solid = buffer(device, "loam.solid", voxels.div_ceil(32).max(1) as u64 * 4, U::STORAGE | U::COPY_DST);
         let plan_groups = pair(|last| {
             use Resource::Buffer as B;
             let resources = [
@@ -142,7 +145,7 @@ impl Bricks {
             ];
             BRICKS.bind_group(device, &pipelines.plan_layout, 0, &resources)
         })?;
-        let flagged = (&uniform_buffer, &changed, &overfull, &occupied);
+        let flagged = (&uniform_buffer, &changed, &overfull, &occupied, &solid);
         let active_list = BrickList { groups: list_groups(device, pipelines, flagged, "active_list", &list)?, list, args: (args.clone(), 0) };
         let source_list = BrickList { groups: list_groups(device, pipelines, flagged, "source_list", &sources)?, list: sources, args: (args, 12) };
         Ok(Self {
@@ -159,6 +162,7 @@ impl Bricks {
             slope_resting,
             slope_sending,
             plan_groups,
+            solid,
             last: 0,
         })
     }
@@ -169,8 +173,14 @@ impl Bricks {
         use wgpu::BufferUsages as U;
         let list = buffer(device, &format!("loam.bricks.{holds}"), flags_bytes(self.uniforms.total) + 4, U::STORAGE | U::COPY_DST);
         let args = buffer(device, &format!("loam.bricks.{holds}.args"), 12, U::STORAGE | U::INDIRECT);
-        let flagged = (&self.uniform_buffer, &self.changed, &self.overfull, &self.occupied);
+        let flagged = (&self.uniform_buffer, &self.changed, &self.overfull, &self.occupied, &self.solid);
         Ok(BrickList { groups: list_groups(device, pipelines, flagged, holds, &list)?, list, args: (args, 0) })
+    }
+
+    /// Writes the rock (the packed words of `Solid::gpu_words`); the uniforms' `rock` says whether
+    /// the kernels read it.
+    pub fn write_solid(&self, queue: &wgpu::Queue, words: &[u32]) {
+        queue.write_buffer(&self.solid, 0, bytemuck::cast_slice(words));
     }
 
     /// Writes the tiling (after a parameter change, whose reach may differ).
@@ -241,14 +251,10 @@ impl Bricks {
         encoder.copy_buffer_to_buffer(&self.overfull[(passes % 2) as usize], 0, &self.overfull_end, 0, flags);
     }
 
-    /// The flags the next step plans from (a brush sets them where it changed the state).
-    pub fn next_flags(&self) -> &wgpu::Buffer {
-        &self.changed[self.last]
-    }
-
-    /// The occupancy flags the next step plans from (a brush sets them where it pours).
-    pub fn next_occupied(&self) -> &wgpu::Buffer {
-        &self.occupied[self.last]
+    /// The change and occupancy flags a step plans from when the last step's are copy `last`
+    /// (a brush sets them where it changes the state, between steps).
+    pub fn next_flags_after(&self, last: usize) -> (&wgpu::Buffer, &wgpu::Buffer) {
+        (&self.changed[last], &self.occupied[last])
     }
 
     /// The tiling's uniform buffer.
@@ -267,12 +273,13 @@ impl Bricks {
     }
 }
 
-/// The tiling's flags a kernel sets: uniforms, changed, overfull, occupied.
-type Flagged<'a> = (&'a wgpu::Buffer, &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2]);
+/// What group 1 binds besides the list: uniforms, the flags a kernel sets (changed, overfull,
+/// occupied) and the rock.
+type Flagged<'a> = (&'a wgpu::Buffer, &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a wgpu::Buffer);
 
 /// group[last][o]: group 1 of the simulation kernels over `list`, setting `changed[1 - last]`,
 /// `overfull[o]` and `occupied[1 - last]`.
-fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, changed, overfull, occupied): Flagged<'_>, holds: &'static str, list: &wgpu::Buffer) -> Result<[[wgpu::BindGroup; 2]; 2]> {
+fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, changed, overfull, occupied, solid): Flagged<'_>, holds: &'static str, list: &wgpu::Buffer) -> Result<[[wgpu::BindGroup; 2]; 2]> {
     use Resource::Buffer as B;
     pair(|last| {
         pair(|o| {
@@ -282,6 +289,7 @@ fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, cha
                 ("brick_changed", B("changed", &changed[1 - last])),
                 ("brick_overfull", B("overfull", &overfull[o])),
                 ("brick_occupied", B("occupied", &occupied[1 - last])),
+                ("solid", B("solid", solid)),
             ];
             kernels::ADVECT.bind_group(device, &pipelines.list_layout, 1, &resources)
         })

@@ -5,6 +5,7 @@
 
 mod allocate;
 mod brush;
+mod exchange;
 mod inspect;
 
 use std::sync::Arc;
@@ -49,6 +50,10 @@ pub struct World {
     scatter_limit: u64,
     current: Current,
     bricks: Bricks,
+    /// The rock, as the state gave it (static: the kernels only read it).
+    solid: crate::Solid,
+    /// Sources and sinks, applied after every step; None without any.
+    exchange: Option<exchange::GpuExchange>,
     steps: u64,
 }
 
@@ -92,7 +97,7 @@ impl World {
         let size = state.size();
         let limits = device.limits();
         check_texture_limits(&limits, pipelines.layout(), size)?;
-        let brick_uniforms = BrickUniforms::new(size, brick_edge, &params)?;
+        let brick_uniforms = BrickUniforms { rock: u32::from(!state.solid().is_empty()), ..BrickUniforms::new(size, brick_edge, &params)? };
         let Allocated { mass, velocity, flux, heights, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
@@ -110,7 +115,7 @@ impl World {
             heights: view(&heights),
             acc,
         };
-        let mut bricks = Bricks::new(device, &pipelines.bricks, brick_uniforms)?;
+        let mut bricks = Bricks::new(device, &pipelines.bricks, brick_uniforms, state.len())?;
         let (p, r) = (&*pipelines, &resources);
         let stages = Stages {
             advect: AdvectStage::new(device, &p.advect, &p.bricks, &bricks, r)?,
@@ -133,6 +138,8 @@ impl World {
             scatter_limit: limits.max_storage_buffer_binding_size,
             current: Current::default(),
             bricks,
+            solid: state.solid().clone(),
+            exchange: None,
             steps: 0,
             params,
         };
@@ -146,6 +153,7 @@ impl World {
     }
 
     fn write_state_textures(&self, queue: &wgpu::Queue, state: &State) {
+        self.bricks.write_solid(queue, &state.solid().gpu_words());
         write_grid_texture(queue, &self.mass[self.current.mass], self.size, bytemuck::cast_slice(&state.mass), 4);
         write_grid_texture(queue, &self.velocity[self.current.velocity], self.size, bytemuck::cast_slice(&state.velocity), 16);
     }
@@ -158,7 +166,8 @@ impl World {
         if !self.scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
             return Err(Error::GridTooLarge { size: self.size, what: SCATTER_LIMIT, limit: self.scatter_limit });
         }
-        let bricks = BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)?;
+        let bricks = BrickUniforms { rock: self.bricks.uniforms.rock, ..BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)? };
+        self.rewrite_exchange(queue, &params)?;
         self.params = params;
         self.write_uniforms(queue);
         self.bricks.write_uniforms(queue, bricks);
@@ -166,10 +175,20 @@ impl World {
         Ok(())
     }
 
-    /// Replaces the state (same grid size) and wakes every brick.
+    /// Replaces the state (same grid size), its rock included, and wakes every brick.
     pub fn set_state(&mut self, queue: &wgpu::Queue, state: &State) -> Result<()> {
         if state.size() != self.size {
             return Err(Error::SizeMismatch { got: state.size(), expected: self.size });
+        }
+        if let Some(ex) = &self.exchange {
+            self.check_exchange(&ex.exchange, state.solid(), &self.params)?;
+        }
+        self.solid = state.solid().clone();
+        self.rewrite_exchange(queue, &self.params)?;
+        let rock = u32::from(!self.solid.is_empty());
+        if rock != self.bricks.uniforms.rock {
+            let uniforms = BrickUniforms { rock, ..self.bricks.uniforms };
+            self.bricks.write_uniforms(queue, uniforms);
         }
         self.write_state_textures(queue, state);
         self.bricks.wake_all(queue);
@@ -261,6 +280,8 @@ impl World {
         stages.overflow.finish(&mut step, overflow_passes);
         self.current = step.current;
         self.bricks.end_step();
+        // Sources and sinks, between this step and the next, as a brush stroke would be.
+        self.encode_exchange(encoder);
         self.steps += 1;
     }
 
@@ -289,6 +310,13 @@ impl World {
     pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
         let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
         let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
-        State::from_fields(self.size, mass, velocity)
+        let mut state = State::from_fields(self.size, mass, velocity)?;
+        state.set_solid_unchecked(self.solid.clone());
+        Ok(state)
+    }
+
+    /// The rock (static: what the state given to [`World::new`] or [`World::set_state`] held).
+    pub fn solid(&self) -> &crate::Solid {
+        &self.solid
     }
 }

@@ -7,7 +7,8 @@ use crate::{Error, Result};
 impl World {
     /// Records a brush stroke into `encoder`: pours or digs on the GPU (nothing is read back)
     /// and wakes the bricks it changed. The same edit as `cpu::brush::brush`, bit for
-    /// bit; [`World::brush_moved`] counts the mass it moved. Record it between steps. Fails,
+    /// bit; [`World::brush_moved`] counts the mass it moved. Rock takes nothing
+    /// ([`Stroke::outside_rock`]). Record it between steps. Fails,
     /// recording nothing, when the stroke's box leaves the grid or its amounts do not fill it.
     pub fn encode_brush(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, stroke: &Stroke) -> Result<()> {
         use wgpu::util::DeviceExt;
@@ -21,6 +22,7 @@ impl World {
         if stroke.amounts.len() as u64 != voxels {
             return Err(Error::FieldLength { field: "brush amounts", got: stroke.amounts.len(), expected: voxels as usize });
         }
+        let stroke = &stroke.outside_rock(&self.solid);
         let (m, v) = (self.current.mass, self.current.velocity);
         let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.brush.stroke"),
@@ -32,30 +34,43 @@ impl World {
             contents: bytemuck::cast_slice(&stroke.amounts),
             usage: wgpu::BufferUsages::STORAGE,
         });
+        let group = self.stroke_group(device, (&stroke_uniforms, &amounts, &self.brush_moved), (m, v, self.bricks.last()))?;
+        self.record_stroke(encoder, &group, stroke.origin, stroke.extent);
+        Ok(())
+    }
+
+    /// The brush kernel's group 0 for a stroke's (uniforms, amounts, counters), reading copies
+    /// (m, v) of the state and setting the change flags the step after `last` plans from.
+    pub(super) fn stroke_group(&self, device: &wgpu::Device, (stroke, amounts, moved): (&wgpu::Buffer, &wgpu::Buffer, &wgpu::Buffer), (m, v, last): (usize, usize, usize)) -> Result<wgpu::BindGroup> {
         use crate::kernels::Resource::Buffer as B;
-        let r = &self.resources;
         let bricks = &self.bricks;
-        let mut resources = r.state_pair(m, v);
+        let (changed, occupied) = bricks.next_flags_after(last);
+        let mut resources = self.resources.state_pair(m, v);
         resources.extend([
-            ("stroke", B("stroke", &stroke_uniforms)),
-            ("amounts", B("amounts", &amounts)),
-            ("moved", B("moved", &self.brush_moved)),
-            ("changed_next", B("changed", bricks.next_flags())),
+            ("stroke", B("stroke", stroke)),
+            ("amounts", B("amounts", amounts)),
+            ("moved", B("moved", moved)),
+            ("changed_next", B("changed", changed)),
             ("bricks", B("bricks", bricks.uniform_buffer())),
-            ("occupied", B("occupied", bricks.next_occupied())),
+            ("occupied", B("occupied", occupied)),
         ]);
+        crate::kernels::BRUSH.bind_group(device, &self.pipelines.brush.layout, 0, &resources)
+    }
+
+    /// Records one stroke over its box with its `group` (made for the current copies), then
+    /// copies the box back so both copies agree there.
+    pub(super) fn record_stroke(&self, encoder: &mut wgpu::CommandEncoder, group: &wgpu::BindGroup, origin: [u32; 3], extent: [u32; 3]) {
+        let (m, v) = (self.current.mass, self.current.velocity);
         let brush = &self.pipelines.brush;
-        let group = crate::kernels::BRUSH.bind_group(device, &brush.layout, 0, &resources)?;
-        let groups = stroke.extent.map(|e| e.div_ceil(crate::model::WORKGROUP_EDGE));
+        let groups = extent.map(|e| e.div_ceil(crate::model::WORKGROUP_EDGE));
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(brush.brush.label), timestamp_writes: None });
             pass.set_pipeline(&brush.brush.pipeline);
-            pass.set_bind_group(0, &group, &[]);
+            pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
         }
         // The stroke wrote the box into the other textures; copy it back, so both copies agree
         // there (a brick may sleep on either) and the current ones hold the edit.
-        let (origin, extent) = (stroke.origin, stroke.extent);
         for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
             let at = |texture| wgpu::TexelCopyTextureInfo {
                 texture,
@@ -69,24 +84,28 @@ impl World {
                 wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
             );
         }
-        Ok(())
     }
 
     /// The mass brush strokes moved since the world was made (waits for the GPU).
     pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Moved> {
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("loam.brush.readback"),
-            size: 16,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
-        encoder.copy_buffer_to_buffer(&self.brush_moved, 0, &staging, 0, 16);
-        queue.submit([encoder.finish()]);
-        let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
-        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
-        Ok(Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
+        read_counters(device, queue, &self.brush_moved)
     }
+}
+
+/// Reads a stroke's counters, [poured lo, hi, dug lo, hi] (waits for the GPU).
+pub(super) fn read_counters(device: &wgpu::Device, queue: &wgpu::Queue, counters: &wgpu::Buffer) -> Result<Moved> {
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("loam.brush.readback"),
+        size: 16,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
+    encoder.copy_buffer_to_buffer(counters, 0, &staging, 0, 16);
+    queue.submit([encoder.finish()]);
+    let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
+    let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+    Ok(Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
 }
 
 /// The counters of the mass brush strokes moved: [poured lo, hi, dug lo, hi].
