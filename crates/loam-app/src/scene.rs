@@ -27,22 +27,47 @@
 //! base = 6.0
 //! amplitude = 5.0
 //! wavelength = 10.0
+//! [[shape]]
+//! kind = "cylinder"            # upright: centre (of the bottom face), radius, height; wall > 0: a tube
+//! material = "rock"            # "sand" (the default), "rock", or "empty" (clears rock and sand)
+//! centre = [24, 0, 24]
+//! radius = 10
+//! height = 30
+//! wall = 2
+//! [[shape]]
+//! kind = "plate"               # a box (min, max) with an upright round hole (hole_centre = [x, z], hole_radius)
+//! [[shape]]
+//! kind = "hopper"              # a funnel: centre, bottom_radius, top_radius, height, wall (0: the solid cone)
+//! [[source]]                   # pours sand: kind "sphere" (centre, radius) or "box" (min, max)
+//! kind = "sphere"
+//! centre = [24, 44, 24]
+//! radius = 2
+//! rate = 20                    # voxels of sand per second
+//! velocity = [0, -5, 0]        # optional, voxels/s
+//! [[sink]]                     # drains what enters a box of voxels (min, max inclusive)
+//! min = [0, 0, 0]
+//! max = [47, 1, 47]
 //! ```
+//!
+//! Rock shapes pushes sand already there up its column; sand shapes fill only open voxels.
 
 use std::path::Path;
 
-use loam_core::{SimParams, State};
+use loam_core::{Exchange, Shape, SimParams, Sink, Source, State};
 use serde::Deserialize;
 
 use crate::error::{AppError, AppResult};
 use crate::params::ParamArgs;
 
 /// The scenes built into the binary (also in `examples/scenes/`).
-pub const BUILT_IN: [(&str, &str); 4] = [
+pub const BUILT_IN: [(&str, &str); 7] = [
     ("drop", include_str!("../../../examples/scenes/drop.toml")),
     ("column", include_str!("../../../examples/scenes/column.toml")),
     ("dunes", include_str!("../../../examples/scenes/dunes.toml")),
     ("blob", include_str!("../../../examples/scenes/blob.toml")),
+    ("hourglass", include_str!("../../../examples/scenes/hourglass.toml")),
+    ("silo", include_str!("../../../examples/scenes/silo.toml")),
+    ("terrain", include_str!("../../../examples/scenes/terrain.toml")),
 ];
 
 #[derive(Debug, Deserialize)]
@@ -55,6 +80,29 @@ struct SceneFile {
     params: ParamArgs,
     #[serde(default)]
     shape: Vec<ShapeFile>,
+    #[serde(default)]
+    source: Vec<SourceFile>,
+    #[serde(default)]
+    sink: Vec<SinkFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SourceFile {
+    kind: String,
+    centre: Option<[f32; 3]>,
+    radius: Option<f32>,
+    min: Option<[f32; 3]>,
+    max: Option<[f32; 3]>,
+    rate: f32,
+    velocity: Option<[f32; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SinkFile {
+    min: [u32; 3],
+    max: [u32; 3],
 }
 
 #[derive(Debug, Deserialize)]
@@ -70,6 +118,13 @@ struct ShapeFile {
     wavelength: Option<f32>,
     density: Option<f32>,
     velocity: Option<[f32; 3]>,
+    material: Option<String>,
+    height: Option<f32>,
+    wall: Option<f32>,
+    hole_centre: Option<[f32; 2]>,
+    hole_radius: Option<f32>,
+    bottom_radius: Option<f32>,
+    top_radius: Option<f32>,
 }
 
 /// A scene ready to simulate.
@@ -81,6 +136,8 @@ pub struct Scene {
     pub state: State,
     /// Parameters.
     pub params: SimParams,
+    /// Sources and sinks.
+    pub exchange: Exchange,
     /// Default number of steps.
     pub steps: u32,
 }
@@ -112,17 +169,79 @@ pub fn parse(origin: &str, text: &str) -> AppResult<Scene> {
     for (i, s) in file.shape.iter().enumerate() {
         add_shape(&mut state, s).map_err(|e| scene_err(format!("shape {}: {e}", i + 1)))?;
     }
-    Ok(Scene { name: file.name.unwrap_or_else(|| origin.to_string()), state, params, steps: file.steps.unwrap_or(240) })
+    let mut exchange = Exchange::default();
+    for (i, s) in file.source.iter().enumerate() {
+        let region = match s.kind.as_str() {
+            "sphere" => Shape::Sphere { centre: need(s.centre, "centre", "sphere source").map_err(&scene_err)?, radius: need(s.radius, "radius", "sphere source").map_err(&scene_err)? },
+            "box" => Shape::Box { min: need(s.min, "min", "box source").map_err(&scene_err)?, max: need(s.max, "max", "box source").map_err(&scene_err)? },
+            other => return Err(scene_err(format!("source {}: unknown kind '{other}' (sphere, box)", i + 1))),
+        };
+        exchange.sources.push(Source { region, rate: s.rate, velocity: s.velocity.unwrap_or([0.0; 3]) });
+    }
+    exchange.sinks = file.sink.iter().map(|s| Sink { min: s.min, max: s.max }).collect();
+    // Checked against the grid and the rock now, so that a bad source fails as the scene loads.
+    exchange.strokes(state.size(), state.solid(), &params).map_err(|e| scene_err(e.to_string()))?;
+    Ok(Scene { name: file.name.unwrap_or_else(|| origin.to_string()), state, params, exchange, steps: file.steps.unwrap_or(240) })
 }
 
 fn need<T: Copy>(v: Option<T>, what: &str, kind: &str) -> Result<T, String> {
     v.ok_or_else(|| format!("a {kind} needs '{what}'"))
 }
 
+/// The shape of a `[[shape]]` entry whose kind is one of `Shape`'s.
+fn shape_of(s: &ShapeFile) -> Result<Option<Shape>, String> {
+    let kind = s.kind.as_str();
+    Ok(Some(match kind {
+        "sphere" => Shape::Sphere { centre: need(s.centre, "centre", kind)?, radius: need(s.radius, "radius", kind)? },
+        "box" => Shape::Box { min: need(s.min, "min", kind)?, max: need(s.max, "max", kind)? },
+        "cylinder" => Shape::Cylinder {
+            centre: need(s.centre, "centre", kind)?,
+            radius: need(s.radius, "radius", kind)?,
+            height: need(s.height, "height", kind)?,
+            wall: s.wall.unwrap_or(0.0),
+        },
+        "plate" => Shape::Plate {
+            min: need(s.min, "min", kind)?,
+            max: need(s.max, "max", kind)?,
+            hole_centre: need(s.hole_centre, "hole_centre", kind)?,
+            hole_radius: need(s.hole_radius, "hole_radius", kind)?,
+        },
+        "hopper" => Shape::Hopper {
+            centre: need(s.centre, "centre", kind)?,
+            bottom_radius: need(s.bottom_radius, "bottom_radius", kind)?,
+            top_radius: need(s.top_radius, "top_radius", kind)?,
+            height: need(s.height, "height", kind)?,
+            wall: s.wall.unwrap_or(0.0),
+        },
+        _ => return Ok(None),
+    }))
+}
+
 fn add_shape(state: &mut State, s: &ShapeFile) -> Result<(), String> {
     let density = s.density.unwrap_or(1.0);
     let before = state.mass.clone();
+    let material = s.material.as_deref().unwrap_or("sand");
+    if material != "sand" {
+        let shape = shape_of(s)?.ok_or_else(|| format!("a {} shape cannot be {material}: use sphere, box, cylinder, plate or hopper", s.kind))?;
+        return match material {
+            "rock" => state.add_rock(&shape).map_err(|e| e.to_string()),
+            "empty" => {
+                state.clear_rock(&shape).map_err(|e| e.to_string())?;
+                let inside: Vec<usize> = (0..state.len()).filter(|&i| shape.contains(state.position(i).map(|c| c as f32))).collect();
+                for i in inside {
+                    state.mass[i] = 0;
+                    state.velocity[i] = [0; 4];
+                }
+                Ok(())
+            }
+            other => Err(format!("unknown material '{other}' (sand, rock, empty)")),
+        };
+    }
     match s.kind.as_str() {
+        "cylinder" | "plate" | "hopper" => {
+            let shape = shape_of(s)?.expect("a kind of Shape");
+            state.fill(&shape, density).map_err(|e| e.to_string())?;
+        }
         "sphere" => {
             let c = need(s.centre, "centre", "sphere")?;
             let r = need(s.radius, "radius", "sphere")?;
@@ -142,7 +261,7 @@ fn add_shape(state: &mut State, s: &ShapeFile) -> Result<(), String> {
             }
             state.add_height_field(density, |x, z| base + amp * (x / wl).sin() * (z / wl).cos()).map_err(|e| e.to_string())?;
         }
-        other => return Err(format!("unknown shape kind '{other}' (sphere, box, height_field)")),
+        other => return Err(format!("unknown shape kind '{other}' (sphere, box, cylinder, plate, hopper, height_field)")),
     }
     if let Some(v) = s.velocity {
         if v.iter().any(|c| !c.is_finite()) {

@@ -48,6 +48,17 @@ pub const DEFAULT_ISO: f32 = 0.5;
 /// Distance under which [`Mesh::write_obj`] and [`Mesh::write_ply`] merge vertices.
 pub const WELD_TOLERANCE: f32 = 1e-5;
 
+/// The surface of the rock: marching cubes at [`DEFAULT_ISO`] over its flags (1 in rock, 0
+/// elsewhere), on the CPU. Rock is static, so a host meshes it once, when it is set, and draws
+/// it beside the sand's surface in a colour of its own. Empty without rock.
+pub fn rock_mesh(solid: &crate::Solid) -> Mesh {
+    if solid.is_empty() {
+        return Mesh::default();
+    }
+    let density: Vec<f32> = solid.flags().into_iter().map(|f| if f { 1.0 } else { 0.0 }).collect();
+    cpu::marching_cubes(&density, solid.size(), DEFAULT_ISO)
+}
+
 /// One vertex of the surface, as the GPU writes it (32 bytes).
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
