@@ -118,6 +118,7 @@ fn core_exit_code(e: &loam_core::Error) -> i32 {
         | E::Heuristic(_)
         | E::EmptyHeuristicSequence
         | E::Npy { .. }
+        | E::SandInRock { .. }
         | E::Io { action: "read", .. }
         | E::HostMemory { .. } => 2,
         _ => 1,

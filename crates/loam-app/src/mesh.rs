@@ -19,6 +19,11 @@ pub struct MeshArgs {
     /// Iso value: the surface where the density crosses it (inside iff density > iso).
     #[arg(long, default_value_t = DEFAULT_ISO, allow_negative_numbers = true)]
     pub iso: f32,
+    /// Rock, .npy of shape (X, Y, Z) like the density (bool, uint8 or float32; non-zero is
+    /// rock): its surface is written as its own object, group `rock` of the .obj (the sand's is
+    /// `sand`) or a second .ply file, OUT's name with `-rock` (sand.ply → sand-rock.ply).
+    #[arg(long)]
+    pub solid: Option<PathBuf>,
     /// Output mesh: .obj (text) or .ply (binary little endian), voxel units along the array's axes.
     #[arg(long)]
     pub out: PathBuf,
@@ -52,7 +57,13 @@ pub fn run(args: MeshArgs) -> AppResult<()> {
     let a = crate::files::read_npy(path)?;
     let (size, density) = npy::density_from_npy(path, &a)?;
     // The GPU reads mass in fixed point: both backends mesh the same rounded densities.
-    let state = State::from_densities(size, &density).map_err(|e| AppError::core_at(path.display(), e))?;
+    let mut state = State::from_densities(size, &density).map_err(|e| AppError::core_at(path.display(), e))?;
+    if let Some(spath) = &args.solid {
+        let a = crate::files::read_npy(spath)?;
+        let flags = npy::solid_from_npy(spath, &a, size)?;
+        let solid = loam_core::Solid::from_flags(size, &flags).map_err(|e| AppError::core_at(spath.display(), e))?;
+        state.set_solid(solid).map_err(|e| AppError::core_at(spath.display(), e))?;
+    }
     let rounded = state.densities();
     let max = rounded.iter().copied().fold(0.0f32, f32::max);
     if max <= 0.0 {
@@ -80,7 +91,8 @@ pub fn run(args: MeshArgs) -> AppResult<()> {
             (cpu::marching_cubes(&rounded, size, args.iso), active, "cpu reference (loam-core::surface::cpu)".to_string())
         }
     };
-    write(&mesh, format, &args.out)?;
+    let rock = loam_core::surface::rock_mesh(state.solid());
+    write(&mesh, (!state.solid().is_empty()).then_some(&rock), format, &args.out)?;
     let cells: u64 = size.iter().map(|&d| d as u64 + 1).product();
     eprintln!(
         "loam mesh: {} triangles | area {:.3} voxels^2 | volume {:.3} voxels^3 | {active} of {cells} cells active | iso {} | {adapter}",
@@ -89,14 +101,32 @@ pub fn run(args: MeshArgs) -> AppResult<()> {
         mesh.volume(),
         args.iso
     );
+    if !state.solid().is_empty() {
+        let (n, area, volume, voxels) = (rock.triangle_count(), rock.area(), rock.volume(), state.solid().count());
+        eprintln!("loam mesh: rock: {n} triangles | area {area:.3} voxels^2 | volume {volume:.3} voxels^3 | {voxels} rock voxels");
+    }
     Ok(())
 }
 
-fn write(mesh: &Mesh, format: Format, out: &Path) -> AppResult<()> {
+/// Writes the sand's mesh, and the rock's when given: a second group of the OBJ, or a second
+/// PLY file (`rock_ply_path`). Everything is encoded before anything is written.
+fn write(mesh: &Mesh, rock: Option<&Mesh>, format: Format, out: &Path) -> AppResult<()> {
     let welded = mesh.weld(WELD_TOLERANCE);
-    let bytes = match format {
-        Format::Obj => welded.encode_obj(),
-        Format::Ply => welded.encode_ply(),
+    let rock = rock.map(|r| r.weld(WELD_TOLERANCE));
+    let files = match (format, &rock) {
+        (Format::Obj, None) => vec![(out.to_path_buf(), welded.encode_obj())],
+        (Format::Obj, Some(r)) => vec![(out.to_path_buf(), loam_core::surface::IndexedMesh::encode_obj_groups(&[("sand", &welded), ("rock", r)]))],
+        (Format::Ply, None) => vec![(out.to_path_buf(), welded.encode_ply())],
+        (Format::Ply, Some(r)) => vec![(out.to_path_buf(), welded.encode_ply()), (rock_ply_path(out), r.encode_ply())],
     };
-    crate::files::write_atomic(out, &bytes)
+    for (path, bytes) in files {
+        crate::files::write_atomic(&path, &bytes)?;
+    }
+    Ok(())
+}
+
+/// Where `loam mesh` writes the rock's PLY beside OUT: OUT's stem with `-rock`.
+pub fn rock_ply_path(out: &Path) -> PathBuf {
+    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    out.with_file_name(format!("{stem}-rock.ply"))
 }

@@ -50,6 +50,23 @@ impl<'g> Sim<'g> {
         }
     }
 
+    /// Sets the sources and sinks applied after every step.
+    pub fn set_exchange(&mut self, exchange: loam_core::Exchange) -> AppResult<()> {
+        match self {
+            Self::Gpu(g, w) => w.set_exchange(&g.ctx.device, exchange)?,
+            Self::Cpu(w) => w.set_exchange(exchange)?,
+        }
+        Ok(())
+    }
+
+    /// What the sources poured and the sinks drained (on the GPU, read back and waited for).
+    pub fn exchanged(&self) -> AppResult<loam_core::Exchanged> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.exchanged(&g.ctx.device, &g.ctx.queue)?),
+            Self::Cpu(w) => Ok(w.exchanged()),
+        }
+    }
+
     /// Advances `n` steps (on the GPU, submitted; not waited for).
     pub fn step(&mut self, n: u32) {
         match self {

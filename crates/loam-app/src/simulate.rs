@@ -22,7 +22,11 @@ pub struct InputArgs {
     /// Initial velocity, .npy of shape (X, Y, Z, 3), voxels per second.
     #[arg(long, requires = "density")]
     pub velocity: Option<PathBuf>,
-    /// A built-in scene (drop, column, dunes, blob) or a scene .toml file.
+    /// Rock, .npy of shape (X, Y, Z) like the density: bool, uint8 or float32, non-zero is rock.
+    /// The density must be 0 wherever it is rock.
+    #[arg(long, requires = "density")]
+    pub solid: Option<PathBuf>,
+    /// A built-in scene (drop, column, dunes, blob, hourglass, silo, terrain) or a scene .toml file.
     #[arg(long)]
     pub scene: Option<String>,
     /// Steps to run (default: the scene's; with --density, 100 for simulate and 0 for render).
@@ -48,6 +52,9 @@ pub struct SimulateArgs {
     /// Final velocity as .npy (X, Y, Z, 3).
     #[arg(long)]
     pub out_velocity: Option<PathBuf>,
+    /// The rock as .npy (X, Y, Z), uint8 1 where rock, 0 elsewhere.
+    #[arg(long)]
+    pub out_solid: Option<PathBuf>,
     /// Per-step statistics as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
@@ -63,12 +70,14 @@ pub struct Initial {
     pub steps: u32,
     /// The scene's name, when from a scene.
     pub scene: Option<String>,
+    /// Sources and sinks (a scene's).
+    pub exchange: loam_core::Exchange,
 }
 
 /// The initial state, parameters and steps; `density_steps` is the step count for a `.npy`
 /// density without `--steps`.
 pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppResult<Initial> {
-    let (state, mut params, default_steps, scene) = match (&input.density, &input.scene) {
+    let (state, mut params, default_steps, scene, exchange) = match (&input.density, &input.scene) {
         (Some(path), _) => {
             let a = files::read_npy(path)?;
             let (size, density) = npy::density_from_npy(path, &a)?;
@@ -78,16 +87,24 @@ pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppR
                 let vel = npy::velocity_from_npy(vpath, &v, size)?;
                 state.set_velocities(&vel).map_err(|e| AppError::core_at(vpath.display(), e))?;
             }
-            (state, SimParams::default(), density_steps, None)
+            if let Some(spath) = &input.solid {
+                let a = files::read_npy(spath)?;
+                let flags = npy::solid_from_npy(spath, &a, size)?;
+                let solid = loam_core::Solid::from_flags(size, &flags).map_err(|e| AppError::core_at(spath.display(), e))?;
+                state.set_solid(solid).map_err(|e| AppError::core_at(spath.display(), e))?;
+            }
+            (state, SimParams::default(), density_steps, None, loam_core::Exchange::default())
         }
         (None, Some(name)) => {
             let s = scene::load(name)?;
-            (s.state, s.params, s.steps, Some(s.name))
+            (s.state, s.params, s.steps, Some(s.name), s.exchange)
         }
         (None, None) => return Err(AppError::input("give --density IN.npy or --scene NAME|FILE")),
     };
     flags.apply(&mut params)?;
-    Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene })
+    // The sources' units a step follow dt: checked again under the flags' parameters.
+    exchange.strokes(state.size(), state.solid(), &params)?;
+    Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene, exchange })
 }
 
 /// Called after each step with the step number and the simulation.
@@ -116,24 +133,28 @@ fn run_steps(sim: &mut Sim, steps: u32, mut each: Option<EachStep>) -> AppResult
 
 /// Runs `loam simulate`.
 pub fn run(args: SimulateArgs) -> AppResult<()> {
-    for (flag, path) in [("out-density", &args.out_density), ("out-velocity", &args.out_velocity), ("stats", &args.stats)] {
+    for (flag, path) in [("out-density", &args.out_density), ("out-velocity", &args.out_velocity), ("out-solid", &args.out_solid), ("stats", &args.stats)] {
         if let Some(p) = path {
             check_writable(flag, p)?;
         }
     }
-    let Initial { state, params, steps, scene: scene_name } = initial(&args.input, &args.params, 100)?;
+    let Initial { state, params, steps, scene: scene_name, exchange } = initial(&args.input, &args.params, 100)?;
     let gpu = match args.backend {
         Backend::Gpu => Some(Gpu::open()?),
         Backend::Cpu => None,
     };
     let mut sim = Sim::new(gpu.as_ref(), &state, params)?;
+    sim.set_exchange(exchange)?;
     let mut rows = Vec::new();
     let mut record = |step: u32, sim: &Sim| -> AppResult<()> {
         let s = sim.state()?.stats();
+        let ex = sim.exchanged()?;
         rows.push(serde_json::json!({
             "step": step,
             "mass": s.mass,
             "mass_units": s.mass_units,
+            "poured_units": ex.poured,
+            "drained_units": ex.drained,
             "overflowed_voxels": s.overflowed_voxels,
             "max_density": s.max_density,
             "max_speed": s.max_speed,
@@ -153,6 +174,11 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
     if let Some(p) = &args.out_velocity {
         outputs.push((p.clone(), npy::encode_npy(&[dims[0], dims[1], dims[2], 3], &npy::field_to_npy(size, &last.velocities()))));
     }
+    if let Some(p) = &args.out_solid {
+        let flags: Vec<[f32; 1]> = last.solid().flags().into_iter().map(|f| [f as u8 as f32]).collect();
+        let bytes: Vec<u8> = npy::field_to_npy(size, &flags).into_iter().map(|v| v as u8).collect();
+        outputs.push((p.clone(), npy::encode_npy_u8(&dims, &bytes)));
+    }
     if let Some(p) = &args.stats {
         let doc = serde_json::json!({
             "adapter": sim.adapter(),
@@ -160,6 +186,7 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             "scene": scene_name,
             "mass_units_per_voxel": loam_core::units::MASS_ONE,
             "initial_mass_units": state.total_mass(),
+            "rock_voxels": state.solid().count(),
             "steps": rows,
         });
         outputs.push((p.clone(), serde_json::to_vec_pretty(&doc)?));
@@ -168,8 +195,10 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
         files::write_atomic(&p, &bytes)?;
     }
     let s = last.stats();
+    let ex = sim.exchanged()?;
+    let books = if ex == loam_core::Exchanged::default() { String::new() } else { format!(", poured {}, drained {}", ex.poured, ex.drained) };
     eprintln!(
-        "loam: {steps} steps on {} | mass {:.4} voxels ({} units, start {}) | overflowed {} | max density {:.3} | max speed {:.2} voxels/s",
+        "loam: {steps} steps on {} | mass {:.4} voxels ({} units, start {}{books}) | overflowed {} | max density {:.3} | max speed {:.2} voxels/s",
         sim.adapter(),
         s.mass,
         s.mass_units,

@@ -204,7 +204,13 @@ impl Indexed {
 }
 
 fn parse_obj(path: &Path) -> Indexed {
+    parse_obj_group(path, None)
+}
+
+/// The OBJ's vertices, and the triangles of object `group` (all when None).
+fn parse_obj_group(path: &Path, group: Option<&str>) -> Indexed {
     let text = std::fs::read_to_string(path).unwrap();
+    let mut current: Option<String> = None;
     let mut positions = Vec::new();
     let mut normals = 0;
     let mut triangles = Vec::new();
@@ -220,8 +226,12 @@ fn parse_obj(path: &Path) -> Indexed {
             Some("f") => {
                 let idx: Vec<usize> = parts.map(|p| p.split("//").next().unwrap().parse::<usize>().unwrap() - 1).collect();
                 assert_eq!(idx.len(), 3);
-                triangles.push([idx[0], idx[1], idx[2]]);
+                if group.is_none() || group == current.as_deref() {
+                    triangles.push([idx[0], idx[1], idx[2]]);
+                }
             }
+            Some("o") => current = parts.next().map(str::to_string),
+            Some("g") => assert_eq!(parts.next(), current.as_deref(), "each object is its group"),
             Some(t) if t.starts_with('#') => {}
             None => {}
             other => panic!("unexpected OBJ line {other:?}"),
@@ -229,6 +239,20 @@ fn parse_obj(path: &Path) -> Indexed {
     }
     assert_eq!(normals, positions.len());
     assert!(triangles.iter().flatten().all(|&i| i < positions.len()));
+    if group.is_some() {
+        // Only the group's own vertices, renumbered.
+        let mut map = HashMap::new();
+        let mut used = Vec::new();
+        for t in triangles.iter_mut() {
+            for i in t.iter_mut() {
+                *i = *map.entry(*i).or_insert_with(|| {
+                    used.push(positions[*i]);
+                    used.len() - 1
+                });
+            }
+        }
+        positions = used;
+    }
     Indexed { positions, triangles }
 }
 
@@ -375,6 +399,38 @@ fn slab_touching_the_walls_is_closed_with_the_analytic_area_and_volume() {
     let hi = (0..3).map(|k| mesh.positions.iter().map(|p| p[k]).fold(f64::MIN, f64::max)).collect::<Vec<_>>();
     assert_eq!(lo, vec![-0.5, -0.5, -0.5]);
     assert_eq!(hi, vec![fa - 0.5, h - 0.5, fc - 0.5]);
+}
+
+#[test]
+fn rock_is_its_own_object_or_file_with_the_analytic_volume() {
+    // Rock up to y = 2 across the grid (touching the floor and walls), sand of density 1 on it
+    // from y = 3 to 5.
+    let (a, b, c) = (20usize, 12usize, 16usize);
+    let sand = Field::new([a, b, c], |_, y, _| if (3.0..6.0).contains(&y) { 1.0 } else { 0.0 });
+    let rock = Field::new([a, b, c], |_, y, _| if y < 3.0 { 1.0 } else { 0.0 });
+    let (density, solid) = (tmp("rock-sand.npy"), tmp("rock-solid.npy"));
+    sand.write(&density);
+    rock.write(&solid);
+    let (fa, fb, fc) = (a as f64, 3.0, c as f64);
+    let volume = fa * fb * fc - 8.0 * 5.0 / 48.0 - 0.5 * (fa + fb + fc - 3.0);
+    let obj = tmp("rock.obj");
+    let summary = mesh_ok(&density, &obj, &["--backend", "cpu", "--solid", solid.to_str().unwrap()]);
+    assert!(summary.contains("triangles"), "{summary}");
+    let r = parse_obj_group(&obj, Some("rock"));
+    let s = parse_obj_group(&obj, Some("sand"));
+    assert_eq!(r.assert_closed("rock"), 2);
+    assert_eq!(s.assert_closed("sand"), 2);
+    assert!(rel(r.volume(), volume) < 1e-6, "rock volume {} vs {volume}", r.volume());
+    let ply = tmp("rock.ply");
+    mesh_ok(&density, &ply, &["--backend", "cpu", "--solid", solid.to_str().unwrap()]);
+    let rock_ply = parse_ply(&tmp("rock-rock.ply"));
+    assert!(rel(rock_ply.volume(), volume) < 1e-6, "rock.ply volume {}", rock_ply.volume());
+    assert!(rel(parse_ply(&ply).volume(), s.volume()) < 1e-6, "the sand's PLY is the sand's OBJ group");
+    // Sand inside rock is refused.
+    let o = loam_mesh(&["--density", density.to_str().unwrap(), "--solid", density.to_str().unwrap(), "--out", tmp("never.obj").to_str().unwrap(), "--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("voxels hold sand inside rock"));
+    assert!(!tmp("never.obj").exists());
 }
 
 #[test]

@@ -150,3 +150,101 @@ fn bad_input_gets_one_clear_line_and_no_output() {
     let out = loam().args(["simulate", "--density"]).arg(&good).args(["--steps", "many"]).output().unwrap();
     one_line_error(&out, "many");
 }
+
+/// `pile` with a rock slab under the pile's column, as uint8 (1 rock), bool or float32.
+fn slab(x: usize, y: usize, z: usize) -> Vec<u8> {
+    (0..x * y * z).map(|i| u8::from((i / z) % y == 3 && i / (y * z) < 2)).collect()
+}
+
+fn with_descr(mut npy: Vec<u8>, from: &[u8; 3], to: &[u8; 3]) -> Vec<u8> {
+    let at = npy.windows(3).position(|w| w == from).unwrap();
+    npy[at..at + 3].copy_from_slice(to);
+    npy
+}
+
+#[test]
+fn simulate_takes_rock_and_keeps_the_books_of_sources_and_sinks() {
+    let d = dir("rock");
+    // Rock from a uint8, a bool and a float32 file gives the same run; --out-solid writes it back.
+    let (x, y, z) = (12, 10, 8);
+    let mut density = pile(x, y, z);
+    let rock = slab(x, y, z);
+    for (i, r) in rock.iter().enumerate() {
+        if *r != 0 {
+            density[i] = 0.0;
+        }
+    }
+    let input = d.join("in.npy");
+    write(&input, &encode_npy(&[x, y, z], &density));
+    let u8_file = d.join("solid-u8.npy");
+    write(&u8_file, &loam_core::npy::encode_npy_u8(&[x, y, z], &rock));
+    let bool_file = d.join("solid-bool.npy");
+    write(&bool_file, &with_descr(loam_core::npy::encode_npy_u8(&[x, y, z], &rock), b"|u1", b"|b1"));
+    let f32_file = d.join("solid-f32.npy");
+    write(&f32_file, &encode_npy(&[x, y, z], &rock.iter().map(|&r| r as f32 * 2.5).collect::<Vec<_>>()));
+    let mut finals = Vec::new();
+    for (name, solid) in [("u8", &u8_file), ("bool", &bool_file), ("f32", &f32_file)] {
+        let (od, os) = (d.join(format!("d-{name}.npy")), d.join(format!("s-{name}.npy")));
+        let out = loam()
+            .args(["simulate", "--backend", "cpu", "--steps", "20", "--density"])
+            .arg(&input)
+            .arg("--solid")
+            .arg(solid)
+            .arg("--out-density")
+            .arg(&od)
+            .arg("--out-solid")
+            .arg(&os)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let back = parse_npy(&os, &std::fs::read(&os).unwrap()).unwrap();
+        assert_eq!(back.data.iter().map(|&v| v as u8).collect::<Vec<_>>(), rock, "{name}: --out-solid gives the rock back");
+        finals.push(std::fs::read(&od).unwrap());
+    }
+    assert!(finals.windows(2).all(|w| w[0] == w[1]), "the three encodings of the rock run alike");
+    // Sand inside rock, a solid of another shape: one line, exit 2, nothing written.
+    let inside = d.join("inside.npy");
+    write(&inside, &loam_core::npy::encode_npy_u8(&[x, y, z], &vec![1; x * y * z]));
+    let out_file = d.join("never.npy");
+    let out = loam().args(["simulate", "--backend", "cpu", "--density"]).arg(&input).arg("--solid").arg(&inside).arg("--out-density").arg(&out_file).output().unwrap();
+    one_line_error(&out, "voxels hold sand inside rock");
+    assert_eq!(out.status.code(), Some(2));
+    let wrong = d.join("wrong.npy");
+    write(&wrong, &loam_core::npy::encode_npy_u8(&[4, 4, 4], &[0; 64]));
+    let out = loam().args(["simulate", "--backend", "cpu", "--density"]).arg(&input).arg("--solid").arg(&wrong).arg("--out-density").arg(&out_file).output().unwrap();
+    one_line_error(&out, "solid must have shape");
+    assert!(!out_file.exists());
+    // A scene with a source and a sink: start + poured - drained = now, every step.
+    let scene = d.join("books.toml");
+    std::fs::write(
+        &scene,
+        "size = [12, 16, 12]\n[[shape]]\nkind = \"plate\"\nmaterial = \"rock\"\nmin = [0, 4, 0]\nmax = [11, 4, 11]\nhole_centre = [5.5, 5.5]\nhole_radius = 3\n\
+         [[source]]\nkind = \"box\"\nmin = [4, 7, 4]\nmax = [7, 8, 7]\nrate = 30\nvelocity = [0, -4, 0]\n[[sink]]\nmin = [0, 0, 0]\nmax = [11, 1, 11]\n",
+    )
+    .unwrap();
+    let stats = d.join("books.json");
+    let out = loam().args(["simulate", "--backend", "cpu", "--steps", "60", "--scene"]).arg(&scene).arg("--stats").arg(&stats).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    let start = doc["initial_mass_units"].as_u64().unwrap();
+    let rows = doc["steps"].as_array().unwrap();
+    assert_eq!(rows.len(), 60);
+    for r in rows {
+        let (now, poured, drained) = (r["mass_units"].as_u64().unwrap(), r["poured_units"].as_u64().unwrap(), r["drained_units"].as_u64().unwrap());
+        assert_eq!(start + poured - drained, now, "step {}", r["step"]);
+    }
+    let last = rows.last().unwrap();
+    assert!(last["poured_units"].as_u64().unwrap() > 0 && last["drained_units"].as_u64().unwrap() > 0, "{last}");
+    // A negative rate and an unknown material: one line each.
+    for (bad, expect) in [
+        ("size = [8, 8, 8]\n[[source]]\nkind = \"sphere\"\ncentre = [4, 4, 4]\nradius = 1\nrate = -3\n", "rate -3"),
+        ("size = [8, 8, 8]\n[[shape]]\nkind = \"box\"\nmaterial = \"lava\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n", "unknown material 'lava'"),
+        ("size = [8, 8, 8]\n[[sink]]\nmin = [0, 0, 0]\nmax = [8, 1, 1]\n", "not inside the [8, 8, 8] grid"),
+    ] {
+        let file = d.join("bad.toml");
+        std::fs::write(&file, bad).unwrap();
+        let out = loam().args(["simulate", "--backend", "cpu", "--steps", "1", "--scene"]).arg(&file).output().unwrap();
+        one_line_error(&out, expect);
+        assert_eq!(out.status.code(), Some(2), "{expect}");
+    }
+}

@@ -1,5 +1,5 @@
 //! Reading and writing `.npy` arrays (NumPy format 1.0–3.0): little-endian float32 or float64,
-//! C order. The reader works on bytes already read and never trusts the header: the values it
+//! or bool and uint8 (a solid field), C order. The reader works on bytes already read and never trusts the header: the values it
 //! allocates are the values the data holds, and no input makes it panic (fuzzed in
 //! `crates/loam-app/src/fuzz.rs`). Fields use the command line's layout: shape (X, Y, Z) for
 //! densities and (X, Y, Z, 3) for velocities, value at `[x, y, z]`, y up.
@@ -52,7 +52,8 @@ pub fn parse_npy(path: &Path, bytes: &[u8]) -> Result<NpyArray> {
     let width = match descr {
         "<f4" | "=f4" => 4,
         "<f8" | "=f8" => 8,
-        other => return Err(bad(path, format!("dtype '{other}' is not supported; use float32 or float64"))),
+        "|b1" | "|u1" | "<u1" | "=u1" => 1,
+        other => return Err(bad(path, format!("dtype '{other}' is not supported; use float32, float64, bool or uint8"))),
     };
     // The header may lie: compare its claim with the bytes actually there before allocating,
     // so the array is never larger than the file.
@@ -60,7 +61,9 @@ pub fn parse_npy(path: &Path, bytes: &[u8]) -> Result<NpyArray> {
     if body.len() < needed {
         return Err(bad(path, format!("holds {} bytes of data but shape {shape:?} needs {needed}", body.len())));
     }
-    let data = if width == 4 {
+    let data = if width == 1 {
+        body[..count].iter().map(|&b| b as f32).collect()
+    } else if width == 4 {
         body[..count * 4].chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
     } else {
         body[..count * 8]
@@ -92,20 +95,32 @@ pub fn read_npy(path: &Path) -> Result<NpyArray> {
 
 /// Encodes a float32 C-order array as `.npy` bytes.
 pub fn encode_npy(shape: &[usize], data: &[f32]) -> Vec<u8> {
+    let mut out = npy_header(shape, "<f4", data.len() * 4);
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Encodes a uint8 C-order array (a solid field: 1 rock, 0 open) as `.npy` bytes.
+pub fn encode_npy_u8(shape: &[usize], data: &[u8]) -> Vec<u8> {
+    let mut out = npy_header(shape, "|u1", data.len());
+    out.extend_from_slice(data);
+    out
+}
+
+fn npy_header(shape: &[usize], descr: &str, data_bytes: usize) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_text = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_text}, }}");
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_text}, }}");
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
     }
     header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    let mut out = Vec::with_capacity(10 + header.len() + data_bytes);
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
     out
 }
 
@@ -146,6 +161,28 @@ pub fn density_from_npy(path: &Path, a: &NpyArray) -> Result<([u32; 3], Vec<f32>
         }
     }
     Ok((size, out))
+}
+
+/// Converts a solid array of shape (X, Y, Z), like the density's (`size`), to flags with x
+/// fastest: non-zero is rock.
+pub fn solid_from_npy(path: &Path, a: &NpyArray, size: [u32; 3]) -> Result<Vec<bool>> {
+    let want = size.map(|d| d as usize).to_vec();
+    if a.shape != want {
+        return Err(bad(path, format!("solid must have shape {want:?} like the density, not {:?}", a.shape)));
+    }
+    if let Some(v) = a.data.iter().find(|v| !v.is_finite()) {
+        return Err(bad(path, format!("solid holds {v}: use 0 for open voxels and non-zero for rock")));
+    }
+    let [sx, sy, sz] = size.map(|d| d as usize);
+    let mut out = vec![false; sx * sy * sz];
+    for x in 0..sx {
+        for y in 0..sy {
+            for z in 0..sz {
+                out[x + sx * (y + sy * z)] = a.data[(x * sy + y) * sz + z] != 0.0;
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Converts a velocity array of shape (X, Y, Z, 3) to per-voxel vectors with x fastest.

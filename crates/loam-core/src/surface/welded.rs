@@ -161,6 +161,31 @@ impl IndexedMesh {
         s.into_bytes()
     }
 
+    /// Wavefront OBJ of several meshes, each its own named object and group (`o name`, `g
+    /// name`), in one file: the sand's surface and the rock's, say.
+    pub fn encode_obj_groups(groups: &[(&str, &IndexedMesh)]) -> Vec<u8> {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let names: Vec<&str> = groups.iter().map(|g| g.0).collect();
+        let _ = writeln!(s, "# loam surfaces: {}, voxel units", names.join(", "));
+        let mut base = 0;
+        for (name, mesh) in groups {
+            let _ = writeln!(s, "o {name}\ng {name}");
+            for p in &mesh.positions {
+                let _ = writeln!(s, "v {} {} {}", p[0], p[1], p[2]);
+            }
+            for n in &mesh.normals {
+                let _ = writeln!(s, "vn {} {} {}", n[0], n[1], n[2]);
+            }
+            for t in &mesh.triangles {
+                let [a, b, c] = t.map(|i| i + 1 + base);
+                let _ = writeln!(s, "f {a}//{a} {b}//{b} {c}//{c}");
+            }
+            base += mesh.positions.len() as u32;
+        }
+        s.into_bytes()
+    }
+
     /// Binary little-endian PLY: float x y z nx ny nz per vertex, a uchar-counted int list per face.
     pub fn encode_ply(&self) -> Vec<u8> {
         let header = format!(
