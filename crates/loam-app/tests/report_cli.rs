@@ -120,6 +120,27 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
     assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_runout,")).count(), 5);
     let png = std::fs::read(d.join("runout.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    // With rock: the silos drain with exact books, at a rate that halves under g / 4 (W ∝ √g
+    // within 20%) and barely changes with 3× the head; the shelf rests asleep; the hourglass
+    // stays symmetric; GPU = CPU with rock, a source and a sink in both models.
+    let silos: Vec<&str> = md.lines().filter(|l| ["| 4 | 10.0 |", "| 5 | 12.5 |", "| 6 | 15.0 |"].iter().any(|p| l.starts_with(p))).collect();
+    assert_eq!(silos.len(), 3, "{md}");
+    assert!(silos.iter().all(|l| l.ends_with("| yes |")), "{silos:?}");
+    let figure = |label: &str| -> f64 {
+        let row = md.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("no row {label}"));
+        row.split('|').nth(2).unwrap().trim().parse().unwrap()
+    };
+    let g_ratio = figure("| W at g/4 / W at g");
+    assert!((0.4..=0.6).contains(&g_ratio), "W at g/4 over W at g: {g_ratio}");
+    let head_ratio = figure("| W with 3× the fill");
+    assert!((0.8..=1.2).contains(&head_ratio), "W with 3x the fill: {head_ratio}");
+    assert!(md.contains("sand voxels still moving | 0 |") && md.contains("(asleep: 0) | 0 |"), "{md}");
+    assert!(md.contains("x ↔ −x, z ↔ −z, x ↔ z | 0, 0, 0 |"), "{md}");
+    let rock: Vec<&str> = md.lines().filter(|l| l.starts_with("| rock, ")).collect();
+    assert_eq!(rock.len(), 6, "{md}");
+    assert!(rock.iter().all(|l| l.ends_with("| yes | yes |")), "{rock:?}");
+    assert!(md.contains("| floor of rock |"), "{md}");
+    assert_eq!(csv.lines().filter(|l| l.starts_with("silo_discharge,")).count(), 5);
 }
 
 #[test]

@@ -171,3 +171,50 @@ fn rock_rejects_sand_and_pushes_it_aside_without_loss() {
     assert!(full.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [0.0, 2.0, 0.0] }).is_err());
     assert_eq!(full, before, "nothing changed");
 }
+
+#[test]
+fn an_hourglass_stays_symmetric_bit_for_bit_while_it_drains() {
+    let Some((g, _lock)) = gpu() else {
+        return;
+    };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    // Chambers of radius 7 joined by a neck of radius 1.5, about the grid's centre column.
+    let mut state = State::new([17, 40, 17]).unwrap();
+    state.add_rock(&Shape::Box { min: [0.0; 3], max: [16.0, 39.0, 16.0] }).unwrap();
+    let chamber = |y: f32, h: f32| Shape::Cylinder { centre: [8.0, y, 8.0], radius: 7.0, height: h, wall: 0.0 };
+    let funnel = |y: f32, bottom: f32, top: f32| Shape::Hopper { centre: [8.0, y, 8.0], bottom_radius: bottom, top_radius: top, height: 4.0, wall: 0.0 };
+    for open in [chamber(2.0, 14.0), funnel(16.0, 7.0, 1.5), funnel(20.0, 1.5, 7.0), chamber(24.0, 13.0)] {
+        state.clear_rock(&open).unwrap();
+    }
+    state.fill(&funnel(20.0, 1.5, 7.0), 1.0).unwrap();
+    state.fill(&chamber(24.0, 8.0), 1.0).unwrap();
+    let asymmetric = |s: &State| {
+        let [sx, sy, sz] = s.size();
+        let mut n = [0; 3];
+        for z in 0..sz {
+            for y in 0..sy {
+                for x in 0..sx {
+                    let m = s.mass[s.index([x, y, z])];
+                    n[0] += usize::from(m != s.mass[s.index([sx - 1 - x, y, z])]);
+                    n[1] += usize::from(m != s.mass[s.index([x, y, sz - 1 - z])]);
+                    n[2] += usize::from(m != s.mass[s.index([z, y, x])]);
+                }
+            }
+        }
+        n
+    };
+    assert_eq!(asymmetric(&state), [0; 3]);
+    for model in Model::ALL {
+        let params = SimParams { model, heuristics: vec![Heuristic::Spread], ..SimParams::default() };
+        let mut world = World::new(device, queue, g.pipelines.clone(), &state, params).unwrap();
+        for round in 1..=3 {
+            world.step(device, queue, 60);
+            let s = world.read_state(device, queue).unwrap();
+            assert_eq!(asymmetric(&s), [0; 3], "{model}, after {} steps", 60 * round);
+            assert_eq!(s.total_mass(), state.total_mass());
+        }
+        let s = world.read_state(device, queue).unwrap();
+        let below: u64 = (0..s.len()).filter(|&i| s.position(i)[1] < 16).map(|i| s.mass[i] as u64).sum();
+        assert!(below > 20 * loam_core::units::MASS_ONE as u64, "{model}: sand drains through the neck ({below} units)");
+    }
+}

@@ -6,12 +6,16 @@
 //! - free fall of a 0.6-density cube and of a full block against the ballistic path, in both
 //!   models;
 //! - GPU = CPU bit for bit in the sand model (K = 1-3, every heuristic, with wind), and the cost
-//!   of a sand step against a seed step on the same scene, same run.
+//!   of a sand step against a seed step on the same scene, same run;
+//! - with rock: silo discharge against the orifice's diameter (Beverloo 1961), the fill height
+//!   and gravity; sand at rest on a shelf, an hourglass that stays symmetric; GPU = CPU with rock
+//!   and a source and a sink in both models, and what rock costs a step.
 //!
 //! Writes fidelity.md, fidelity.csv and runout.png; only once everything has run.
 
 mod output;
 pub mod runs;
+pub mod silo;
 
 use loam_core::cpu::CpuWorld;
 use loam_core::analysis::power_law_fit;
@@ -45,15 +49,42 @@ struct Plan {
     aspects: Vec<(f64, f64)>,
     repose_r0: f64,
     max_steps: u32,
+    /// Orifice diameters of the silos, and the one whose fill height and gravity vary.
+    orifices: Vec<f64>,
+    varied_orifice: f64,
+}
+
+/// A silo's inner width for orifice `d`: 2.5 D, and at least 10 voxels.
+pub fn silo_width(d: f64) -> f64 {
+    (2.5 * d).max(10.0)
+}
+
+/// A silo's fill height for its width: 1.5 widths.
+pub fn silo_fill(width: f64) -> f64 {
+    1.5 * width
 }
 
 impl Plan {
     fn new(quick: bool) -> Self {
         if quick {
-            Self { repose: vec![25.0, 33.0, 40.0], aspects: vec![(0.5, 6.0), (1.0, 6.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0)], repose_r0: 6.0, max_steps: 2400 }
+            Self {
+                repose: vec![25.0, 33.0, 40.0],
+                aspects: vec![(0.5, 6.0), (1.0, 6.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0)],
+                repose_r0: 6.0,
+                max_steps: 2400,
+                orifices: vec![4.0, 5.0, 6.0],
+                varied_orifice: 4.0,
+            }
         } else {
             let aspects = [(0.5, 8.0), (1.0, 8.0), (1.5, 8.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0), (6.0, 4.0), (8.0, 4.0)];
-            Self { repose: vec![25.0, 33.0, 40.0], aspects: aspects.to_vec(), repose_r0: 8.0, max_steps: 4800 }
+            Self {
+                repose: vec![25.0, 33.0, 40.0],
+                aspects: aspects.to_vec(),
+                repose_r0: 8.0,
+                max_steps: 4800,
+                orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0],
+                varied_orifice: 8.0,
+            }
         }
     }
 }
@@ -116,6 +147,40 @@ fn exactness(gpu: &Gpu, quick: bool) -> AppResult<Vec<Exactness>> {
     Ok(out)
 }
 
+/// GPU = CPU with rock, a source and a sink, in both models (every heuristic, K = 1-3, wind).
+fn exactness_with_rock(gpu: &Gpu, quick: bool) -> AppResult<Vec<Exactness>> {
+    let mut state = loam_core::State::new([18, 22, 16])?;
+    state.add_rock(&loam_core::Shape::Hopper { centre: [9.0, 6.0, 8.0], bottom_radius: 2.0, top_radius: 7.0, height: 7.0, wall: 1.5 })?;
+    state.fill(&loam_core::Shape::Hopper { centre: [9.0, 6.0, 8.0], bottom_radius: 2.0, top_radius: 7.0, height: 7.0, wall: 0.0 }, 0.9)?;
+    let exchange = loam_core::Exchange {
+        sources: vec![loam_core::Source { region: loam_core::Shape::Sphere { centre: [9.0, 17.0, 8.0], radius: 2.0 }, rate: 30.0, velocity: [0.0, -2.0, 0.0] }],
+        sinks: vec![loam_core::Sink { min: [0, 0, 0], max: [17, 1, 15] }],
+    };
+    let heuristics: Vec<&str> = if quick { vec!["2"] } else { vec!["1", "2", "3", "4", "2,1"] };
+    let mut out = Vec::new();
+    for model in Model::ALL {
+        for k in 1..=3 {
+            for h in &heuristics {
+                let params = SimParams { k: Reach::new(k)?, heuristics: Heuristic::parse_sequence(h)?, wind: [6.0, 0.0, -3.0], model, ..SimParams::default() };
+                let mut cpu = CpuWorld::new(state.clone(), params.clone())?;
+                cpu.set_exchange(exchange.clone())?;
+                let mut world = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &state, params)?;
+                world.set_exchange(&gpu.ctx.device, exchange.clone())?;
+                cpu.step_n(40);
+                world.step(&gpu.ctx.device, &gpu.ctx.queue, 40);
+                let g = world.read_state(&gpu.ctx.device, &gpu.ctx.queue)?;
+                let ex = world.exchanged(&gpu.ctx.device, &gpu.ctx.queue)?;
+                out.push(Exactness {
+                    what: format!("rock, {model}, K={k}, heuristics {h}, wind (6, 0, -3), a source and a sink, 40 steps"),
+                    identical: g == *cpu.state() && ex == cpu.exchanged(),
+                    mass_exact: state.total_mass() + ex.poured - ex.drained == g.total_mass(),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
 fn cost(gpu: &Gpu) -> AppResult<Vec<Cost>> {
     let mut out = Vec::new();
     let mut clock = StepClock::new(gpu);
@@ -131,12 +196,39 @@ fn cost(gpu: &Gpu) -> AppResult<Vec<Cost>> {
     Ok(out)
 }
 
+/// What rock costs a step: the drop scene (64³, a ball falling onto a floor) with its floor
+/// made of sand and with the same floor made of rock, and the rock-free scene, same run.
+fn rock_cost(gpu: &Gpu) -> AppResult<RockCost> {
+    let mut clock = StepClock::new(gpu);
+    let sand = loam_bench::measure::bench_state([64; 3])?;
+    let mut rock = loam_core::State::new([64; 3])?;
+    rock.add_rock(&loam_core::Shape::Box { min: [0.0; 3], max: [63.0, 3.0, 63.0] })?;
+    rock.fill(&loam_core::Shape::Sphere { centre: [32.0, 40.0, 32.0], radius: 10.0 }, 1.0)?;
+    let mut rock_floor_sand = loam_core::State::new([64; 3])?;
+    rock_floor_sand.add_box([0.0; 3], [63.0, 3.0, 63.0], 1.0)?;
+    rock_floor_sand.fill(&loam_core::Shape::Sphere { centre: [32.0, 40.0, 32.0], radius: 10.0 }, 1.0)?;
+    let mut ms = [0.0; 3];
+    for (i, state) in [&sand, &rock_floor_sand, &rock].into_iter().enumerate() {
+        let mut world = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), state, SimParams::default())?;
+        ms[i] = clock.fastest_step(gpu, &mut world, 3, 5)?;
+    }
+    Ok(RockCost { bench_ms: ms[0], sand_floor_ms: ms[1], rock_floor_ms: ms[2], source: clock.source().describe().to_string() })
+}
+
+/// The cost of a step with a rock floor against the same floor of sand.
+struct RockCost {
+    bench_ms: f64,
+    sand_floor_ms: f64,
+    rock_floor_ms: f64,
+    source: String,
+}
+
 /// Runs `loam report fidelity`.
 pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + plan.aspects.len() + 4 + 2;
+    let items = plan.repose.len() + plan.aspects.len() + 4 + 2 + plan.orifices.len() + 2 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -162,22 +254,57 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             progress.tick(body);
         }
     }
+    let silo_steps = if args.quick { 3000 } else { 12000 };
+    let mut silos = Vec::new();
+    for &d in &plan.orifices {
+        progress.note(&format!("silo D = {d}: discharging"));
+        let w = silo_width(d);
+        let run = silo::discharge(&gpu, d, w, silo_fill(w), 9.81, silo_steps)?;
+        progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
+        silos.push(run);
+    }
+    let d = plan.varied_orifice;
+    let w = silo_width(d);
+    progress.note(&format!("silo D = {d}, 3x the fill"));
+    let tall = silo::discharge(&gpu, d, w, 3.0 * silo_fill(w), 9.81, 3 * silo_steps)?;
+    progress.tick("silo, 3x the fill");
+    progress.note(&format!("silo D = {d}, g / 4"));
+    let weak = silo::discharge(&gpu, d, w, silo_fill(w), 9.81 / 4.0, 3 * silo_steps)?;
+    progress.tick("silo, g / 4");
+    let base_silo = match silos.iter().find(|s| s.d == d) {
+        Some(s) => s.clone(),
+        None => silo::discharge(&gpu, d, w, silo_fill(w), 9.81, silo_steps)?,
+    };
+    progress.note("rest on a shelf, the hourglass's symmetry");
+    let rest = silo::rest_and_symmetry(&gpu)?;
+    progress.tick("rest and symmetry");
     progress.note("GPU = CPU in the sand model");
-    let exact = exactness(&gpu, args.quick)?;
+    let mut exact = exactness(&gpu, args.quick)?;
     progress.tick("exactness");
+    progress.note("GPU = CPU with rock, a source and a sink");
+    exact.extend(exactness_with_rock(&gpu, args.quick)?);
+    progress.tick("exactness with rock");
+    progress.note("cost of rock");
+    let rock_costs = rock_cost(&gpu)?;
+    progress.tick("cost of rock");
     progress.note("cost of a step, seed and sand");
     let costs = cost(&gpu)?;
     progress.tick("cost");
     progress.finish();
 
     let head = header(Some(&gpu), None);
-    let md = markdown(&head, args.quick, &repose, &runout, &falls, &exact, &costs);
-    let csv = csv(&repose, &runout, &falls);
+    let rock = output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
+    let mut md = markdown(&head, args.quick, &repose, &runout, &falls, &exact, &costs);
+    md += &output::rock_section(&rock);
+    let mut csv = csv(&repose, &runout, &falls);
+    csv += &output::rock_csv(&rock);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
-    let lost = repose.iter().map(|r| &r.1).chain(&runout).any(|c| !c.mass_exact);
+    let lost = repose.iter().map(|r| &r.1).chain(&runout).any(|c| !c.mass_exact)
+        || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
+        || !rest.mass_exact;
     eprintln!("loam report fidelity: wrote {}", args.out.join("fidelity.md").display());
     if !broken.is_empty() || lost {
         return Err(AppError::run(format!("{} GPU/CPU or mass checks failed (see fidelity.md)", broken.len() + lost as usize)));
