@@ -22,10 +22,16 @@
 // The rock (loam-core's solid.rs): bit i & 31 of word i >> 5 is voxel i (x fastest). Static: a
 // world writes it when its state is set, so it never wakes a brick. Read only when bricks.rock.
 @group(1) @binding(5) var<storage, read> solid: array<u32>;
+// One flag per brick: 1 where rock lies within the reach of the rock checks a kernel makes from
+// a voxel of the brick (Solid::bricks_near). Elsewhere no check loads `solid`.
+@group(1) @binding(6) var<storage, read> rock_near: array<u32>;
 
-// Whether voxel p (inside the grid) is rock.
+// Whether this invocation's voxel has rock within reach: set by listed_voxel.
+var<private> near_rock: bool;
+
+// Whether voxel p (inside the grid, within the checks' reach of this invocation's voxel) is rock.
 fn is_rock(p: vec3<i32>) -> bool {
-    if bricks.rock == 0u {
+    if !near_rock {
         return false;
     }
     let q = vec3<u32>(p);
@@ -60,6 +66,7 @@ fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
     let sub = vec3<u32>(w & mask, (w >> shift) & mask, (w >> (2u * shift)) & mask);
     let v = c * bricks.edge + sub * WORKGROUP_EDGE + lid;
     let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
+    near_rock = bricks.rock != 0u && rock_near[b] != 0u;
     return ListedVoxel(vec3<i32>(v), b, all(v < u.size));
 }
 

@@ -139,7 +139,7 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
     let rock: Vec<&str> = md.lines().filter(|l| l.starts_with("| rock, ")).collect();
     assert_eq!(rock.len(), 6, "{md}");
     assert!(rock.iter().all(|l| l.ends_with("| yes | yes |")), "{rock:?}");
-    assert!(md.contains("| floor of rock |"), "{md}");
+    assert!(md.contains("| drop r10, a floor of rock |") && md.contains("| hourglass, draining |"), "{md}");
     assert_eq!(csv.lines().filter(|l| l.starts_with("silo_discharge,")).count(), 5);
 }
 
@@ -240,7 +240,7 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     let out = loam(&["bench", "--size", "8", "--reps", "1", "--json", json.to_str().unwrap()]);
     ok(&out);
     let text = String::from_utf8_lossy(&out.stdout);
-    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling", "scene: drop r10, falling"] {
+    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling", "scene: drop r10, falling", "scene: drop r10 on rock, falling", "scene: hourglass, draining"] {
         assert!(text.contains(k), "{k} missing from\n{text}");
     }
     let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use loam_core::plan::Stage;
 use loam_core::surface::{Surface, SurfacePipelines, DEFAULT_ISO};
 use loam_core::params::MAX_K;
-use loam_core::{Advection, Heuristic, Reach, Result, SimParams, SimPipelines, State, World};
+use loam_core::{Advection, Heuristic, Reach, Result, Shape, SimParams, SimPipelines, State, World};
 
 use crate::bytes::{bytes_per_voxel, copy_bytes_per_voxel, extract_bytes_per_voxel, step_bytes_per_voxel};
 use crate::copy::{CopyGrid, CopyKernel};
@@ -214,7 +214,8 @@ impl Meter<'_> {
 /// a settled layer (half the grid full, at rest after 120 untimed steps), a grid in which every
 /// voxel moves (density 0.5 everywhere, moving diagonally), [`bench_state`]'s drop while the
 /// ball is still in the air ([`DROP_SETTLE`] steps after the release) and
-/// [`small_drop_state`]'s (issue 8's scene).
+/// [`small_drop_state`]'s (issue 8's scene), the same with a floor of rock, and an hourglass
+/// draining ([`hourglass_state`]).
 pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let [x, y, z] = size.map(|d| d as f32);
     let mut settled = State::new(size)?;
@@ -230,7 +231,42 @@ pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
         // floor settling) are behind.
         Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
         Scene { name: "scene: drop r10, falling", state: small_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
+        Scene { name: "scene: drop r10 on rock, falling", state: rock_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
+        Scene { name: "scene: hourglass, draining", state: hourglass_state(size)?, settle: HOURGLASS_SETTLE, params: SimParams::default() },
     ])
+}
+
+/// Untimed steps of the hourglass before it is timed: its sand is running through the neck.
+pub const HOURGLASS_SETTLE: u32 = 60;
+
+/// [`small_drop_state`] with its floor made of rock.
+pub fn rock_drop_state(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    s.add_rock(&Shape::Box { min: [0.0; 3], max: [x - 1.0, 3.0_f32.min(y - 1.0), z - 1.0] })?;
+    let n = x.min(y).min(z);
+    s.fill(&Shape::Sphere { centre: [(x - 1.0) / 2.0, (y - 1.0) * 0.45, (z - 1.0) / 2.0], radius: (n * 10.0 / 64.0).max(0.5) }, 1.0)?;
+    Ok(s)
+}
+
+/// An hourglass filling the grid: rock everywhere but two upright chambers of radius 0.4 of the
+/// width, joined by funnels to a neck of a sixteenth of the width at half height; the upper
+/// chamber half full.
+pub fn hourglass_state(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    let (cx, cz) = ((x - 1.0) / 2.0, (z - 1.0) / 2.0);
+    let (r, neck, mid) = (0.4 * x.min(z), (x.min(z) / 16.0).max(1.0), (y / 2.0).floor());
+    let funnel = (y / 8.0).max(1.0);
+    s.add_rock(&Shape::Box { min: [0.0; 3], max: [x - 1.0, y - 1.0, z - 1.0] })?;
+    let chamber = |y0: f32, h: f32| Shape::Cylinder { centre: [cx, y0, cz], radius: r, height: h, wall: 0.0 };
+    let hopper = |y0: f32, bottom: f32, top: f32| Shape::Hopper { centre: [cx, y0, cz], bottom_radius: bottom, top_radius: top, height: funnel, wall: 0.0 };
+    for open in [chamber(1.0, mid - funnel - 1.0), hopper(mid - funnel, r, neck), hopper(mid, neck, r), chamber(mid + funnel, y - mid - funnel - 2.0)] {
+        s.clear_rock(&open)?;
+    }
+    s.fill(&hopper(mid, neck, r), 1.0)?;
+    s.fill(&chamber(mid + funnel, (y - mid - funnel - 2.0) / 2.0), 1.0)?;
+    Ok(s)
 }
 
 /// Untimed steps of the drop scenes before they are timed.

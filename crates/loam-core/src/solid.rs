@@ -89,6 +89,36 @@ impl Solid {
         Ok(())
     }
 
+    /// One flag per brick of `tiling` (x fastest): 1 where a rock voxel lies within `reach`
+    /// voxels (per axis) of the brick, else 0. The kernels check for rock only from bricks
+    /// flagged (`rock_near` in brick_list.wgsl), so what lies far from rock pays nothing for it.
+    pub fn bricks_near(&self, tiling: &crate::tiling::BrickUniforms, reach: u32) -> Vec<u32> {
+        let g = tiling.grid.map(|v| v as usize);
+        let mut near = vec![0u32; g[0] * g[1] * g[2]];
+        if self.count == 0 {
+            return near;
+        }
+        let [sx, sy, _] = self.size.map(|d| d as usize);
+        let (edge, reach) = (tiling.edge as usize, reach as usize);
+        for (w, &word) in self.words.iter().enumerate().filter(|(_, &w)| w != 0) {
+            for bit in (0..32).filter(|b| word >> b & 1 != 0) {
+                let i = w * 32 + bit;
+                let p = [i % sx, (i / sx) % sy, i / (sx * sy)];
+                // The bricks whose voxels lie within `reach` of p.
+                let lo = p.map(|c| c.saturating_sub(reach) / edge);
+                let hi = [0, 1, 2].map(|a| ((p[a] + reach) / edge).min(g[a] - 1));
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            near[x + g[0] * (y + g[1] * z)] = 1;
+                        }
+                    }
+                }
+            }
+        }
+        near
+    }
+
     /// One flag per voxel, x fastest.
     pub fn flags(&self) -> Vec<bool> {
         (0..voxel_count(self.size)).map(|i| self.contains(i)).collect()

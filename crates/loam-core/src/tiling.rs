@@ -84,6 +84,13 @@ pub fn support_in_voxels(params: &SimParams) -> u32 {
     }
 }
 
+/// How far (voxels, per axis) a kernel looks for rock from the voxel it computes: advection's
+/// parts land within K + 1, the sand model's rest looks SUPPORT_DEPTH down and its slope
+/// SLOPE_WINDOW levels up and down and one column aside; wind and overflow one voxel.
+pub fn rock_reach(params: &SimParams) -> u32 {
+    (params.k.get() + 1).max(SUPPORT_DEPTH as u32).max(SLOPE_WINDOW as u32 + 1)
+}
+
 /// [`reach_in_voxels`] in bricks of `edge` voxels, rounded up.
 pub fn reach_in_bricks(params: &SimParams, edge: u32) -> u32 {
     reach_in_voxels(params).div_ceil(edge)

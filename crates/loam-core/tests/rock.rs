@@ -58,6 +58,11 @@ fn with_rock_the_gpu_matches_the_cpu_bit_for_bit() {
     let mut shelf = State::new([14, 18, 12]).unwrap();
     shelf.add_rock(&Shape::Box { min: [2.0, 6.0, 2.0], max: [9.0, 6.0, 9.0] }).unwrap();
     shelf.fill(&Shape::Box { min: [3.0, 9.0, 3.0], max: [11.0, 15.0, 8.0] }, 1.0).unwrap();
+    // Sand falling from high onto a ledge: most bricks are far from rock (they skip its checks,
+    // `rock_near`) until the sand arrives near it.
+    let mut tall = State::new([12, 48, 12]).unwrap();
+    tall.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [5.0, 3.0, 11.0] }).unwrap();
+    tall.fill(&Shape::Sphere { centre: [5.0, 36.0, 6.0], radius: 4.0 }, 1.0).unwrap();
     let states = [("random rock", random), ("shelf", shelf)];
     let variants = [(1, "1"), (2, "2"), (3, "3"), (1, "4"), (2, "2,1")];
     for (name, state) in &states {
@@ -80,6 +85,17 @@ fn with_rock_the_gpu_matches_the_cpu_bit_for_bit() {
                     assert_identical(&c, &g, &what);
                 }
             }
+        }
+    }
+    // The ball lands on the ledge at about step 70.
+    for model in Model::ALL {
+        for (k, h, advection, edge) in [(1, Heuristic::PushUp, Advection::Gather, 8), (2, Heuristic::Spread, Advection::Scatter, 4)] {
+            let params = SimParams { k: Reach::new(k).unwrap(), model, heuristics: vec![h], gravity: 9.81 * 4.0, ..SimParams::default() };
+            let (c, g) = run_both(&tall, &params, 110, advection, edge);
+            let what = format!("tall drop, {model}, K={k}, {h:?}, {advection:?}, bricks of {edge}");
+            let on_ledge: u64 = (0..c.len()).filter(|&i| c.position(i)[1] < 12 && c.position(i)[0] < 7).map(|i| c.mass[i] as u64).sum();
+            assert!(on_ledge > 0, "{what}: the ball reached the ledge");
+            assert_identical(&c, &g, &what);
         }
     }
 }

@@ -96,8 +96,10 @@ pub(crate) struct Bricks {
     occupied: [wgpu::Buffer; 2],
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
-    /// The rock, a bit per voxel (`solid` in brick_list.wgsl), sized for the whole grid.
+    /// The rock, a bit per voxel (`solid` in brick_list.wgsl), sized for the whole grid, and
+    /// the bricks with rock within the kernels' reach (`rock_near`).
     solid: wgpu::Buffer,
+    rock_near: wgpu::Buffer,
     last: usize,
 }
 
@@ -127,6 +129,7 @@ impl Bricks {
         let slope_resting = buffer(device, "loam.bricks.slope_resting", flags, U::STORAGE | U::COPY_DST);
         let slope_sending = buffer(device, "loam.bricks.slope_sending", flags, U::STORAGE | U::COPY_DST);
         let solid = buffer(device, "loam.solid", voxels.div_ceil(32).max(1) as u64 * 4, U::STORAGE | U::COPY_DST);
+        let rock_near = buffer(device, "loam.solid.near", flags, U::STORAGE | U::COPY_DST);
         let plan_groups = pair(|last| {
             use Resource::Buffer as B;
             let resources = [
@@ -145,7 +148,7 @@ impl Bricks {
             ];
             BRICKS.bind_group(device, &pipelines.plan_layout, 0, &resources)
         })?;
-        let flagged = (&uniform_buffer, &changed, &overfull, &occupied, &solid);
+        let flagged = (&uniform_buffer, &changed, &overfull, &occupied, (&solid, &rock_near));
         let active_list = BrickList { groups: list_groups(device, pipelines, flagged, "active_list", &list)?, list, args: (args.clone(), 0) };
         let source_list = BrickList { groups: list_groups(device, pipelines, flagged, "source_list", &sources)?, list: sources, args: (args, 12) };
         Ok(Self {
@@ -163,6 +166,7 @@ impl Bricks {
             slope_sending,
             plan_groups,
             solid,
+            rock_near,
             last: 0,
         })
     }
@@ -173,14 +177,16 @@ impl Bricks {
         use wgpu::BufferUsages as U;
         let list = buffer(device, &format!("loam.bricks.{holds}"), flags_bytes(self.uniforms.total) + 4, U::STORAGE | U::COPY_DST);
         let args = buffer(device, &format!("loam.bricks.{holds}.args"), 12, U::STORAGE | U::INDIRECT);
-        let flagged = (&self.uniform_buffer, &self.changed, &self.overfull, &self.occupied, &self.solid);
+        let flagged = (&self.uniform_buffer, &self.changed, &self.overfull, &self.occupied, (&self.solid, &self.rock_near));
         Ok(BrickList { groups: list_groups(device, pipelines, flagged, holds, &list)?, list, args: (args, 0) })
     }
 
-    /// Writes the rock (the packed words of `Solid::gpu_words`); the uniforms' `rock` says whether
-    /// the kernels read it.
-    pub fn write_solid(&self, queue: &wgpu::Queue, words: &[u32]) {
-        queue.write_buffer(&self.solid, 0, bytemuck::cast_slice(words));
+    /// Writes the rock (the packed words of `Solid::gpu_words`) and the bricks near it under
+    /// `params` (their reach follows K); the uniforms' `rock` says whether the kernels read it.
+    pub fn write_solid(&self, queue: &wgpu::Queue, solid: &crate::Solid, params: &crate::SimParams) {
+        queue.write_buffer(&self.solid, 0, bytemuck::cast_slice(&solid.gpu_words()));
+        let near = solid.bricks_near(&self.uniforms, crate::tiling::rock_reach(params));
+        queue.write_buffer(&self.rock_near, 0, bytemuck::cast_slice(&near));
     }
 
     /// Writes the tiling (after a parameter change, whose reach may differ).
@@ -274,12 +280,12 @@ impl Bricks {
 }
 
 /// What group 1 binds besides the list: uniforms, the flags a kernel sets (changed, overfull,
-/// occupied) and the rock.
-type Flagged<'a> = (&'a wgpu::Buffer, &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a wgpu::Buffer);
+/// occupied) and the rock (its bits, the bricks near it).
+type Flagged<'a> = (&'a wgpu::Buffer, &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], &'a [wgpu::Buffer; 2], (&'a wgpu::Buffer, &'a wgpu::Buffer));
 
 /// group[last][o]: group 1 of the simulation kernels over `list`, setting `changed[1 - last]`,
 /// `overfull[o]` and `occupied[1 - last]`.
-fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, changed, overfull, occupied, solid): Flagged<'_>, holds: &'static str, list: &wgpu::Buffer) -> Result<[[wgpu::BindGroup; 2]; 2]> {
+fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, changed, overfull, occupied, (solid, rock_near)): Flagged<'_>, holds: &'static str, list: &wgpu::Buffer) -> Result<[[wgpu::BindGroup; 2]; 2]> {
     use Resource::Buffer as B;
     pair(|last| {
         pair(|o| {
@@ -290,6 +296,7 @@ fn list_groups(device: &wgpu::Device, pipelines: &BrickPipelines, (uniforms, cha
                 ("brick_overfull", B("overfull", &overfull[o])),
                 ("brick_occupied", B("occupied", &occupied[1 - last])),
                 ("solid", B("solid", solid)),
+                ("rock_near", B("rock_near", rock_near)),
             ];
             kernels::ADVECT.bind_group(device, &pipelines.list_layout, 1, &resources)
         })

@@ -153,7 +153,7 @@ impl World {
     }
 
     fn write_state_textures(&self, queue: &wgpu::Queue, state: &State) {
-        self.bricks.write_solid(queue, &state.solid().gpu_words());
+        self.bricks.write_solid(queue, state.solid(), &self.params);
         write_grid_texture(queue, &self.mass[self.current.mass], self.size, bytemuck::cast_slice(&state.mass), 4);
         write_grid_texture(queue, &self.velocity[self.current.velocity], self.size, bytemuck::cast_slice(&state.velocity), 16);
     }
@@ -171,6 +171,8 @@ impl World {
         self.params = params;
         self.write_uniforms(queue);
         self.bricks.write_uniforms(queue, bricks);
+        // The reach of the rock checks follows K.
+        self.bricks.write_solid(queue, &self.solid, &self.params);
         self.bricks.wake_all(queue);
         Ok(())
     }

@@ -24,6 +24,7 @@ const BRICK_LIST_GROUP: &[Binding] = &[
     b(3, "brick_overfull", READ_WRITE),
     b(4, "brick_occupied", READ_WRITE),
     b(5, "solid", READ_ONLY),
+    b(6, "rock_near", READ_ONLY),
 ];
 
 /// A kernel that reads one copy of the state and writes the other (bindings 0-4 of `loam.advect`,

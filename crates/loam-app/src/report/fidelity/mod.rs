@@ -196,29 +196,24 @@ fn cost(gpu: &Gpu) -> AppResult<Vec<Cost>> {
     Ok(out)
 }
 
-/// What rock costs a step: the drop scene (64³, a ball falling onto a floor) with its floor
-/// made of sand and with the same floor made of rock, and the rock-free scene, same run.
+/// What rock costs a step: `loam bench`'s drop r10 (64³, a ball falling onto a floor 4 voxels
+/// deep) with its floor of sand and of rock, and its hourglass, same run, after the bench's
+/// untimed steps.
 fn rock_cost(gpu: &Gpu) -> AppResult<RockCost> {
+    use loam_bench::measure::{hourglass_state, rock_drop_state, small_drop_state, DROP_SETTLE, HOURGLASS_SETTLE};
     let mut clock = StepClock::new(gpu);
-    let sand = loam_bench::measure::bench_state([64; 3])?;
-    let mut rock = loam_core::State::new([64; 3])?;
-    rock.add_rock(&loam_core::Shape::Box { min: [0.0; 3], max: [63.0, 3.0, 63.0] })?;
-    rock.fill(&loam_core::Shape::Sphere { centre: [32.0, 40.0, 32.0], radius: 10.0 }, 1.0)?;
-    let mut rock_floor_sand = loam_core::State::new([64; 3])?;
-    rock_floor_sand.add_box([0.0; 3], [63.0, 3.0, 63.0], 1.0)?;
-    rock_floor_sand.fill(&loam_core::Shape::Sphere { centre: [32.0, 40.0, 32.0], radius: 10.0 }, 1.0)?;
     let mut ms = [0.0; 3];
-    for (i, state) in [&sand, &rock_floor_sand, &rock].into_iter().enumerate() {
-        let mut world = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), state, SimParams::default())?;
-        ms[i] = clock.fastest_step(gpu, &mut world, 3, 5)?;
+    for (i, (state, settle)) in [(small_drop_state([64; 3])?, DROP_SETTLE), (rock_drop_state([64; 3])?, DROP_SETTLE), (hourglass_state([64; 3])?, HOURGLASS_SETTLE)].into_iter().enumerate() {
+        let mut world = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &state, SimParams::default())?;
+        ms[i] = clock.fastest_step(gpu, &mut world, settle, 5)?;
     }
-    Ok(RockCost { bench_ms: ms[0], sand_floor_ms: ms[1], rock_floor_ms: ms[2], source: clock.source().describe().to_string() })
+    Ok(RockCost { sand_floor_ms: ms[0], rock_floor_ms: ms[1], hourglass_ms: ms[2], source: clock.source().describe().to_string() })
 }
 
 /// The cost of a step with a rock floor against the same floor of sand.
 struct RockCost {
-    bench_ms: f64,
     sand_floor_ms: f64,
+    hourglass_ms: f64,
     rock_floor_ms: f64,
     source: String,
 }

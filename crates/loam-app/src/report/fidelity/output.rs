@@ -292,8 +292,8 @@ pub fn rock_section(r: &RockFigures) -> String {
     ));
     let c = r.cost;
     s.push_str(&format!(
-        "\n## Cost of rock\n\nThe fastest of 5 steps after 3 warm-up steps, same run, sand model, 64³: a ball of radius 10 falling onto a floor 4 voxels thick. Rock is read only where a kernel asks whether a voxel is open, and not at all in a grid without rock.\n\n| scene | ms/step | against the floor of sand | times |\n|---|---|---|---|\n| the drop benchmark (no rock) | {:.2} | — | {} |\n| floor of sand | {:.2} | 1.00 | {} |\n| floor of rock | {:.2} | {:.2} | {} |\n",
-        c.bench_ms, c.source, c.sand_floor_ms, c.source, c.rock_floor_ms, c.rock_floor_ms / c.sand_floor_ms, c.source
+        "\n## Cost of rock\n\nThe fastest of 5 steps after the untimed steps of `loam bench`'s scenes (10 for the drops, 60 for the hourglass), same run, sand model, 64³. Rock is read only from bricks within the rock checks' reach of it (`rock_near`), and not at all in a grid without rock.\n\n| scene | ms/step | against the floor of sand | times |\n|---|---|---|---|\n| drop r10, a floor of sand | {:.2} | 1.00 | {} |\n| drop r10, a floor of rock | {:.2} | {:.2} | {} |\n| hourglass, draining | {:.2} | — | {} |\n",
+        c.sand_floor_ms, c.source, c.rock_floor_ms, c.rock_floor_ms / c.sand_floor_ms, c.source, c.hourglass_ms, c.source
     ));
     s
 }
