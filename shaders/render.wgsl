@@ -1,5 +1,5 @@
-// loam.render: the soil surface (altitude-coloured, Lambert + ambient), a ground grid at
-// y = -0.5, the domain's bounding box and a sky gradient. One uniform block for all passes.
+// loam.render: the soil surface (altitude-coloured, Lambert + ambient), the rock's surface (one
+// colour, lit alike), a ground grid at y = -0.5, the domain's bounding box and a sky gradient. One uniform block for all passes.
 //
 // Coordinates are voxel units: voxel (i, j, k) has its centre at (i, j, k), so the domain spans
 // [-0.5, size - 0.5] on each axis. y is up.
@@ -19,6 +19,8 @@ struct Frame {
     // Sky: colour at the horizon and at the zenith (linear RGB).
     sky_horizon: vec4<f32>,
     sky_zenith: vec4<f32>,
+    // The rock's colour (linear RGB), lit like the sand.
+    rock: vec4<f32>,
     // x: ambient term, y: diffuse term, z: draw grid lines (0/1), w: unused.
     shading: vec4<f32>,
 }
@@ -151,9 +153,9 @@ fn sand_colour(y: f32) -> vec3<f32> {
     return mix(frame.sand_low.rgb, frame.sand_high.rgb, t);
 }
 
-@fragment
-fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var n = in.normal;
+/// Lambert + hemisphere ambient for a surface normal (flipped towards the viewer on back faces).
+fn light(normal: vec3<f32>, front: bool) -> f32 {
+    var n = normal;
     let len = length(n);
     if len > 1e-6 {
         n = n / len;
@@ -166,6 +168,17 @@ fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
     let lambert = max(dot(n, frame.light_dir.xyz), 0.0);
     // Hemisphere ambient: a little brighter facing the sky than facing the ground.
     let ambient = frame.shading.x * (0.75 + 0.25 * n.y);
-    let light = ambient + frame.shading.y * lambert;
-    return vec4<f32>(sand_colour(in.world.y) * light, 1.0);
+    return ambient + frame.shading.y * lambert;
+}
+
+@fragment
+fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return vec4<f32>(sand_colour(in.world.y) * light(in.normal, front), 1.0);
+}
+
+// ---- rock: its surface, meshed once on the host, drawn with surface_vs in the rock's colour -----
+
+@fragment
+fn rock_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return vec4<f32>(frame.rock.rgb * light(in.normal, front), 1.0);
 }

@@ -1,11 +1,13 @@
 //! `loam render`: runs a simulation from a `.npy` density or a scene, then draws one frame of
 //! its soil surface headlessly (offscreen `Rgba8UnormSrgb` texture) and writes it as a PNG. The
-//! surface is extracted by GPU marching cubes (`loam_core::surface`) and drawn by indirect draw.
+//! surface is extracted by GPU marching cubes (`loam_core::surface`) and drawn by indirect draw;
+//! the rock, when the state has any, is meshed once on the host and drawn in its own colour.
 
 use std::path::PathBuf;
 
-use loam_core::surface::{Surface, SurfacePipelines};
-use loam_render::{Frame, MeshBuffers, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
+use loam_core::surface::{Surface, SurfaceCounts, SurfacePipelines};
+use loam_core::{wgpu, World};
+use loam_render::{Frame, GpuMesh, MeshBuffers, OffscreenTarget, OrbitCamera, Renderer, MAX_PITCH};
 
 use crate::error::{AppError, AppResult};
 use crate::params::ParamArgs;
@@ -104,6 +106,30 @@ pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Draws `world` (the sand's surface at `iso`, extracted on the GPU, and its rock) as `frame`
+/// sees it into a `size` offscreen target; returns its RGBA8 rows (top first) and the surface's
+/// counts. The frame is recorded under a validation error scope.
+pub fn draw_frame(device: &wgpu::Device, queue: &wgpu::Queue, world: &World, iso: f32, frame: &Frame, size: [u32; 2]) -> AppResult<(Vec<u8>, SurfaceCounts)> {
+    // The surface is extracted on the GPU and drawn from its buffers; only its counts come back.
+    let surface_pipelines = SurfacePipelines::new(device, world.texture_layout());
+    let mut surface = Surface::new(device, world.size(), 1 << 16)?;
+    let counts = surface.extract_checked(&surface_pipelines, device, queue, world.mass_view(), iso)?;
+    // The rock is static: meshed on the host once (nothing at all without rock).
+    let rock = GpuMesh::rock(device, queue, world.solid());
+    let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
+    let target = OffscreenTarget::new(device, size);
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let sand = MeshBuffers { vertices: surface.vertex_buffer(), indirect: surface.indirect_buffer(), indirect_offset: 0 };
+    renderer.render(device, queue, &mut encoder, target.view(), target.size(), frame, Some(sand), rock.as_ref().map(GpuMesh::buffers)).map_err(AppError::run)?;
+    queue.submit([encoder.finish()]);
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(AppError::run(format!("wgpu validation: {e}")));
+    }
+    let rgba = target.read_rgba(device, queue).map_err(AppError::run)?;
+    Ok((rgba, counts))
+}
+
 /// Runs `loam render`.
 pub fn run(args: RenderArgs) -> AppResult<()> {
     let out = args.out.clone().ok_or_else(|| AppError::input("give --out FRAME.png"))?;
@@ -124,24 +150,9 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
         Sim::Gpu(_, w) => w,
         Sim::Cpu(_) => unreachable!("render simulates on the GPU"),
     };
-    // The surface is extracted on the GPU and drawn from its buffers; only its counts come back.
-    let surface_pipelines = SurfacePipelines::new(device, world.texture_layout());
-    let mut surface = Surface::new(device, world.size(), 1 << 16)?;
-    let counts = surface.extract_checked(&surface_pipelines, device, queue, world.mass_view(), iso)?;
     let last = sim.state()?;
-    let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
-    let target = OffscreenTarget::new(device, frame_size);
     let frame = Frame::new(last.size(), cam);
-    let mut encoder = device.create_command_encoder(&loam_core::wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
-    let scope = device.push_error_scope(loam_core::wgpu::ErrorFilter::Validation);
-    renderer
-        .render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(MeshBuffers { vertices: surface.vertex_buffer(), indirect: surface.indirect_buffer(), indirect_offset: 0 }))
-        .map_err(AppError::run)?;
-    queue.submit([encoder.finish()]);
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(AppError::run(format!("wgpu validation: {e}")));
-    }
-    let rgba = target.read_rgba(device, queue).map_err(AppError::run)?;
+    let (rgba, counts) = draw_frame(device, queue, world, iso, &frame, frame_size)?;
     let png = encode_png(&rgba, frame_size[0], frame_size[1])?;
     crate::files::write_atomic(&out, &png)?;
     let s = last.stats();

@@ -4,7 +4,9 @@
 //! straight from GPU buffers with `draw_indirect`, so a surface extracted on the GPU is drawn
 //! without any readback. The soil is coloured by altitude (dark ochre at the floor to pale sand
 //! at the top of the grid) and lit Lambert + ambient from its normals, over a ground grid at
-//! y = -0.5, the domain's bounding box and a sky gradient.
+//! y = -0.5, the domain's bounding box and a sky gradient. Rock, when a world has any, is a
+//! second mesh in the same format (static: meshed once on the host, [`GpuMesh::rock`]) drawn in
+//! the same pass and depth buffer in a colour of its own ([`Frame::rock`]), lit alike.
 //!
 //! The renderer takes the host's device and queue and records into the host's encoder; it
 //! renders into any colour view of the format it was made for (a window's surface texture, an
@@ -23,7 +25,7 @@
 //! let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT)?;
 //! let frame = Frame::new(size, OrbitCamera::framing(size));
 //! let mut encoder = device.create_command_encoder(&Default::default());
-//! renderer.render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()))?;
+//! renderer.render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()), None)?;
 //! queue.submit([encoder.finish()]);
 //! let rgba = target.read_rgba(device, queue)?; // 640 * 400 * 4 bytes, rows top to bottom
 //! # Ok(()) }
@@ -43,6 +45,10 @@ use glam::{Mat4, Vec3};
 
 /// The renderer's WGSL source (`shaders/render.wgsl`).
 pub const SHADER: &str = include_str!("../../../shaders/render.wgsl");
+
+/// The rock's default colour (linear RGB): a grey-brown, darker and far less saturated than
+/// any colour of the sand's ramp.
+pub const ROCK_COLOUR: Vec3 = Vec3::new(0.20, 0.17, 0.14);
 
 /// Format of the renderer's depth buffer.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -94,6 +100,8 @@ pub struct Frame {
     pub sky_horizon: Vec3,
     /// Sky colour at the zenith (linear RGB).
     pub sky_zenith: Vec3,
+    /// Rock colour (linear RGB): one colour, not the sand's altitude ramp.
+    pub rock: Vec3,
     /// Ambient light, 0..1.
     pub ambient: f32,
     /// Diffuse (Lambert) light, 0..1.
@@ -115,6 +123,7 @@ impl Frame {
             sand_high: Vec3::new(0.95, 0.80, 0.52),
             sky_horizon: Vec3::new(0.62, 0.70, 0.80),
             sky_zenith: Vec3::new(0.16, 0.30, 0.58),
+            rock: ROCK_COLOUR,
             ambient: 0.42,
             diffuse: 0.65,
             ground: true,
@@ -145,6 +154,8 @@ pub struct FrameUniforms {
     pub sky_horizon: [f32; 4],
     /// Sky at the zenith.
     pub sky_zenith: [f32; 4],
+    /// Rock colour.
+    pub rock: [f32; 4],
     /// Ambient, diffuse, grid lines on/off, unused.
     pub shading: [f32; 4],
 }
@@ -167,6 +178,7 @@ impl FrameUniforms {
             sand_high: v4(frame.sand_high, 1.0),
             sky_horizon: v4(frame.sky_horizon, 1.0),
             sky_zenith: v4(frame.sky_zenith, 1.0),
+            rock: v4(frame.rock, 1.0),
             shading: [frame.ambient, frame.diffuse, 1.0, 0.0],
         }
     }
@@ -183,6 +195,11 @@ pub struct Renderer {
     ground: wgpu::RenderPipeline,
     bounding_box: wgpu::RenderPipeline,
     surface: wgpu::RenderPipeline,
+    /// The rock's pipeline, compiled the first time a frame has rock (none without it).
+    rock: Option<wgpu::RenderPipeline>,
+    /// What the rock's pipeline is compiled from, kept until then.
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
     depth: Option<(wgpu::TextureView, [u32; 2])>,
 }
 
@@ -206,18 +223,25 @@ impl Renderer {
         let ground =
             pipeline(PipelineSpec { label: "loam.render.ground", vs: "ground_vs", fs: "ground_fs", buffers: &[], topology: TriangleList, depth_write: true });
         let bounding_box = pipeline(PipelineSpec { label: "loam.render.box", vs: "box_vs", fs: "box_fs", buffers: &[], topology: LineList, depth_write: false });
-        let surface = pipeline(PipelineSpec {
-            label: "loam.render.surface",
-            vs: "surface_vs",
-            fs: "surface_fs",
-            buffers: &[Some(Vertex::LAYOUT)],
-            topology: TriangleList,
-            depth_write: true,
-        });
+        let surface = pipeline(SURFACE);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Validation(e.to_string()));
         }
-        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, depth: None })
+        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None })
+    }
+
+    /// The rock's pipeline, compiled on first use.
+    fn rock_pipeline(&mut self, device: &wgpu::Device) -> Result<&wgpu::RenderPipeline> {
+        if self.rock.is_none() {
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let spec = PipelineSpec { label: "loam.render.rock", fs: "rock_fs", ..SURFACE };
+            let pipeline = render_pipeline(device, &self.layout, &self.module, self.target_format, spec);
+            if let Some(e) = pollster::block_on(scope.pop()) {
+                return Err(RenderError::Validation(e.to_string()));
+            }
+            self.rock = Some(pipeline);
+        }
+        Ok(self.rock.as_ref().expect("compiled above"))
     }
 
     /// The colour format this renderer draws into.
@@ -243,9 +267,10 @@ impl Renderer {
     }
 
     /// Records one frame into `encoder`: clears `target` (a view of `target_size` pixels in the
-    /// renderer's format), draws sky, ground, bounding box and, when given, the mesh with
-    /// `draw_indirect`. The uniforms are written through `queue` now, so record one frame per
-    /// submission.
+    /// renderer's format), draws sky, ground, bounding box and, when given, the sand's mesh and
+    /// the rock's (each with `draw_indirect`; the rock in [`Frame::rock`], its pipeline compiled
+    /// the first time one is given). The uniforms are written through `queue` now, so record one
+    /// frame per submission.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -256,6 +281,7 @@ impl Renderer {
         target_size: [u32; 2],
         frame: &Frame,
         mesh: Option<MeshBuffers<'_>>,
+        rock: Option<MeshBuffers<'_>>,
     ) -> Result<()> {
         let limit = device.limits().max_texture_dimension_2d;
         let [width, height] = target_size;
@@ -265,19 +291,13 @@ impl Renderer {
         if frame.grid_size.contains(&0) {
             return Err(RenderError::EmptyGrid(frame.grid_size));
         }
-        if let Some(m) = &mesh {
-            let args = std::mem::size_of::<wgpu::util::DrawIndirectArgs>() as u64;
-            if m.indirect_offset % 4 != 0 || m.indirect_offset + args > m.indirect.size() {
-                return Err(RenderError::BadMesh(format!(
-                    "indirect offset {} in a buffer of {} bytes",
-                    m.indirect_offset,
-                    m.indirect.size()
-                )));
-            }
-            if !m.indirect.usage().contains(wgpu::BufferUsages::INDIRECT) || !m.vertices.usage().contains(wgpu::BufferUsages::VERTEX) {
-                return Err(RenderError::BadMesh("the buffers need INDIRECT and VERTEX usage".into()));
-            }
+        for m in mesh.iter().chain(&rock) {
+            check_mesh(m)?;
         }
+        let rock_pipeline = match rock {
+            Some(_) => Some(self.rock_pipeline(device)?.clone()),
+            None => None,
+        };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, width, height)));
         let depth = self.depth_view(device, target_size).clone();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -304,6 +324,11 @@ impl Renderer {
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.draw_indirect(m.indirect, m.indirect_offset);
         }
+        if let (Some(m), Some(pipeline)) = (rock, &rock_pipeline) {
+            pass.set_pipeline(pipeline);
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.draw_indirect(m.indirect, m.indirect_offset);
+        }
         if frame.ground {
             pass.set_pipeline(&self.ground);
             pass.draw(0..6, 0..1);
@@ -318,6 +343,28 @@ impl Renderer {
         Ok(())
     }
 }
+
+/// Checks a mesh's buffers: usages, and room for the draw arguments at an aligned offset.
+fn check_mesh(m: &MeshBuffers<'_>) -> Result<()> {
+    let args = std::mem::size_of::<wgpu::util::DrawIndirectArgs>() as u64;
+    if !m.indirect_offset.is_multiple_of(4) || m.indirect_offset + args > m.indirect.size() {
+        return Err(RenderError::BadMesh(format!("indirect offset {} in a buffer of {} bytes", m.indirect_offset, m.indirect.size())));
+    }
+    if !m.indirect.usage().contains(wgpu::BufferUsages::INDIRECT) || !m.vertices.usage().contains(wgpu::BufferUsages::VERTEX) {
+        return Err(RenderError::BadMesh("the buffers need INDIRECT and VERTEX usage".into()));
+    }
+    Ok(())
+}
+
+/// The sand surface's pipeline (the rock's differs in label and fragment shader).
+const SURFACE: PipelineSpec<'static> = PipelineSpec {
+    label: "loam.render.surface",
+    vs: "surface_vs",
+    fs: "surface_fs",
+    buffers: &[Some(Vertex::LAYOUT)],
+    topology: wgpu::PrimitiveTopology::TriangleList,
+    depth_write: true,
+};
 
 /// The frame uniforms' bind group layout, buffer and bind group (binding 0, both stages).
 fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer, wgpu::BindGroup) {
@@ -350,6 +397,7 @@ fn frame_binding(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::Buffer,
 
 /// One of the renderer's pipelines: label, entry points, vertex buffers, topology and whether
 /// it writes depth (all test depth with `LessEqual`).
+#[derive(Clone, Copy)]
 struct PipelineSpec<'a> {
     label: &'a str,
     vs: &'a str,

@@ -81,6 +81,17 @@ impl GpuMesh {
         mesh
     }
 
+    /// The rock's surface (`loam_core::surface::rock_mesh`, marching cubes of its flags on the
+    /// host) uploaded for drawing with [`crate::Renderer::render`]; `None`, with nothing meshed
+    /// or allocated, when there is no rock. Rock is static: make it when the rock is set.
+    pub fn rock(device: &wgpu::Device, queue: &wgpu::Queue, solid: &loam_core::Solid) -> Option<Self> {
+        if solid.is_empty() {
+            return None;
+        }
+        let mesh = loam_core::surface::rock_mesh(solid);
+        Some(Self::from_vertices(device, queue, bytemuck::cast_slice(&mesh.vertices)))
+    }
+
     /// Replaces the vertices (a whole number of triangles), growing the buffer if needed.
     pub fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, vertices: &[Vertex]) {
         let n = (vertices.len() / 3 * 3) as u64;

@@ -8,7 +8,7 @@ fn render_wgsl_validates_and_the_frame_block_matches() {
         .unwrap_or_else(|e| panic!("render.wgsl: {e:?}"));
     drop(info);
     let entry_points: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
-    for name in ["sky_vs", "sky_fs", "ground_vs", "ground_fs", "box_vs", "box_fs", "surface_vs", "surface_fs"] {
+    for name in ["sky_vs", "sky_fs", "ground_vs", "ground_fs", "box_vs", "box_fs", "surface_vs", "surface_fs", "rock_fs"] {
         assert!(entry_points.contains(&name), "{name} missing from {entry_points:?}");
     }
     let frame = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("Frame")).expect("struct Frame").1;
