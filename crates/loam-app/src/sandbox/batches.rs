@@ -1,5 +1,7 @@
 //! The simulation's batches of steps: on a device of their own, launched on a fixed step,
-//! collected without waiting. Each batch brings the mass after it back to the host.
+//! collected without waiting. Each batch brings the mass after it back to the host, and what the
+//! world's sources and sinks poured and drained so far. Edits of the rock and of the sources
+//! rewrite the world between batches.
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
@@ -8,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use loam_core::gpu::resources::{map_and_read, read_texture};
 use loam_core::wgpu;
-use loam_core::{FixedStep, GpuTimer, SimParams, SimPipelines, State, World};
+use loam_core::{Exchange, Exchanged, FixedStep, GpuTimer, Shape, SimParams, SimPipelines, State, World};
 
 use super::MAX_STEPS_PER_BATCH;
 use crate::error::{AppError, AppResult};
@@ -35,6 +37,25 @@ pub struct Landed {
     pub passes_ms: Option<Vec<(&'static str, f64)>>,
     /// Bricks its last step ran on: 0 when the world fell asleep.
     pub active_bricks: u32,
+    /// What the sources poured and the sinks drained since the world was made, as of this
+    /// batch's mass.
+    pub exchanged: Exchanged,
+}
+
+/// What an edit of the rock did.
+#[derive(Debug)]
+pub enum RockEdit {
+    /// The rock was already as asked there: nothing was rewritten.
+    Unchanged,
+    /// The state cannot take it (a column with no open voxel left for its sand); nothing changed.
+    Refused(String),
+    /// The world holds `state` now (its sand moved up out of the new rock, none lost).
+    Done {
+        /// The world's new state.
+        state: State,
+        /// Sources dropped because the rock left them no open voxel.
+        dropped_sources: usize,
+    },
 }
 
 /// A batch submitted, and the mass readback that follows it (made on a thread of its own, which
@@ -68,6 +89,9 @@ pub struct Batches {
     /// Where each batch copies the count of bricks its last step ran on, for the readback
     /// thread (one batch in flight at a time, and the readback unmaps it).
     active_count: wgpu::Buffer,
+    /// What earlier exchanges poured and drained (the world's counters start again at 0 each
+    /// time its sources and sinks are set).
+    exchanged_before: Exchanged,
 }
 
 impl Batches {
@@ -96,6 +120,7 @@ impl Batches {
             step_wall_ms: 0.0,
             asleep: false,
             active_count,
+            exchanged_before: Exchanged::default(),
         })
     }
 
@@ -120,7 +145,60 @@ impl Batches {
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
         self.pending = 0;
         self.asleep = false;
+        self.exchanged_before = Exchanged::default();
         Ok(())
+    }
+
+    /// What the world's sources poured and its sinks drained since it was made (waits for the
+    /// GPU when it has any; between batches, it matches the mass of the last one).
+    pub fn exchanged(&self) -> AppResult<Exchanged> {
+        let now = match self.world.exchange() {
+            Some(_) => self.world.exchanged(&self.device, &self.queue)?,
+            None => Exchanged::default(),
+        };
+        Ok(Exchanged { poured: self.exchanged_before.poured + now.poured, drained: self.exchanged_before.drained + now.drained })
+    }
+
+    /// The world's sources and sinks (none when it has none).
+    pub fn exchange(&self) -> Exchange {
+        self.world.exchange().cloned().unwrap_or_default()
+    }
+
+    /// Sets the world's sources and sinks, keeping the account of what earlier ones moved;
+    /// only between batches. Fails, changing nothing, where the world refuses them.
+    pub fn set_exchange(&mut self, exchange: Exchange) -> AppResult<()> {
+        debug_assert!(self.idle());
+        let so_far = self.exchanged()?;
+        self.world.set_exchange(&self.device, exchange)?;
+        self.exchanged_before = so_far;
+        self.asleep = false;
+        Ok(())
+    }
+
+    /// Makes rock of `shape` (`add`) or clears it, on the world's state read back and written
+    /// again; only between batches. Sources the new rock leaves no open voxel are dropped, the
+    /// others kept, with the account of what they moved.
+    pub fn edit_rock(&mut self, shape: &Shape, add: bool) -> AppResult<RockEdit> {
+        debug_assert!(self.idle());
+        let mut state = self.world.read_state(&self.device, &self.queue)?;
+        let edited = if add { state.add_rock(shape) } else { state.clear_rock(shape) };
+        if let Err(e) = edited {
+            return Ok(RockEdit::Refused(e.to_string()));
+        }
+        if state.solid() == self.world.solid() {
+            return Ok(RockEdit::Unchanged);
+        }
+        // The sources' regions follow the rock: unset them, write the state, set those that
+        // still have an open voxel again.
+        let exchange = self.exchange();
+        self.set_exchange(Exchange::default())?;
+        self.world.set_state(&self.queue, &state)?;
+        let (size, params) = (state.size(), self.world.params().clone());
+        let open = |s: &&loam_core::Source| Exchange { sources: vec![(*s).clone()], sinks: vec![] }.strokes(size, state.solid(), &params).is_ok();
+        let sources: Vec<_> = exchange.sources.iter().filter(open).cloned().collect();
+        let dropped_sources = exchange.sources.len() - sources.len();
+        self.set_exchange(Exchange { sources, sinks: exchange.sinks })?;
+        Ok(RockEdit::Done { state, dropped_sources })
     }
 
     /// New parameters and fixed step, kept for the world's later batches.
@@ -252,7 +330,8 @@ impl Batches {
             }
             None => None,
         };
-        Ok(Some(Landed { steps: f.steps, mass, passes_ms, active_bricks }))
+        let exchanged = self.exchanged()?;
+        Ok(Some(Landed { steps: f.steps, mass, passes_ms, active_bricks, exchanged }))
     }
 
     /// The world's state (waits for the GPU); only between batches.

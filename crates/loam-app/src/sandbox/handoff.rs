@@ -89,7 +89,7 @@ mod tests {
         }
         assert!(host != state.mass, "the ball fell");
         // An edit on the GPU, made alike on the host's copy, reaches the view the same way.
-        let stroke = loam_core::Stroke::sphere(state.size(), [16.0, 4.0, 16.0], 3.0, 0.8, false).unwrap().unwrap();
+        let stroke = loam_core::Stroke::sphere(state.size(), [16.0, 4.0, 16.0], 3.0, 0.8, false).unwrap().unwrap().outside_rock(batches.world().solid());
         batches.brush(&stroke).unwrap();
         let mut edited = host.clone();
         loam_core::cpu::brush::brush_fields(&stroke, state.size(), &mut edited, None);

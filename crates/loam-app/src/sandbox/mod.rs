@@ -6,7 +6,7 @@
 //! - `batches`: the simulation's batches of steps on a device of their own;
 //! - `view`: the window device's copy of the mass and the surface extracted from it;
 //! - `handoff`: how a batch's mass reaches the view (on the GPU when the devices are one);
-//! - `tools`: pouring and digging, and the held button's edits over time;
+//! - `tools`: pouring and digging, rock and sources, and the held button's edits over time;
 //! - `pick`: the soil point under the cursor;
 //! - `stats`: the overlay's figures; `ui`: the egui panel.
 //!
@@ -23,7 +23,7 @@ mod tools;
 mod ui;
 mod view;
 
-use loam_core::{Heuristic, SimParams, State};
+use loam_core::{Exchange, Heuristic, SimParams, State};
 use winit::event_loop::EventLoop;
 
 use crate::error::{AppError, AppResult};
@@ -48,6 +48,10 @@ pub struct SandboxArgs {
     /// copied on the GPU instead of through the host).
     #[arg(long)]
     pub one_device: bool,
+    /// Open a scene (a built-in name such as `terrain`, `hourglass`, `silo`, or a TOML file)
+    /// instead of the default drop: its grid, rock, sources, sinks and parameters.
+    #[arg(long)]
+    pub scene: Option<String>,
 }
 
 /// Opens the sandbox window and runs until it is closed. Without a display it returns an error
@@ -58,8 +62,13 @@ pub fn run(args: SandboxArgs) -> AppResult<()> {
         return Err(no_display());
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::run(format!("{}: {e}", no_display())))?;
-    let settings = Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() };
-    let mut app = app::App::new(settings, args.one_device);
+    let mut settings = Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() };
+    // Loaded before the window opens, so that a bad scene fails at once.
+    let scene = args.scene.as_deref().map(crate::scene::load).transpose()?;
+    if let Some(s) = &scene {
+        settings.take_params(&s.params);
+    }
+    let mut app = app::App::new(settings, args.one_device, scene);
     event_loop.run_app(&mut app).map_err(|e| AppError::run(format!("event loop: {e}")))?;
     app.finish()
 }
@@ -73,7 +82,18 @@ pub enum Tool {
     Pour,
     /// Left button digs the soil under the cursor away.
     Dig,
+    /// Left button makes a ball of rock at the soil under the cursor (the sand there is pushed
+    /// up, never deleted); with Shift held, it clears rock instead.
+    Rock,
+    /// A click places a source of sand ([`SOURCE_RADIUS`], [`SOURCE_RATE`]) above the soil
+    /// under the cursor.
+    Source,
 }
+
+/// Radius of a source the Source tool places, voxels.
+pub const SOURCE_RADIUS: f32 = 2.0;
+/// What a source the Source tool places pours, voxels per second.
+pub const SOURCE_RATE: f32 = 20.0;
 
 /// Everything the panel can change.
 #[derive(Clone, Debug, PartialEq)]
@@ -108,6 +128,8 @@ pub struct Settings {
     pub model: loam_core::Model,
     /// The sand model's angle of repose, degrees.
     pub repose: f32,
+    /// The parameters the panel does not set (dt, gravity): the scene's, or the defaults.
+    pub base: SimParams,
 }
 
 impl Default for Settings {
@@ -128,6 +150,7 @@ impl Default for Settings {
             every_frame: false,
             model: loam_core::Model::Sand,
             repose: loam_core::params::DEFAULT_REPOSE,
+            base: SimParams::default(),
         }
     }
 }
@@ -144,10 +167,45 @@ impl Settings {
             wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
             model: self.model,
             repose: self.repose,
-            ..SimParams::default()
+            ..self.base.clone()
         };
         p.validate().map_err(|e| e.to_string())?;
         Ok(p)
+    }
+}
+
+impl Settings {
+    /// Takes a scene's parameters: the panel's switches where it has them, the rest as `base`.
+    pub fn take_params(&mut self, p: &SimParams) {
+        self.k = p.k.get();
+        self.heuristic = p.heuristics.iter().map(|h| h.number().to_string()).collect::<Vec<_>>().join(",");
+        self.passes = p.passes;
+        self.wind_strength = (p.wind[0] * p.wind[0] + p.wind[2] * p.wind[2]).sqrt();
+        self.wind_dir_deg = p.wind[2].atan2(p.wind[0]).to_degrees();
+        self.model = p.model;
+        self.repose = p.repose;
+        self.base = p.clone();
+    }
+}
+
+/// What a world starts from: a scene's state and sources and sinks, or the default drop.
+#[derive(Clone, Debug)]
+pub struct Opening {
+    /// The scene's name, or `None` for the default drop.
+    pub name: Option<String>,
+    /// The state.
+    pub state: State,
+    /// Its sources and sinks.
+    pub exchange: Exchange,
+}
+
+impl Opening {
+    /// `scene`'s opening, or the default drop in a cube of `grid`.
+    pub fn of(scene: Option<&crate::scene::Scene>, grid: u32) -> Self {
+        match scene {
+            Some(s) => Self { name: Some(s.name.clone()), state: s.state.clone(), exchange: s.exchange.clone() },
+            None => Self { name: None, state: default_scene(grid), exchange: Exchange::default() },
+        }
     }
 }
 
@@ -178,6 +236,18 @@ mod tests {
         assert_eq!(p.heuristics, vec![Heuristic::Spread, Heuristic::PushUp]);
         s.heuristic = "7".into();
         assert!(s.params().unwrap_err().contains('7'));
+    }
+
+    #[test]
+    fn a_scenes_parameters_come_back_from_the_settings_that_take_them() {
+        for name in ["terrain", "hourglass", "silo"] {
+            let scene = crate::scene::load(name).unwrap();
+            let mut s = Settings::default();
+            s.take_params(&scene.params);
+            let p = s.params().unwrap();
+            assert_eq!((p.k, &p.heuristics, p.passes, p.model, p.repose, p.dt, p.gravity), (scene.params.k, &scene.params.heuristics, scene.params.passes, scene.params.model, scene.params.repose, scene.params.dt, scene.params.gravity), "{name}");
+            assert!((0..3).all(|a| (p.wind[a] - scene.params.wind[a]).abs() < 1e-4), "{name}");
+        }
     }
 
     #[test]

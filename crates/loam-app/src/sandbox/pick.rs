@@ -1,13 +1,14 @@
 //! Picking the point of the soil under the cursor: a ray marched through a height field of
-//! the host copy of the mass.
+//! the host copy of the mass and of the rock.
 
 use glam::Vec3;
 use loam_core::units::MASS_ONE;
+use loam_core::Solid;
 #[cfg(test)]
 use loam_core::State;
 
 /// The top of the soil per column: for each (x, z), the height of the upper face of the highest
-/// voxel denser than `iso`, or -0.5 (the floor) when the column is empty.
+/// voxel denser than `iso` or of rock, or -0.5 (the floor) when the column is empty.
 #[derive(Clone, Debug)]
 pub struct HeightField {
     size: [u32; 3],
@@ -18,13 +19,22 @@ impl HeightField {
     /// The height field of `state` at density `iso`.
     #[cfg(test)]
     pub fn from_state(state: &State, iso: f32) -> Self {
-        Self::from_mass(state.size(), &state.mass, iso)
+        Self::from_mass(state.size(), &state.mass, state.solid(), iso)
     }
 
-    /// The height field of a mass field (`MASS_ONE` per capacity, x fastest) at density `iso`.
-    pub fn from_mass(size: [u32; 3], mass: &[u32], iso: f32) -> Self {
+    /// The height field of a mass field (`MASS_ONE` per capacity, x fastest) at density `iso`
+    /// with `solid` rock.
+    pub fn from_mass(size: [u32; 3], mass: &[u32], solid: &Solid, iso: f32) -> Self {
         let threshold = (iso.max(0.0) as f64 * MASS_ONE as f64) as u64;
-        let at = |x: u32, y: u32, z: u32| mass[(x + size[0] * (y + size[1] * z)) as usize] as u64;
+        let rock = !solid.is_empty();
+        let at = |x: u32, y: u32, z: u32| {
+            let i = (x + size[0] * (y + size[1] * z)) as usize;
+            if rock && solid.contains(i) {
+                u64::MAX
+            } else {
+                mass[i] as u64
+            }
+        };
         let mut top = vec![-0.5f32; (size[0] * size[2]) as usize];
         for z in 0..size[2] {
             for x in 0..size[0] {
@@ -97,6 +107,12 @@ mod tests {
         let empty = HeightField::from_state(&State::new([8, 8, 8]).unwrap(), 0.5);
         let hit = empty.ray_hit(Vec3::new(4.0, 20.0, 4.0), Vec3::NEG_Y).unwrap();
         assert!((hit.y + 0.5).abs() <= 0.21, "{hit}");
+        // Rock counts as the top of its column, sand on it above it.
+        let mut rock = State::new([8, 8, 8]).unwrap();
+        rock.add_rock(&loam_core::Shape::Box { min: [0.0; 3], max: [7.0, 2.0, 3.0] }).unwrap();
+        rock.fill(&loam_core::Shape::Box { min: [0.0, 3.0, 0.0], max: [0.0, 3.0, 0.0] }, 1.0).unwrap();
+        let h = HeightField::from_state(&rock, 0.5);
+        assert_eq!((h.top(5, 1), h.top(0, 0), h.top(5, 6)), (2.5, 3.5, -0.5));
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! The overlay's figures and the statistics behind them: frame and step rates, timings, and the
-//! mass with its drift from what the start and the tools' edits account for.
+//! mass with its drift from what the start, the tools' edits and the sources and sinks account
+//! for.
 
 use std::time::{Duration, Instant};
 
 use loam_core::units::MASS_ONE;
+use loam_core::Exchanged;
 
 use super::batches::Landed;
 use super::tools::Moved;
@@ -54,10 +56,19 @@ pub struct Overlay {
     pub poured_units: u64,
     /// Mass the tools dug since the start, units.
     pub dug_units: u64,
+    /// Mass the sources poured and the sinks drained since the start, units, as of the mass
+    /// the host holds.
+    pub exchanged: Exchanged,
+    /// Sources the world has now.
+    pub sources: usize,
+    /// The scene and its grid, when one was opened.
+    pub scene: Option<String>,
     /// Voxels above capacity.
     pub overflowed: u64,
-    /// Triangles drawn.
+    /// Triangles drawn of the sand's surface.
     pub triangles: u32,
+    /// Triangles drawn of the rock's (0 without rock).
+    pub rock_triangles: u32,
     /// Steps run.
     pub steps: u64,
     /// The adapter.
@@ -69,9 +80,11 @@ pub struct Overlay {
 }
 
 impl Overlay {
-    /// Mass expected from the start and the tools' edits: start + poured − dug, units.
+    /// Mass expected from the start, the tools' edits and the sources and sinks: start +
+    /// poured − dug + sources' poured − sinks' drained, units.
     pub fn expected_units(&self) -> i128 {
-        self.start_units as i128 + self.poured_units as i128 - self.dug_units as i128
+        self.start_units as i128 + self.poured_units as i128 - self.dug_units as i128 + self.exchanged.poured as i128
+            - self.exchanged.drained as i128
     }
 
     /// Measured minus expected mass, units (0: mass is conserved and the tools count exactly).
@@ -100,7 +113,7 @@ impl Stats {
     /// A new world (reset or new grid): the mass account starts again, the timings stay.
     pub fn restart(&mut self, start_units: u64) {
         let o = &mut self.overlay;
-        (o.start_units, o.poured_units, o.dug_units) = (start_units, 0, 0);
+        (o.start_units, o.poured_units, o.dug_units, o.exchanged) = (start_units, 0, 0, Exchanged::default());
         self.last_refresh = Instant::now() - READBACK_PERIOD;
     }
 
@@ -131,6 +144,7 @@ impl Stats {
         self.steps += landed.steps as u64;
         let n = landed.steps.max(1) as f64;
         let o = &mut self.overlay;
+        o.exchanged = landed.exchanged;
         o.step_wall_ms = step_wall_ms;
         o.active_bricks = landed.active_bricks;
         if let Some(passes) = &landed.passes_ms {
@@ -154,7 +168,7 @@ impl Stats {
         o.steps = steps;
         o.readback_ms = host_start.elapsed().as_secs_f64() * 1e3;
         log::info!(
-            "fps {:.1} | frame {:.1} ms | {} ({} bricks) | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}) | overflowed {} | {} triangles",
+            "fps {:.1} | frame {:.1} ms | {} ({} bricks) | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}, sources {}, sinks {}) | overflowed {} | {} triangles",
             o.fps,
             o.frame_ms,
             if o.asleep { "asleep" } else { "awake" },
@@ -170,6 +184,8 @@ impl Stats {
             o.drift_units(),
             o.poured_units,
             o.dug_units,
+            o.exchanged.poured,
+            o.exchanged.drained,
             o.overflowed,
             o.triangles
         );
@@ -193,7 +209,11 @@ mod tests {
         assert_eq!((s.overlay.mass_units, s.overlay.drift_units()), (1200, 0));
         s.refresh(&[700, 501], 0, 0, Instant::now());
         assert_eq!(s.overlay.drift_units(), 1);
-        s.restart(1201);
-        assert_eq!((s.overlay.poured_units, s.overlay.dug_units, s.overlay.drift_units()), (0, 0, 0));
+        // Sources and sinks count like the tools: 1200 + 50 - 20.
+        s.overlay.exchanged = Exchanged { poured: 50, drained: 20 };
+        s.refresh(&[700, 530], 0, 0, Instant::now());
+        assert_eq!((s.overlay.expected_units(), s.overlay.drift_units()), (1230, 0));
+        s.restart(1230);
+        assert_eq!((s.overlay.poured_units, s.overlay.dug_units, s.overlay.exchanged, s.overlay.drift_units()), (0, 0, Exchanged::default(), 0));
     }
 }

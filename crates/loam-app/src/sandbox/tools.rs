@@ -1,8 +1,8 @@
 //! The sandbox's tools: pouring or digging sand around a point as brush strokes
 //! ([`loam_core::Stroke`], applied on the GPU by `loam.brush` and on the host's
-//! copy of the mass by its CPU port, with the mass each edit moves counted exactly), and
-//! [`ToolState`], which turns a held mouse button into edits at a steady rate whether or not
-//! the mouse moves.
+//! copy of the mass by its CPU port, with the mass each edit moves counted exactly); making or
+//! clearing a ball of rock; placing a source of sand; and [`ToolState`], which turns a held
+//! mouse button into edits at a steady rate whether or not the mouse moves.
 
 use std::time::{Duration, Instant};
 
@@ -11,7 +11,7 @@ use loam_core::Stroke;
 #[cfg(test)]
 use loam_core::State;
 
-use super::Tool;
+use super::{Tool, SOURCE_RADIUS};
 
 /// Held time that one dose of the brush stands for: a held button pours or digs ten doses a
 /// second, each at the brush strength.
@@ -22,12 +22,46 @@ pub const MAX_CATCH_UP: Duration = Duration::from_millis(500);
 /// The brush the panel sets.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Brush {
-    /// Pour or dig (an Orbit tool makes no edits).
+    /// The tool (Orbit makes no edits).
     pub tool: Tool,
-    /// Radius, voxels.
+    /// Radius, voxels (of the sand brush and of the rock's ball).
     pub radius: f32,
     /// Capacity added or removed at the centre per [`TOOL_PERIOD`] held.
     pub strength: f32,
+    /// The tool's opposite (Shift held): Pour digs, Dig pours, Rock clears rock.
+    pub invert: bool,
+}
+
+/// What the held tool does to the world now.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Action {
+    /// A brush stroke of sand.
+    Brush(Edit),
+    /// Rock made (`add`) or cleared in a ball.
+    Rock {
+        /// Its centre, voxels.
+        centre: Vec3,
+        /// Its radius, voxels.
+        radius: f32,
+        /// Make rock (true) or clear it.
+        add: bool,
+    },
+    /// A source placed, a sphere of [`SOURCE_RADIUS`] about `centre`.
+    Source {
+        /// Its centre, voxels.
+        centre: Vec3,
+    },
+}
+
+impl Action {
+    /// The brush stroke, when the action is one.
+    #[cfg(test)]
+    pub fn brush(self) -> Option<Edit> {
+        match self {
+            Self::Brush(e) => Some(e),
+            _ => None,
+        }
+    }
 }
 
 /// One edit of the state: `amount` of capacity (at the centre, less towards the rim) poured or
@@ -53,21 +87,29 @@ pub struct Moved {
     pub dug: u64,
 }
 
+/// A point a little above the soil at `hit` for a ball of radius `r`, kept inside a grid
+/// `height` voxels high.
+fn above(hit: Vec3, r: f32, height: u32) -> Vec3 {
+    let top = height as f32 - 1.0;
+    Vec3::new(hit.x, (hit.y + r + 1.5).min(top - r.min(top * 0.5)), hit.z)
+}
+
 impl Edit {
-    /// The edit a brush makes at `hit`, the soil point under the cursor, for `doses` doses, in
-    /// a grid `height` voxels high. Sand is poured from a little above the soil (kept inside the
-    /// grid); digging is centred on the soil.
-    pub fn at(brush: Brush, hit: Vec3, doses: f32, height: u32) -> Option<Self> {
+    /// What a brush does at `hit`, the soil point under the cursor, for `doses` doses, in a
+    /// grid `height` voxels high. Sand is poured from a little above the soil (kept inside the
+    /// grid); digging is centred on the soil, and so is the rock's ball; a source is placed
+    /// above the soil, as sand is poured.
+    pub fn at(brush: Brush, hit: Vec3, doses: f32, height: u32) -> Option<Action> {
         let r = brush.radius;
         let amount = brush.strength * doses;
-        match brush.tool {
-            Tool::Orbit => None,
-            Tool::Pour => {
-                let top = height as f32 - 1.0;
-                let centre = Vec3::new(hit.x, (hit.y + r + 1.5).min(top - r.min(top * 0.5)), hit.z);
-                Some(Self { pour: true, centre, radius: r, amount })
-            }
-            Tool::Dig => Some(Self { pour: false, centre: hit, radius: r, amount }),
+        let pour = Self { pour: true, centre: above(hit, r, height), radius: r, amount };
+        let dig = Self { pour: false, centre: hit, radius: r, amount };
+        match (brush.tool, brush.invert) {
+            (Tool::Orbit, _) => None,
+            (Tool::Pour, false) | (Tool::Dig, true) => Some(Action::Brush(pour)),
+            (Tool::Dig, false) | (Tool::Pour, true) => Some(Action::Brush(dig)),
+            (Tool::Rock, invert) => Some(Action::Rock { centre: hit, radius: r, add: !invert }),
+            (Tool::Source, _) => Some(Action::Source { centre: above(hit, SOURCE_RADIUS, height) }),
         }
     }
 
@@ -120,10 +162,10 @@ impl ToolState {
     }
 
     /// Counts the held time up to `now`; when at least one dose is owed and the cursor is over
-    /// the soil (`hit`), returns the edit for the doses owed (at most [`MAX_CATCH_UP`] worth) and
-    /// starts owing again. `None` with the button up, with nothing over the soil, or under a
+    /// the soil (`hit`), returns the action for the doses owed (at most [`MAX_CATCH_UP`] worth)
+    /// and starts owing again. `None` with the button up, with nothing over the soil, or under a
     /// dose owed. Call it when an edit can be applied right away.
-    pub fn tick(&mut self, now: Instant, brush: Brush, hit: Option<Vec3>, height: u32) -> Option<Edit> {
+    pub fn tick(&mut self, now: Instant, brush: Brush, hit: Option<Vec3>, height: u32) -> Option<Action> {
         let held = self.held.as_mut()?;
         held.owed += now.saturating_duration_since(held.counted);
         held.counted = now;
@@ -182,8 +224,8 @@ pub(super) mod tests {
         assert_eq!(pour(&mut s, Vec3::new(-50.0, 8.0, 8.0), 2.0, 1.0), 0);
     }
 
-    const POUR: Brush = Brush { tool: Tool::Pour, radius: 3.0, strength: 0.04 };
-    const DIG: Brush = Brush { tool: Tool::Dig, radius: 3.0, strength: 0.04 };
+    const POUR: Brush = Brush { tool: Tool::Pour, radius: 3.0, strength: 0.04, invert: false };
+    const DIG: Brush = Brush { tool: Tool::Dig, radius: 3.0, strength: 0.04, invert: false };
 
     /// Holds the button still over `hit` for `held`, ticking every `frame`, and applies the edits
     /// to `state`; returns the edits and the mass they moved.
@@ -194,7 +236,7 @@ pub(super) mod tests {
         let (mut edits, mut moved) = (Vec::new(), Moved::default());
         let mut t = Duration::ZERO;
         while t <= held {
-            if let Some(e) = tools.tick(t0 + t, brush, Some(hit), state.size()[1]) {
+            if let Some(e) = tools.tick(t0 + t, brush, Some(hit), state.size()[1]).and_then(Action::brush) {
                 let m = e.apply(state);
                 moved.poured += m.poured;
                 moved.dug += m.dug;
@@ -218,7 +260,7 @@ pub(super) mod tests {
         assert_eq!(edits.len(), 21);
         assert!(edits.iter().all(|e| e.pour && e.amount == POUR.strength && e.centre == edits[0].centre));
         // Nothing fills up at 21 x 0.04, so each dose pours what the first one poured.
-        let one = Edit::at(POUR, hit, 1.0, 32).unwrap().apply(&mut floor([32, 32, 32], 4)).poured;
+        let one = Edit::at(POUR, hit, 1.0, 32).and_then(Action::brush).unwrap().apply(&mut floor([32, 32, 32], 4)).poured;
         assert!(one > 0);
         assert_eq!(moved, Moved { poured: 21 * one, dug: 0 });
         assert_eq!(s.total_mass(), before + moved.poured);
@@ -231,7 +273,7 @@ pub(super) mod tests {
         let hit = Vec3::new(16.0, 11.5, 16.0);
         let (edits, moved) = hold_still(&mut s, DIG, hit, Duration::from_secs(1), Duration::from_millis(50));
         assert_eq!(edits.len(), 11);
-        let one = Edit::at(DIG, hit, 1.0, 32).unwrap().apply(&mut floor([32, 32, 32], 12)).dug;
+        let one = Edit::at(DIG, hit, 1.0, 32).and_then(Action::brush).unwrap().apply(&mut floor([32, 32, 32], 12)).dug;
         assert!(one > 0);
         assert_eq!(moved, Moved { poured: 0, dug: 11 * one });
         assert_eq!(s.total_mass(), before - moved.dug);
@@ -248,12 +290,31 @@ pub(super) mod tests {
         let (t0, mut tools) = (Instant::now(), ToolState::default());
         tools.press(t0);
         let hit = Some(Vec3::new(16.0, 3.5, 16.0));
-        assert_eq!(tools.tick(t0, POUR, hit, 32).map(|e| e.amount), Some(POUR.strength));
+        let amount = |a: Option<Action>| a.and_then(Action::brush).map(|e| e.amount);
+        assert_eq!(amount(tools.tick(t0, POUR, hit, 32)), Some(POUR.strength));
         assert_eq!(tools.tick(t0 + Duration::from_millis(50), POUR, hit, 32), None);
-        assert_eq!(tools.tick(t0 + Duration::from_secs(3), POUR, hit, 32).map(|e| e.amount), Some(5.0 * POUR.strength));
+        assert_eq!(amount(tools.tick(t0 + Duration::from_secs(3), POUR, hit, 32)), Some(5.0 * POUR.strength));
         // Off the soil, or with the Orbit tool: no edit.
         assert_eq!(tools.tick(t0 + Duration::from_secs(4), POUR, None, 32), None);
         assert_eq!(tools.tick(t0 + Duration::from_secs(5), Brush { tool: Tool::Orbit, ..POUR }, hit, 32), None);
         assert!(tools.is_held());
+    }
+
+    #[test]
+    fn shift_turns_each_tool_into_its_opposite_and_rock_and_sources_land_where_they_should() {
+        let hit = Vec3::new(16.0, 3.5, 16.0);
+        let at = |tool, invert| Edit::at(Brush { tool, invert, ..POUR }, hit, 1.0, 32);
+        let pour = at(Tool::Pour, false).and_then(Action::brush).unwrap();
+        let dig = at(Tool::Dig, false).and_then(Action::brush).unwrap();
+        assert!(pour.pour && !dig.pour && pour.centre.y > hit.y && dig.centre == hit);
+        assert_eq!(at(Tool::Pour, true).and_then(Action::brush), Some(dig));
+        assert_eq!(at(Tool::Dig, true).and_then(Action::brush), Some(pour));
+        assert_eq!(at(Tool::Rock, false), Some(Action::Rock { centre: hit, radius: POUR.radius, add: true }));
+        assert_eq!(at(Tool::Rock, true), Some(Action::Rock { centre: hit, radius: POUR.radius, add: false }));
+        match at(Tool::Source, false) {
+            Some(Action::Source { centre }) => assert!(centre.y - SOURCE_RADIUS > hit.y && centre.x == hit.x, "{centre}"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(at(Tool::Orbit, true), None);
     }
 }

@@ -23,6 +23,10 @@ pub struct Actions {
     pub step: bool,
     /// Frame the grid again.
     pub reset_camera: bool,
+    /// Remove the sources.
+    pub clear_sources: bool,
+    /// Leave the scene for the default drop (in the grid size picked).
+    pub default_drop: bool,
 }
 
 /// Draws the panel, editing `s`; returns the buttons pressed.
@@ -37,6 +41,9 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
 /// The panel's switches and figures, top to bottom.
 fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64, a: &mut Actions) {
     ui.heading("Loam sandbox");
+    if let Some(scene) = &o.scene {
+        ui.label(format!("scene {scene}"));
+    }
     ui.horizontal(|ui| {
         if ui.button(if s.paused { "▶ Run" } else { "⏸ Pause" }).clicked() {
             s.paused = !s.paused;
@@ -50,6 +57,12 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
         ui.selectable_value(&mut s.tool, Tool::Orbit, "Orbit");
         ui.selectable_value(&mut s.tool, Tool::Pour, "Pour");
         ui.selectable_value(&mut s.tool, Tool::Dig, "Dig");
+        ui.selectable_value(&mut s.tool, Tool::Rock, "Rock");
+        ui.selectable_value(&mut s.tool, Tool::Source, "Source");
+    });
+    ui.horizontal(|ui| {
+        ui.label(format!("{} source(s)", o.sources));
+        a.clear_sources = ui.add_enabled(o.sources > 0, egui::Button::new("Clear sources")).clicked();
     });
     ui.add(egui::Slider::new(&mut s.brush_radius, 1.0..=10.0).text("brush radius"));
     ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
@@ -84,9 +97,14 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
     ui.add(egui::Slider::new(&mut s.passes, 0..=MAX_PASSES).text("overflow passes"));
     ui.horizontal(|ui| {
         ui.label("grid");
-        egui::ComboBox::from_id_salt("loam.sandbox.grid").selected_text(format!("{0}³", s.grid)).show_ui(ui, |ui| {
+        // With a scene open, its grid; picking a size opens the default drop in it.
+        let grid = if o.scene.is_some() { "scene".to_string() } else { format!("{0}³", s.grid) };
+        egui::ComboBox::from_id_salt("loam.sandbox.grid").selected_text(grid).show_ui(ui, |ui| {
             for n in GRID_SIZES {
-                ui.selectable_value(&mut s.grid, n, format!("{n}³"));
+                if ui.selectable_label(o.scene.is_none() && s.grid == n, format!("{n}³")).clicked() {
+                    s.grid = n;
+                    a.default_drop |= o.scene.is_some();
+                }
             }
         });
     });
@@ -96,7 +114,7 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
         ui.checkbox(&mut s.every_frame, "draw every frame");
     });
     a.reset_camera = ui.button("Frame the grid").clicked();
-    ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
+    ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · 4 rock · 5 source\nShift: the tool's opposite (dig, pour, clear rock)\nX clear sources · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
     ui.small(&o.adapter);
     ui.separator();
     figures(ui, o, hover, steps, s.every_frame);
@@ -110,12 +128,19 @@ fn figures(ui: &mut egui::Ui, o: &Overlay, hover: Option<Vec3>, steps: u64, ever
     ui.monospace(format!("      draw {:.1}  readback {:.1} ms", o.submit_to_idle_ms, o.readback_ms));
     ui.monospace(format!("mass {:.3} voxels", o.mass));
     ui.monospace(format!("  drift {} units", o.drift_units()));
+    let voxels = |u: u64| u as f64 / loam_core::units::MASS_ONE as f64;
     if o.poured_units > 0 || o.dug_units > 0 {
-        let voxels = |u: u64| u as f64 / loam_core::units::MASS_ONE as f64;
         ui.monospace(format!("  poured {:.3} dug {:.3}", voxels(o.poured_units), voxels(o.dug_units)));
     }
+    if o.exchanged.poured > 0 || o.exchanged.drained > 0 {
+        ui.monospace(format!("  sources {:.3} sinks {:.3}", voxels(o.exchanged.poured), voxels(o.exchanged.drained)));
+    }
     ui.monospace(format!("overflowed {} voxels", o.overflowed));
-    ui.monospace(format!("{} triangles", o.triangles));
+    if o.rock_triangles > 0 {
+        ui.monospace(format!("{} triangles, rock {}", o.triangles, o.rock_triangles));
+    } else {
+        ui.monospace(format!("{} triangles", o.triangles));
+    }
     if let Some(p) = hover {
         ui.monospace(format!("cursor ({:.1}, {:.1}, {:.1})", p.x, p.y, p.z));
     }

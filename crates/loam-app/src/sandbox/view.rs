@@ -1,6 +1,7 @@
 //! What the window's device draws of the world: its own copy of the mass texture, refreshed
 //! when a batch of steps lands or a tool edits the state (uploaded from the host, or copied on
-//! the GPU when the world shares the device), and the surface marching cubes extracts from it.
+//! the GPU when the world shares the device), and the surface marching cubes extracts from it;
+//! and the rock's surface, meshed on the host when the rock is set (static between edits).
 
 use std::time::Instant;
 
@@ -9,7 +10,8 @@ use loam_core::TextureLayout;
 use loam_core::surface::{Surface, SurfacePipelines};
 use loam_core::wgpu;
 use loam_core::GpuTimer;
-use loam_render::MeshBuffers;
+use loam_core::Solid;
+use loam_render::{GpuMesh, MeshBuffers};
 
 use crate::error::{AppError, AppResult};
 
@@ -42,6 +44,8 @@ pub struct GridView {
     dirty: bool,
     /// Where it changed (4³ blocks of voxels), when known; `None`: everywhere.
     changed: Option<Vec<[u32; 3]>>,
+    /// The rock's surface; `None` without rock (nothing allocated, nothing drawn).
+    rock: Option<GpuMesh>,
 }
 
 impl GridView {
@@ -50,7 +54,7 @@ impl GridView {
         let pipelines = SurfacePipelines::new(device, layout);
         let timer = GpuTimer::new(device, queue, 4);
         let (texture, view, surface) = grid(device, layout, size)?;
-        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None };
+        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None, rock: None };
         v.upload(queue, mass);
         Ok(v)
     }
@@ -61,6 +65,21 @@ impl GridView {
         self.size = size;
         self.upload(queue, mass);
         Ok(())
+    }
+
+    /// Meshes `solid` (the world's rock, now) and keeps it for drawing; without rock, drops it.
+    pub fn set_rock(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, solid: &Solid) {
+        self.rock = GpuMesh::rock(device, queue, solid);
+    }
+
+    /// The rock's buffers, for drawing; `None` without rock.
+    pub fn rock_mesh(&self) -> Option<MeshBuffers<'_>> {
+        self.rock.as_ref().map(GpuMesh::buffers)
+    }
+
+    /// Triangles of the rock's surface (0 without rock).
+    pub fn rock_triangles(&self) -> u32 {
+        self.rock.as_ref().map_or(0, |m| m.vertex_count() / 3)
     }
 
     /// Grid size.

@@ -55,7 +55,7 @@ impl Running {
         }
         let mut frame = Frame::new(self.view.size(), self.camera);
         frame.bounding_box = true;
-        self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh()), None).map_err(AppError::run)?;
+        self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh()), self.view.rock_mesh()).map_err(AppError::run)?;
         let extra = self.egui.paint(device, queue, &mut encoder, &view, size, output);
         let submitted = Instant::now();
         queue.submit(extra.into_iter().chain([encoder.finish()]));
@@ -75,7 +75,8 @@ impl Running {
         self.stats.overlay.submit_to_idle_ms = submitted.elapsed().as_secs_f64() * 1e3;
         let triangles = self.view.check_capacity(device, queue)?;
         let host = Instant::now();
-        self.host.heights = Some(HeightField::from_mass(self.view.size(), &self.host.mass, ISO));
+        self.host.heights = Some(HeightField::from_mass(self.view.size(), &self.host.mass, self.batches.world().solid(), ISO));
+        self.stats.overlay.rock_triangles = self.view.rock_triangles();
         self.stats.refresh(&self.host.mass, self.batches.world().steps(), triangles, host);
         Ok(())
     }

@@ -29,6 +29,8 @@ pub struct Pointer {
     pub cursor: Option<(f32, f32)>,
     /// The soil point under the cursor.
     pub hover: Option<Vec3>,
+    /// Shift is held: the tool does its opposite (Pour digs, Rock clears rock).
+    pub shift: bool,
     right_down: bool,
     last_drag: Option<(f32, f32)>,
 }
@@ -51,6 +53,7 @@ impl Running {
                 self.key(event_loop, &event.logical_key);
             }
             WindowEvent::MouseInput { state, button, .. } => self.mouse_button(state == ElementState::Pressed, button, response.consumed),
+            WindowEvent::ModifiersChanged(m) => self.pointer.shift = m.state().shift_key(),
             WindowEvent::CursorMoved { position, .. } => self.cursor_moved(position.x as f32, position.y as f32),
             WindowEvent::CursorLeft { .. } => (self.pointer.cursor, self.pointer.hover) = (None, None),
             WindowEvent::MouseWheel { delta, .. } if !self.egui.ctx.egui_wants_pointer_input() => {
@@ -114,6 +117,9 @@ impl Running {
                 "1" => s.tool = Tool::Orbit,
                 "2" | "p" => s.tool = Tool::Pour,
                 "3" | "d" => s.tool = Tool::Dig,
+                "4" => s.tool = Tool::Rock,
+                "5" => s.tool = Tool::Source,
+                "x" => self.clear_sources = true,
                 "w" => s.wind_strength = if s.wind_strength > 0.0 { 0.0 } else { WIND_KEY_STRENGTH },
                 "t" => s.turntable = !s.turntable,
                 _ => {}

@@ -34,8 +34,9 @@ use super::handoff::Handoff;
 use super::stats::Stats;
 use super::tools::ToolState;
 use super::view::GridView;
-use super::{default_scene, ui, Settings};
+use super::{ui, Opening, Settings};
 use crate::error::{AppError, AppResult};
+use crate::scene::Scene;
 
 /// The event loop's handler: the running sandbox once the window is open, or why it stopped.
 pub struct App {
@@ -43,15 +44,18 @@ pub struct App {
     initial: Settings,
     /// Whether the simulation runs on the window's device instead of a device of its own.
     one_device: bool,
+    /// The scene it opens, when not the default drop.
+    scene: Option<Scene>,
     running: Option<Running>,
     error: Option<AppError>,
 }
 
 impl App {
-    /// A sandbox that opens with `settings`; with `one_device`, the simulation shares the
-    /// window's device (the mass is then copied on the GPU).
-    pub fn new(settings: Settings, one_device: bool) -> Self {
-        Self { initial: settings, one_device, running: None, error: None }
+    /// A sandbox that opens with `settings` on `scene` (the default drop without one); with
+    /// `one_device`, the simulation shares the window's device (the mass is then copied on
+    /// the GPU).
+    pub fn new(settings: Settings, one_device: bool, scene: Option<Scene>) -> Self {
+        Self { initial: settings, one_device, scene, running: None, error: None }
     }
 
     /// How the event loop ended.
@@ -65,7 +69,7 @@ impl ApplicationHandler for App {
         if self.running.is_some() {
             return;
         }
-        match Running::new(event_loop, self.initial.clone(), self.one_device) {
+        match Running::new(event_loop, self.initial.clone(), self.one_device, self.scene.take()) {
             Ok(r) => self.running = Some(r),
             Err(e) => {
                 self.error = Some(e);
@@ -91,6 +95,11 @@ impl ApplicationHandler for App {
     }
 }
 
+/// The scene's line in the panel: its name and grid.
+fn scene_line(name: &str, size: [u32; 3]) -> String {
+    format!("{name} ({}×{}×{})", size[0], size[1], size[2])
+}
+
 /// The open sandbox: what it draws with, what it simulates, and what the user set and holds.
 struct Running {
     screen: Screen,
@@ -108,6 +117,11 @@ struct Running {
     applied: Settings,
     /// A reset was asked for and not applied yet.
     reset: bool,
+    /// The scene a reset starts again from (dropped for the default drop when the grid size
+    /// is changed in the panel).
+    scene: Option<Scene>,
+    /// The sources are to be cleared (between batches).
+    clear_sources: bool,
     camera: OrbitCamera,
     pointer: Pointer,
     host: HostMass,
@@ -115,18 +129,23 @@ struct Running {
 }
 
 impl Running {
-    fn new(event_loop: &ActiveEventLoop, settings: Settings, one_device: bool) -> AppResult<Self> {
+    fn new(event_loop: &ActiveEventLoop, settings: Settings, one_device: bool, scene: Option<Scene>) -> AppResult<Self> {
         let Opened { screen, adapter_line, sim_device, sim_queue } = window::open(event_loop, one_device)?;
         let (device, queue) = (&screen.device, &screen.queue);
         let renderer = Renderer::new(device, screen.config.format).map_err(AppError::run)?;
         let egui = ui::EguiLayer::new(&screen.window, device, screen.config.format);
         let params = settings.params().map_err(AppError::run)?;
-        let state = default_scene(settings.grid);
+        let Opening { name, state, exchange } = Opening::of(scene.as_ref(), settings.grid);
         let handoff = Handoff::between(&sim_device, device);
-        let batches = Batches::new(sim_device, sim_queue, &state, params, settings.max_steps)?;
-        let view = GridView::new(device, queue, batches.world().texture_layout(), state.size(), &state.mass)?;
+        let mut batches = Batches::new(sim_device, sim_queue, &state, params, settings.max_steps)?;
+        let sources = exchange.sources.len();
+        batches.set_exchange(exchange)?;
+        let mut view = GridView::new(device, queue, batches.world().texture_layout(), state.size(), &state.mass)?;
+        view.set_rock(device, queue, state.solid());
         log::info!("sandbox on {adapter_line}; {}", handoff.describe());
-        let stats = Stats::new(adapter_line, batches.timestamps(), state.total_mass());
+        let mut stats = Stats::new(adapter_line, batches.timestamps(), state.total_mass());
+        stats.overlay.sources = sources;
+        stats.overlay.scene = name.map(|n| scene_line(&n, state.size()));
         Ok(Self {
             screen,
             egui,
@@ -140,6 +159,8 @@ impl Running {
             applied: settings.clone(),
             settings,
             reset: false,
+            scene,
+            clear_sources: false,
             pointer: Pointer::default(),
             host: HostMass::new(state.mass),
             pacing: Pacing::new(),

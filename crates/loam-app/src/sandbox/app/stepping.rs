@@ -1,18 +1,22 @@
 //! The simulation's side of a tick: the batch that landed is collected, the held tool edits
-//! the world between batches, the due steps are launched; the panel's buttons and changed
-//! settings are applied. Each batch and edit brings the mass to the host's copy and to the view
-//! (see [`Handoff`](super::super::handoff::Handoff)).
+//! the world between batches (sand by brush strokes, rock by rewriting the state, sources by
+//! setting them again), the due steps are launched; the panel's buttons and changed settings
+//! are applied. Each batch and edit brings the mass to the host's copy and to the view (see
+//! [`Handoff`](super::super::handoff::Handoff)).
 
 use std::time::Instant;
 
 use loam_render::OrbitCamera;
 
-use super::super::batches::Landed;
+use glam::Vec3;
+use loam_core::{Shape, Source};
+
+use super::super::batches::{Landed, RockEdit};
 use super::super::pick::HeightField;
-use super::super::tools::{Brush, Moved};
+use super::super::tools::{Action, Brush, Edit, Moved};
 use super::super::view::ISO;
-use super::super::{default_scene, ui};
-use super::Running;
+use super::super::{ui, Opening, SOURCE_RADIUS, SOURCE_RATE};
+use super::{scene_line, Running};
 use crate::error::AppResult;
 
 /// The host's copy of the mass, and the height field the cursor is picked on.
@@ -39,6 +43,9 @@ impl Running {
             self.land(landed);
         }
         if self.batches.idle() {
+            if std::mem::take(&mut self.clear_sources) {
+                self.set_sources(Vec::new())?;
+            }
             self.use_tool()?;
         }
         self.batches.schedule(frame_s, self.settings.paused, self.settings.max_steps);
@@ -60,22 +67,75 @@ impl Running {
         self.handoff.update(&mut self.view, device, queue, self.batches.world(), &self.host.mass, new)
     }
 
-    /// The held tool's edit, when one is owed: a brush stroke on the GPU (nothing is read
-    /// back), applied alike to the host's copy of the mass, which counts the mass it moved.
+    /// The held tool's edit, when one is owed.
     fn use_tool(&mut self) -> AppResult<()> {
         let s = &self.settings;
-        let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount };
+        let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount, invert: self.pointer.shift };
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let size = self.view.size();
-        let Some(edit) = self.tools.tick(Instant::now(), brush, hit, size[1]) else { return Ok(()) };
+        let Some(action) = self.tools.tick(Instant::now(), brush, hit, size[1]) else { return Ok(()) };
+        match action {
+            Action::Brush(edit) => self.brush(edit)?,
+            Action::Rock { centre, radius, add } => self.rock(centre, radius, add)?,
+            Action::Source { centre } => {
+                // One source a click, however long the button is held.
+                self.tools.release();
+                let mut sources = self.batches.exchange().sources;
+                sources.push(Source { region: Shape::Sphere { centre: centre.to_array(), radius: SOURCE_RADIUS }, rate: SOURCE_RATE, velocity: [0.0; 3] });
+                self.set_sources(sources)?;
+            }
+        }
+        self.pacing.redraw = true;
+        Ok(())
+    }
+
+    /// A brush stroke on the GPU (nothing is read back), applied alike to the host's copy of
+    /// the mass (outside the rock, as the world applies it), which counts the mass it moved.
+    fn brush(&mut self, edit: Edit) -> AppResult<()> {
+        let size = self.view.size();
         let Some(stroke) = edit.stroke(size) else { return Ok(()) };
+        let stroke = stroke.outside_rock(self.batches.world().solid());
         self.batches.brush(&stroke)?;
         let mut edited = self.host.mass.clone();
         let moved = loam_core::cpu::brush::brush_fields(&stroke, size, &mut edited, None);
         self.stats.edit(Moved { poured: moved.poured, dug: moved.dug });
         self.hand_to_view(&edited);
-        self.host.heights = Some(HeightField::from_mass(size, &edited, ISO));
+        self.host.heights = Some(HeightField::from_mass(size, &edited, self.batches.world().solid(), ISO));
         self.host.mass = edited;
+        Ok(())
+    }
+
+    /// Rock made (`add`) or cleared in a ball: the world's state is read back, edited (its sand
+    /// pushed up out of the new rock, none lost) and written again; the rock is meshed again.
+    fn rock(&mut self, centre: Vec3, radius: f32, add: bool) -> AppResult<()> {
+        let shape = Shape::Sphere { centre: centre.to_array(), radius };
+        match self.batches.edit_rock(&shape, add)? {
+            RockEdit::Unchanged => {}
+            RockEdit::Refused(why) => self.stats.overlay.message = Some(format!("rock: {why}")),
+            RockEdit::Done { state, dropped_sources } => {
+                let (device, queue) = (&self.screen.device, &self.screen.queue);
+                self.view.set_rock(device, queue, state.solid());
+                self.view.upload(queue, &state.mass);
+                self.host.heights = Some(HeightField::from_mass(state.size(), &state.mass, state.solid(), ISO));
+                self.host.mass = state.mass;
+                self.stats.overlay.sources = self.batches.exchange().sources.len();
+                if dropped_sources > 0 {
+                    self.stats.overlay.message = Some(format!("the rock buried {dropped_sources} source(s): removed"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the world's sources (its sinks kept); what earlier ones poured stays counted.
+    fn set_sources(&mut self, sources: Vec<Source>) -> AppResult<()> {
+        let mut exchange = self.batches.exchange();
+        exchange.sources = sources;
+        let n = exchange.sources.len();
+        match self.batches.set_exchange(exchange) {
+            Ok(()) => self.stats.overlay.sources = n,
+            Err(e) => self.stats.overlay.message = Some(format!("source: {e}")),
+        }
         self.pacing.redraw = true;
         Ok(())
     }
@@ -83,6 +143,11 @@ impl Running {
     /// The panel's buttons, then its changed settings.
     pub(super) fn act(&mut self, actions: ui::Actions) -> AppResult<()> {
         self.reset |= actions.reset;
+        self.clear_sources |= actions.clear_sources;
+        if actions.default_drop {
+            self.scene = None;
+            self.reset = true;
+        }
         if actions.step {
             self.settings.paused = true;
             self.batches.single_step();
@@ -108,11 +173,22 @@ impl Running {
         self.stats.overlay.message = None;
         let new_grid = self.settings.grid != self.applied.grid;
         if new_grid || std::mem::take(&mut self.reset) {
-            let state = default_scene(self.settings.grid);
-            self.batches.restart(&state, params.clone())?;
-            self.view.restart(&self.screen.device, &self.screen.queue, state.size(), &state.mass)?;
-            self.stats.restart(state.total_mass());
             if new_grid {
+                // A grid size from the panel: the default drop in it.
+                self.scene = None;
+            }
+            let Opening { name, state, exchange } = Opening::of(self.scene.as_ref(), self.settings.grid);
+            let size_changed = state.size() != self.view.size();
+            self.batches.restart(&state, params.clone())?;
+            let sources = exchange.sources.len();
+            self.batches.set_exchange(exchange)?;
+            let (device, queue) = (&self.screen.device, &self.screen.queue);
+            self.view.restart(device, queue, state.size(), &state.mass)?;
+            self.view.set_rock(device, queue, state.solid());
+            self.stats.restart(state.total_mass());
+            self.stats.overlay.sources = sources;
+            self.stats.overlay.scene = name.map(|n| scene_line(&n, state.size()));
+            if size_changed {
                 self.camera = OrbitCamera::framing(state.size());
             }
             self.host = HostMass::new(state.mass);
