@@ -101,19 +101,26 @@ pub struct Stats {
     frames: u32,
     steps: u64,
     last_refresh: Instant,
+    /// The tools' and the exchange's account as of the host's mass now: shown with that mass,
+    /// on the refresh, so that the drift line never reads a mass and an account of different
+    /// moments.
+    poured: u64,
+    dug: u64,
+    exchanged: Exchanged,
 }
 
 impl Stats {
     /// Statistics for a world that starts with `start_units` of mass.
     pub fn new(adapter: String, timestamps: bool, start_units: u64) -> Self {
         let overlay = Overlay { adapter, timestamps, start_units, ..Default::default() };
-        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD }
+        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD, poured: 0, dug: 0, exchanged: Exchanged::default() }
     }
 
     /// A new world (reset or new grid): the mass account starts again, the timings stay.
     pub fn restart(&mut self, start_units: u64) {
         let o = &mut self.overlay;
         (o.start_units, o.poured_units, o.dug_units, o.exchanged) = (start_units, 0, 0, Exchanged::default());
+        (self.poured, self.dug, self.exchanged) = (0, 0, Exchanged::default());
         self.last_refresh = Instant::now() - READBACK_PERIOD;
     }
 
@@ -132,10 +139,10 @@ impl Stats {
         self.frames += 1;
     }
 
-    /// Counts what an edit moved.
+    /// Counts what an edit moved (shown from the next refresh).
     pub fn edit(&mut self, moved: Moved) {
-        self.overlay.poured_units += moved.poured;
-        self.overlay.dug_units += moved.dug;
+        self.poured += moved.poured;
+        self.dug += moved.dug;
     }
 
     /// Counts a batch of steps that landed, with its timings; `step_wall_ms` is the smoothed
@@ -143,8 +150,8 @@ impl Stats {
     pub fn batch(&mut self, landed: &Landed, step_wall_ms: f64) {
         self.steps += landed.steps as u64;
         let n = landed.steps.max(1) as f64;
+        self.exchanged = landed.exchanged;
         let o = &mut self.overlay;
-        o.exchanged = landed.exchanged;
         o.step_wall_ms = step_wall_ms;
         o.active_bricks = landed.active_bricks;
         if let Some(passes) = &landed.passes_ms {
@@ -159,6 +166,7 @@ impl Stats {
         let elapsed = self.last_refresh.elapsed().as_secs_f64().max(1e-6);
         let o = &mut self.overlay;
         o.mass_units = mass.iter().map(|&m| m as u64).sum();
+        (o.poured_units, o.dug_units, o.exchanged) = (self.poured, self.dug, self.exchanged);
         o.mass = o.mass_units as f64 / MASS_ONE as f64;
         o.overflowed = mass.iter().filter(|&&m| m > MASS_ONE).count() as u64;
         o.fps = self.frames as f64 / elapsed;
@@ -204,13 +212,15 @@ mod tests {
         let mut s = Stats::new("test".into(), false, 1000);
         s.edit(Moved { poured: 300, dug: 0 });
         s.edit(Moved { poured: 0, dug: 100 });
-        assert_eq!(s.overlay.expected_units(), 1200);
+        // Shown with the mass they go with, on the refresh.
+        assert_eq!(s.overlay.expected_units(), 1000);
         s.refresh(&[700, 500], 0, 0, Instant::now());
+        assert_eq!(s.overlay.expected_units(), 1200);
         assert_eq!((s.overlay.mass_units, s.overlay.drift_units()), (1200, 0));
         s.refresh(&[700, 501], 0, 0, Instant::now());
         assert_eq!(s.overlay.drift_units(), 1);
         // Sources and sinks count like the tools: 1200 + 50 - 20.
-        s.overlay.exchanged = Exchanged { poured: 50, drained: 20 };
+        s.exchanged = Exchanged { poured: 50, drained: 20 };
         s.refresh(&[700, 530], 0, 0, Instant::now());
         assert_eq!((s.overlay.expected_units(), s.overlay.drift_units()), (1230, 0));
         s.restart(1230);

@@ -109,12 +109,24 @@ impl Running {
     /// pushed up out of the new rock, none lost) and written again; the rock is meshed again.
     fn rock(&mut self, centre: Vec3, radius: f32, add: bool) -> AppResult<()> {
         let shape = Shape::Sphere { centre: centre.to_array(), radius };
+        let start = Instant::now();
         match self.batches.edit_rock(&shape, add)? {
             RockEdit::Unchanged => {}
             RockEdit::Refused(why) => self.stats.overlay.message = Some(format!("rock: {why}")),
             RockEdit::Done { state, dropped_sources } => {
+                let edited_ms = start.elapsed().as_secs_f64() * 1e3;
                 let (device, queue) = (&self.screen.device, &self.screen.queue);
                 self.view.set_rock(device, queue, state.solid());
+                log::info!(
+                    "rock {} at ({:.1}, {:.1}, {:.1}): {} rock voxels, {} rock triangles; state read back and written in {edited_ms:.1} ms, meshed in {:.1} ms",
+                    if add { "made" } else { "cleared" },
+                    centre.x,
+                    centre.y,
+                    centre.z,
+                    state.solid().count(),
+                    self.view.rock_triangles(),
+                    start.elapsed().as_secs_f64() * 1e3 - edited_ms
+                );
                 self.view.upload(queue, &state.mass);
                 self.host.heights = Some(HeightField::from_mass(state.size(), &state.mass, state.solid(), ISO));
                 self.host.mass = state.mass;
