@@ -1,9 +1,11 @@
 //! The overlay's figures and the statistics behind them: frame and step rates, timings, and the
-//! mass with its drift from what the start and the tools' edits account for.
+//! mass with its drift from what the start, the tools' edits and the sources and sinks account
+//! for.
 
 use std::time::{Duration, Instant};
 
 use loam_core::units::MASS_ONE;
+use loam_core::Exchanged;
 
 use super::batches::Landed;
 use super::tools::Moved;
@@ -54,10 +56,19 @@ pub struct Overlay {
     pub poured_units: u64,
     /// Mass the tools dug since the start, units.
     pub dug_units: u64,
+    /// Mass the sources poured and the sinks drained since the start, units, as of the mass
+    /// the host holds.
+    pub exchanged: Exchanged,
+    /// Sources the world has now.
+    pub sources: usize,
+    /// The scene and its grid, when one was opened.
+    pub scene: Option<String>,
     /// Voxels above capacity.
     pub overflowed: u64,
-    /// Triangles drawn.
+    /// Triangles drawn of the sand's surface.
     pub triangles: u32,
+    /// Triangles drawn of the rock's (0 without rock).
+    pub rock_triangles: u32,
     /// Steps run.
     pub steps: u64,
     /// The adapter.
@@ -69,9 +80,11 @@ pub struct Overlay {
 }
 
 impl Overlay {
-    /// Mass expected from the start and the tools' edits: start + poured − dug, units.
+    /// Mass expected from the start, the tools' edits and the sources and sinks: start +
+    /// poured − dug + sources' poured − sinks' drained, units.
     pub fn expected_units(&self) -> i128 {
-        self.start_units as i128 + self.poured_units as i128 - self.dug_units as i128
+        self.start_units as i128 + self.poured_units as i128 - self.dug_units as i128 + self.exchanged.poured as i128
+            - self.exchanged.drained as i128
     }
 
     /// Measured minus expected mass, units (0: mass is conserved and the tools count exactly).
@@ -88,19 +101,26 @@ pub struct Stats {
     frames: u32,
     steps: u64,
     last_refresh: Instant,
+    /// The tools' and the exchange's account as of the host's mass now: shown with that mass,
+    /// on the refresh, so that the drift line never reads a mass and an account of different
+    /// moments.
+    poured: u64,
+    dug: u64,
+    exchanged: Exchanged,
 }
 
 impl Stats {
     /// Statistics for a world that starts with `start_units` of mass.
     pub fn new(adapter: String, timestamps: bool, start_units: u64) -> Self {
         let overlay = Overlay { adapter, timestamps, start_units, ..Default::default() };
-        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD }
+        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD, poured: 0, dug: 0, exchanged: Exchanged::default() }
     }
 
     /// A new world (reset or new grid): the mass account starts again, the timings stay.
     pub fn restart(&mut self, start_units: u64) {
         let o = &mut self.overlay;
-        (o.start_units, o.poured_units, o.dug_units) = (start_units, 0, 0);
+        (o.start_units, o.poured_units, o.dug_units, o.exchanged) = (start_units, 0, 0, Exchanged::default());
+        (self.poured, self.dug, self.exchanged) = (0, 0, Exchanged::default());
         self.last_refresh = Instant::now() - READBACK_PERIOD;
     }
 
@@ -119,10 +139,10 @@ impl Stats {
         self.frames += 1;
     }
 
-    /// Counts what an edit moved.
+    /// Counts what an edit moved (shown from the next refresh).
     pub fn edit(&mut self, moved: Moved) {
-        self.overlay.poured_units += moved.poured;
-        self.overlay.dug_units += moved.dug;
+        self.poured += moved.poured;
+        self.dug += moved.dug;
     }
 
     /// Counts a batch of steps that landed, with its timings; `step_wall_ms` is the smoothed
@@ -130,6 +150,7 @@ impl Stats {
     pub fn batch(&mut self, landed: &Landed, step_wall_ms: f64) {
         self.steps += landed.steps as u64;
         let n = landed.steps.max(1) as f64;
+        self.exchanged = landed.exchanged;
         let o = &mut self.overlay;
         o.step_wall_ms = step_wall_ms;
         o.active_bricks = landed.active_bricks;
@@ -145,6 +166,7 @@ impl Stats {
         let elapsed = self.last_refresh.elapsed().as_secs_f64().max(1e-6);
         let o = &mut self.overlay;
         o.mass_units = mass.iter().map(|&m| m as u64).sum();
+        (o.poured_units, o.dug_units, o.exchanged) = (self.poured, self.dug, self.exchanged);
         o.mass = o.mass_units as f64 / MASS_ONE as f64;
         o.overflowed = mass.iter().filter(|&&m| m > MASS_ONE).count() as u64;
         o.fps = self.frames as f64 / elapsed;
@@ -154,7 +176,7 @@ impl Stats {
         o.steps = steps;
         o.readback_ms = host_start.elapsed().as_secs_f64() * 1e3;
         log::info!(
-            "fps {:.1} | frame {:.1} ms | {} ({} bricks) | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}) | overflowed {} | {} triangles",
+            "fps {:.1} | frame {:.1} ms | {} ({} bricks) | step {:.1} ms wall, {:.1} ms timestamps ({:.2} steps/s) | surface {:.1} ms wall, {:.1} ms timestamps | draw {:.1} ms wall | readback {:.1} ms | mass {:.3} voxels (drift {} units; poured {}, dug {}, sources {}, sinks {}) | overflowed {} | {} triangles",
             o.fps,
             o.frame_ms,
             if o.asleep { "asleep" } else { "awake" },
@@ -170,6 +192,8 @@ impl Stats {
             o.drift_units(),
             o.poured_units,
             o.dug_units,
+            o.exchanged.poured,
+            o.exchanged.drained,
             o.overflowed,
             o.triangles
         );
@@ -188,12 +212,18 @@ mod tests {
         let mut s = Stats::new("test".into(), false, 1000);
         s.edit(Moved { poured: 300, dug: 0 });
         s.edit(Moved { poured: 0, dug: 100 });
-        assert_eq!(s.overlay.expected_units(), 1200);
+        // Shown with the mass they go with, on the refresh.
+        assert_eq!(s.overlay.expected_units(), 1000);
         s.refresh(&[700, 500], 0, 0, Instant::now());
+        assert_eq!(s.overlay.expected_units(), 1200);
         assert_eq!((s.overlay.mass_units, s.overlay.drift_units()), (1200, 0));
         s.refresh(&[700, 501], 0, 0, Instant::now());
         assert_eq!(s.overlay.drift_units(), 1);
-        s.restart(1201);
-        assert_eq!((s.overlay.poured_units, s.overlay.dug_units, s.overlay.drift_units()), (0, 0, 0));
+        // Sources and sinks count like the tools: 1200 + 50 - 20.
+        s.exchanged = Exchanged { poured: 50, drained: 20 };
+        s.refresh(&[700, 530], 0, 0, Instant::now());
+        assert_eq!((s.overlay.expected_units(), s.overlay.drift_units()), (1230, 0));
+        s.restart(1230);
+        assert_eq!((s.overlay.poured_units, s.overlay.dug_units, s.overlay.exchanged, s.overlay.drift_units()), (0, 0, Exchanged::default(), 0));
     }
 }
