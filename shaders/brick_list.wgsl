@@ -26,17 +26,28 @@
 // a voxel of the brick (Solid::bricks_near). Elsewhere no check loads `solid`.
 @group(1) @binding(6) var<storage, read> rock_near: array<u32>;
 
+// Whether the world holds rock: the kernels are compiled both ways (gpu/stages), so that a world
+// without rock runs the code it ran before rock existed, every check folded away.
+override ROCK: bool = true;
+
 // Whether this invocation's voxel has rock within reach: set by listed_voxel.
 var<private> near_rock: bool;
 
 // Whether voxel p (inside the grid, within the checks' reach of this invocation's voxel) is rock.
+// A loop rather than a branch: lavapipe runs the body of a branch that no lane takes (the load
+// with it) but leaves a loop once every lane has (slope.wgsl's lanes()), so a group far from
+// rock loads nothing.
 fn is_rock(p: vec3<i32>) -> bool {
-    if !near_rock {
+    if !ROCK {
         return false;
     }
-    let q = vec3<u32>(p);
-    let i = q.x + u.size.x * (q.y + u.size.y * q.z);
-    return ((solid[i >> 5u] >> (i & 31u)) & 1u) != 0u;
+    var rock = false;
+    for (var n = select(0u, 1u, near_rock); n > 0u; n--) {
+        let q = vec3<u32>(p);
+        let i = q.x + u.size.x * (q.y + u.size.y * q.z);
+        rock = ((solid[i >> 5u] >> (i & 31u)) & 1u) != 0u;
+    }
+    return rock;
 }
 
 // Whether sand may be at p: inside the grid and not rock. Rock bounds the sand as the grid's
@@ -66,7 +77,11 @@ fn listed_voxel(wg: vec3<u32>, ng: vec3<u32>, lid: vec3<u32>) -> ListedVoxel {
     let sub = vec3<u32>(w & mask, (w >> shift) & mask, (w >> (2u * shift)) & mask);
     let v = c * bricks.edge + sub * WORKGROUP_EDGE + lid;
     let b = c.x + bricks.grid.x * (c.y + bricks.grid.y * c.z);
-    near_rock = bricks.rock != 0u && rock_near[b] != 0u;
+    // In a loop, so that a grid without rock loads no flag either (is_rock says why).
+    near_rock = false;
+    for (var n = select(0u, 1u, ROCK && bricks.rock != 0u); n > 0u; n--) {
+        near_rock = rock_near[b] != 0u;
+    }
     return ListedVoxel(vec3<i32>(v), b, all(v < u.size));
 }
 

@@ -136,7 +136,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     check_writable("out", &out)?;
     let frame_size = parse_size(&args.size)?;
     let iso = check_iso(args.iso)?;
-    let Initial { state, params, steps, .. } = initial(&args.input, &args.params, 0)?;
+    let Initial { state, params, steps, exchange, .. } = initial(&args.input, &args.params, 0)?;
     let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
     let gpu = Gpu::open()?;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
@@ -145,6 +145,8 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
         return Err(AppError::input(format!("--size {}x{}: this adapter allows at most {limit} per side", frame_size[0], frame_size[1])));
     }
     let mut sim = Sim::new(Some(&gpu), &state, params)?;
+    // A scene's sources and sinks run while it is stepped, as in `simulate`.
+    sim.set_exchange(exchange)?;
     sim.step(steps);
     let world = match &sim {
         Sim::Gpu(_, w) => w,

@@ -234,3 +234,26 @@ fn an_hourglass_stays_symmetric_bit_for_bit_while_it_drains() {
         assert!(below > 20 * loam_core::units::MASS_ONE as u64, "{model}: sand drains through the neck ({below} units)");
     }
 }
+
+#[test]
+fn a_world_given_rock_later_runs_its_rock_kernels() {
+    let Some((g, _lock)) = gpu() else {
+        return;
+    };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    // Made without rock (the kernels compiled without it), then given a state with rock, then
+    // one without again: each time the GPU matches the CPU reference.
+    let plain = random_state([12, 14, 10], 4, 0.4, 30.0);
+    let rocky = with_rock(plain.clone(), 9, 0.2);
+    let params = SimParams::default();
+    let mut world = World::new(device, queue, g.pipelines.clone(), &plain, params.clone()).unwrap();
+    for state in [&rocky, &plain, &rocky] {
+        world.set_state(queue, state).unwrap();
+        world.step(device, queue, 15);
+        let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+        cpu.step_n(15);
+        let got = world.read_state(device, queue).unwrap();
+        assert_identical(cpu.state(), &got, &format!("{} rock voxels", state.solid().count()));
+        assert_eq!(sand_in_rock(&got), 0);
+    }
+}

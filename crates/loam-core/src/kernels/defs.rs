@@ -48,7 +48,7 @@ pub const ADVECT: KernelDef = KernelDef {
     label: "loam.advect",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::CONTACT, shaders::SLOPE_FLAGS, shaders::ADVECT],
     entry_points: &[EntryPoint { name: "advect", label: "loam.advect", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &["MODEL", "K"],
+    overrides: &["ROCK", "MODEL", "K"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -70,7 +70,7 @@ pub const ADVECT_SCATTER: KernelDef = KernelDef {
         EntryPoint { name: "scatter", label: "loam.advect.scatter", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "resolve", label: "loam.advect.resolve", workgroup: BRICK_GROUP, groups: 2 },
     ],
-    overrides: &["MODEL"],
+    overrides: &["ROCK", "MODEL"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -92,7 +92,7 @@ pub const WIND: KernelDef = KernelDef {
     label: "loam.wind",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::WIND],
     entry_points: &[EntryPoint { name: "wind", label: "loam.wind", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &[],
+    overrides: &["ROCK"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -112,7 +112,7 @@ pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
     label: "loam.slope_heights",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_HEIGHTS],
     entry_points: &[EntryPoint { name: "slope_heights", label: "loam.slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &[],
+    overrides: &["ROCK"],
     groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
 };
 
@@ -121,7 +121,7 @@ pub const SLOPE_FLUX: KernelDef = KernelDef {
     label: "loam.slope_flux",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_FLUX, shaders::SLOPE],
     entry_points: &[EntryPoint { name: "slope_flux", label: "loam.slope_flux", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &[],
+    overrides: &["ROCK"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -143,7 +143,7 @@ pub const SLOPE_APPLY: KernelDef = KernelDef {
         EntryPoint { name: "slope_apply", label: "loam.slope_apply", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "copy_back", label: "loam.slope_apply.copy_back", workgroup: BRICK_GROUP, groups: 2 },
     ],
-    overrides: &[],
+    overrides: &["ROCK"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -168,7 +168,7 @@ pub const OVERFLOW: KernelDef = KernelDef {
         EntryPoint { name: "overflow", label: "loam.overflow", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "copy_back", label: "loam.overflow.copy_back", workgroup: BRICK_GROUP, groups: 2 },
     ],
-    overrides: &["HEURISTIC"],
+    overrides: &["ROCK", "HEURISTIC"],
     groups: &[
         &[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "mass_out", MASS_WRITE)],
         BRICK_LIST_GROUP,

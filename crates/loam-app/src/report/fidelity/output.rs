@@ -174,51 +174,6 @@ pub fn runout_plot(collapses: &[(f64, f64)]) -> Result<Vec<u8>, String> {
     render(&[runout_panel(collapses)], 1, 900, 560, "Axisymmetric collapses of full sand columns (repose 33°), against Lube et al. (2004)")
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::report::plot::{colour, legend_entries, LEGEND_W};
-
-    /// The collapses of docs/fidelity.md (a, runout).
-    const MEASURED: [(f64, f64); 8] = [(0.49, 0.303), (0.98, 0.603), (1.47, 0.835), (1.97, 0.976), (2.95, 1.266), (3.93, 1.511), (5.90, 1.884), (7.87, 2.214)];
-
-    #[test]
-    fn the_runout_legend_lists_what_is_drawn_and_the_laws_are_lines() {
-        let panel = runout_panel(&MEASURED);
-        let (entries, front) = legend_entries(std::slice::from_ref(&panel));
-        assert!(!front, "no Pareto front is drawn, so none is listed");
-        let drawn: Vec<(&str, bool, bool)> = entries.iter().map(|e| (e.series.as_str(), e.dots, e.line)).collect();
-        assert_eq!(drawn, [("Loam, sand model", true, false), ("Lube et al. 2004", false, true), ("quasi-static cone", false, true)]);
-        // The law's two pieces meet the break, each on its own formula.
-        let (short, tall) = (&panel.curves[0].samples, &panel.curves[1].samples);
-        assert_eq!(short.last(), Some(&(LUBE_BREAK, 1.24 * LUBE_BREAK)));
-        assert_eq!(tall.first(), Some(&(LUBE_BREAK, 1.6 * LUBE_BREAK.sqrt())));
-        assert!(short.iter().chain(tall).all(|&(a, r)| a == LUBE_BREAK || r == lube_runout(a)));
-        assert!(short.len() + tall.len() > 100);
-    }
-
-    #[test]
-    fn the_runout_plot_draws_the_law_as_an_unbroken_line() {
-        let bytes = runout_plot(&MEASURED).unwrap();
-        // Left for a look: the temp folder's loam-runout-test.png.
-        let _ = std::fs::write(std::env::temp_dir().join("loam-runout-test.png"), &bytes);
-        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
-        let (w, h) = (reader.info().width as usize, reader.info().height as usize);
-        let mut px = vec![0; reader.output_buffer_size()];
-        reader.next_frame(&mut px).unwrap();
-        let (series, _) = legend_entries(&[runout_panel(&MEASURED)]);
-        let names: Vec<String> = series.into_iter().map(|e| e.series).collect();
-        let law = colour(&names, "Lube et al. 2004");
-        // The panel's columns, left of the legend (which draws a sample of the line).
-        let columns: Vec<usize> = (0..w - LEGEND_W as usize).filter(|&x| (0..h).any(|y| px[3 * (y * w + x)..][..3] == [law.0, law.1, law.2])).collect();
-        // Every pixel column between the curve's first and last holds it (dots 12% apart
-        // would leave gaps), over most of the plot's width.
-        let (first, last) = (columns[0], *columns.last().unwrap());
-        assert_eq!(columns.len(), last - first + 1, "the law's line has gaps");
-        assert!(last - first > w / 2, "the law spans {first}..{last} of {w} pixels");
-    }
-}
-
 /// The rock experiments' figures, for fidelity.md and fidelity.csv.
 pub struct RockFigures<'a> {
     /// Silos of every orifice, 1.5 widths of fill, g.
@@ -305,4 +260,49 @@ pub fn rock_csv(r: &RockFigures) -> String {
         s.push_str(&format!("silo_discharge,D/fill/g,{}/{:.1}/{:.3},{},{:.4},{}\n", d.d, d.fill, d.gravity, opt(d.rate, 4), beverloo(d.d, d.gravity), d.steps));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::plot::{colour, legend_entries, LEGEND_W};
+
+    /// The collapses of docs/fidelity.md (a, runout).
+    const MEASURED: [(f64, f64); 8] = [(0.49, 0.303), (0.98, 0.603), (1.47, 0.835), (1.97, 0.976), (2.95, 1.266), (3.93, 1.511), (5.90, 1.884), (7.87, 2.214)];
+
+    #[test]
+    fn the_runout_legend_lists_what_is_drawn_and_the_laws_are_lines() {
+        let panel = runout_panel(&MEASURED);
+        let (entries, front) = legend_entries(std::slice::from_ref(&panel));
+        assert!(!front, "no Pareto front is drawn, so none is listed");
+        let drawn: Vec<(&str, bool, bool)> = entries.iter().map(|e| (e.series.as_str(), e.dots, e.line)).collect();
+        assert_eq!(drawn, [("Loam, sand model", true, false), ("Lube et al. 2004", false, true), ("quasi-static cone", false, true)]);
+        // The law's two pieces meet the break, each on its own formula.
+        let (short, tall) = (&panel.curves[0].samples, &panel.curves[1].samples);
+        assert_eq!(short.last(), Some(&(LUBE_BREAK, 1.24 * LUBE_BREAK)));
+        assert_eq!(tall.first(), Some(&(LUBE_BREAK, 1.6 * LUBE_BREAK.sqrt())));
+        assert!(short.iter().chain(tall).all(|&(a, r)| a == LUBE_BREAK || r == lube_runout(a)));
+        assert!(short.len() + tall.len() > 100);
+    }
+
+    #[test]
+    fn the_runout_plot_draws_the_law_as_an_unbroken_line() {
+        let bytes = runout_plot(&MEASURED).unwrap();
+        // Left for a look: the temp folder's loam-runout-test.png.
+        let _ = std::fs::write(std::env::temp_dir().join("loam-runout-test.png"), &bytes);
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+        let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+        let mut px = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut px).unwrap();
+        let (series, _) = legend_entries(&[runout_panel(&MEASURED)]);
+        let names: Vec<String> = series.into_iter().map(|e| e.series).collect();
+        let law = colour(&names, "Lube et al. 2004");
+        // The panel's columns, left of the legend (which draws a sample of the line).
+        let columns: Vec<usize> = (0..w - LEGEND_W as usize).filter(|&x| (0..h).any(|y| px[3 * (y * w + x)..][..3] == [law.0, law.1, law.2])).collect();
+        // Every pixel column between the curve's first and last holds it (dots 12% apart
+        // would leave gaps), over most of the plot's width.
+        let (first, last) = (columns[0], *columns.last().unwrap());
+        assert_eq!(columns.len(), last - first + 1, "the law's line has gaps");
+        assert!(last - first > w / 2, "the law spans {first}..{last} of {w} pixels");
+    }
 }

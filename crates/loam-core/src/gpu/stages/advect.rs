@@ -3,7 +3,7 @@
 //! atomics, then resolves them over the bricks `loam.resolve_bricks` plans. The CPU port is
 //! [`crate::cpu::advect`]; both ways give its bits.
 
-use super::{StepEncoder, WorldResources};
+use super::{with_rock, StepEncoder, WorldResources, ROCK_VARIANTS};
 use crate::gpu::bricks::{first_group, pair, BrickList, BrickPipelines, Bricks};
 use crate::kernels::{ComputeKernel, Resource, ADVECT, ADVECT_SCATTER, RESOLVE_BRICKS};
 use crate::params::{Model, Reach};
@@ -36,30 +36,32 @@ pub(crate) struct AdvectPipelines {
     gather_layout: wgpu::BindGroupLayout,
     scatter_layout: wgpu::BindGroupLayout,
     resolve_plan_layout: wgpu::BindGroupLayout,
-    /// gather[K index][model], for the seed's K: the kernels are specialised on both.
-    gather: Vec<[ComputeKernel; 2]>,
-    /// By model (`Model as usize`), like `gather`.
-    scatter: [ComputeKernel; 2],
-    resolve: [ComputeKernel; 2],
+    /// gather[K index][rock][model], for the seed's K: the kernels are specialised on all three.
+    gather: Vec<[[ComputeKernel; 2]; 2]>,
+    /// By rock and model (`Model as usize`), like `gather`.
+    scatter: [[ComputeKernel; 2]; 2],
+    resolve: [[ComputeKernel; 2]; 2],
     plan_resolve: ComputeKernel,
     prepare_resolve: ComputeKernel,
 }
 
 impl AdvectPipelines {
     pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
-        let model_constant = |m: Model| [("MODEL", m as u32 as f64)];
+        let model_constant = |rock: bool, m: Model| with_rock(&[("MODEL", m as u32 as f64)], rock);
         let gather_layouts = bricks.kernel_layouts(device, tex, &ADVECT);
         let module = ADVECT.module(device, tex);
         let gather = Reach::seed()
             .map(|k| {
-                let constants = |m: Model| [("K", k.get() as f64), ("MODEL", m as u32 as f64)];
-                Model::ALL.map(|m| ADVECT.pipeline_labelled(device, &module, &gather_layouts, "advect", Stage::Advect { k }.label(), &constants(m)))
+                let constants = |rock: bool, m: Model| with_rock(&[("K", k.get() as f64), ("MODEL", m as u32 as f64)], rock);
+                ROCK_VARIANTS.map(|rock| {
+                    Model::ALL.map(|m| ADVECT.pipeline_labelled(device, &module, &gather_layouts, "advect", Stage::Advect { k }.label(), &constants(rock, m)))
+                })
             })
             .collect();
         let scatter_layouts = bricks.kernel_layouts(device, tex, &ADVECT_SCATTER);
         let module = ADVECT_SCATTER.module(device, tex);
-        let scatter = Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "scatter", &model_constant(m)));
-        let resolve = Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "resolve", &model_constant(m)));
+        let scatter = ROCK_VARIANTS.map(|r| Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "scatter", &model_constant(r, m))));
+        let resolve = ROCK_VARIANTS.map(|r| Model::ALL.map(|m| ADVECT_SCATTER.pipeline(device, &module, &scatter_layouts, "resolve", &model_constant(r, m))));
         let plan_layouts = RESOLVE_BRICKS.bind_group_layouts(device, tex);
         let module = RESOLVE_BRICKS.module(device, tex);
         let plan_resolve = RESOLVE_BRICKS.pipeline(device, &module, &plan_layouts, "plan_resolve", &[]);
@@ -76,9 +78,9 @@ impl AdvectPipelines {
         }
     }
 
-    /// The gathering kernel for `k` and `model`, compiled for the seed's K only.
-    fn gather(&self, k: Reach, model: Model) -> Option<&ComputeKernel> {
-        self.gather.get(k.index()).map(|by_model| &by_model[model as usize])
+    /// The gathering kernel for `k`, rock (1) or not (0) and `model`, compiled for the seed's K only.
+    fn gather(&self, k: Reach, rock: usize, model: Model) -> Option<&ComputeKernel> {
+        self.gather.get(k.index()).map(|by_rock| &by_rock[rock][model as usize])
     }
 }
 
@@ -136,13 +138,14 @@ impl AdvectStage {
     pub fn encode(&self, p: &AdvectPipelines, step: &mut StepEncoder<'_>, k: Reach, model: Model, advection: Advection) {
         let (m, v) = (step.current.mass, step.current.velocity);
         let bricks = step.bricks;
-        match p.gather(k, model).filter(|_| advection == Advection::Gather) {
+        let rock = step.rock();
+        match p.gather(k, rock, model).filter(|_| advection == Advection::Gather) {
             Some(gather) => step.dispatch(gather, &self.gather_groups[m][v], &bricks.active_list, 0),
             None => {
                 let group = &self.scatter_groups[m][v];
-                step.dispatch(&p.scatter[model as usize], group, &bricks.source_list, 0);
+                step.dispatch(&p.scatter[rock][model as usize], group, &bricks.source_list, 0);
                 step.plan((&p.plan_resolve, &p.prepare_resolve), &self.resolve_plan_group, &self.resolve_list);
-                step.dispatch(&p.resolve[model as usize], group, &self.resolve_list, 0);
+                step.dispatch(&p.resolve[rock][model as usize], group, &self.resolve_list, 0);
             }
         }
         step.current.mass = 1 - m;

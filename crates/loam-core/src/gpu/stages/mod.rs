@@ -75,7 +75,23 @@ pub(crate) struct StepEncoder<'a> {
     pub current: Current,
 }
 
+/// Index of a kernel compiled for a world with rock (1) or without (0): `override ROCK` in
+/// brick_list.wgsl. Every simulation kernel is compiled both ways, from the same layouts.
+pub(crate) const ROCK_VARIANTS: [bool; 2] = [false, true];
+
+/// `constants` with `ROCK` set to `rock`.
+pub(crate) fn with_rock<'a>(constants: &[(&'a str, f64)], rock: bool) -> Vec<(&'a str, f64)> {
+    let mut c = vec![("ROCK", f64::from(u8::from(rock)))];
+    c.extend_from_slice(constants);
+    c
+}
+
 impl StepEncoder<'_> {
+    /// Which variant of the kernels this world runs: 1 with rock, 0 without.
+    pub fn rock(&self) -> usize {
+        usize::from(self.bricks.uniforms.rock != 0)
+    }
+
     /// One compute pass of `kernel` (labelled and timed after it) with `group` as group 0, over
     /// the bricks of `list`, setting the overfull flags `overfull` (0 for advection, the pass's
     /// parity for overflow).

@@ -2,7 +2,7 @@
 //! overfull voxels (`loam.overflow_bricks` plans them from the last pass's flags), then its
 //! result copied back. The CPU port is [`crate::cpu::overflow`].
 
-use super::{StepEncoder, WorldResources};
+use super::{with_rock, StepEncoder, WorldResources, ROCK_VARIANTS};
 use crate::gpu::bricks::{first_group, pair, BrickList, BrickPipelines, Bricks};
 use crate::kernels::{ComputeKernel, Resource, OVERFLOW, OVERFLOW_BRICKS};
 use crate::params::Heuristic;
@@ -15,8 +15,8 @@ use crate::Result;
 pub(crate) struct OverflowPipelines {
     layout: wgpu::BindGroupLayout,
     plan_layout: wgpu::BindGroupLayout,
-    /// By heuristic (`number() - 1`): the kernel is specialised on it.
-    overflow: [ComputeKernel; 4],
+    /// By rock and heuristic (`number() - 1`): the kernel is specialised on both.
+    overflow: [[ComputeKernel; 4]; 2],
     copy_back: ComputeKernel,
     plan_overflow: ComputeKernel,
     prepare_overflow: ComputeKernel,
@@ -26,11 +26,14 @@ impl OverflowPipelines {
     pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
         let layouts = bricks.kernel_layouts(device, tex, &OVERFLOW);
         let module = OVERFLOW.module(device, tex);
-        let overflow = Heuristic::ALL.map(|h| {
-            let constants = [("HEURISTIC", h.number() as f64)];
-            OVERFLOW.pipeline_labelled(device, &module, &layouts, "overflow", Stage::Overflow(h).label(), &constants)
+        let overflow = ROCK_VARIANTS.map(|rock| {
+            Heuristic::ALL.map(|h| {
+                let constants = with_rock(&[("HEURISTIC", h.number() as f64)], rock);
+                OVERFLOW.pipeline_labelled(device, &module, &layouts, "overflow", Stage::Overflow(h).label(), &constants)
+            })
         });
-        let copy_back = OVERFLOW.pipeline(device, &module, &layouts, "copy_back", &[("HEURISTIC", 1.0)]);
+        // The copy reads no rock: one variant serves both.
+        let copy_back = OVERFLOW.pipeline(device, &module, &layouts, "copy_back", &with_rock(&[("HEURISTIC", 1.0)], false));
         let plan_layouts = OVERFLOW_BRICKS.bind_group_layouts(device, tex);
         let module = OVERFLOW_BRICKS.module(device, tex);
         let plan_overflow = OVERFLOW_BRICKS.pipeline(device, &module, &plan_layouts, "plan_overflow", &[]);
@@ -72,7 +75,7 @@ impl OverflowStage {
         let m = step.current.mass;
         let o = (pass % 2) as usize;
         step.plan((&p.plan_overflow, &p.prepare_overflow), &self.plan_groups[((pass - 1) % 2) as usize], &self.list);
-        step.dispatch(&p.overflow[(h.number() - 1) as usize], &self.groups[m], &self.list, o);
+        step.dispatch(&p.overflow[step.rock()][(h.number() - 1) as usize], &self.groups[m], &self.list, o);
         step.dispatch(&p.copy_back, &self.groups[1 - m], &self.list, o);
     }
 

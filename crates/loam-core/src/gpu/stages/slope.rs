@@ -4,7 +4,7 @@
 //! `loam.slope_bricks` plans from the resting and sending flags. The CPU port is
 //! [`crate::cpu::slope`].
 
-use super::{StepEncoder, WorldResources};
+use super::{with_rock, StepEncoder, WorldResources, ROCK_VARIANTS};
 use crate::gpu::bricks::{first_group, pair, BrickList, BrickPipelines, Bricks};
 use crate::kernels::{ComputeKernel, Resource, SLOPE_APPLY, SLOPE_BRICKS, SLOPE_FLUX, SLOPE_HEIGHTS};
 use crate::shaders::TextureLayout;
@@ -17,9 +17,10 @@ pub(crate) struct SlopePipelines {
     flux_layout: wgpu::BindGroupLayout,
     apply_layout: wgpu::BindGroupLayout,
     plan_layout: wgpu::BindGroupLayout,
-    heights: ComputeKernel,
-    flux: ComputeKernel,
-    apply: ComputeKernel,
+    /// By rock (the copy back reads none).
+    heights: [ComputeKernel; 2],
+    flux: [ComputeKernel; 2],
+    apply: [ComputeKernel; 2],
     copy_back: ComputeKernel,
     /// The planners of the heights', flux's and apply's lists, and their shared `prepare`.
     plan: [ComputeKernel; 3],
@@ -29,13 +30,15 @@ pub(crate) struct SlopePipelines {
 impl SlopePipelines {
     pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
         let heights_layouts = bricks.kernel_layouts(device, tex, &SLOPE_HEIGHTS);
-        let heights = SLOPE_HEIGHTS.pipeline(device, &SLOPE_HEIGHTS.module(device, tex), &heights_layouts, "slope_heights", &[]);
+        let module = SLOPE_HEIGHTS.module(device, tex);
+        let heights = ROCK_VARIANTS.map(|r| SLOPE_HEIGHTS.pipeline(device, &module, &heights_layouts, "slope_heights", &with_rock(&[], r)));
         let flux_layouts = bricks.kernel_layouts(device, tex, &SLOPE_FLUX);
-        let flux = SLOPE_FLUX.pipeline(device, &SLOPE_FLUX.module(device, tex), &flux_layouts, "slope_flux", &[]);
+        let module = SLOPE_FLUX.module(device, tex);
+        let flux = ROCK_VARIANTS.map(|r| SLOPE_FLUX.pipeline(device, &module, &flux_layouts, "slope_flux", &with_rock(&[], r)));
         let apply_layouts = bricks.kernel_layouts(device, tex, &SLOPE_APPLY);
         let module = SLOPE_APPLY.module(device, tex);
-        let apply = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &[]);
-        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &[]);
+        let apply = ROCK_VARIANTS.map(|r| SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &with_rock(&[], r)));
+        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &with_rock(&[], false));
         let plan_layouts = SLOPE_BRICKS.bind_group_layouts(device, tex);
         let module = SLOPE_BRICKS.module(device, tex);
         let plan = ["plan_slope_heights", "plan_slope_flux", "plan_slope_apply"].map(|e| SLOPE_BRICKS.pipeline(device, &module, &plan_layouts, e, &[]));
@@ -130,11 +133,12 @@ impl SlopeStage {
         let (m, v) = (step.current.mass, step.current.velocity);
         let plan = |step: &mut StepEncoder<'_>, list: SlopeList| step.plan((&p.plan[list as usize], &p.prepare), &self.plan_group, &self.list);
         plan(step, SlopeList::Heights);
-        step.dispatch(&p.heights, &self.heights_groups[m], &self.list, 0);
+        let rock = step.rock();
+        step.dispatch(&p.heights[rock], &self.heights_groups[m], &self.list, 0);
         plan(step, SlopeList::Flux);
-        step.dispatch(&p.flux, &self.flux_groups[m][v], &self.list, 0);
+        step.dispatch(&p.flux[rock], &self.flux_groups[m][v], &self.list, 0);
         plan(step, SlopeList::Apply);
-        step.dispatch(&p.apply, &self.apply_groups[m][v], &self.list, 0);
+        step.dispatch(&p.apply[rock], &self.apply_groups[m][v], &self.list, 0);
         step.dispatch(&p.copy_back, &self.apply_groups[1 - m][1 - v], &self.list, 0);
     }
 }

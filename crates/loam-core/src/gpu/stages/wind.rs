@@ -11,13 +11,15 @@ use crate::Result;
 #[derive(Debug)]
 pub(crate) struct WindPipelines {
     layout: wgpu::BindGroupLayout,
-    wind: ComputeKernel,
+    /// By rock.
+    wind: [ComputeKernel; 2],
 }
 
 impl WindPipelines {
     pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
         let layouts = bricks.kernel_layouts(device, tex, &WIND);
-        let wind = WIND.pipeline(device, &WIND.module(device, tex), &layouts, "wind", &[]);
+        let module = WIND.module(device, tex);
+        let wind = super::ROCK_VARIANTS.map(|r| WIND.pipeline(device, &module, &layouts, "wind", &super::with_rock(&[], r)));
         Self { layout: first_group(layouts), wind }
     }
 }
@@ -43,7 +45,7 @@ impl WindStage {
     /// Records wind over the active bricks; writes the other velocity.
     pub fn encode(&self, p: &WindPipelines, step: &mut StepEncoder<'_>) {
         let (m, v) = (step.current.mass, step.current.velocity);
-        step.dispatch(&p.wind, &self.groups[m][v], &step.bricks.active_list, 0);
+        step.dispatch(&p.wind[step.rock()], &self.groups[m][v], &step.bricks.active_list, 0);
         step.current.velocity = 1 - v;
     }
 }
