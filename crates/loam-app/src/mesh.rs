@@ -125,7 +125,8 @@ fn write(mesh: &Mesh, rock: Option<&Mesh>, format: Format, out: &Path) -> AppRes
     Ok(())
 }
 
-/// Where `loam mesh` writes the rock's PLY beside OUT: OUT's stem with `-rock`.
+/// Where `loam mesh` writes the rock's PLY beside OUT: OUT's stem with `-rock`. (OUT passed
+/// `format_of`, so it has a stem; the default only keeps a bare `.ply` from panicking.)
 pub fn rock_ply_path(out: &Path) -> PathBuf {
     let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     out.with_file_name(format!("{stem}-rock.ply"))

@@ -152,6 +152,25 @@ pub fn vertical_extent(state: &State) -> Option<(u32, u32, f32)> {
     out
 }
 
+/// Voxels whose mass differs from their mirror under x ↔ −x, z ↔ −z and x ↔ z (the last only on
+/// a square grid; 0 otherwise), about the grid's centre: a symmetric scene must keep all three 0.
+pub fn mirror_asymmetry(s: &State) -> [usize; 3] {
+    let [sx, sy, sz] = s.size();
+    let mut broken = [0; 3];
+    for z in 0..sz {
+        for y in 0..sy {
+            for x in 0..sx {
+                let m = s.mass[s.index([x, y, z])];
+                broken[0] += usize::from(m != s.mass[s.index([sx - 1 - x, y, z])]);
+                broken[1] += usize::from(m != s.mass[s.index([x, y, sz - 1 - z])]);
+                broken[2] += usize::from(sx == sz && m != s.mass[s.index([z, y, x])]);
+            }
+        }
+    }
+    broken
+}
+
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -204,21 +204,7 @@ fn an_hourglass_stays_symmetric_bit_for_bit_while_it_drains() {
     }
     state.fill(&funnel(20.0, 1.5, 7.0), 1.0).unwrap();
     state.fill(&chamber(24.0, 8.0), 1.0).unwrap();
-    let asymmetric = |s: &State| {
-        let [sx, sy, sz] = s.size();
-        let mut n = [0; 3];
-        for z in 0..sz {
-            for y in 0..sy {
-                for x in 0..sx {
-                    let m = s.mass[s.index([x, y, z])];
-                    n[0] += usize::from(m != s.mass[s.index([sx - 1 - x, y, z])]);
-                    n[1] += usize::from(m != s.mass[s.index([x, y, sz - 1 - z])]);
-                    n[2] += usize::from(m != s.mass[s.index([z, y, x])]);
-                }
-            }
-        }
-        n
-    };
+    let asymmetric = loam_core::analysis::mirror_asymmetry;
     assert_eq!(asymmetric(&state), [0; 3]);
     for model in Model::ALL {
         let params = SimParams { model, heuristics: vec![Heuristic::Spread], ..SimParams::default() };

@@ -143,23 +143,6 @@ pub fn hourglass() -> AppResult<(State, u32)> {
     Ok((s, 20))
 }
 
-/// Voxels whose mass differs from their mirror under x ↔ −x, z ↔ −z and x ↔ z.
-pub fn asymmetry(s: &State) -> [usize; 3] {
-    let [sx, sy, sz] = s.size();
-    let mut broken = [0; 3];
-    for z in 0..sz {
-        for y in 0..sy {
-            for x in 0..sx {
-                let m = s.mass[s.index([x, y, z])];
-                broken[0] += usize::from(m != s.mass[s.index([sx - 1 - x, y, z])]);
-                broken[1] += usize::from(m != s.mass[s.index([x, y, sz - 1 - z])]);
-                broken[2] += usize::from(sx == sz && m != s.mass[s.index([z, y, x])]);
-            }
-        }
-    }
-    broken
-}
-
 /// Runs the shelf and the hourglass on the GPU in the sand model.
 pub fn rest_and_symmetry(gpu: &Gpu) -> AppResult<RestAndSymmetry> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
@@ -183,7 +166,7 @@ pub fn rest_and_symmetry(gpu: &Gpu) -> AppResult<RestAndSymmetry> {
         shelf_moving,
         shelf_active,
         shelf_steps,
-        hourglass_broken: asymmetry(&drained_state),
+        hourglass_broken: loam_core::analysis::mirror_asymmetry(&drained_state),
         hourglass_steps,
         hourglass_drained: below as f64 / loam_core::units::MASS_ONE as f64,
         mass_exact: end.total_mass() == shelf.total_mass() && drained_state.total_mass() == glass.total_mass(),
@@ -205,10 +188,10 @@ mod tests {
     #[test]
     fn the_hourglass_and_the_silo_are_symmetric() {
         let (glass, _) = hourglass().unwrap();
-        assert_eq!(asymmetry(&glass), [0; 3]);
+        assert_eq!(loam_core::analysis::mirror_asymmetry(&glass), [0; 3]);
         assert!(glass.total_mass() > 0 && glass.solid().count() > 0);
         let (silo, exchange, floor) = silo(6.0, 15.0, 22.5).unwrap();
-        assert_eq!(asymmetry(&silo), [0; 3]);
+        assert_eq!(loam_core::analysis::mirror_asymmetry(&silo), [0; 3]);
         assert!(exchange.strokes(silo.size(), silo.solid(), &SimParams::default()).is_ok());
         // The orifice: open voxels of the floor plate, about π (D/2)².
         let c = silo.size()[0] / 2;
