@@ -80,8 +80,11 @@ impl CpuWorld {
 
     /// The sources' and sinks' strokes, after a step's stages.
     fn run_exchange(&mut self) {
+        let size = self.state.size();
         for stroke in &self.exchange_strokes {
-            let moved = brush::brush(stroke, &mut self.state);
+            // Built outside the rock already (Exchange::strokes), so no copy per step.
+            let State { mass, velocity, .. } = &mut self.state;
+            let moved = brush::brush_fields(stroke, size, mass, Some(velocity));
             self.exchanged.poured += moved.poured;
             self.exchanged.drained += moved.dug;
         }
