@@ -47,6 +47,7 @@ macro_rules! internal_modules {
 }
 
 pub mod analysis;
+pub mod body;
 pub mod cpu;
 mod error;
 pub mod exchange;
@@ -83,6 +84,7 @@ pub use gpu::world::{Advection, World};
 pub use model::Model;
 pub use params::{Heuristic, Reach, SimParams, StepUniforms};
 pub use shaders::TextureLayout;
+pub use body::{Body, BodyForce, BodyShape, StepForces};
 pub use exchange::{Exchange, Exchanged, Sink, Source};
 pub use shape::Shape;
 pub use solid::Solid;

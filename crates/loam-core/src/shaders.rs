@@ -49,6 +49,8 @@ pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks
 pub const SLOPE_BRICKS: &str = include_str!("../../../shaders/slope_bricks.wgsl");
 /// `loam.resolve_bricks`: the list scattering advection's resolve runs on.
 pub const RESOLVE_BRICKS: &str = include_str!("../../../shaders/resolve_bricks.wgsl");
+/// `loam.body`: kinematic bodies in the sand.
+pub const BODY: &str = include_str!("../../../shaders/body.wgsl");
 /// `loam.brush`: pouring and digging on the GPU.
 pub const BRUSH: &str = include_str!("../../../shaders/brush.wgsl");
 /// `loam.surface`: marching cubes.

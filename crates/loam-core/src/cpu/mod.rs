@@ -3,6 +3,7 @@
 
 pub(crate) mod advect;
 pub mod advect_scatter;
+pub(crate) mod body;
 pub mod bricks;
 pub mod brush;
 pub(crate) mod common;
@@ -37,6 +38,13 @@ pub struct CpuWorld {
     exchange: crate::Exchange,
     exchange_strokes: Vec<crate::Stroke>,
     exchanged: crate::Exchanged,
+    /// Bodies, this step's frame of them (its solid is what the kernels read), their kernels'
+    /// scratch and the forces of the last step.
+    bodies: crate::body::Bodies,
+    frame: Option<crate::body::BodyFrame>,
+    body_scratch: body::BodyScratch,
+    forces: crate::StepForces,
+    steps: u64,
 }
 
 impl CpuWorld {
@@ -53,6 +61,11 @@ impl CpuWorld {
             exchange: crate::Exchange::default(),
             exchange_strokes: Vec::new(),
             exchanged: crate::Exchanged::default(),
+            bodies: crate::body::Bodies::default(),
+            frame: None,
+            body_scratch: body::BodyScratch { acc: Vec::new(), forces: Vec::new() },
+            forces: crate::StepForces::default(),
+            steps: 0,
         })
     }
 
@@ -71,6 +84,27 @@ impl CpuWorld {
         self.exchange = exchange;
         self.exchanged = crate::Exchanged::default();
         Ok(())
+    }
+
+    /// Sets the bodies of later steps (as [`crate::World::set_bodies`]). Fails, changing nothing,
+    /// on a body outside the grid, with a non-finite pose or velocity, or too large.
+    pub fn set_bodies(&mut self, bodies: &[crate::Body]) -> Result<()> {
+        self.bodies.set(self.state.size(), bodies)
+    }
+
+    /// The bodies as the next step will place them.
+    pub fn bodies(&self) -> &[crate::Body] {
+        &self.bodies.bodies
+    }
+
+    /// The force and torque the sand exerted on each body in the last step.
+    pub fn body_forces(&self) -> &crate::StepForces {
+        &self.forces
+    }
+
+    /// The solid this step's kernels read: the rock, with the bodies' voxels while there are any.
+    pub fn solid_now(&self) -> &crate::Solid {
+        self.frame.as_ref().map_or(self.state.solid(), |f| &f.solid)
     }
 
     /// What the sources poured and the sinks drained since they were set.
@@ -121,20 +155,57 @@ impl CpuWorld {
     /// world (`World::encode_step`), from the same plan.
     pub fn step(&mut self) {
         let u = self.params.uniforms(self.state.size());
+        self.begin_bodies(&u);
         for stage in step_plan(&self.params) {
             self.run_stage(stage, &u);
         }
+        self.end_bodies(&u);
         self.run_exchange();
+    }
+
+    /// This step's bodies: their frame (the solid the kernels read) and their push.
+    fn begin_bodies(&mut self, u: &crate::StepUniforms) {
+        self.steps += 1;
+        if self.bodies.is_idle() {
+            self.frame = None;
+            return;
+        }
+        let frame = self.bodies.frame(self.state.solid(), self.params.dt, crate::body::friction(&self.params));
+        self.body_scratch.forces = vec![0; frame.steps.len() * crate::body::FORCE_WORDS / 2];
+        if frame.pushes() {
+            let State { mass, velocity, .. } = &mut self.state;
+            body::body_push(u, &frame, mass, velocity, &mut self.body_scratch);
+        }
+        self.frame = Some(frame);
+    }
+
+    /// This step's contact with the moving bodies, and their forces.
+    fn end_bodies(&mut self, u: &crate::StepUniforms) {
+        let Some(frame) = &self.frame else {
+            self.forces = crate::StepForces { step: self.steps, bodies: Vec::new() };
+            return;
+        };
+        if frame.contacts() {
+            let State { mass, velocity, .. } = &mut self.state;
+            body::body_contact(u, frame, mass, velocity, &mut self.body_scratch);
+        }
+        let words = body::force_words(&self.body_scratch.forces);
+        let bodies = frame.bodies.iter().enumerate().map(|(j, b)| crate::body::body_force(&words[j * crate::body::FORCE_WORDS..], b, self.params.dt)).collect();
+        self.forces = crate::StepForces { step: self.steps, bodies };
     }
 
     fn run_stage(&mut self, stage: Stage, u: &crate::StepUniforms) {
         let s = &mut self.state;
+        let solid = match &self.frame {
+            Some(f) => &f.solid,
+            None => s.solid(),
+        };
         match stage {
             Stage::Advect { k } => {
                 match self.advection {
-                    Advection::Gather => advect(u, k.get(), (&s.mass, &s.velocity, s.solid()), &mut self.spare_mass, &mut self.spare_velocity),
+                    Advection::Gather => advect(u, k.get(), (&s.mass, &s.velocity, solid), &mut self.spare_mass, &mut self.spare_velocity),
                     Advection::Scatter => {
-                        let inputs = (&s.mass[..], &s.velocity[..], s.solid());
+                        let inputs = (&s.mass[..], &s.velocity[..], solid);
                         advect_scatter::scatter(u, inputs, &mut self.acc);
                         advect_scatter::resolve(u, inputs, &mut self.acc, &mut self.spare_mass, &mut self.spare_velocity);
                     }
@@ -143,19 +214,19 @@ impl CpuWorld {
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Wind => {
-                wind(u, (&s.mass, &s.velocity, s.solid()), &mut self.spare_velocity);
+                wind(u, (&s.mass, &s.velocity, solid), &mut self.spare_velocity);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Slope => {
-                slope::slope_heights(u, (&s.mass, s.solid()), &mut self.heights);
-                slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights, s.solid()), &mut self.flux);
-                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..], s.solid());
+                slope::slope_heights(u, (&s.mass, solid), &mut self.heights);
+                slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights, solid), &mut self.flux);
+                let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..], solid);
                 slope::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
             Stage::Overflow(h) => {
-                overflow(u, h.number(), (&s.mass, s.solid()), &mut self.spare_mass);
+                overflow(u, h.number(), (&s.mass, solid), &mut self.spare_mass);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
             }
         }

@@ -263,6 +263,16 @@ impl Bricks {
         (&self.changed[last], &self.occupied[last])
     }
 
+    /// The solid's words (the rock, and a step's bodies).
+    pub fn solid_buffer(&self) -> &wgpu::Buffer {
+        &self.solid
+    }
+
+    /// The bricks near the solid.
+    pub fn rock_near_buffer(&self) -> &wgpu::Buffer {
+        &self.rock_near
+    }
+
     /// The tiling's uniform buffer.
     pub fn uniform_buffer(&self) -> &wgpu::Buffer {
         &self.uniform_buffer

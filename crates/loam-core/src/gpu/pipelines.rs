@@ -6,7 +6,7 @@ use super::stages::advect::AdvectPipelines;
 use super::stages::overflow::OverflowPipelines;
 use super::stages::slope::SlopePipelines;
 use super::stages::wind::WindPipelines;
-use crate::kernels::{ComputeKernel, BRUSH};
+use crate::kernels::{ComputeKernel, BODY, BRUSH};
 use crate::shaders::TextureLayout;
 
 pub use crate::kernels::{FLUX_FORMAT, MASS_FORMAT, VELOCITY_FORMAT};
@@ -21,6 +21,16 @@ pub struct SimPipelines {
     pub(crate) slope: SlopePipelines,
     pub(crate) overflow: OverflowPipelines,
     pub(crate) brush: BrushPipelines,
+    pub(crate) body: BodyPipelines,
+}
+
+/// `loam.body`'s pipelines.
+#[derive(Debug)]
+pub(crate) struct BodyPipelines {
+    pub layout: wgpu::BindGroupLayout,
+    pub push: ComputeKernel,
+    pub settle: ComputeKernel,
+    pub contact: ComputeKernel,
 }
 
 /// `loam.brush`'s pipeline.
@@ -41,8 +51,13 @@ impl SimPipelines {
         let bricks = BrickPipelines::new(device, tex);
         let brush_layouts = BRUSH.bind_group_layouts(device, tex);
         let brush = BRUSH.pipeline(device, &BRUSH.module(device, tex), &brush_layouts, "brush", &[]);
+        let body_layouts = BODY.bind_group_layouts(device, tex);
+        let body_module = BODY.module(device, tex);
+        let body_kernel = |entry| BODY.pipeline(device, &body_module, &body_layouts, entry, &[]);
+        let body = BodyPipelines { push: body_kernel("body_push"), settle: body_kernel("body_settle"), contact: body_kernel("body_contact"), layout: first_group(body_layouts.clone()) };
         Self {
             layout: tex,
+            body,
             advect: AdvectPipelines::new(device, tex, &bricks),
             wind: WindPipelines::new(device, tex, &bricks),
             slope: SlopePipelines::new(device, tex, &bricks),

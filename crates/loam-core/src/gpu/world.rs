@@ -4,6 +4,7 @@
 //! `world/inspect.rs`.
 
 mod allocate;
+mod bodies;
 mod brush;
 mod exchange;
 mod inspect;
@@ -54,6 +55,14 @@ pub struct World {
     solid: crate::Solid,
     /// Sources and sinks, applied after every step; None without any.
     exchange: Option<exchange::GpuExchange>,
+    /// Bodies (host side, shared with the CPU reference) and their buffers; the bricks near the
+    /// rock alone (cached), and the poses of the last step with bodies.
+    bodies: crate::body::Bodies,
+    gpu_bodies: Option<bodies::GpuBodies>,
+    rock_near_static: Option<Vec<u32>>,
+    last_body_poses: Option<Vec<crate::Body>>,
+    /// The device, for each step's staging buffer of body poses.
+    device: wgpu::Device,
     steps: u64,
 }
 
@@ -140,6 +149,11 @@ impl World {
             bricks,
             solid: state.solid().clone(),
             exchange: None,
+            bodies: crate::body::Bodies::default(),
+            gpu_bodies: None,
+            rock_near_static: None,
+            last_body_poses: None,
+            device: device.clone(),
             steps: 0,
             params,
         };
@@ -168,6 +182,9 @@ impl World {
         }
         let bricks = BrickUniforms { rock: self.bricks.uniforms.rock, ..BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)? };
         self.rewrite_exchange(queue, &params)?;
+        // The solid is rewritten from the rock: the next step writes the bodies in again.
+        self.rock_near_static = None;
+        self.bodies.invalidate();
         self.params = params;
         self.write_uniforms(queue);
         self.bricks.write_uniforms(queue, bricks);
@@ -187,7 +204,9 @@ impl World {
         }
         self.solid = state.solid().clone();
         self.rewrite_exchange(queue, &self.params)?;
-        let rock = u32::from(!self.solid.is_empty());
+        self.rock_near_static = None;
+        self.bodies.invalidate();
+        let rock = u32::from(!self.solid.is_empty() || !self.bodies.bodies.is_empty());
         if rock != self.bricks.uniforms.rock {
             let uniforms = BrickUniforms { rock, ..self.bricks.uniforms };
             self.bricks.write_uniforms(queue, uniforms);
@@ -260,6 +279,7 @@ impl World {
 
     /// [`World::encode_step`], writing a timestamp pair around each pass into `timer` when given.
     pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut GpuTimer>) {
+        let frame = self.begin_bodies(encoder);
         let (p, stages, params) = (&*self.pipelines, &self.stages, &self.params);
         let plan = step_plan(params);
         let mut step = StepEncoder { encoder, timer, bricks: &self.bricks, current: self.current };
@@ -282,6 +302,7 @@ impl World {
         stages.overflow.finish(&mut step, overflow_passes);
         self.current = step.current;
         self.bricks.end_step();
+        self.end_bodies(encoder, frame);
         // Sources and sinks, between this step and the next, as a brush stroke would be.
         self.encode_exchange(encoder);
         self.steps += 1;

@@ -278,6 +278,35 @@ pub const BRUSH: KernelDef = KernelDef {
     ]],
 };
 
+/// `loam.body`: kinematic bodies in the sand (body_push → body_settle at the start of a step,
+/// body_contact at its end; see `body.rs`).
+pub const BODY: KernelDef = KernelDef {
+    label: "loam.body",
+    parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BODY],
+    entry_points: &[
+        EntryPoint { name: "body_push", label: "loam.body.push", workgroup: BRICK_GROUP, groups: 1 },
+        EntryPoint { name: "body_settle", label: "loam.body.settle", workgroup: BRICK_GROUP, groups: 1 },
+        EntryPoint { name: "body_contact", label: "loam.body.contact", workgroup: BRICK_GROUP, groups: 1 },
+    ],
+    overrides: &[],
+    groups: &[&[
+        b(0, "u", BindingKind::Uniform),
+        b(1, "mass_in", MASS_READ),
+        b(2, "velocity_in", VELOCITY_READ),
+        b(3, "mass_out", MASS_WRITE),
+        b(4, "velocity_out", VELOCITY_WRITE),
+        b(5, "header", READ_ONLY),
+        b(6, "bodies", READ_ONLY),
+        b(7, "masks", READ_ONLY),
+        b(8, "body_acc", READ_WRITE),
+        b(9, "forces", READ_WRITE),
+        b(10, "solid", READ_ONLY),
+        b(11, "changed_next", READ_WRITE),
+        b(12, "occupied", READ_WRITE),
+        b(13, "bricks", BindingKind::Uniform),
+    ]],
+};
+
 /// `loam.surface`: marching cubes (classify or classify_blocks → compact → prepare_generate →
 /// generate → prepare_draw).
 pub const SURFACE: KernelDef = KernelDef {
@@ -310,7 +339,7 @@ pub const SURFACE: KernelDef = KernelDef {
 
 /// Every kernel of loam-core (the naga test walks this list).
 #[cfg_attr(not(feature = "internals"), allow(dead_code))]
-pub const ALL: [&KernelDef; 13] = [
+pub const ALL: [&KernelDef; 14] = [
     &ADVECT,
     &ADVECT_SCATTER,
     &WIND,
@@ -323,5 +352,6 @@ pub const ALL: [&KernelDef; 13] = [
     &RESOLVE_BRICKS,
     &SLOPE_BRICKS,
     &BRUSH,
+    &BODY,
     &SURFACE,
 ];

@@ -1,0 +1,169 @@
+//! Bodies: the GPU against the CPU reference with moving bodies in the sand (both models, every
+//! heuristic, K = 1 to 3, wind, rock, both advections, two brick edges), forces included, and
+//! what a body does to sand: mass stays exact, no sand stays inside a body, a blade pushes a
+//! berm and feels the sand push back, a platform carries the sand on it.
+
+mod common;
+
+use common::gpu;
+use loam_core::cpu::CpuWorld;
+use loam_core::{Advection, Body, BodyShape, Heuristic, Model, Reach, Shape, SimParams, State, StepForces, World};
+
+/// A sand bed with rock under part of it.
+fn bed(size: [u32; 3], depth: f32) -> State {
+    let mut s = State::new(size).unwrap();
+    s.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [size[0] as f32 - 1.0, 0.0, size[2] as f32 / 2.0] }).unwrap();
+    s.fill(&Shape::Box { min: [0.0, 0.0, 0.0], max: [size[0] as f32 - 1.0, depth, size[2] as f32 - 1.0] }, 1.0).unwrap();
+    s
+}
+
+/// Three bodies: a blade pushed along x, a sphere pressed down and turning, a capsule sliding
+/// across and turning about y.
+fn bodies(size: [u32; 3]) -> Vec<Body> {
+    let [x, _, z] = size.map(|c| c as f32);
+    let blade = Body::new(BodyShape::Box { half_extents: [0.8, 2.5, 3.5] }, [3.0, 4.0, z * 0.3]).moving([6.0, 0.0, 0.0]);
+    let sphere = Body { angular_velocity: [0.0, 0.0, 1.5], ..Body::new(BodyShape::Sphere { radius: 2.5 }, [x * 0.7, 6.5, z * 0.7]).moving([0.0, -4.0, 0.0]) };
+    let capsule = Body {
+        angular_velocity: [0.0, 0.8, 0.0],
+        rotation: [0.0, 0.0, 0.7071068, 0.7071068],
+        ..Body::new(BodyShape::Capsule { radius: 1.5, half_height: 2.0 }, [x * 0.5, 5.0, z * 0.8]).moving([-3.0, 0.0, -2.0])
+    };
+    vec![blade, sphere, capsule]
+}
+
+fn run_both(state: &State, params: &SimParams, bodies: &[Body], steps: u32, advection: Advection, edge: u32) -> ((State, StepForces), (State, StepForces)) {
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = World::with_brick_edge(device, queue, g.pipelines.clone(), state, params.clone(), edge).unwrap();
+    world.set_advection(advection);
+    world.set_bodies(device, queue, bodies).unwrap();
+    let gpu_state = loam_core::gpu::device::validated(device, || world.step(device, queue, steps)).and_then(|_| world.read_state(device, queue)).unwrap();
+    let gpu_forces = world.read_body_forces(device, queue).unwrap();
+    let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    cpu.set_bodies(bodies).unwrap();
+    cpu.step_n(steps);
+    ((cpu.state().clone(), cpu.body_forces().clone()), (gpu_state, gpu_forces))
+}
+
+fn assert_identical(c: &State, g: &State, what: &str) {
+    if let Some(i) = (0..c.len()).find(|&i| c.mass[i] != g.mass[i] || c.velocity[i] != g.velocity[i]) {
+        panic!("{what}: first difference at {:?}: cpu {} {:?} gpu {} {:?}", c.position(i), c.mass[i], c.velocity[i], g.mass[i], g.velocity[i]);
+    }
+}
+
+#[test]
+fn with_bodies_the_gpu_matches_the_cpu_bit_for_bit() {
+    if gpu().is_none() {
+        return;
+    }
+    let size = [20, 14, 16];
+    let state = bed(size, 4.0);
+    let bodies = bodies(size);
+    let variants = [(1, "1"), (2, "2"), (3, "3"), (1, "4"), (2, "2,1")];
+    for model in Model::ALL {
+        for &(k, heuristics) in &variants {
+            let params = SimParams {
+                k: Reach::new(k).unwrap(),
+                model,
+                heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
+                passes: 3,
+                wind: [6.0, 0.0, -3.0],
+                ..SimParams::default()
+            };
+            for (advection, edge) in [(Advection::Gather, 8), (Advection::Scatter, 4)] {
+                let what = format!("{model:?} K={k} h={heuristics} {advection:?} edge {edge}");
+                let ((c, cf), (g, gf)) = run_both(&state, &params, &bodies, 12, advection, edge);
+                assert_identical(&c, &g, &what);
+                assert_eq!(cf, gf, "{what}: the forces");
+                assert_eq!(c.total_mass(), state.total_mass(), "{what}: mass exact");
+                assert!(cf.bodies.iter().any(|f| f.force != [0.0; 3]), "{what}: the sand pushes back");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_blade_pushes_a_berm_and_feels_it() {
+    if gpu().is_none() {
+        return;
+    }
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let size = [40, 16, 12];
+    let mut state = State::new(size).unwrap();
+    state.fill(&Shape::Box { min: [0.0, 0.0, 0.0], max: [39.0, 3.0, 11.0] }, 1.0).unwrap();
+    let params = SimParams::default();
+    let mut world = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
+    let blade = Body::new(BodyShape::Box { half_extents: [0.6, 3.0, 6.0] }, [4.0, 4.0, 6.0]).moving([12.0, 0.0, 0.0]);
+    world.set_bodies(device, queue, &[blade]).unwrap();
+    let mut forces = Vec::new();
+    let steps = (20.0 / (12.0 * params.dt)).round() as u32;
+    for _ in 0..steps {
+        world.step(device, queue, 1);
+        forces.push(world.read_body_forces(device, queue).unwrap().bodies[0].force[0]);
+    }
+    let after = world.read_state(device, queue).unwrap();
+    assert_eq!(after.total_mass(), state.total_mass(), "mass exact");
+    // The blade's pose in the last step (world.bodies() is the next step's).
+    let next = world.bodies()[0];
+    let at = Body { centre: [next.centre[0] - 12.0 * params.dt, next.centre[1], next.centre[2]], ..next };
+    let inside = (0..after.len()).filter(|&i| after.mass[i] != 0 && at.contains(after.position(i).map(|c| c as f32 + 0.5))).count();
+    assert!(inside <= 2, "sand inside the blade: {inside} voxels");
+    // The berm ahead of the blade rises above the bed (4 voxels deep).
+    let height = |x: u32| (0..size[1]).rev().find(|&y| (0..size[2]).map(|z| after.mass[after.index([x, y, z])] as f32 / 65536.0).sum::<f32>() / size[2] as f32 > 0.5).map_or(0, |y| y + 1);
+    let front = at.centre[0] as u32 + 1;
+    let berm = (front..(front + 4).min(size[0])).map(height).max().unwrap();
+    assert!(berm >= 5, "berm height {berm} ahead of the blade at x = {front}");
+    // The sand opposes the motion, more as the berm grows.
+    let early: f64 = forces[2..steps as usize / 4].iter().sum::<f64>() / (steps as usize / 4 - 2) as f64;
+    let late: f64 = forces[steps as usize * 3 / 4..].iter().sum::<f64>() / (steps as usize / 4) as f64;
+    assert!(late < 0.0 && late < early, "force along x: early {early}, late {late}");
+}
+
+#[test]
+fn a_platform_carries_the_sand_on_it_and_a_still_body_is_rock() {
+    if gpu().is_none() {
+        return;
+    }
+    let size = [24, 16, 10];
+    let mut state = State::new(size).unwrap();
+    state.fill(&Shape::Box { min: [5.0, 6.0, 3.0], max: [8.0, 7.0, 6.0] }, 1.0).unwrap();
+    let params = SimParams::default();
+    let platform = Body::new(BodyShape::Box { half_extents: [4.5, 0.5, 4.0] }, [7.0, 5.0, 5.0]).moving([4.0, 0.0, 0.0]);
+    let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    cpu.set_bodies(&[platform]).unwrap();
+    let steps = (2.0 / params.dt).round() as u32;
+    cpu.step_n(steps);
+    let s = cpu.state();
+    let centroid = |s: &State| s.centre_of_mass().unwrap()[0];
+    let moved = centroid(s) - centroid(&state);
+    let platform_moved = cpu.bodies()[0].centre[0] - 7.0;
+    assert!(moved > 0.5 * platform_moved as f64, "the sand rode {moved:.2} voxels, the platform {platform_moved:.2}");
+    assert_eq!(s.total_mass(), state.total_mass());
+    // A body at rest is rock: sand poured on it comes to rest on it.
+    let mut still = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    still.set_bodies(&[Body::new(BodyShape::Box { half_extents: [4.5, 0.5, 4.0] }, [7.0, 5.0, 5.0])]).unwrap();
+    still.step_n(steps);
+    let lowest = (0..still.state().len()).filter(|&i| still.state().mass[i] != 0).map(|i| still.state().position(i)[1]).min().unwrap();
+    assert_eq!(lowest, 6, "sand rests on the still body");
+    assert!(still.body_forces().bodies[0].force == [0.0; 3]);
+}
+
+#[test]
+fn bad_bodies_are_refused_with_one_line() {
+    let mut cpu = CpuWorld::new(State::new([8, 8, 8]).unwrap(), SimParams::default()).unwrap();
+    let ball = Body::new(BodyShape::Sphere { radius: 2.0 }, [4.0, 4.0, 4.0]);
+    let err = |b: Body| cpu.clone().set_bodies(&[ball, b]).unwrap_err().to_string();
+    assert!(err(Body { centre: [9.0, 1.0, 1.0], ..ball }).contains("body 2: a sphere body's centre [9.0, 1.0, 1.0] is outside the [8, 8, 8] grid"));
+    assert!(err(Body { velocity: [f32::NAN, 0.0, 0.0], ..ball }).contains("must be finite"));
+    assert!(err(Body::new(BodyShape::Box { half_extents: [1.0, -1.0, 1.0] }, [4.0; 3])).contains("size must be finite and above 0"));
+    assert!(err(Body::new(BodyShape::Sphere { radius: 40.0 }, [4.0; 3])).contains("sphere of radius 32"));
+    assert!(!err(Body { centre: [9.0, 1.0, 1.0], ..ball }).contains('\n'));
+    // A refused set changes nothing.
+    cpu.set_bodies(&[ball]).unwrap();
+    assert!(cpu.set_bodies(&[Body { centre: [-1.0, 0.0, 0.0], ..ball }]).is_err());
+    assert_eq!(cpu.bodies(), &[ball]);
+    // Too fast: held to a voxel a step.
+    let fast = ball.moving([1000.0, 0.0, 0.0]).held(SimParams::default().dt);
+    assert!((fast.surface_speed() * SimParams::default().dt - 1.0).abs() < 1e-4);
+}
