@@ -362,7 +362,7 @@ fn body_contact(@builtin(global_invocation_id) gid: vec3<u32>) {
             var t = rel - normal;
             let press = u32(max(0, -vn)) + u32(load);
             // The normal speed lost is press / |n|: 1 / |n| for 1, 2 or 3 unit components.
-            let inv_len = select(select(37837u, 46341u, c == 2), 65536u, c == 1);
+            let inv_len = select(select(37837u, 46341u, c == 2), u32(FRAC_ONE), c == 1);
             var budget = mul_frac(mul_frac(press, header.friction), inv_len);
             // The sand model's slope friction held sand on a body still against the grid; give
             // that back, so friction acts relative to the body's surface.
@@ -374,10 +374,10 @@ fn body_contact(@builtin(global_invocation_id) gid: vec3<u32>) {
             if sum <= budget {
                 t = vec3<i32>(0);
             } else {
-                let shift = u32(max(0, 16 - i32(countLeadingZeros(sum))));
+                let shift = u32(max(0, i32(FRAC_BITS) - i32(countLeadingZeros(sum))));
                 let s2 = sum >> shift;
                 let b2 = budget >> shift;
-                let q = ((s2 - b2) << 16u) / s2;
+                let q = ((s2 - b2) << FRAC_BITS) / s2;
                 for (var i = 0u; i < 3u; i++) {
                     let kept = i32(mul_frac(u32(a[i]), q));
                     t[i] = select(kept, -kept, t[i] < 0);

@@ -4,7 +4,7 @@
 
 use super::common::*;
 use crate::body::{BodyFrame, BodyStep, BODY_ACC_WORDS, FORCE_WORDS};
-use crate::units::FRAC_ONE;
+use crate::units::{FRAC_BITS, FRAC_ONE};
 use crate::StepUniforms;
 
 /// What the body kernels read: the step's frame and its solid.
@@ -292,9 +292,9 @@ pub(crate) fn body_contact(u: &StepUniforms, frame: &BodyFrame, mass: &[u32], ve
         if sum <= budget {
             t = [0; 3];
         } else {
-            let shift = (16 - sum.leading_zeros() as i32).max(0) as u32;
+            let shift = (FRAC_BITS as i32 - sum.leading_zeros() as i32).max(0) as u32;
             let (s2, b2) = (sum >> shift, budget >> shift);
-            let q = ((s2 - b2) << 16) / s2;
+            let q = ((s2 - b2) << FRAC_BITS) / s2;
             for k in 0..3 {
                 let kept = mul_frac(a[k], q) as i32;
                 t[k] = if t[k] < 0 { -kept } else { kept };

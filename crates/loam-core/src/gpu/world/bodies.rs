@@ -172,17 +172,11 @@ impl World {
     fn copy_back(&self, encoder: &mut wgpu::CommandEncoder, frame: &BodyFrame, mass: bool) {
         let (m, v) = (self.current.mass, self.current.velocity);
         for s in frame.steps.iter().filter(|s| !s.work_extent.contains(&0)) {
-            let at = |texture| wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: s.work_lo[0] as u32, y: s.work_lo[1] as u32, z: s.work_lo[2] as u32 },
-                aspect: wgpu::TextureAspect::All,
-            };
-            let extent = wgpu::Extent3d { width: s.work_extent[0], height: s.work_extent[1], depth_or_array_layers: s.work_extent[2] };
+            let origin = s.work_lo.map(|c| c as u32);
             if mass {
-                encoder.copy_texture_to_texture(at(&self.mass[1 - m]), at(&self.mass[m]), extent);
+                self.copy_box(encoder, &self.mass[1 - m], &self.mass[m], origin, s.work_extent);
             }
-            encoder.copy_texture_to_texture(at(&self.velocity[1 - v]), at(&self.velocity[v]), extent);
+            self.copy_box(encoder, &self.velocity[1 - v], &self.velocity[v], origin, s.work_extent);
         }
     }
 

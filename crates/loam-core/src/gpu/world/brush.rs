@@ -72,17 +72,28 @@ impl World {
         // The stroke wrote the box into the other textures; copy it back, so both copies agree
         // there (a brick may sleep on either) and the current ones hold the edit.
         for (from, to) in [(&self.mass[1 - m], &self.mass[m]), (&self.velocity[1 - v], &self.velocity[v])] {
-            let at = |texture| wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: origin[0], y: origin[1], z: origin[2] },
-                aspect: wgpu::TextureAspect::All,
-            };
-            encoder.copy_texture_to_texture(
-                at(from),
-                at(to),
-                wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] },
-            );
+            self.copy_box(encoder, from, to, origin, extent);
+        }
+    }
+
+    /// Copies voxels `origin..origin + extent` of grid texture `from` into `to`. On GL (2D array
+    /// textures) one copy per layer: wgpu-core 30 panics on a copy over layers whose tracked
+    /// states differ ("ArrayVec: capacity exceeded", command/transfer.rs).
+    pub(super) fn copy_box(&self, encoder: &mut wgpu::CommandEncoder, from: &wgpu::Texture, to: &wgpu::Texture, origin: [u32; 3], extent: [u32; 3]) {
+        let at = |texture, z| wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d { x: origin[0], y: origin[1], z },
+            aspect: wgpu::TextureAspect::All,
+        };
+        if self.pipelines.layout() == crate::TextureLayout::Volume {
+            let size = wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: extent[2] };
+            encoder.copy_texture_to_texture(at(from, origin[2]), at(to, origin[2]), size);
+        } else {
+            let size = wgpu::Extent3d { width: extent[0], height: extent[1], depth_or_array_layers: 1 };
+            for z in origin[2]..origin[2] + extent[2] {
+                encoder.copy_texture_to_texture(at(from, z), at(to, z), size);
+            }
         }
     }
 
