@@ -114,8 +114,13 @@ pub fn draw_frame(device: &wgpu::Device, queue: &wgpu::Queue, world: &World, iso
     let surface_pipelines = SurfacePipelines::new(device, world.texture_layout());
     let mut surface = Surface::new(device, world.size(), 1 << 16)?;
     let counts = surface.extract_checked(&surface_pipelines, device, queue, world.mass_view(), iso)?;
-    // The rock is static: meshed on the host once (nothing at all without rock).
-    let rock = GpuMesh::rock(device, queue, world.solid());
+    // The rock is static: meshed on the host once (nothing at all without rock); the bodies
+    // where the next step will place them, drawn as rock is.
+    let mut vertices = loam_core::surface::rock_mesh(world.solid()).vertices;
+    for b in world.bodies() {
+        vertices.extend(loam_core::surface::body_mesh(b).vertices);
+    }
+    let rock = (!vertices.is_empty()).then(|| GpuMesh::from_vertices(device, queue, bytemuck::cast_slice(&vertices)));
     let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
     let target = OffscreenTarget::new(device, size);
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
@@ -136,7 +141,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     check_writable("out", &out)?;
     let frame_size = parse_size(&args.size)?;
     let iso = check_iso(args.iso)?;
-    let Initial { state, params, steps, exchange, .. } = initial(&args.input, &args.params, 0)?;
+    let Initial { state, params, steps, exchange, bodies, .. } = initial(&args.input, &args.params, 0)?;
     let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
     let gpu = Gpu::open()?;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
@@ -147,6 +152,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     let mut sim = Sim::new(Some(&gpu), &state, params)?;
     // A scene's sources and sinks run while it is stepped, as in `simulate`.
     sim.set_exchange(exchange)?;
+    sim.set_bodies(&bodies)?;
     sim.step(steps);
     let world = match &sim {
         Sim::Gpu(_, w) => w,

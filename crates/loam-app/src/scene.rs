@@ -47,20 +47,27 @@
 //! [[sink]]                     # drains what enters a box of voxels (min, max inclusive)
 //! min = [0, 0, 0]
 //! max = [47, 1, 47]
+//! [[body]]                     # a kinematic body moving through the sand (at most 8)
+//! kind = "box"                 # box: half_extents; sphere: radius; capsule: radius, half_height (axis y)
+//! centre = [6, 8, 24]
+//! half_extents = [1, 5, 12]
+//! velocity = [8, 0, 0]         # optional, voxels/s, constant
+//! angular_velocity = [0, 0, 0] # optional, rad/s about its centre, constant
+//! rotation = [0, 0, 0, 1]      # optional, a quaternion [x, y, z, w]
 //! ```
 //!
 //! Rock shapes pushes sand already there up its column; sand shapes fill only open voxels.
 
 use std::path::Path;
 
-use loam_core::{Exchange, Shape, SimParams, Sink, Source, State};
+use loam_core::{Body, BodyShape, Exchange, Shape, SimParams, Sink, Source, State};
 use serde::Deserialize;
 
 use crate::error::{AppError, AppResult};
 use crate::params::ParamArgs;
 
 /// The scenes built into the binary (also in `examples/scenes/`).
-pub const BUILT_IN: [(&str, &str); 7] = [
+pub const BUILT_IN: [(&str, &str); 8] = [
     ("drop", include_str!("../../../examples/scenes/drop.toml")),
     ("column", include_str!("../../../examples/scenes/column.toml")),
     ("dunes", include_str!("../../../examples/scenes/dunes.toml")),
@@ -68,6 +75,7 @@ pub const BUILT_IN: [(&str, &str); 7] = [
     ("hourglass", include_str!("../../../examples/scenes/hourglass.toml")),
     ("silo", include_str!("../../../examples/scenes/silo.toml")),
     ("terrain", include_str!("../../../examples/scenes/terrain.toml")),
+    ("blade", include_str!("../../../examples/scenes/blade.toml")),
 ];
 
 #[derive(Debug, Deserialize)]
@@ -84,6 +92,21 @@ struct SceneFile {
     source: Vec<SourceFile>,
     #[serde(default)]
     sink: Vec<SinkFile>,
+    #[serde(default)]
+    body: Vec<BodyFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BodyFile {
+    kind: String,
+    centre: [f32; 3],
+    half_extents: Option<[f32; 3]>,
+    radius: Option<f32>,
+    half_height: Option<f32>,
+    velocity: Option<[f32; 3]>,
+    angular_velocity: Option<[f32; 3]>,
+    rotation: Option<[f32; 4]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -138,6 +161,8 @@ pub struct Scene {
     pub params: SimParams,
     /// Sources and sinks.
     pub exchange: Exchange,
+    /// Bodies moving through the sand.
+    pub bodies: Vec<Body>,
     /// Default number of steps.
     pub steps: u32,
 }
@@ -181,7 +206,33 @@ pub fn parse(origin: &str, text: &str) -> AppResult<Scene> {
     exchange.sinks = file.sink.iter().map(|s| Sink { min: s.min, max: s.max }).collect();
     // Checked against the grid and the rock now, so that a bad source fails as the scene loads.
     exchange.strokes(state.size(), state.solid(), &params).map_err(|e| scene_err(e.to_string()))?;
-    Ok(Scene { name: file.name.unwrap_or_else(|| origin.to_string()), state, params, exchange, steps: file.steps.unwrap_or(240) })
+    let mut bodies = Vec::new();
+    for (i, b) in file.body.iter().enumerate() {
+        bodies.push(body_of(b).map_err(|e| scene_err(format!("body {}: {e}", i + 1)))?);
+    }
+    // Checked against the grid now, as the sources are.
+    loam_core::cpu::CpuWorld::new(State::new(state.size()).map_err(|e| AppError::core_at(origin, e))?, params.clone())
+        .and_then(|mut w| w.set_bodies(&bodies))
+        .map_err(|e| scene_err(e.to_string()))?;
+    Ok(Scene { name: file.name.unwrap_or_else(|| origin.to_string()), state, params, exchange, bodies, steps: file.steps.unwrap_or(240) })
+}
+
+fn body_of(b: &BodyFile) -> Result<Body, String> {
+    let kind = b.kind.as_str();
+    let what = format!("{kind} body");
+    let shape = match kind {
+        "box" => BodyShape::Box { half_extents: need(b.half_extents, "half_extents", &what)? },
+        "sphere" => BodyShape::Sphere { radius: need(b.radius, "radius", &what)? },
+        "capsule" => BodyShape::Capsule { radius: need(b.radius, "radius", &what)?, half_height: need(b.half_height, "half_height", &what)? },
+        other => return Err(format!("unknown kind '{other}' (box, sphere, capsule)")),
+    };
+    Ok(Body {
+        shape,
+        centre: b.centre,
+        rotation: b.rotation.unwrap_or([0.0, 0.0, 0.0, 1.0]),
+        velocity: b.velocity.unwrap_or([0.0; 3]),
+        angular_velocity: b.angular_velocity.unwrap_or([0.0; 3]),
+    })
 }
 
 fn need<T: Copy>(v: Option<T>, what: &str, kind: &str) -> Result<T, String> {
@@ -305,5 +356,11 @@ mod tests {
         assert!(e.to_string().contains("exceeds Loam's largest dimension") && e.exit_code() == 2, "{e}");
         let e = parse("t", "size = [4, 4, 4]\n[params]\nheuristic = \"2,7\"").unwrap_err().to_string();
         assert!(e.contains("heuristic 7"), "{e}");
+        let e = parse("t", "size = [8, 8, 8]\n[[body]]\nkind = \"box\"\ncentre = [4, 4, 4]").unwrap_err().to_string();
+        assert!(e.contains("body 1: a box body needs 'half_extents'"), "{e}");
+        let e = parse("t", "size = [8, 8, 8]\n[[body]]\nkind = \"sphere\"\ncentre = [4, 40, 4]\nradius = 2").unwrap_err().to_string();
+        assert!(e.contains("body 1: a sphere body's centre") && e.contains("outside"), "{e}");
+        let e = parse("t", "size = [8, 8, 8]\n[[body]]\nkind = \"cone\"\ncentre = [4, 4, 4]").unwrap_err().to_string();
+        assert!(e.contains("unknown kind 'cone'"), "{e}");
     }
 }

@@ -59,6 +59,24 @@ impl<'g> Sim<'g> {
         Ok(())
     }
 
+    /// Sets the bodies moving through the sand.
+    pub fn set_bodies(&mut self, bodies: &[loam_core::Body]) -> AppResult<()> {
+        match self {
+            Self::Gpu(g, w) => w.set_bodies(&g.ctx.device, &g.ctx.queue, bodies)?,
+            Self::Cpu(w) => w.set_bodies(bodies)?,
+        }
+        Ok(())
+    }
+
+    /// The force and torque the sand exerted on each body in the last step (on the GPU, read
+    /// back and waited for).
+    pub fn body_forces(&self) -> AppResult<loam_core::StepForces> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.read_body_forces(&g.ctx.device, &g.ctx.queue)?),
+            Self::Cpu(w) => Ok(w.body_forces().clone()),
+        }
+    }
+
     /// What the sources poured and the sinks drained (on the GPU, read back and waited for).
     pub fn exchanged(&self) -> AppResult<loam_core::Exchanged> {
         match self {

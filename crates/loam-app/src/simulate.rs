@@ -72,12 +72,14 @@ pub struct Initial {
     pub scene: Option<String>,
     /// Sources and sinks (a scene's).
     pub exchange: loam_core::Exchange,
+    /// Bodies (a scene's).
+    pub bodies: Vec<loam_core::Body>,
 }
 
 /// The initial state, parameters and steps; `density_steps` is the step count for a `.npy`
 /// density without `--steps`.
 pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppResult<Initial> {
-    let (state, mut params, default_steps, scene, exchange) = match (&input.density, &input.scene) {
+    let (state, mut params, default_steps, scene, exchange, bodies) = match (&input.density, &input.scene) {
         (Some(path), _) => {
             let a = files::read_npy(path)?;
             let (size, density) = npy::density_from_npy(path, &a)?;
@@ -93,18 +95,18 @@ pub fn initial(input: &InputArgs, flags: &ParamArgs, density_steps: u32) -> AppR
                 let solid = loam_core::Solid::from_flags(size, &flags).map_err(|e| AppError::core_at(spath.display(), e))?;
                 state.set_solid(solid).map_err(|e| AppError::core_at(spath.display(), e))?;
             }
-            (state, SimParams::default(), density_steps, None, loam_core::Exchange::default())
+            (state, SimParams::default(), density_steps, None, loam_core::Exchange::default(), Vec::new())
         }
         (None, Some(name)) => {
             let s = scene::load(name)?;
-            (s.state, s.params, s.steps, Some(s.name), s.exchange)
+            (s.state, s.params, s.steps, Some(s.name), s.exchange, s.bodies)
         }
         (None, None) => return Err(AppError::input("give --density IN.npy or --scene NAME|FILE")),
     };
     flags.apply(&mut params)?;
     // The sources' units a step follow dt: checked again under the flags' parameters.
     exchange.strokes(state.size(), state.solid(), &params)?;
-    Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene, exchange })
+    Ok(Initial { state, params, steps: input.steps.unwrap_or(default_steps), scene, exchange, bodies })
 }
 
 /// Called after each step with the step number and the simulation.
@@ -138,18 +140,20 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             check_writable(flag, p)?;
         }
     }
-    let Initial { state, params, steps, scene: scene_name, exchange } = initial(&args.input, &args.params, 100)?;
+    let Initial { state, params, steps, scene: scene_name, exchange, bodies } = initial(&args.input, &args.params, 100)?;
     let gpu = match args.backend {
         Backend::Gpu => Some(Gpu::open()?),
         Backend::Cpu => None,
     };
     let mut sim = Sim::new(gpu.as_ref(), &state, params)?;
     sim.set_exchange(exchange)?;
+    sim.set_bodies(&bodies)?;
+    let with_bodies = !bodies.is_empty();
     let mut rows = Vec::new();
     let mut record = |step: u32, sim: &Sim| -> AppResult<()> {
         let s = sim.state()?.stats();
         let ex = sim.exchanged()?;
-        rows.push(serde_json::json!({
+        let mut row = serde_json::json!({
             "step": step,
             "mass": s.mass,
             "mass_units": s.mass_units,
@@ -158,7 +162,12 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
             "overflowed_voxels": s.overflowed_voxels,
             "max_density": s.max_density,
             "max_speed": s.max_speed,
-        }));
+        });
+        if with_bodies {
+            let forces = sim.body_forces()?;
+            row["bodies"] = forces.bodies.iter().map(|f| serde_json::json!({"force": f.force, "torque": f.torque})).collect();
+        }
+        rows.push(row);
         Ok(())
     };
     run_steps(&mut sim, steps, if args.stats.is_some() { Some(&mut record) } else { None })?;

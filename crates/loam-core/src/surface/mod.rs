@@ -59,6 +59,31 @@ pub fn rock_mesh(solid: &crate::Solid) -> Mesh {
     cpu::marching_cubes(&density, solid.size(), DEFAULT_ISO)
 }
 
+/// The surface of a body's voxels (the voxels whose centre lies inside it), as [`rock_mesh`]
+/// meshes rock: marching cubes over a box around the body, in grid coordinates. Bodies move, so
+/// a host meshes them each frame it draws (a few thousand voxels each).
+pub fn body_mesh(body: &crate::Body) -> Mesh {
+    let r = body.shape.bound_radius() + 1.0;
+    let lo = body.centre.map(|c| (c - r).floor());
+    let size = [0, 1, 2].map(|a| ((body.centre[a] + r).ceil() - lo[a]) as u32 + 1);
+    let mut density = Vec::with_capacity(size.iter().map(|&s| s as usize).product());
+    for z in 0..size[2] {
+        for y in 0..size[1] {
+            for x in 0..size[0] {
+                let p = [lo[0] + x as f32 + 0.5, lo[1] + y as f32 + 0.5, lo[2] + z as f32 + 0.5];
+                density.push(if body.contains(p) { 1.0 } else { 0.0 });
+            }
+        }
+    }
+    let mut mesh = cpu::marching_cubes(&density, size, DEFAULT_ISO);
+    for v in &mut mesh.vertices {
+        for a in 0..3 {
+            v.position[a] += lo[a];
+        }
+    }
+    mesh
+}
+
 /// One vertex of the surface, as the GPU writes it (32 bytes).
 #[repr(C)]
 #[derive(Copy, Clone, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]

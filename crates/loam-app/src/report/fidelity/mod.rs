@@ -13,6 +13,7 @@
 //!
 //! Writes fidelity.md, fidelity.csv and runout.png; only once everything has run.
 
+pub mod blade;
 mod output;
 pub mod runs;
 pub mod silo;
@@ -223,7 +224,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + plan.aspects.len() + 4 + 2 + plan.orifices.len() + 2 + 3;
+    let items = plan.repose.len() + plan.aspects.len() + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -282,6 +283,15 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.note("cost of rock");
     let rock_costs = rock_cost(&gpu)?;
     progress.tick("cost of rock");
+    progress.note("a blade pushed 30 voxels through a sand bed");
+    let blade_run = blade::blade(&gpu)?;
+    progress.tick(&format!("blade: berm {:.1} voxels", blade_run.rows.last().map_or(f64::NAN, |r| r.berm)));
+    progress.note("GPU = CPU with moving bodies");
+    exact.extend(blade::exactness_with_bodies(&gpu, args.quick)?);
+    progress.tick("exactness with bodies");
+    progress.note("cost of a body");
+    let body_cost = blade::body_cost(&gpu)?;
+    progress.tick("cost of a body");
     progress.note("cost of a step, seed and sand");
     let costs = cost(&gpu)?;
     progress.tick("cost");
@@ -291,15 +301,18 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let rock = output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
     let mut md = markdown(&head, args.quick, &repose, &runout, &falls, &exact, &costs);
     md += &output::rock_section(&rock);
+    md += &blade::section(&blade_run, &body_cost);
     let mut csv = csv(&repose, &runout, &falls);
     csv += &output::rock_csv(&rock);
+    csv += &blade::csv(&blade_run);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
     let lost = repose.iter().map(|r| &r.1).chain(&runout).any(|c| !c.mass_exact)
         || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
-        || !rest.mass_exact;
+        || !rest.mass_exact
+        || !blade_run.mass_exact;
     eprintln!("loam report fidelity: wrote {}", args.out.join("fidelity.md").display());
     if !broken.is_empty() || lost {
         return Err(AppError::run(format!("{} GPU/CPU or mass checks failed (see fidelity.md)", broken.len() + lost as usize)));

@@ -267,7 +267,7 @@ impl World {
 
     /// The forces of the last step recorded, waiting for the GPU (for tests and tools; a host
     /// in a frame loop polls with [`World::poll_body_forces`]). Submits what it needs itself.
-    pub fn read_body_forces(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<StepForces> {
+    pub fn read_body_forces(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<StepForces> {
         let step = self.steps;
         let Some(gpu) = &self.gpu_bodies else {
             return Ok(StepForces { step, bodies: Vec::new() });
