@@ -126,7 +126,7 @@ pub fn draw_frame(device: &wgpu::Device, queue: &wgpu::Queue, world: &World, iso
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let sand = MeshBuffers { vertices: surface.vertex_buffer(), indirect: surface.indirect_buffer(), indirect_offset: 0 };
-    renderer.render(device, queue, &mut encoder, target.view(), target.size(), frame, Some(sand), rock.as_ref().map(GpuMesh::buffers)).map_err(AppError::run)?;
+    renderer.render(device, queue, &mut encoder, target.view(), target.size(), frame, Some(sand), &rock.as_ref().map(GpuMesh::buffers).into_iter().collect::<Vec<_>>()).map_err(AppError::run)?;
     queue.submit([encoder.finish()]);
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(AppError::run(format!("wgpu validation: {e}")));

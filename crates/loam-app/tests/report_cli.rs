@@ -141,6 +141,24 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
     assert!(rock.iter().all(|l| l.ends_with("| yes | yes |")), "{rock:?}");
     assert!(md.contains("| drop r10, a floor of rock |") && md.contains("| hourglass, draining |"), "{md}");
     assert_eq!(csv.lines().filter(|l| l.starts_with("silo_discharge,")).count(), 5);
+    // Bodies: the blade pushes a berm and feels the sand against its motion, mass exact, no
+    // sand inside it; GPU = CPU with moving bodies.
+    assert!(md.contains("Mass exact at every reading: yes; sand voxels inside the blade at any reading: 0."), "{md}");
+    let blade: Vec<Vec<f64>> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| pushed (voxels) |"))
+        .skip(2)
+        .take_while(|l| l.starts_with("| "))
+        .map(|l| l.split('|').filter_map(|c| c.trim().parse().ok()).collect())
+        .collect();
+    assert_eq!(blade.len(), 9, "{md}");
+    let last = blade.last().unwrap();
+    assert!((last[0] - 30.0).abs() < 0.5 && last[1] >= 3.0 && last[3] < 0.0, "pushed, berm, pushed mass, force: {last:?}");
+    assert!(blade[0][3] > last[3], "the force grows with the berm: {blade:?}");
+    let bodies: Vec<&str> = md.lines().filter(|l| l.starts_with("| three moving bodies")).collect();
+    assert_eq!(bodies.len(), 6, "{md}");
+    assert!(bodies.iter().all(|l| l.ends_with("| yes | yes |")), "{bodies:?}");
+    assert_eq!(csv.lines().filter(|l| l.starts_with("blade,")).count(), 9);
 }
 
 #[test]
@@ -240,7 +258,7 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     let out = loam(&["bench", "--size", "8", "--reps", "1", "--json", json.to_str().unwrap()]);
     ok(&out);
     let text = String::from_utf8_lossy(&out.stdout);
-    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling", "scene: drop r10, falling", "scene: drop r10 on rock, falling", "scene: hourglass, draining"] {
+    for k in ["loam.copy", "loam.advect.k3", "loam.overflow.h2", "loam.surface (MC)", "step + extract", "of copy", "x copy", "scene: settled", "scene: all moving", "scene: drop, falling", "scene: drop r10, falling", "scene: drop r10 on rock, falling", "scene: hourglass, draining", "scene: blade through a bed"] {
         assert!(text.contains(k), "{k} missing from\n{text}");
     }
     let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();

@@ -79,7 +79,7 @@ fn parts(n: u32) -> loam_core::Result<Vec<Scene>> {
     let overfull = loam_core::State::from_densities([n; 3], &vec![1.5; n3])?;
     Ok([("empty, woken", empty), ("floor, woken", floor), ("ball, woken", ball), ("overfull, woken", overfull)]
         .into_iter()
-        .map(|(name, state)| Scene { name, state, settle: 0, params: params.clone() })
+        .map(|(name, state)| Scene { name, state, settle: 0, params: params.clone(), bodies: vec![] })
         .collect())
 }
 

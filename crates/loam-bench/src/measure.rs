@@ -215,7 +215,7 @@ impl Meter<'_> {
 /// voxel moves (density 0.5 everywhere, moving diagonally), [`bench_state`]'s drop while the
 /// ball is still in the air ([`DROP_SETTLE`] steps after the release) and
 /// [`small_drop_state`]'s (issue 8's scene), the same with a floor of rock, and an hourglass
-/// draining ([`hourglass_state`]).
+/// draining ([`hourglass_state`]), and a blade pushed through a sand bed ([`blade`]).
 pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let [x, y, z] = size.map(|d| d as f32);
     let mut settled = State::new(size)?;
@@ -223,17 +223,37 @@ pub fn scene_states(size: [u32; 3]) -> Result<Vec<Scene>> {
     let moving = moving_state(size)?;
     let k3 = SimParams { k: Reach::new(3)?, ..SimParams::default() };
     Ok(vec![
-        Scene { name: "scene: settled", state: settled, settle: 120, params: SimParams::default() },
-        Scene { name: "scene: all moving", state: moving.clone(), settle: 0, params: SimParams::default() },
-        Scene { name: "scene: all moving, K=3", state: moving, settle: 0, params: k3 },
+        Scene { name: "scene: settled", state: settled, settle: 120, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: all moving", state: moving.clone(), settle: 0, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: all moving, K=3", state: moving, settle: 0, params: k3, bodies: vec![] },
         // Ten steps after the release: the ball still falls (it lands after about a hundred at
         // 64³), and the first steps' transients (every brick woken by the new state, the
         // floor settling) are behind.
-        Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
-        Scene { name: "scene: drop r10, falling", state: small_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
-        Scene { name: "scene: drop r10 on rock, falling", state: rock_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default() },
-        Scene { name: "scene: hourglass, draining", state: hourglass_state(size)?, settle: HOURGLASS_SETTLE, params: SimParams::default() },
+        Scene { name: "scene: drop, falling", state: bench_state(size)?, settle: DROP_SETTLE, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: drop r10, falling", state: small_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: drop r10 on rock, falling", state: rock_drop_state(size)?, settle: DROP_SETTLE, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: hourglass, draining", state: hourglass_state(size)?, settle: HOURGLASS_SETTLE, params: SimParams::default(), bodies: vec![] },
+        Scene { name: "scene: blade through a bed", state: blade_bed(size)?, settle: BLADE_SETTLE, params: SimParams::default(), bodies: vec![blade(size)] },
     ])
+}
+
+/// Untimed steps of the blade before it is timed: it has cut into the bed and pushes a berm.
+pub const BLADE_SETTLE: u32 = 60;
+
+/// A sand bed 8 voxels deep (or half the grid, if lower) filling the grid's floor.
+pub fn blade_bed(size: [u32; 3]) -> Result<State> {
+    let mut s = State::new(size)?;
+    let [x, y, z] = size.map(|d| d as f32);
+    s.add_box([0.0; 3], [x - 1.0, (8.0f32).min(y / 2.0) - 1.0, z - 1.0], 1.0)?;
+    Ok(s)
+}
+
+/// A blade across half of [`blade_bed`]'s width, 2 voxels thick, cutting its top 3 voxels and
+/// standing 6 above it, pushed along x at 8 voxels/s from a sixth of the grid.
+pub fn blade(size: [u32; 3]) -> loam_core::Body {
+    let [x, y, z] = size.map(|d| d as f32);
+    let top = (8.0f32).min(y / 2.0);
+    loam_core::Body::new(loam_core::BodyShape::Box { half_extents: [1.0, 4.5, z / 4.0] }, [x / 6.0, top + 1.5, z / 2.0]).moving([8.0, 0.0, 0.0])
 }
 
 /// Untimed steps of the hourglass before it is timed: its sand is running through the neck.
@@ -295,6 +315,8 @@ pub struct Scene {
     pub settle: u32,
     /// Parameters of its steps.
     pub params: SimParams,
+    /// Bodies moving through it.
+    pub bodies: Vec<loam_core::Body>,
 }
 
 /// A grid in which every voxel moves: density 0.5 everywhere, moving diagonally.
@@ -316,6 +338,7 @@ impl Meter<'_> {
         for scene in scene_states(size)? {
             let bpv = step_bytes_per_voxel(&scene.params) as f64;
             let mut w = World::new(self.device, self.queue, self.pipelines.clone(), &scene.state, scene.params.clone())?;
+            w.set_bodies(self.device, self.queue, &scene.bodies)?;
             w.step(self.device, self.queue, scene.settle);
             let ms = self.timed(&mut |r| w.encode_step_timed(r.encoder, r.timer.as_deref_mut()), &|s| s.gpu_ms("loam."))?;
             let note = if scene.params.k == Reach::ONE { "a default step" } else { "a default step but K" };

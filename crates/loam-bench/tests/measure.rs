@@ -17,7 +17,7 @@ fn measure_kernels_runs_once() {
     // The wall-clock path (adapters without timestamps) as well as the adapter's own.
     let wall = measure_kernels_with(device, queue, &gpu.pipelines, [8, 8, 8], 1, Stopwatch::wall_clock()).unwrap();
     assert_eq!(wall.source, TimeSource::WallClock);
-    assert_eq!(wall.rows.len(), 23);
+    assert_eq!(wall.rows.len(), 24);
     assert!(wall.rows.iter().all(|r| r.ms > 0.0 && r.fraction_of_copy > 0.0), "{:?}", wall.rows);
     let report = validated(device, || measure_kernels(device, queue, &gpu.pipelines, [8, 12, 8], 1)).unwrap().unwrap();
     let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
@@ -25,8 +25,8 @@ fn measure_kernels_runs_once() {
     assert_eq!(names[5..8], ["loam.advect.k1 gather", "loam.advect.k2 gather", "loam.advect.k3 gather"]);
     assert!(names.contains(&"loam.overflow.h4") && names.contains(&"loam.wind"));
     assert_eq!(names[14..16], ["loam.surface (MC)", "step + extract"]);
-    assert_eq!(names[16..], ["scene: settled", "scene: all moving", "scene: all moving, K=3", "scene: drop, falling", "scene: drop r10, falling", "scene: drop r10 on rock, falling", "scene: hourglass, draining"]);
-    assert_eq!(report.rows.len(), 23);
+    assert_eq!(names[16..], ["scene: settled", "scene: all moving", "scene: all moving, K=3", "scene: drop, falling", "scene: drop r10, falling", "scene: drop r10 on rock, falling", "scene: hourglass, draining", "scene: blade through a bed"]);
+    assert_eq!(report.rows.len(), 24);
     for r in &report.rows {
         assert!(r.ms.is_finite() && r.ms > 0.0, "{r:?}");
         assert!(r.fraction_of_copy.is_finite() && r.fraction_of_copy > 0.0, "{r:?}");

@@ -375,11 +375,27 @@ impl Bodies {
                 e => e,
             })?;
         }
-        let old = self.last_boxes.iter().fold(self.pending_clear.unwrap_or_default(), |a, b| a.union(b));
+        // A body set again near where it was (a host steering it) keeps its last voxels, so its
+        // next step pushes and wakes as a moving body's does; one that jumped, or is gone, is
+        // cleared and woken where it was.
+        let mut old = self.pending_clear.unwrap_or_default();
+        let mut last_boxes = vec![VoxelBox::default(); bodies.len()];
+        let mut last_voxels = vec![Vec::new(); bodies.len()];
+        for j in 0..self.last_boxes.len() {
+            let kept = bodies.get(j).zip(self.bodies.get(j)).is_some_and(|(new, was)| {
+                new.shape == was.shape && (0..3).all(|a| (new.centre[a] - was.centre[a]).abs() <= 1.0)
+            });
+            if kept {
+                last_boxes[j] = self.last_boxes[j];
+                last_voxels[j] = std::mem::take(&mut self.last_voxels[j]);
+            } else {
+                old = old.union(&self.last_boxes[j]);
+            }
+        }
         self.bodies = bodies.iter().map(|b| Body { rotation: b.quat().to_array(), ..*b }).collect();
         self.capacity = self.bodies.iter().map(|b| work_side(b).pow(3)).collect();
-        self.last_boxes = vec![VoxelBox::default(); self.bodies.len()];
-        self.last_voxels = vec![Vec::new(); self.bodies.len()];
+        self.last_boxes = last_boxes;
+        self.last_voxels = last_voxels;
         self.pending_clear = (!old.is_empty()).then_some(old);
         Ok(())
     }

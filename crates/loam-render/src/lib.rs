@@ -25,7 +25,7 @@
 //! let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT)?;
 //! let frame = Frame::new(size, OrbitCamera::framing(size));
 //! let mut encoder = device.create_command_encoder(&Default::default());
-//! renderer.render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()), None)?;
+//! renderer.render(device, queue, &mut encoder, target.view(), target.size(), &frame, Some(mesh.buffers()), &[])?;
 //! queue.submit([encoder.finish()]);
 //! let rgba = target.read_rgba(device, queue)?; // 640 * 400 * 4 bytes, rows top to bottom
 //! # Ok(()) }
@@ -268,8 +268,8 @@ impl Renderer {
 
     /// Records one frame into `encoder`: clears `target` (a view of `target_size` pixels in the
     /// renderer's format), draws sky, ground, bounding box and, when given, the sand's mesh and
-    /// the rock's (each with `draw_indirect`; the rock in [`Frame::rock`], its pipeline compiled
-    /// the first time one is given). The uniforms are written through `queue` now, so record one
+    /// the solid meshes, rock and bodies (each with `draw_indirect`; in [`Frame::rock`], their
+    /// pipeline compiled the first time one is given). The uniforms are written through `queue` now, so record one
     /// frame per submission.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
@@ -281,7 +281,7 @@ impl Renderer {
         target_size: [u32; 2],
         frame: &Frame,
         mesh: Option<MeshBuffers<'_>>,
-        rock: Option<MeshBuffers<'_>>,
+        rock: &[MeshBuffers<'_>],
     ) -> Result<()> {
         let limit = device.limits().max_texture_dimension_2d;
         let [width, height] = target_size;
@@ -291,12 +291,12 @@ impl Renderer {
         if frame.grid_size.contains(&0) {
             return Err(RenderError::EmptyGrid(frame.grid_size));
         }
-        for m in mesh.iter().chain(&rock) {
+        for m in mesh.iter().chain(rock) {
             check_mesh(m)?;
         }
-        let rock_pipeline = match rock {
-            Some(_) => Some(self.rock_pipeline(device)?.clone()),
-            None => None,
+        let rock_pipeline = match rock.is_empty() {
+            false => Some(self.rock_pipeline(device)?.clone()),
+            true => None,
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, width, height)));
         let depth = self.depth_view(device, target_size).clone();
@@ -324,10 +324,12 @@ impl Renderer {
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.draw_indirect(m.indirect, m.indirect_offset);
         }
-        if let (Some(m), Some(pipeline)) = (rock, &rock_pipeline) {
+        if let Some(pipeline) = &rock_pipeline {
             pass.set_pipeline(pipeline);
-            pass.set_vertex_buffer(0, m.vertices.slice(..));
-            pass.draw_indirect(m.indirect, m.indirect_offset);
+            for m in rock {
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.draw_indirect(m.indirect, m.indirect_offset);
+            }
         }
         if frame.ground {
             pass.set_pipeline(&self.ground);

@@ -175,6 +175,14 @@ impl Batches {
         Ok(())
     }
 
+    /// Sets the bodies moving through the sand; only between batches.
+    pub fn set_bodies(&mut self, bodies: &[loam_core::Body]) -> AppResult<()> {
+        debug_assert!(self.idle());
+        self.world.set_bodies(&self.device, &self.queue, bodies)?;
+        self.asleep = false;
+        Ok(())
+    }
+
     /// Makes rock of `shape` (`add`) or clears it, on the world's state read back and written
     /// again; only between batches. Sources the new rock leaves no open voxel are dropped, the
     /// others kept, with the account of what they moved.

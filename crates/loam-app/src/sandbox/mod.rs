@@ -19,6 +19,7 @@ mod gpu_tests;
 mod handoff;
 mod pick;
 mod stats;
+mod grip;
 mod tools;
 mod ui;
 mod view;
@@ -88,6 +89,9 @@ pub enum Tool {
     /// A click places a source of sand ([`SOURCE_RADIUS`], [`SOURCE_RATE`]) above the soil
     /// under the cursor.
     Source,
+    /// Left drag pulls a ball body (a box with Shift held) through the sand under the cursor;
+    /// let go, it drops and comes to rest pressed into the sand.
+    Body,
 }
 
 /// Radius of a source the Source tool places, voxels.
@@ -197,14 +201,16 @@ pub struct Opening {
     pub state: State,
     /// Its sources and sinks.
     pub exchange: Exchange,
+    /// Its bodies.
+    pub bodies: Vec<loam_core::Body>,
 }
 
 impl Opening {
     /// `scene`'s opening, or the default drop in a cube of `grid`.
     pub fn of(scene: Option<&crate::scene::Scene>, grid: u32) -> Self {
         match scene {
-            Some(s) => Self { name: Some(s.name.clone()), state: s.state.clone(), exchange: s.exchange.clone() },
-            None => Self { name: None, state: default_scene(grid), exchange: Exchange::default() },
+            Some(s) => Self { name: Some(s.name.clone()), state: s.state.clone(), exchange: s.exchange.clone(), bodies: s.bodies.clone() },
+            None => Self { name: None, state: default_scene(grid), exchange: Exchange::default(), bodies: Vec::new() },
         }
     }
 }

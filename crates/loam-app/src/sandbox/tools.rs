@@ -105,7 +105,7 @@ impl Edit {
         let pour = Self { pour: true, centre: above(hit, r, height), radius: r, amount };
         let dig = Self { pour: false, centre: hit, radius: r, amount };
         match (brush.tool, brush.invert) {
-            (Tool::Orbit, _) => None,
+            (Tool::Orbit | Tool::Body, _) => None,
             (Tool::Pour, false) | (Tool::Dig, true) => Some(Action::Brush(pour)),
             (Tool::Dig, false) | (Tool::Pour, true) => Some(Action::Brush(dig)),
             (Tool::Rock, invert) => Some(Action::Rock { centre: hit, radius: r, add: !invert }),

@@ -59,6 +59,7 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
         ui.selectable_value(&mut s.tool, Tool::Dig, "Dig");
         ui.selectable_value(&mut s.tool, Tool::Rock, "Rock");
         ui.selectable_value(&mut s.tool, Tool::Source, "Source");
+        ui.selectable_value(&mut s.tool, Tool::Body, "Body");
     });
     ui.horizontal(|ui| {
         ui.label(format!("{} source(s)", o.sources));

@@ -46,6 +46,8 @@ pub struct GridView {
     changed: Option<Vec<[u32; 3]>>,
     /// The rock's surface; `None` without rock (nothing allocated, nothing drawn).
     rock: Option<GpuMesh>,
+    /// The bodies' surfaces, meshed each time they move; `None` without bodies.
+    bodies: Option<GpuMesh>,
 }
 
 impl GridView {
@@ -54,7 +56,7 @@ impl GridView {
         let pipelines = SurfacePipelines::new(device, layout);
         let timer = GpuTimer::new(device, queue, 4);
         let (texture, view, surface) = grid(device, layout, size)?;
-        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None, rock: None };
+        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None, rock: None, bodies: None };
         v.upload(queue, mass);
         Ok(v)
     }
@@ -72,9 +74,16 @@ impl GridView {
         self.rock = GpuMesh::rock(device, queue, solid);
     }
 
-    /// The rock's buffers, for drawing; `None` without rock.
-    pub fn rock_mesh(&self) -> Option<MeshBuffers<'_>> {
-        self.rock.as_ref().map(GpuMesh::buffers)
+    /// Meshes the bodies where they are now (a few thousand voxels each, every time they
+    /// move); without any, drops their mesh.
+    pub fn set_bodies(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bodies: &[loam_core::Body]) {
+        let vertices: Vec<loam_core::surface::SurfaceVertex> = bodies.iter().flat_map(|b| loam_core::surface::body_mesh(b).vertices).collect();
+        self.bodies = (!vertices.is_empty()).then(|| GpuMesh::from_vertices(device, queue, bytemuck::cast_slice(&vertices)));
+    }
+
+    /// The solid meshes to draw in the rock's colour: the rock's and the bodies'.
+    pub fn solid_meshes(&self) -> Vec<MeshBuffers<'_>> {
+        self.rock.iter().chain(&self.bodies).map(GpuMesh::buffers).collect()
     }
 
     /// Triangles of the rock's surface (0 without rock).

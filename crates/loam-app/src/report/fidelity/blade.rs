@@ -45,7 +45,10 @@ pub fn blade(gpu: &Gpu) -> AppResult<BladeRun> {
     let mut world = World::new(device, queue, gpu.pipelines.clone(), &scene.state, scene.params.clone())?;
     world.set_bodies(device, queue, &scene.bodies)?;
     let size = scene.state.size();
-    let bed = (0..size[1]).find(|&y| scene.state.mass[scene.state.index([size[0] / 2, y, size[2] / 2])] == 0).unwrap_or(size[1]);
+    // The bed's surface: the first level above the sand of a column far from the blade.
+    let probe = |y: u32| scene.state.mass[scene.state.index([size[0] - 1, y, size[2] / 2])];
+    let bed = (0..size[1]).rev().find(|&y| probe(y) != 0).map_or(0, |y| y + 1);
+    let depth = (0..size[1]).map(|y| probe(y) as f64).sum::<f64>() / loam_core::units::MASS_ONE as f64;
     let mut run = BladeRun { rows: Vec::new(), sand_inside: 0, mass_exact: true, bed };
     let mut forces = Vec::new();
     for step in 1..=steps {
@@ -70,7 +73,7 @@ pub fn blade(gpu: &Gpu) -> AppResult<BladeRun> {
         let recent = &forces[forces.len().saturating_sub(10)..];
         run.rows.push(BladeRow {
             pushed: step as f64 * speed * dt,
-            berm: berm - bed as f64 + 2.0,
+            berm: berm - depth,
             pushed_mass: above,
             force: recent.iter().sum::<f64>() / recent.len() as f64,
         });
@@ -116,10 +119,12 @@ pub(super) fn exactness_with_bodies(gpu: &Gpu, quick: bool) -> AppResult<Vec<sup
     Ok(out)
 }
 
-/// The `blade` scene's step with its blade moving, with it still, and without it, same run.
+/// The `blade` scene's step with its blade moving, with it still in the bed, still above the
+/// bed (touching no sand), and without it, same run.
 pub struct BodyCost {
     pub moving_ms: f64,
     pub still_ms: f64,
+    pub above_ms: f64,
     pub without_ms: f64,
     pub source: String,
 }
@@ -129,20 +134,21 @@ pub fn body_cost(gpu: &Gpu) -> AppResult<BodyCost> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut clock = StepClock::new(gpu);
     let still = Body { velocity: [0.0; 3], ..scene.bodies[0] };
-    let mut ms = [0.0; 3];
-    for (i, bodies) in [scene.bodies.clone(), vec![still], vec![]].iter().enumerate() {
+    let above = Body { centre: [still.centre[0], still.centre[1] + 8.0, still.centre[2]], ..still };
+    let mut ms = [0.0; 4];
+    for (i, bodies) in [scene.bodies.clone(), vec![still], vec![above], vec![]].iter().enumerate() {
         let mut world = World::new(device, queue, gpu.pipelines.clone(), &scene.state, scene.params.clone())?;
         world.set_bodies(device, queue, bodies)?;
         // Past the first steps: the blade is in the bed and the bed has settled round it.
         ms[i] = clock.fastest_step(gpu, &mut world, 60, 5)?;
     }
-    Ok(BodyCost { moving_ms: ms[0], still_ms: ms[1], without_ms: ms[2], source: clock.source().describe().to_string() })
+    Ok(BodyCost { moving_ms: ms[0], still_ms: ms[1], above_ms: ms[2], without_ms: ms[3], source: clock.source().describe().to_string() })
 }
 
 /// The section of fidelity.md on bodies.
 pub fn section(run: &BladeRun, cost: &BodyCost) -> String {
     let mut s = format!(
-        "\n## A blade through a sand bed (bodies)\n\nThe `blade` scene: a box 2 voxels thick, 12 high and 16 wide moving at 8 voxels/s along x through a bed 8 voxels deep (its surface at y = {}) on rock, cutting its top 5 voxels; sand model, heuristic 2, dt = 1/60 s. Berm: the crest of the column heights (sum of densities) within 8 voxels ahead of the blade, averaged across its width, above the bed's surface. Pushed mass: sand above the bed's surface. Force: along x, on the blade, the mean of the last 10 steps (− is against the motion). Mass exact at every reading: {}; sand voxels inside the blade at any reading: {}.\n\n| pushed (voxels) | berm (voxels) | pushed mass (voxels) | force x | force / pushed mass (voxels/s²) |\n|---|---|---|---|---|\n",
+        "\n## A blade through a sand bed (bodies)\n\nThe `blade` scene: a box 2 voxels thick, 12 high and 16 wide moving at 8 voxels/s along x through a bed 8 voxels deep (its surface at y = {}) on rock 2 deep, cutting its top 5 voxels; sand model, heuristic 2, dt = 1/60 s. Berm: the crest of the column heights (sum of densities) within 8 voxels ahead of the blade, averaged across its width, above the bed's surface. Pushed mass: sand above the bed's surface. Force: along x, on the blade, the mean of the last 10 steps (− is against the motion). Mass exact at every reading: {}; sand voxels inside the blade at any reading: {}.\n\n| pushed (voxels) | berm (voxels) | pushed mass (voxels) | force x | force / pushed mass (voxels/s²) |\n|---|---|---|---|---|\n",
         run.bed,
         if run.mass_exact { "yes" } else { "**no**" },
         run.sand_inside
@@ -151,12 +157,15 @@ pub fn section(run: &BladeRun, cost: &BodyCost) -> String {
         s.push_str(&format!("| {:.1} | {:.2} | {:.1} | {:.0} | {:.2} |\n", r.pushed, r.berm, r.pushed_mass, r.force, r.force / r.pushed_mass.max(1e-9)));
     }
     s.push_str(&format!(
-        "\n### Cost of a body\n\nThe `blade` scene, the fastest of 5 steps after 60 untimed, same run. A body's kernels run only over its own box; a still body is rock (nothing of it is dispatched).\n\n| blade | ms/step | against no blade | times |\n|---|---|---|---|\n| moving | {:.2} | {:.2} | {} |\n| still | {:.2} | {:.2} | {} |\n| none | {:.2} | 1.00 | {} |\n",
+        "\n### Cost of a body\n\nThe `blade` scene, the fastest of 5 steps after 60 untimed, same run. A body's kernels run only over its own box, and a still body is rock: nothing of it is dispatched. What a body costs beyond that is the sand it disturbed: the bed it was set into (still, in the bed) spreads its overfull voxels and leaves dust that the sand model does not yet put to sleep (sand resting on sand just under capacity keeps falling: the next issue's).\n\n| blade | ms/step | against no blade | times |\n|---|---|---|---|\n| moving | {:.2} | {:.2} | {} |\n| still, set into the bed | {:.2} | {:.2} | {} |\n| still, above the bed (touching no sand) | {:.2} | {:.2} | {} |\n| none | {:.2} | 1.00 | {} |\n",
         cost.moving_ms,
         cost.moving_ms / cost.without_ms,
         cost.source,
         cost.still_ms,
         cost.still_ms / cost.without_ms,
+        cost.source,
+        cost.above_ms,
+        cost.above_ms / cost.without_ms,
         cost.source,
         cost.without_ms,
         cost.source

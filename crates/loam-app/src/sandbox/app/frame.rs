@@ -55,7 +55,7 @@ impl Running {
         }
         let mut frame = Frame::new(self.view.size(), self.camera);
         frame.bounding_box = true;
-        self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh()), self.view.rock_mesh()).map_err(AppError::run)?;
+        self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh()), &self.view.solid_meshes()).map_err(AppError::run)?;
         let extra = self.egui.paint(device, queue, &mut encoder, &view, size, output);
         let submitted = Instant::now();
         queue.submit(extra.into_iter().chain([encoder.finish()]));

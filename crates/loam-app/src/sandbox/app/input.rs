@@ -119,6 +119,7 @@ impl Running {
                 "3" | "d" => s.tool = Tool::Dig,
                 "4" => s.tool = Tool::Rock,
                 "5" => s.tool = Tool::Source,
+                "6" | "b" => s.tool = Tool::Body,
                 "x" => self.clear_sources = true,
                 "w" => s.wind_strength = if s.wind_strength > 0.0 { 0.0 } else { WIND_KEY_STRENGTH },
                 "t" => s.turntable = !s.turntable,

@@ -32,6 +32,7 @@ use self::window::{Opened, Screen};
 use super::batches::Batches;
 use super::handoff::Handoff;
 use super::stats::Stats;
+use super::grip::Grip;
 use super::tools::ToolState;
 use super::view::GridView;
 use super::{ui, Opening, Settings};
@@ -126,6 +127,8 @@ struct Running {
     pointer: Pointer,
     host: HostMass,
     pacing: Pacing,
+    /// The Body tool's body (the world's last), while dragged or falling.
+    grip: Option<Grip>,
 }
 
 impl Running {
@@ -135,13 +138,15 @@ impl Running {
         let renderer = Renderer::new(device, screen.config.format).map_err(AppError::run)?;
         let egui = ui::EguiLayer::new(&screen.window, device, screen.config.format);
         let params = settings.params().map_err(AppError::run)?;
-        let Opening { name, state, exchange } = Opening::of(scene.as_ref(), settings.grid);
+        let Opening { name, state, exchange, bodies } = Opening::of(scene.as_ref(), settings.grid);
         let handoff = Handoff::between(&sim_device, device);
         let mut batches = Batches::new(sim_device, sim_queue, &state, params, settings.max_steps)?;
         let sources = exchange.sources.len();
         batches.set_exchange(exchange)?;
+        batches.set_bodies(&bodies)?;
         let mut view = GridView::new(device, queue, batches.world().texture_layout(), state.size(), &state.mass)?;
         view.set_rock(device, queue, state.solid());
+        view.set_bodies(device, queue, &bodies);
         log::info!("sandbox on {adapter_line}; {}", handoff.describe());
         let mut stats = Stats::new(adapter_line, batches.timestamps(), state.total_mass());
         stats.overlay.sources = sources;
@@ -161,6 +166,7 @@ impl Running {
             reset: false,
             scene,
             clear_sources: false,
+            grip: None,
             pointer: Pointer::default(),
             host: HostMass::new(state.mass),
             pacing: Pacing::new(),

@@ -13,9 +13,10 @@ use loam_core::{Shape, Source};
 
 use super::super::batches::{Landed, RockEdit};
 use super::super::pick::HeightField;
+use super::super::grip::Grip;
 use super::super::tools::{Action, Brush, Edit, Moved};
 use super::super::view::ISO;
-use super::super::{ui, Opening, SOURCE_RADIUS, SOURCE_RATE};
+use super::super::{ui, Opening, Tool, SOURCE_RADIUS, SOURCE_RATE};
 use super::{scene_line, Running};
 use crate::error::AppResult;
 
@@ -45,7 +46,10 @@ impl Running {
         if self.batches.idle() {
             if std::mem::take(&mut self.clear_sources) {
                 self.set_sources(Vec::new())?;
+                self.grip = None;
+                self.set_bodies(&[])?;
             }
+            self.steer_grip()?;
             self.use_tool()?;
         }
         self.batches.schedule(frame_s, self.settings.paused, self.settings.max_steps);
@@ -56,6 +60,10 @@ impl Running {
     /// A batch landed: its mass goes to the view and the statistics.
     fn land(&mut self, landed: Landed) {
         self.stats.batch(&landed, self.batches.step_wall_ms());
+        if !self.batches.world().bodies().is_empty() {
+            let (device, queue) = (&self.screen.device, &self.screen.queue);
+            self.view.set_bodies(device, queue, self.batches.world().bodies());
+        }
         self.pacing.redraw |= self.hand_to_view(&landed.mass);
         self.host.mass = landed.mass;
     }
@@ -67,8 +75,63 @@ impl Running {
         self.handoff.update(&mut self.view, device, queue, self.batches.world(), &self.host.mass, new)
     }
 
+    /// The Body tool's grip, between batches: a press makes a ball (a box with Shift) at the
+    /// soil under the cursor, the held button pulls it there, and let go it drops and comes to
+    /// rest in the sand (then it is rock to the sand, and the grip lets it be).
+    fn steer_grip(&mut self) -> AppResult<()> {
+        let held = self.settings.tool == Tool::Body && self.tools.is_held();
+        let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
+        let size = self.view.size();
+        let mut bodies = self.batches.world().bodies().to_vec();
+        if held && !self.grip.is_some_and(|g| g.held) {
+            let Some(h) = hit else { return Ok(()) };
+            if bodies.len() >= loam_core::body::MAX_BODIES {
+                self.stats.overlay.message = Some(format!("at most {} bodies: X clears them", loam_core::body::MAX_BODIES));
+                return Ok(());
+            }
+            let grip = Grip::new(self.settings.brush_radius, self.pointer.shift);
+            bodies.push(grip.place(h, size));
+            self.grip = Some(grip);
+        }
+        let Some(grip) = self.grip.as_mut() else { return Ok(()) };
+        grip.held = held;
+        let Some(last) = bodies.last().copied() else {
+            self.grip = None;
+            return Ok(());
+        };
+        let params = self.batches.world().params();
+        let ahead = (params.dt * self.settings.max_steps.max(1) as f32).max(0.05);
+        let surface = self.host.heights.as_ref().map(|h| {
+            let [x, z] = [last.centre[0], last.centre[2]].map(|c| c.max(0.0) as u32);
+            h.top(x.min(size[0] - 1), z.min(size[2] - 1))
+        });
+        let steered = grip.steer(&last, hit, surface, ahead, params.gravity, size);
+        if !grip.held && steered.velocity == [0.0; 3] {
+            self.grip = None;
+        }
+        if steered != last || bodies.len() != self.batches.world().bodies().len() {
+            *bodies.last_mut().expect("a body") = steered;
+            self.set_bodies(&bodies)?;
+        }
+        Ok(())
+    }
+
+    /// Sets the world's bodies and meshes them for the view.
+    fn set_bodies(&mut self, bodies: &[loam_core::Body]) -> AppResult<()> {
+        if let Err(e) = self.batches.set_bodies(bodies) {
+            self.stats.overlay.message = Some(format!("body: {e}"));
+        }
+        let (device, queue) = (&self.screen.device, &self.screen.queue);
+        self.view.set_bodies(device, queue, self.batches.world().bodies());
+        self.pacing.redraw = true;
+        Ok(())
+    }
+
     /// The held tool's edit, when one is owed.
     fn use_tool(&mut self) -> AppResult<()> {
+        if self.settings.tool == Tool::Body {
+            return Ok(());
+        }
         let s = &self.settings;
         let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount, invert: self.pointer.shift };
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
@@ -189,14 +252,17 @@ impl Running {
                 // A grid size from the panel: the default drop in it.
                 self.scene = None;
             }
-            let Opening { name, state, exchange } = Opening::of(self.scene.as_ref(), self.settings.grid);
+            let Opening { name, state, exchange, bodies } = Opening::of(self.scene.as_ref(), self.settings.grid);
             let size_changed = state.size() != self.view.size();
             self.batches.restart(&state, params.clone())?;
             let sources = exchange.sources.len();
             self.batches.set_exchange(exchange)?;
+            self.batches.set_bodies(&bodies)?;
+            self.grip = None;
             let (device, queue) = (&self.screen.device, &self.screen.queue);
             self.view.restart(device, queue, state.size(), &state.mass)?;
             self.view.set_rock(device, queue, state.solid());
+            self.view.set_bodies(device, queue, &bodies);
             self.stats.restart(state.total_mass());
             self.stats.overlay.sources = sources;
             self.stats.overlay.scene = name.map(|n| scene_line(&n, state.size()));
