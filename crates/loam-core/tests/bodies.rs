@@ -25,7 +25,7 @@ fn bodies(size: [u32; 3]) -> Vec<Body> {
     let sphere = Body { angular_velocity: [0.0, 0.0, 1.5], ..Body::new(BodyShape::Sphere { radius: 2.5 }, [x * 0.7, 6.5, z * 0.7]).moving([0.0, -4.0, 0.0]) };
     let capsule = Body {
         angular_velocity: [0.0, 0.8, 0.0],
-        rotation: [0.0, 0.0, 0.7071068, 0.7071068],
+        rotation: [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2],
         ..Body::new(BodyShape::Capsule { radius: 1.5, half_height: 2.0 }, [x * 0.5, 5.0, z * 0.8]).moving([-3.0, 0.0, -2.0])
     };
     vec![blade, sphere, capsule]

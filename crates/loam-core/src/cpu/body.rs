@@ -2,6 +2,8 @@
 //! `body_contact`, same names and structure, over the same work boxes. Sums that the GPU makes
 //! with atomics are plain 64-bit wrapping sums here: integer sums do not depend on order.
 
+#![allow(clippy::needless_range_loop)] // the loops index by axis, as the shader does
+
 use super::common::*;
 use crate::body::{BodyFrame, BodyStep, BODY_ACC_WORDS, FORCE_WORDS};
 use crate::units::{FRAC_BITS, FRAC_ONE};

@@ -77,8 +77,8 @@ pub fn body_mesh(body: &crate::Body) -> Mesh {
     }
     let mut mesh = cpu::marching_cubes(&density, size, DEFAULT_ISO);
     for v in &mut mesh.vertices {
-        for a in 0..3 {
-            v.position[a] += lo[a];
+        for (p, o) in v.position.iter_mut().zip(lo) {
+            *p += o;
         }
     }
     mesh

@@ -91,7 +91,7 @@ pub(super) fn exactness_with_bodies(gpu: &Gpu, quick: bool) -> AppResult<Vec<sup
     let bodies = [
         Body::new(BodyShape::Box { half_extents: [0.8, 2.5, 3.5] }, [3.0, 4.0, 4.8]).moving([6.0, 0.0, 0.0]),
         Body { angular_velocity: [0.0, 0.0, 1.5], ..Body::new(BodyShape::Sphere { radius: 2.5 }, [14.0, 6.5, 11.2]).moving([0.0, -4.0, 0.0]) },
-        Body { angular_velocity: [0.0, 0.8, 0.0], rotation: [0.0, 0.0, 0.7071068, 0.7071068], ..Body::new(BodyShape::Capsule { radius: 1.5, half_height: 2.0 }, [10.0, 5.0, 12.8]).moving([-3.0, 0.0, -2.0]) },
+        Body { angular_velocity: [0.0, 0.8, 0.0], rotation: [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2], ..Body::new(BodyShape::Capsule { radius: 1.5, half_height: 2.0 }, [10.0, 5.0, 12.8]).moving([-3.0, 0.0, -2.0]) },
     ];
     let heuristics: Vec<&str> = if quick { vec!["2"] } else { vec!["1", "2", "3", "4", "2,1"] };
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
