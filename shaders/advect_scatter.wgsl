@@ -49,16 +49,6 @@ fn add_wide_atomic(at: u32, v: vec2<u32>) {
     }
 }
 
-// part * v as a 64-bit two's-complement pair.
-fn momentum(part: u32, v: i32) -> vec2<u32> {
-    let p = mul_wide(part, u32(abs(v)));
-    if v >= 0 {
-        return p;
-    }
-    let lo = ~p.x + 1u;
-    return vec2<u32>(lo, ~p.y + select(0u, 1u, lo == 0u));
-}
-
 fn add_part(t: vec3<i32>, part: u32, v: vec3<i32>, offset: u32) {
     let at = voxel_index(t) * ACC_WORDS;
     atomicAdd(&acc[at], part);
@@ -151,19 +141,6 @@ fn send_part(s: vec3<i32>, o: vec3<i32>, part: u32, v: vec3<i32>, offset: u32, s
             }
         }
     }
-}
-
-// (sum / total) truncated toward zero, for a 64-bit two's-complement sum.
-fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
-    if total == 0u {
-        return 0;
-    }
-    if (hi >> 31u) == 0u {
-        return i32(div_wide(vec2<u32>(lo, hi), total));
-    }
-    let nlo = ~lo + 1u;
-    let nhi = ~hi + select(0u, 1u, nlo == 0u);
-    return -i32(div_wide(vec2<u32>(nlo, nhi), total));
 }
 
 @compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)

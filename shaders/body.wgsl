@@ -141,29 +141,6 @@ fn dominant(v: vec3<i32>) -> vec3<i32> {
     return vec3<i32>(0, 0, select(-1, 1, v.z > 0));
 }
 
-// part * v as a 64-bit two's-complement pair.
-fn momentum(part: u32, v: i32) -> vec2<u32> {
-    let p = mul_wide(part, u32(abs(v)));
-    if v >= 0 {
-        return p;
-    }
-    let lo = ~p.x + 1u;
-    return vec2<u32>(lo, ~p.y + select(0u, 1u, lo == 0u));
-}
-
-// (sum / total) truncated toward zero, for a 64-bit two's-complement sum.
-fn mean_of(s: vec2<u32>, total: u32) -> i32 {
-    if total == 0u {
-        return 0;
-    }
-    if (s.y >> 31u) == 0u {
-        return i32(div_wide(s, total));
-    }
-    let nlo = ~s.x + 1u;
-    let nhi = ~s.y + select(0u, 1u, nlo == 0u);
-    return -i32(div_wide(vec2<u32>(nlo, nhi), total));
-}
-
 fn add_acc(at: u32, v: vec2<u32>) {
     let old = atomicAdd(&body_acc[at], v.x);
     let hi = v.y + select(0u, 1u, old > 0xFFFFFFFFu - v.x);
@@ -316,7 +293,8 @@ fn body_settle(@builtin(global_invocation_id) gid: vec3<u32>) {
         v_new = vec4<i32>(0);
         if m_new != 0u {
             for (var a = 0u; a < 3u; a++) {
-                v_new[a] = mean_of(add_wide(mom[a], momentum(kept, v[a])), m_new);
+                let sum = add_wide(mom[a], momentum(kept, v[a]));
+                v_new[a] = mean_of(sum.x, sum.y, m_new);
             }
             v_new.w = select(0, v.w, kept != 0u);
         }

@@ -202,3 +202,25 @@ fn weighted_mean(pos: vec2<u32>, neg: vec2<u32>, total: u32) -> i32 {
     return -i32(div_wide(sub_wide(neg, pos), total));
 }
 
+// part * v as a 64-bit two's-complement pair.
+fn momentum(part: u32, v: i32) -> vec2<u32> {
+    let p = mul_wide(part, u32(abs(v)));
+    if v >= 0 {
+        return p;
+    }
+    let lo = ~p.x + 1u;
+    return vec2<u32>(lo, ~p.y + select(0u, 1u, lo == 0u));
+}
+
+// (sum / total) truncated toward zero, for a 64-bit two's-complement sum.
+fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
+    if total == 0u {
+        return 0;
+    }
+    if (hi >> 31u) == 0u {
+        return i32(div_wide(vec2<u32>(lo, hi), total));
+    }
+    let nlo = ~lo + 1u;
+    let nhi = ~hi + select(0u, 1u, nlo == 0u);
+    return -i32(div_wide(vec2<u32>(nlo, nhi), total));
+}

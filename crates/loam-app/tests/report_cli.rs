@@ -263,7 +263,7 @@ fn bench_prints_the_roofline_table_and_writes_json() {
     }
     let v: serde_json::Value = serde_json::from_str(&read(json)).unwrap();
     let kernels = v["kernels"].as_array().unwrap();
-    assert_eq!(kernels.len(), 23);
+    assert_eq!(kernels.len(), 24);
     assert!(kernels.iter().all(|k| k["multiple_of_copy"].as_f64().unwrap() > 0.0));
     assert_eq!(kernels[0]["name"], "loam.copy");
     // Each row's bandwidth is its bytes over its time on the 8³ grid, and its fraction and

@@ -325,7 +325,7 @@ mod tests {
             "u", "mass", "velocity", "flux", "heights", "acc", "active", "must_resolve", "slope_resting", "slope_sending", "bricks", "list", "changed",
             "overfull", "occupied", "active_list", "source_list", "dispatch_args", "overfull_end", "overflow_list", "overflow_args", "resolve_list",
             "resolve_args", "slope_list", "slope_args", "stroke", "amounts", "moved", "tables", "counters", "active_cells", "cases", "vertices",
-            "draw_args", "blocks", "solid", "rock_near",
+            "draw_args", "blocks", "solid", "rock_near", "header", "bodies", "masks", "body_acc", "forces",
         ];
         for def in ALL {
             for b in def.groups.iter().flat_map(|g| g.iter()) {
