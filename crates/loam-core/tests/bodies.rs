@@ -1,7 +1,8 @@
 //! Bodies: the GPU against the CPU reference with moving bodies in the sand (both models, every
 //! heuristic, K = 1 to 3, wind, rock, both advections, two brick edges), forces included, and
 //! what a body does to sand: mass stays exact, no sand stays inside a body, a blade pushes a
-//! berm and feels the sand push back, a platform carries the sand on it.
+//! berm and feels the sand push back, a platform carries the sand on it, a sphere pressed in
+//! leaves a dent whose rim slumps to the angle of repose.
 
 mod common;
 
@@ -166,4 +167,38 @@ fn bad_bodies_are_refused_with_one_line() {
     // Too fast: held to a voxel a step.
     let fast = ball.moving([1000.0, 0.0, 0.0]).held(SimParams::default().dt);
     assert!((fast.surface_speed() * SimParams::default().dt - 1.0).abs() < 1e-4);
+}
+
+#[test]
+fn a_sphere_pressed_in_leaves_a_dent_whose_rim_slumps_to_the_angle_of_repose() {
+    let size = [26, 16, 26];
+    let mut state = State::new(size).unwrap();
+    state.fill(&Shape::Box { min: [0.0, 0.0, 0.0], max: [25.0, 5.0, 25.0] }, 1.0).unwrap();
+    // Heuristic 2: the sand the ball presses in spreads sideways and rises round it.
+    let params = SimParams { heuristics: vec![Heuristic::Spread], ..SimParams::default() };
+    let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    let ball = Body::new(BodyShape::Sphere { radius: 4.0 }, [13.0, 10.5, 13.0]).moving([0.0, -6.0, 0.0]);
+    cpu.set_bodies(&[ball]).unwrap();
+    // Pressed down 4 voxels (its bottom 2.5 voxels into the bed), then lifted away.
+    cpu.step_n((4.0 / (6.0 * params.dt)).round() as u32);
+    let pressed = cpu.bodies()[0];
+    assert!((pressed.centre[1] - 6.5).abs() < 0.1, "{pressed:?}");
+    cpu.set_bodies(&[]).unwrap();
+    cpu.step_n(240);
+    let s = cpu.state();
+    assert_eq!(s.total_mass(), state.total_mass());
+    let height = |x: u32, z: u32| (0..size[1]).map(|y| s.mass[s.index([x, y, z])] as f64).sum::<f64>() / 65536.0;
+    assert!(height(13, 13) < 6.0 - 1.5, "a dent under the ball: {:.2}", height(13, 13));
+    // The rim and the dent's walls: no slope steeper than the repose angle (33°) beyond the
+    // grid's resolution, along x and z over two voxels.
+    let tan = (params.repose as f64 + 6.0).to_radians().tan();
+    let mut steepest: f64 = 0.0;
+    for a in 2..size[0] - 2 {
+        for b in 2..size[2] - 4 {
+            steepest = steepest.max((height(a, b + 2) - height(a, b)).abs() / 2.0).max((height(b + 2, a) - height(b, a)).abs() / 2.0);
+        }
+    }
+    assert!(steepest <= tan, "steepest slope {:.1}°", steepest.atan().to_degrees());
+    let rim = (0..size[0]).flat_map(|x| (0..size[2]).map(move |z| (x, z))).map(|(x, z)| height(x, z)).fold(0.0, f64::max);
+    assert!(rim > 6.0, "the pushed sand rose round the dent: {rim:.2}");
 }
