@@ -202,3 +202,32 @@ fn a_sphere_pressed_in_leaves_a_dent_whose_rim_slumps_to_the_angle_of_repose() {
     let rim = (0..size[0]).flat_map(|x| (0..size[2]).map(move |z| (x, z))).map(|(x, z)| height(x, z)).fold(0.0, f64::max);
     assert!(rim > 6.0, "the pushed sand rose round the dent: {rim:.2}");
 }
+
+#[test]
+fn bodies_set_cleared_and_set_again_leave_no_rock_behind() {
+    if gpu().is_none() {
+        return;
+    }
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let size = [16, 16, 16];
+    let mut state = State::new(size).unwrap();
+    state.fill(&Shape::Box { min: [0.0, 0.0, 0.0], max: [15.0, 3.0, 15.0] }, 1.0).unwrap();
+    state.fill(&Shape::Sphere { centre: [8.0, 11.0, 8.0], radius: 2.5 }, 1.0).unwrap();
+    let params = SimParams::default();
+    let mut world = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
+    let mut cpu = CpuWorld::new(state.clone(), params).unwrap();
+    // A slab under the falling ball, gone before it lands; then a ball elsewhere, moving.
+    let slab = Body::new(BodyShape::Box { half_extents: [4.0, 0.5, 4.0] }, [8.0, 7.0, 8.0]);
+    let ball = Body::new(BodyShape::Sphere { radius: 2.0 }, [3.0, 5.0, 3.0]).moving([3.0, 0.0, 3.0]);
+    for bodies in [vec![slab], vec![], vec![ball]] {
+        world.set_bodies(device, queue, &bodies).unwrap();
+        cpu.set_bodies(&bodies).unwrap();
+        world.step(device, queue, 15);
+        cpu.step_n(15);
+    }
+    let gpu_state = world.read_state(device, queue).unwrap();
+    assert_identical(cpu.state(), &gpu_state, "set, cleared, set again");
+    assert_eq!(gpu_state.total_mass(), state.total_mass());
+    assert_eq!(world.read_body_forces(device, queue).unwrap(), *cpu.body_forces());
+}

@@ -204,7 +204,8 @@ impl World {
                 }
             }
         }
-        let words = frame.solid.gpu_words();
+        // Without rock or any body voxel the solid holds no words: the changed ones are zeros.
+        let words = if frame.solid.is_empty() { vec![0; frame.dirty_words.end] } else { frame.solid.gpu_words() };
         let dirty = frame.dirty_words.start.min(words.len())..frame.dirty_words.end.min(words.len());
         let mut bytes: Vec<u8> = Vec::new();
         let mut part = |b: &[u8]| {
