@@ -94,7 +94,8 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
 
 // The surface's downhill gradient at q in height units per voxel (1/HEIGHT_ONE voxel, so tan
 // of its slope is |g| / HEIGHT_ONE): Sobel weights over the eight neighbour columns' local heights, exact for a
-// plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
+// plane. A column outside the grid, or rock at q's level, counts as high as q's (a wall: rock
+// bounds the sand as the grid's faces do, and a wall beside sand is no slope). Divided toward zero, so
 // mirrored scenes stay mirrored.
 fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
     let hq = i32(local_height(q));
@@ -103,7 +104,7 @@ fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
         let d = slope_direction(i);
         let n = q + d;
         var h = hq;
-        if column_in_grid(n) {
+        if column_in_grid(n) && !is_rock(n) {
             h = i32(local_height(n));
         }
         g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));

@@ -1,6 +1,6 @@
 //! Rock: the GPU against the CPU reference with rock in the grid (both models, every heuristic,
 //! K = 1 to 3, wind, both advections, two brick edges), and what rock does to sand: it never
-//! holds any, sand rests on it still and asleep, flows through its openings, and wind does not
+//! holds any, sand rests on it and against it still and asleep, flows through its openings, and wind does not
 //! blow through it.
 
 mod common;
@@ -125,6 +125,34 @@ fn sand_on_a_rock_shelf_in_mid_air_comes_to_rest_and_sleeps() {
     assert_eq!(world.active_bricks(device, queue).unwrap(), Vec::<u32>::new(), "the world sleeps");
     let mut cpu = CpuWorld::new(state, params).unwrap();
     cpu.step_n(420);
+    assert_eq!(cpu.state().mass, after.mass, "the CPU reference rests the same");
+}
+
+#[test]
+fn sand_against_a_rock_wall_rests_and_sleeps() {
+    let Some((g, _lock)) = gpu() else {
+        return;
+    };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    // A wall standing in a bed of sand and rising 8 voxels above it, and a heap against it that
+    // slumps: the wall is no slope (rock bounds the sand as the grid's faces do), so the sand at
+    // its foot comes to rest instead of sliding away from it for ever (before: 27 voxels/s after
+    // 400 steps).
+    let mut state = State::new([24, 20, 16]).unwrap();
+    state.add_rock(&Shape::Box { min: [11.0, 0.0, 0.0], max: [12.0, 11.0, 15.0] }).unwrap();
+    state.fill(&Shape::Box { min: [0.0, 0.0, 0.0], max: [23.0, 3.0, 15.0] }, 1.0).unwrap();
+    state.fill(&Shape::Box { min: [13.0, 4.0, 4.0], max: [15.0, 7.0, 11.0] }, 1.0).unwrap();
+    let params = SimParams { model: Model::Sand, ..SimParams::default() };
+    let mut world = World::new(device, queue, g.pipelines.clone(), &state, params.clone()).unwrap();
+    world.step(device, queue, 300);
+    let after = world.read_state(device, queue).unwrap();
+    assert_eq!(after.total_mass(), state.total_mass());
+    let moving = (0..after.len()).filter(|&i| after.mass[i] != 0 && after.velocity[i] != [0; 4]).count();
+    assert_eq!(moving, 0, "every sand voxel is still, velocity exactly 0");
+    world.step(device, queue, 2);
+    assert_eq!(world.active_bricks(device, queue).unwrap(), Vec::<u32>::new(), "the world sleeps");
+    let mut cpu = CpuWorld::new(state, params).unwrap();
+    cpu.step_n(300);
     assert_eq!(cpu.state().mass, after.mass, "the CPU reference rests the same");
 }
 

@@ -213,13 +213,13 @@ fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
 /// is |g| / HEIGHT_ONE: Sobel weights over the eight neighbour columns' local heights, exact for
 /// a plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
 /// mirrored scenes stay mirrored.
-fn downhill(u: &StepUniforms, heights_in: &[u32], q: V3) -> [i32; 2] {
+fn downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> [i32; 2] {
     let hq = local_height(u, heights_in, q) as i32;
     let mut g = [0i32; 2];
     for i in 0..8u32 {
         let d = slope_direction(i);
         let n = add(q, d);
-        let h = if column_in_grid(n, u) { local_height(u, heights_in, n) as i32 } else { hq };
+        let h = if column_in_grid(n, u) && !solid.at(n) { local_height(u, heights_in, n) as i32 } else { hq };
         let w = if is_diagonal(i) { 1 } else { 2 };
         g[0] += d[0] * ((hq - h) * w);
         g[1] += d[2] * ((hq - h) * w);
@@ -305,7 +305,7 @@ pub fn slope_apply(
         // step of gravity) where the slope is steep enough, then friction slows it.
         let mut w = v_all[3].max(0);
         if total != 0 && rests(u, (mass_in, velocity_in, solid), q) {
-            let g = downhill(u, heights_in, q);
+            let g = downhill(u, heights_in, solid, q);
             let norm = slope_norm(g);
             let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
             let s = slide(sliding_impact(u, impact, g), g, norm);
