@@ -2,8 +2,9 @@
 // cpu/body.rs is the CPU port, same names). A body's voxels are rock to every other kernel of
 // the step: the host adds them to `solid` each step. These kernels run over each body's work
 // box (its voxels' box now and a step ago, grown by one), one slice of the dispatch per body:
-//   body_push    (start of a step) sand in a voxel the body now covers goes to the first free
-//                voxel out of it, with the body's surface velocity;
+//   body_push    (start of a step) sand in a voxel the body now covers goes out of it and up
+//                through full sand to the first voxel with room (the surface by the body), with
+//                the body's surface velocity;
 //   body_settle  each voxel adds what was pushed into it (mass exact, velocity the
 //                density-weighted mean) and writes the other copy of the state;
 //   body_contact (end of a step) sand touching a moving body loses its velocity into it, relative
@@ -204,9 +205,10 @@ fn body_push(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let v = load_i(velocity_in, x).xyz;
     let vs = surface_velocity(j, x);
+    let arm = 2 * x + vec3<i32>(1) - 2 * b.centre;
     var dirs = array<vec3<i32>, 8>(
         dominant(vs),
-        dominant(2 * x + vec3<i32>(1) - 2 * b.centre),
+        dominant(vec3<i32>(arm.x, 0, arm.z)),
         vec3<i32>(0, 1, 0),
         vec3<i32>(1, 0, 0),
         vec3<i32>(-1, 0, 0),
@@ -217,22 +219,40 @@ fn body_push(@builtin(global_invocation_id) gid: vec3<u32>) {
     let reach = i32(max(b.mask_extent.x, max(b.mask_extent.y, b.mask_extent.z))) + 1;
     var found = false;
     var dest = x;
-    for (var d = 0u; d < 8u; d++) {
-        let e = dirs[d];
-        if found || all(e == vec3<i32>(0)) {
-            continue;
-        }
-        // Out through the body's own voxels to the first that is not: free, or a dead end.
-        for (var t = 1; t <= reach; t++) {
-            let p = x + e * t;
-            if is_body(j, p) {
+    // First a way to a voxel with room; failing that, to any free voxel (left over capacity).
+    for (var round = 0u; round < 2u; round++) {
+        for (var d = 0u; d < 8u; d++) {
+            let e = dirs[d];
+            if found || all(e == vec3<i32>(0)) {
                 continue;
             }
-            if is_free(p) {
-                found = true;
-                dest = p;
+            // Out through the body's own voxels to the first that is not: free, or a dead end.
+            for (var t = 1; t <= reach; t++) {
+                let p = x + e * t;
+                if is_body(j, p) {
+                    continue;
+                }
+                if is_free(p) {
+                    // Into full sand, it goes up: a full voxel passes it up its column, within
+                    // the work box, to the first with room (the surface by the body), as rock
+                    // made over sand pushes it up. Sand pushed into the depth of a bed would
+                    // leave voxels over capacity that the overflow passes spread through the
+                    // whole bed before it could rest.
+                    var q = p;
+                    for (var c = 0u; c < b.work_extent.y; c++) {
+                        let up = q + vec3<i32>(0, 1, 0);
+                        if load_u(mass_in, q).x < MASS_ONE || !in_work(j, up) || !is_free(up) {
+                            break;
+                        }
+                        q = up;
+                    }
+                    if round == 1u || load_u(mass_in, q).x < MASS_ONE {
+                        found = true;
+                        dest = q;
+                    }
+                }
+                break;
             }
-            break;
         }
     }
     // No way out (rock, the grid's faces or another body all round): the sand stays, and the

@@ -5,8 +5,10 @@
 //! inside it) are rock to every kernel, so sand locks against it, rests on it and slides off
 //! it; around that, three kernels (`shaders/body.wgsl`, CPU port `cpu/body.rs`):
 //! - `body_push`, at the start of a step: sand in a voxel the body now covers moves to the first
-//!   free voxel out of the body, along the body's surface velocity there, else outward from its
-//!   centre, else up, else along the other axes, and takes the body's surface velocity;
+//!   voxel out of the body along the body's surface velocity there, else horizontally outward
+//!   from its centre, else up, else along the other axes, and from there up through full sand to
+//!   the first voxel with room (the surface by the body; where no way leads to room, the first
+//!   free voxel takes it over capacity), and takes the body's surface velocity;
 //! - `body_settle`: each voxel adds what was pushed into it (mass exact; velocity the
 //!   density-weighted mean);
 //! - `body_contact`, at the end of a step: sand touching the body loses its velocity into the

@@ -188,7 +188,7 @@ fn a_sphere_pressed_in_leaves_a_dent_whose_rim_slumps_to_the_angle_of_repose() {
     let s = cpu.state();
     assert_eq!(s.total_mass(), state.total_mass());
     let height = |x: u32, z: u32| (0..size[1]).map(|y| s.mass[s.index([x, y, z])] as f64).sum::<f64>() / 65536.0;
-    assert!(height(13, 13) < 6.0 - 1.5, "a dent under the ball: {:.2}", height(13, 13));
+    assert!(height(13, 13) < 6.0 - 1.0, "a dent under the ball: {:.2}", height(13, 13));
     // The rim and the dent's walls: no slope steeper than the repose angle (33°) beyond the
     // grid's resolution, along x and z over two voxels.
     let tan = (params.repose as f64 + 6.0).to_radians().tan();

@@ -165,31 +165,37 @@ pub(crate) fn body_push(u: &StepUniforms, frame: &BodyFrame, mass: &mut [u32], v
         }
         let v = [velocity[i][0], velocity[i][1], velocity[i][2]];
         let vs = f.surface_velocity(j, x);
-        let dirs = [
-            dominant(vs),
-            dominant([0, 1, 2].map(|a| (2 * x[a] + 1).wrapping_sub(2 * b.centre[a]))),
-            [0, 1, 0],
-            [1, 0, 0],
-            [-1, 0, 0],
-            [0, 0, 1],
-            [0, 0, -1],
-            [0, -1, 0],
-        ];
+        let arm = [0, 1, 2].map(|a| (2 * x[a] + 1).wrapping_sub(2 * b.centre[a]));
+        let dirs = [dominant(vs), dominant([arm[0], 0, arm[2]]), [0, 1, 0], [1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0, -1, 0]];
         let reach = *b.mask_extent.iter().max().unwrap_or(&0) as i32 + 1;
         let mut dest = None;
-        for e in dirs {
-            if dest.is_some() || e == [0, 0, 0] {
-                continue;
-            }
-            for t in 1..=reach {
-                let p = [x[0] + e[0] * t, x[1] + e[1] * t, x[2] + e[2] * t];
-                if f.is_body(j, p) {
+        // First a way to a voxel with room; failing that, to any free voxel (body.wgsl).
+        for pass in 0..2 {
+            for e in dirs {
+                if dest.is_some() || e == [0, 0, 0] {
                     continue;
                 }
-                if f.is_free(p) {
-                    dest = Some(p);
+                for t in 1..=reach {
+                    let p = [x[0] + e[0] * t, x[1] + e[1] * t, x[2] + e[2] * t];
+                    if f.is_body(j, p) {
+                        continue;
+                    }
+                    if f.is_free(p) {
+                        // Into full sand, it goes up its column to the first voxel with room.
+                        let mut q = p;
+                        for _ in 0..b.work_extent[1] {
+                            let up = [q[0], q[1] + 1, q[2]];
+                            if mass[index(q, u.size)] < crate::units::MASS_ONE || !f.in_work(j, up) || !f.is_free(up) {
+                                break;
+                            }
+                            q = up;
+                        }
+                        if pass == 1 || mass[index(q, u.size)] < crate::units::MASS_ONE {
+                            dest = Some(q);
+                        }
+                    }
+                    break;
                 }
-                break;
             }
         }
         let Some(dest) = dest else {

@@ -119,11 +119,12 @@ pub(super) fn exactness_with_bodies(gpu: &Gpu, quick: bool) -> AppResult<Vec<sup
     Ok(out)
 }
 
-/// The `blade` scene's step with its blade moving, with it still in the bed, still above the
-/// bed (touching no sand), and without it, same run.
+/// The `blade` scene's step with its blade moving, with it still in the bed (60 and 300 steps
+/// after it was set there), still above the bed (touching no sand), and without it, same run.
 pub struct BodyCost {
     pub moving_ms: f64,
     pub still_ms: f64,
+    pub settled_ms: f64,
     pub above_ms: f64,
     pub without_ms: f64,
     pub source: String,
@@ -135,14 +136,15 @@ pub fn body_cost(gpu: &Gpu) -> AppResult<BodyCost> {
     let mut clock = StepClock::new(gpu);
     let still = Body { velocity: [0.0; 3], ..scene.bodies[0] };
     let above = Body { centre: [still.centre[0], still.centre[1] + 8.0, still.centre[2]], ..still };
-    let mut ms = [0.0; 4];
-    for (i, bodies) in [scene.bodies.clone(), vec![still], vec![above], vec![]].iter().enumerate() {
+    let mut ms = [0.0; 5];
+    for (i, (bodies, warm)) in [(scene.bodies.clone(), 60), (vec![still], 60), (vec![still], 300), (vec![above], 60), (vec![], 60)].iter().enumerate() {
         let mut world = World::new(device, queue, gpu.pipelines.clone(), &scene.state, scene.params.clone())?;
         world.set_bodies(device, queue, bodies)?;
-        // Past the first steps: the blade is in the bed and the bed has settled round it.
-        ms[i] = clock.fastest_step(gpu, &mut world, 60, 5)?;
+        // Past the first steps: the blade is in the bed and pushes its berm, or the bed settles
+        // round the still one.
+        ms[i] = clock.fastest_step(gpu, &mut world, *warm, 5)?;
     }
-    Ok(BodyCost { moving_ms: ms[0], still_ms: ms[1], above_ms: ms[2], without_ms: ms[3], source: clock.source().describe().to_string() })
+    Ok(BodyCost { moving_ms: ms[0], still_ms: ms[1], settled_ms: ms[2], above_ms: ms[3], without_ms: ms[4], source: clock.source().describe().to_string() })
 }
 
 /// The section of fidelity.md on bodies.
@@ -157,12 +159,15 @@ pub fn section(run: &BladeRun, cost: &BodyCost) -> String {
         s.push_str(&format!("| {:.1} | {:.2} | {:.1} | {:.0} | {:.2} |\n", r.pushed, r.berm, r.pushed_mass, r.force, r.force / r.pushed_mass.max(1e-9)));
     }
     s.push_str(&format!(
-        "\n### Cost of a body\n\nThe `blade` scene, the fastest of 5 steps after 60 untimed, same run. A body's kernels run only over its own box, and a still body is rock: nothing of it is dispatched. What a body costs beyond that is the sand it disturbed: set into the bed, its push leaves overfull voxels that the passes spread for about 160 steps, and then sand that the sand model does not put to rest: dust whose parts round to 0 gathers speed where it cannot move, and sand at the foot of the body's face keeps sliding away from it (the slope rule counts the body's levels as full). Both are the sand model's, the next issue's; a body touching no sand costs what the scene without it costs (both asleep: the list passes alone).\n\n| blade | ms/step | against no blade | times |\n|---|---|---|---|\n| moving | {:.2} | {:.2} | {} |\n| still, set into the bed | {:.2} | {:.2} | {} |\n| still, above the bed (touching no sand) | {:.2} | {:.2} | {} |\n| none | {:.2} | 1.00 | {} |\n",
+        "\n### Cost of a body\n\nThe `blade` scene, the fastest of 5 steps after 60 untimed (300 where said), same run. A body's kernels run only over its own box, and a still body is rock: nothing of it is dispatched. What a body costs beyond that is the sand it disturbs: set into the bed, its push lifts the sand it displaces to the surface beside it, where the overflow passes spread what is over capacity for about 80 steps; the bed then sleeps round it.\n\n| blade | ms/step | against no blade | times |\n|---|---|---|---|\n| moving | {:.2} | {:.2} | {} |\n| still, set into the bed | {:.2} | {:.2} | {} |\n| still, set into the bed, after 300 steps | {:.2} | {:.2} | {} |\n| still, above the bed (touching no sand) | {:.2} | {:.2} | {} |\n| none | {:.2} | 1.00 | {} |\n",
         cost.moving_ms,
         cost.moving_ms / cost.without_ms,
         cost.source,
         cost.still_ms,
         cost.still_ms / cost.without_ms,
+        cost.source,
+        cost.settled_ms,
+        cost.settled_ms / cost.without_ms,
         cost.source,
         cost.above_ms,
         cost.above_ms / cost.without_ms,
