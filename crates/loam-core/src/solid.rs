@@ -124,6 +124,11 @@ impl Solid {
         (0..voxel_count(self.size)).map(|i| self.contains(i)).collect()
     }
 
+    /// The packed words (empty when no voxel is rock): a body frame uploads a range of them.
+    pub(crate) fn words(&self) -> &[u32] {
+        &self.words
+    }
+
     /// The packed words the kernels read: at least one, so the buffer can be bound.
     pub fn gpu_words(&self) -> Vec<u32> {
         if self.words.is_empty() {

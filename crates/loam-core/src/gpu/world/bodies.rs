@@ -205,8 +205,14 @@ impl World {
             }
         }
         // Without rock or any body voxel the solid holds no words: the changed ones are zeros.
-        let words = if frame.solid.is_empty() { vec![0; frame.dirty_words.end] } else { frame.solid.gpu_words() };
-        let dirty = frame.dirty_words.start.min(words.len())..frame.dirty_words.end.min(words.len());
+        // Borrowed, not copied: only the changed range goes into the staging buffer.
+        let zeros;
+        let words = if frame.solid.is_empty() {
+            zeros = vec![0; frame.dirty_words.len()];
+            &zeros[..]
+        } else {
+            &frame.solid.words()[frame.dirty_words.clone()]
+        };
         let mut bytes: Vec<u8> = Vec::new();
         let mut part = |b: &[u8]| {
             let at = bytes.len() as u64;
@@ -217,7 +223,7 @@ impl World {
         let steps = part(bytemuck::cast_slice(&frame.steps));
         let masks = part(bytemuck::cast_slice(&frame.masks));
         let near_at = part(bytemuck::cast_slice(&near));
-        let solid_at = part(bytemuck::cast_slice(&words[dirty.clone()]));
+        let solid_at = part(bytemuck::cast_slice(words));
         let staging = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("loam.body.frame"), contents: &bytes, usage: wgpu::BufferUsages::COPY_SRC });
         let mut copy = |(from, size): (u64, u64), to: &wgpu::Buffer, offset: u64| {
             if size > 0 {
@@ -230,7 +236,7 @@ impl World {
             copy(masks, &gpu.masks, 0);
         }
         copy(near_at, self.bricks.rock_near_buffer(), 0);
-        copy(solid_at, self.bricks.solid_buffer(), dirty.start as u64 * 4);
+        copy(solid_at, self.bricks.solid_buffer(), frame.dirty_words.start as u64 * 4);
     }
 
     /// The newest forces that have reached the host, without waiting: each step's forces are
