@@ -112,12 +112,32 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
         assert!(row.ends_with("| yes |"), "{row}");
     }
     assert!(md.contains("| exponent, a ≥ 2 |") && md.contains("| prefactor, a ≥ 2 |"), "{md}");
+    // The collapse in time and space: each column's front, R99 and times in τ; the front against
+    // time at a = 2; the resolution study's two R0.
+    let timed: Vec<Vec<&str>> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| a | R0 | front |"))
+        .skip(2)
+        .take_while(|l| l.starts_with("| "))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(timed.len(), 5, "{md}");
+    for row in &timed {
+        let (r0, front, r99): (f64, f64, f64) = (row[2].parse().unwrap(), row[3].parse().unwrap(), row[8].parse().unwrap());
+        assert!(front > r0 && r99 > r0 * 0.9, "the sand ran out: {row:?}");
+        assert!(row[11].ends_with('τ') && (row[13].ends_with('τ') || row[13] == "not at rest"), "times in τ: {row:?}");
+    }
+    assert!(md.contains("The front against time at a = 1.97"), "{md}");
+    assert!(md.contains("Resolution at a = 2") && md.contains("Spread of the runout over these R0:"), "{md}");
     let exact: Vec<&str> = md.lines().filter(|l| l.starts_with("| K=")).collect();
     assert_eq!(exact.len(), 6, "{md}");
     assert!(exact.iter().all(|l| l.ends_with("| yes | yes |")), "GPU = CPU and mass exact in the sand model: {exact:?}");
     let csv = read(d.join("fidelity.csv"));
     assert_eq!(csv.lines().next(), Some("experiment,parameter,value,measured,reference,steps"));
     assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_runout,")).count(), 5);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_front,")).count(), 5);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_resolution,")).count(), 2);
+    assert!(csv.lines().filter(|l| l.starts_with("collapse_front_in_time,")).count() >= 5 * 3, "{csv}");
     let png = std::fs::read(d.join("runout.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     // With rock: the silos drain with exact books, at a rate that halves under g / 4 (W ∝ √g

@@ -85,6 +85,38 @@ impl Deposit {
         prev.0
     }
 
+    /// The front: the outer edge of the outermost one-voxel ring about the centre whose mean
+    /// height exceeds `edge` voxels (0 when none does). Unlike [`Deposit::radius`] it does not
+    /// stop at the first thin ring: sand that ran out past a gap still counts.
+    pub fn front(&self, edge: f64) -> f64 {
+        self.radial_profile(1.0).iter().filter(|p| p.1 > edge).map(|p| p.0 + 0.5).fold(0.0, f64::max)
+    }
+
+    /// The radius about the centre within which `share` (0..=1) of the sand lies: the distance
+    /// of the column at which the columns nearer than it, with it, first hold that share.
+    pub fn radius_holding(&self, share: f64) -> f64 {
+        let [sx, sz] = self.columns;
+        let mut columns: Vec<(f64, f64)> = Vec::new();
+        for z in 0..sz {
+            for x in 0..sx {
+                let h = self.height[(x + sx * z) as usize];
+                if h > 0.0 {
+                    columns.push(((x as f64 - self.centre[0]).hypot(z as f64 - self.centre[1]), h));
+                }
+            }
+        }
+        columns.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = columns.iter().map(|c| c.1).sum();
+        let mut held = 0.0;
+        for &(r, h) in &columns {
+            held += h;
+            if held >= share * total {
+                return r;
+            }
+        }
+        columns.last().map_or(0.0, |c| c.0)
+    }
+
     /// The flank's angle in degrees: a least-squares line through the ring-averaged profile
     /// where it lies between `low` and `high` times the largest height (the cone's flank, not
     /// its rounded top or its thin foot). None when fewer than three rings lie there.
@@ -187,6 +219,33 @@ mod tests {
         assert!((angle - 33.0).abs() < 1.0, "{angle}");
         let r = d.radius(0.5);
         assert!((r - (20.0 - 0.5 / tan as f64)).abs() < 1.0, "{r}");
+    }
+
+    #[test]
+    fn the_front_is_the_outermost_ring_above_the_edge_and_counts_sand_past_a_gap() {
+        // A disc of radius 6 and height 2, and a ring of height 0.5 from radius 9 to 11 past a gap.
+        let mut s = State::new([40, 4, 40]).unwrap();
+        s.add_height_field(1.0, |x, z| {
+            let r = ((x - 20.0).powi(2) + (z - 20.0).powi(2)).sqrt();
+            if r <= 6.0 {
+                2.0
+            } else if (9.0..=11.0).contains(&r) {
+                0.5
+            } else {
+                0.0
+            }
+        })
+        .unwrap();
+        let d = Deposit::of(&s);
+        let (front, first) = (d.front(0.25), d.radius(0.25));
+        assert!((10.5..=12.0).contains(&front), "the ring past the gap sets the front: {front}");
+        assert!(first < 8.0, "the first thin ring ends radius(): {first}");
+        assert_eq!(d.front(3.0), 0.0, "no ring stands 3 voxels high");
+        // The disc holds 2·π·6² ≈ 226 voxels and the ring 0.5·π·(11² − 9²) ≈ 63: 99% lies past 9.
+        let r99 = d.radius_holding(0.99);
+        assert!((9.0..=11.5).contains(&r99), "{r99}");
+        let r50 = d.radius_holding(0.5);
+        assert!(r50 > 3.0 && r50 < 6.5, "{r50}");
     }
 
     #[test]

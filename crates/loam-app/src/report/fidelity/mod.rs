@@ -48,6 +48,8 @@ struct Plan {
     repose: Vec<f32>,
     /// (aspect ratio, R0 in voxels).
     aspects: Vec<(f64, f64)>,
+    /// R0 of the further a = 2 columns of the resolution study (beside the a = 2 of `aspects`).
+    resolution: Vec<f64>,
     repose_r0: f64,
     max_steps: u32,
     /// Orifice diameters of the silos, and the one whose fill height and gravity vary.
@@ -71,16 +73,20 @@ impl Plan {
             Self {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: vec![(0.5, 6.0), (1.0, 6.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0)],
+                resolution: vec![6.0],
                 repose_r0: 6.0,
                 max_steps: 2400,
                 orifices: vec![4.0, 5.0, 6.0],
                 varied_orifice: 4.0,
             }
         } else {
-            let aspects = [(0.5, 8.0), (1.0, 8.0), (1.5, 8.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0), (6.0, 4.0), (8.0, 4.0)];
+            // Columns of R0 >= 8 voxels at every a (issue 18), and a = 2 at R0 = 12 and 16 beside
+            // the R0 = 8 one for the resolution study.
+            let aspects = [(0.5, 8.0), (1.0, 8.0), (1.5, 8.0), (2.0, 8.0), (3.0, 8.0), (4.0, 8.0), (6.0, 8.0), (8.0, 8.0)];
             Self {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: aspects.to_vec(),
+                resolution: vec![12.0, 16.0],
                 repose_r0: 8.0,
                 max_steps: 4800,
                 orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0],
@@ -224,7 +230,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + plan.aspects.len() + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
+    let items = plan.repose.len() + plan.aspects.len() + plan.resolution.len() + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -240,6 +246,13 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
         let c = collapse(&gpu, a, r0, &base, plan.max_steps)?;
         progress.tick(&format!("collapse a = {a}: runout {:.2}", c.runout));
         runout.push(c);
+    }
+    let mut resolution: Vec<Collapse> = runout.iter().filter(|c| (c.aspect - 2.0).abs() < 0.25).cloned().collect();
+    for &r0 in &plan.resolution {
+        progress.note(&format!("collapse a = 2, R0 = {r0}: running"));
+        let c = collapse(&gpu, 2.0, r0, &base, plan.max_steps)?;
+        progress.tick(&format!("collapse a = 2, R0 = {r0}: runout {:.2}", c.front_runout()));
+        resolution.push(c);
     }
     let mut falls = Vec::new();
     for model in Model::ALL {
@@ -299,17 +312,18 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
 
     let head = header(Some(&gpu), None);
     let rock = output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
-    let mut md = markdown(&head, args.quick, &repose, &runout, &falls, &exact, &costs);
+    let mut md = markdown(&head, args.quick, &repose, &runout, &resolution, &falls, &exact, &costs);
     md += &output::rock_section(&rock);
     md += &blade::section(&blade_run, &body_cost);
     let mut csv = csv(&repose, &runout, &falls);
+    csv += &output::collapse_time_csv(&runout, &resolution);
     csv += &output::rock_csv(&rock);
     csv += &blade::csv(&blade_run);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
-    let lost = repose.iter().map(|r| &r.1).chain(&runout).any(|c| !c.mass_exact)
+    let lost = repose.iter().map(|r| &r.1).chain(&runout).chain(&resolution).any(|c| !c.mass_exact)
         || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
         || !rest.mass_exact
         || !blade_run.mass_exact;

@@ -21,7 +21,8 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 }
 
 /// fidelity.md.
-pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[Collapse], falls: &[(Model, FreeFall)], exact: &[Exactness], costs: &[Cost]) -> String {
+#[allow(clippy::too_many_arguments)]
+pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[Collapse], resolution: &[Collapse], falls: &[(Model, FreeFall)], exact: &[Exactness], costs: &[Cost]) -> String {
     let mut s = String::from("# Loam fidelity report: the sand model against granular physics\n\n");
     for h in head {
         s.push_str(&format!("- {h}\n"));
@@ -30,6 +31,7 @@ pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout
     s.push_str("Columns are cylinders of full sand (density 1) released at rest on the floor, run until the state is a fixed point (checked every 30 steps), dt = 1/60 s, g = 9.81 voxels/s², K = 1, heuristic 1, 4 passes. The deposit is measured on its height field (sum of densities per column), averaged in rings of one voxel about the vertical through its centre of mass: R∞ is where that profile falls below 0.25 voxel, R0 is the cylinder's from its floor area, and the flank angle is the least-squares slope of the profile between 20% and 80% of its peak.\n\n");
     s += &repose_section(repose);
     s += &runout_section(runout);
+    s += &collapse_time_section(runout, resolution);
     s += &free_fall_section(falls);
     s += &exactness_section(exact);
     s += &cost_section(costs);
@@ -129,6 +131,90 @@ fn cost_section(costs: &[Cost]) -> String {
     let mut s = String::from("\n## Cost of the sand model\n\nThe fastest of 5 steps after 3 warm-up steps, each model on the same scene in this run.\n\n| scene | seed (ms/step) | sand (ms/step) | sand / seed | times |\n|---|---|---|---|---|\n");
     for c in costs {
         s.push_str(&format!("| {} | {:.2} | {:.2} | {:.2} | {} |\n", c.scene, c.seed_ms, c.sand_ms, c.sand_ms / c.seed_ms, c.source));
+    }
+    s
+}
+
+/// The reference of the deposit's height: Lajeunesse et al. (2004), axisymmetric, as
+/// ../shared/notes/references.md gives it: H∞/R0 follows a for small a and saturates near 0.74.
+pub fn lajeunesse_height(a: f64) -> f64 {
+    a.min(0.74)
+}
+
+/// Targets of the collapse in time and space: runout within ±30% of Lube et al. with the front
+/// as R∞, the front at 95% by 4.5 τ, at rest by 10 τ.
+pub const RUNOUT_TOLERANCE: f64 = 0.3;
+pub const FRONT_BY_TAU: f64 = 4.5;
+pub const REST_BY_TAU: f64 = 10.0;
+
+fn yes_no(ok: bool) -> &'static str {
+    if ok {
+        "yes"
+    } else {
+        "**no**"
+    }
+}
+
+/// The collapse measured as the flow-with-inertia targets ask: in space with the front, the
+/// 99% radius and the deposit's height, in time with τ = sqrt(H0 / g); the front against time
+/// for the collapses nearest a = 2 and a = 8; and the runout at a = 2 for several R0.
+pub fn collapse_time_section(runout: &[Collapse], resolution: &[Collapse]) -> String {
+    let mut s = String::from("\n## Column collapse in time and space\n\nThe front is the outer edge of the outermost one-voxel ring, about the deposit's centre of mass, whose mean height exceeds 0.25 voxel (sand that ran out past a thinner ring counts); the runout here takes it as R∞. R99 is the radius holding 99% of the mass. τ = √(H0/g). Targets: runout within ±30% of Lube et al. (2004) at each a; the front at 95% of its way by 4.5 τ; at rest (two checks 30 steps apart alike, every speed 0) by 10 τ. H∞/R0 is beside Lajeunesse et al. (2004, axisymmetric): H∞/R0 follows a for small a and saturates near 0.74.\n\n| a | R0 | front | runout | Lube et al. | ratio | within ±30% | R99 | H∞/R0 | Lajeunesse et al. | front at 95% | by 4.5 τ | at rest by | by 10 τ |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for c in runout {
+        let lube = lube_runout(c.aspect);
+        let ratio = c.front_runout() / lube;
+        s.push_str(&format!(
+            "| {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.2} | {} | {:.2} | {:.2} | {:.2} | {} τ | {} | {} τ | {} |\n",
+            c.aspect,
+            c.r0,
+            c.front,
+            c.front_runout(),
+            lube,
+            ratio,
+            yes_no((ratio - 1.0).abs() <= RUNOUT_TOLERANCE),
+            c.r99,
+            c.h_inf_over_r0,
+            lajeunesse_height(c.aspect),
+            opt(c.t95_tau, 2),
+            yes_no(c.t95_tau.is_some_and(|t| t <= FRONT_BY_TAU)),
+            c.rest_tau.map_or("not at rest".into(), |t| format!("{t:.2}")),
+            yes_no(c.rest_tau.is_some_and(|t| t <= REST_BY_TAU)),
+        ));
+    }
+    for target in [2.0, 8.0] {
+        let Some(c) = runout.iter().min_by(|x, y| (x.aspect - target).abs().total_cmp(&(y.aspect - target).abs())) else { continue };
+        if (c.aspect - target).abs() > 1.0 {
+            continue;
+        }
+        s.push_str(&format!("\nThe front against time at a = {:.2} (R0 = {:.2}, τ = {:.3} s), every {} steps:\n\n| t / τ | front | (front − R0) / R0 |\n|---|---|---|\n", c.aspect, c.r0, c.tau, super::runs::CHECK_EVERY));
+        let every = c.fronts.len().div_ceil(16).max(1);
+        for (t, f) in c.fronts.iter().step_by(every) {
+            s.push_str(&format!("| {t:.2} | {f:.2} | {:.3} |\n", (f - c.r0) / c.r0));
+        }
+    }
+    if resolution.len() > 1 {
+        s.push_str("\nResolution at a = 2 (the runout should converge within 10%):\n\n| R0 | H0 | front | runout | Lube et al. | ratio |\n|---|---|---|---|---|---|\n");
+        for c in resolution {
+            s.push_str(&format!("| {:.2} | {} | {:.2} | {:.3} | {:.3} | {:.2} |\n", c.r0, c.h0, c.front, c.front_runout(), lube_runout(c.aspect), c.front_runout() / lube_runout(c.aspect)));
+        }
+        let r: Vec<f64> = resolution.iter().map(|c| c.front_runout()).collect();
+        let (lo, hi) = (r.iter().copied().fold(f64::INFINITY, f64::min), r.iter().copied().fold(0.0, f64::max));
+        s.push_str(&format!("\nSpread of the runout over these R0: {:.1}% of the smallest (target 10%: {}).\n", 100.0 * (hi / lo - 1.0), yes_no(hi / lo - 1.0 <= 0.1)));
+    }
+    s
+}
+
+/// fidelity.csv's rows of the collapse in time: the front against t / τ.
+pub fn collapse_time_csv(runout: &[Collapse], resolution: &[Collapse]) -> String {
+    let mut s = String::new();
+    for c in runout {
+        s.push_str(&format!("collapse_front,aspect,{:.4},{:.4},{:.4},{}\n", c.aspect, c.front_runout(), lube_runout(c.aspect), c.steps));
+        for (t, f) in &c.fronts {
+            s.push_str(&format!("collapse_front_in_time,aspect {:.4} t/tau,{t:.4},{f:.4},{:.4},\n", c.aspect, c.r0));
+        }
+    }
+    for c in resolution {
+        s.push_str(&format!("collapse_resolution,r0,{:.4},{:.4},{:.4},{}\n", c.r0, c.front_runout(), lube_runout(c.aspect), c.steps));
     }
     s
 }

@@ -10,7 +10,7 @@ use crate::sim::Gpu;
 /// Voxels of floor around the widest deposit a column is expected to leave.
 const MARGIN: u32 = 6;
 /// Steps between the checks for rest.
-const CHECK_EVERY: u32 = 30;
+pub const CHECK_EVERY: u32 = 30;
 /// Height (voxels) below which the ring-averaged deposit counts as ended: the runout edge.
 pub const EDGE: f64 = 0.25;
 
@@ -35,6 +35,29 @@ pub struct Collapse {
     pub mass_exact: bool,
     /// Milliseconds of wall time per step, queue idle included.
     pub ms_per_step: f64,
+    /// The front ([`Deposit::front`] at [`EDGE`]: the outer edge of the outermost ring whose
+    /// mean height exceeds it), at rest, and the radius holding 99% of the mass.
+    pub front: f64,
+    pub r99: f64,
+    /// The deposit's largest column height over R0 (H∞ / R0).
+    pub h_inf_over_r0: f64,
+    /// The time unit of a collapse, τ = sqrt(H0 / g), in seconds.
+    pub tau: f64,
+    /// The front every [`CHECK_EVERY`] steps: (t / τ, front).
+    pub fronts: Vec<(f64, f64)>,
+    /// When the front first reached 95% of its way from R0 to its final place, in τ (None when it
+    /// never moved).
+    pub t95_tau: Option<f64>,
+    /// When the state was first seen at rest (two checks alike, every speed 0), in τ: an upper
+    /// bound, CHECK_EVERY steps after the rest began at most.
+    pub rest_tau: Option<f64>,
+}
+
+impl Collapse {
+    /// (R∞ − R0) / R0 with the front as R∞.
+    pub fn front_runout(&self) -> f64 {
+        (self.front - self.r0) / self.r0
+    }
 }
 
 /// The state of a collapse: a cylinder of `r0` and `h0` voxels in a grid wide enough for its
@@ -51,8 +74,9 @@ pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
 }
 
 /// Runs `state` with `params` until two checks `CHECK_EVERY` steps apart see the same state,
-/// or `max_steps`; returns the final state, the steps run and whether it settled.
-pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32) -> AppResult<(State, u32, bool, f64)> {
+/// or `max_steps`, showing `observe` the steps run and the state at every check; returns the
+/// final state, the steps run, whether it settled and the wall ms per step.
+pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, mut observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut world = World::new(device, queue, gpu.pipelines.clone(), state, params)?;
     let mut last = state.clone();
@@ -62,6 +86,7 @@ pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32) 
         world.step(device, queue, CHECK_EVERY);
         steps += CHECK_EVERY;
         let now = world.read_state(device, queue)?;
+        observe(steps, &now);
         if now == last {
             return Ok((now, steps, true, start.elapsed().as_secs_f64() * 1e3 / steps as f64));
         }
@@ -77,9 +102,16 @@ pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: 
     let start = cylinder(r0, h0)?;
     let before = Deposit::of(&start);
     let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
-    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params.clone(), max_steps)?;
+    let tau = (h0 / params.gravity.abs().max(1e-6) as f64).sqrt();
+    let step_tau = params.dt as f64 / tau;
+    let mut fronts = Vec::new();
+    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params.clone(), max_steps, |n, s| fronts.push((n as f64 * step_tau, Deposit::of(s).front(EDGE))))?;
     let deposit = Deposit::of(&end);
     let r_inf = deposit.radius(EDGE);
+    let front = deposit.front(EDGE);
+    let start_front = before.front(EDGE);
+    let t95_tau = (front > start_front).then(|| fronts.iter().find(|p| p.1 >= start_front + 0.95 * (front - start_front)).map(|p| p.0)).flatten();
+    let still = end.stats().max_speed == 0.0;
     Ok(Collapse {
         aspect: h0 / r0_area,
         r0: r0_area,
@@ -91,6 +123,13 @@ pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: 
         settled,
         mass_exact: end.total_mass() == start.total_mass(),
         ms_per_step: ms,
+        front,
+        r99: deposit.radius_holding(0.99),
+        h_inf_over_r0: deposit.height.iter().copied().fold(0.0, f64::max) / r0_area,
+        tau,
+        fronts,
+        t95_tau,
+        rest_tau: (settled && still).then_some(steps as f64 * step_tau),
     })
 }
 
