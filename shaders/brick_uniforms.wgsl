@@ -16,7 +16,9 @@ struct BrickUniforms {
     lift: u32,
     // 1 when the grid holds rock (`solid`, brick_list.wgsl): else no kernel loads it.
     rock: u32,
-    _pad1: u32,
+    // How much further (in bricks) a change reaches downward: the sand model's pull reads the
+    // deep heights, DEEP_WINDOW levels up and down.
+    sink: u32,
     _pad2: u32,
 };
 

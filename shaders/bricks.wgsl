@@ -43,17 +43,18 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     let c = vec3<i32>(brick_coords(b, g));
     let r = i32(bricks.reach + bricks.source_reach);
     let lift = i32(bricks.lift);
+    let sink = i32(bricks.sink);
     let lo = max(c - vec3<i32>(r, r + lift, r), vec3<i32>(0));
-    let hi = min(c + vec3<i32>(r), vec3<i32>(g) - vec3<i32>(1));
+    let hi = min(c + vec3<i32>(r, r + sink, r), vec3<i32>(g) - vec3<i32>(1));
     // Chebyshev distance (in bricks) to the nearest brick that changed, up to r + 1; a change
-    // below counts `lift` bricks nearer.
+    // below counts `lift` bricks nearer, one above `sink`.
     var nearest = r + 1;
     for (var z = lo.z; z <= hi.z; z++) {
         for (var y = lo.y; y <= hi.y; y++) {
             for (var x = lo.x; x <= hi.x; x++) {
                 if changed_last[u32(x) + g.x * (u32(y) + g.y * u32(z))] != 0u {
                     let d = vec3<i32>(x, y, z) - c;
-                    let dy = select(d.y, max(0, -d.y - lift), d.y < 0);
+                    let dy = select(max(0, d.y - sink), max(0, -d.y - lift), d.y < 0);
                     nearest = min(nearest, max(abs(d.x), max(dy, abs(d.z))));
                 }
             }

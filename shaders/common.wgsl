@@ -23,14 +23,17 @@ struct StepUniforms {
     // The model: MODEL_SEED or MODEL_SAND (params.rs, Model). The CPU reference reads it; the
     // kernels are compiled for one model each instead (MODEL in contact.wgsl).
     model: u32,
-    _pad: u32,
+    // 1 with flow with inertia in the sand model (SimParams::flow), else 0.
+    flow: u32,
     // The sand model's slope (slope.wgsl): how far, in mass units, a stable surface may rise
     // over one voxel (tan(repose) * MASS_ONE), and over a diagonal of √2 voxels.
     repose_rise: u32,
     repose_rise_diagonal: u32,
     // The speed friction takes from sliding sand in one step, in velocity units.
     friction_step: i32,
-    _pad2: u32,
+    // With flow, the speed Coulomb friction takes from resting and flowing sand in one step
+    // (slope_apply): tan(repose) * FLOW_FRICTION_OVER_REST * g * dt, velocity units.
+    flow_friction_step: i32,
 };
 
 fn in_grid(p: vec3<i32>, size: vec3<u32>) -> bool {

@@ -39,7 +39,7 @@ fn lanes(needed: bool, n: u32) -> u32 {
 
 // The local height of column c at level c.y (c in the grid), as loam.slope_heights measured it.
 fn local_height(c: vec3<i32>) -> u32 {
-    return load_u(heights_in, c).x;
+    return load_u(heights_in, c).x & ((1u << LOCAL_HEIGHT_BITS) - 1u);
 }
 
 // Sand that can slide: it does not fall, and rests on the floor, on rock or on full sand that

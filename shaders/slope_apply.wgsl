@@ -93,24 +93,31 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
 }
 
 // The surface's downhill gradient at q in height units per voxel (1/HEIGHT_ONE voxel, so tan
-// of its slope is |g| / HEIGHT_ONE): Sobel weights over the eight neighbour columns' local heights, exact for a
-// plane. A column outside the grid, or rock at q's level, counts as high as q's (a wall: rock
-// bounds the sand as the grid's faces do, and a wall beside sand is no slope). Divided toward zero, so
-// mirrored scenes stay mirrored.
-fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
-    let hq = i32(local_height(q));
-    var g = vec2<i32>(0);
+// of its slope is |g| / HEIGHT_ONE): Sobel weights over the eight neighbour columns' local
+// heights, exact for a plane (.xy); and the same of their deep heights (.zw, 0 without flow),
+// the gradient of the depth that pushes the sand. A column outside the grid, or rock at q's
+// level, counts as high as q's (a wall: rock bounds the sand as the grid's faces do, and a wall
+// beside sand is no slope). Divided toward zero, so mirrored scenes stay mirrored.
+fn downhill(q: vec3<i32>, needed: bool) -> vec4<i32> {
+    let packed_q = load_u(heights_in, q).x;
+    let hq = i32(packed_q & ((1u << LOCAL_HEIGHT_BITS) - 1u));
+    let dq = i32(packed_q >> LOCAL_HEIGHT_BITS);
+    var g = vec4<i32>(0);
     for (var i = 0u; i < lanes(needed, 8u); i++) {
         let d = slope_direction(i);
         let n = q + d;
         var h = hq;
+        var hd = dq;
         if column_in_grid(n) && !is_rock(n) {
-            h = i32(local_height(n));
+            let packed = load_u(heights_in, n).x;
+            h = i32(packed & ((1u << LOCAL_HEIGHT_BITS) - 1u));
+            hd = i32(packed >> LOCAL_HEIGHT_BITS);
         }
-        g += vec2<i32>(d.x, d.z) * ((hq - h) * select(2, 1, is_diagonal(i)));
+        let w = select(2, 1, is_diagonal(i));
+        g += vec4<i32>(d.x * (hq - h), d.z * (hq - h), d.x * (dq - hd), d.z * (dq - hd)) * w;
     }
-    // Sobel's 1/8 (GRADIENT_WEIGHTS), and mass units to height units.
-    return g / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT);
+    // Sobel's 1/8 (GRADIENT_WEIGHTS), and the local heights' mass units to height units.
+    return g / vec4<i32>(GRADIENT_WEIGHTS << MASS_TO_HEIGHT, GRADIENT_WEIGHTS << MASS_TO_HEIGHT, GRADIENT_WEIGHTS, GRADIENT_WEIGHTS);
 }
 
 // HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope with gradient g is HEIGHT_ONE / sqrt
@@ -143,6 +150,29 @@ fn sliding_impact(impact: u32, g: vec2<i32>) -> u32 {
 fn friction(v: vec2<i32>, norm: u32) -> vec2<i32> {
     let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
     let f = div_wide(mul_wide(u32(u.friction_step), HEIGHT_ONE * HEIGHT_ONE), norm);
+    if speed <= f {
+        return vec2<i32>(0);
+    }
+    return vec2<i32>(scale(v.x, speed - f, speed), scale(v.y, speed - f, speed));
+}
+
+// With flow: gravity's push on sand that rests or touches sand below it, one step's worth,
+// down the gradient g of the deep heights: g tan a per unit mass horizontally (the pressure
+// gradient of a shallow granular layer, as in Savage-Hutter models), strongest where the sand
+// stands steepest, which is what drives a collapse. Held to a slope and a share of max_speed
+// (PULL_LIMIT_BITS), so that the product stays within 32 bits under any gravity. Divided toward
+// zero, so mirrored scenes stay mirrored.
+fn pull(g: vec2<i32>) -> vec2<i32> {
+    let s = clamp(u.gravity_step, 0, u.max_speed >> PULL_LIMIT_BITS);
+    let t = min(vec2<u32>(abs(g)), vec2<u32>(HEIGHT_ONE << PULL_LIMIT_BITS));
+    return vec2<i32>(scale(s, t.x, HEIGHT_ONE) * sign(g.x), scale(s, t.y, HEIGHT_ONE) * sign(g.y));
+}
+
+// With flow: Coulomb friction on the horizontal speed, flow_friction_step per step, stopped
+// rather than reversed. Sand at rest stays at rest where pull() is weaker.
+fn flow_friction(v: vec2<i32>) -> vec2<i32> {
+    let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
+    let f = u32(max(0, u.flow_friction_step));
     if speed <= f {
         return vec2<i32>(0);
     }
@@ -190,11 +220,29 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     var w = max(v_all.w, 0);
     // Sand rests only where it does not fall (a brick flagged resting) or where it just arrived.
     let resting = total != 0u && (moved || slope_resting[at.brick] != 0u) && rests(q);
-    let g = downhill(q, resting);
+    // With flow, sand that touches sand below it (or the floor, or rock) without resting on full
+    // sand is pushed too: the loose sand at a collapsing flank (with flow every brick with sand
+    // is flagged, slope_flags.wgsl).
+    let flow = u.flow != 0u;
+    let below = q - vec3<i32>(0, 1, 0);
+    let touching = flow && !resting && total != 0u && (moved || slope_resting[at.brick] != 0u) && (q.y == 0 || is_rock(below) || load_u(mass_in, below).x != 0u);
+    let both = downhill(q, resting || touching);
+    let g = both.xy;
+    if touching {
+        let h = flow_friction(vec2<i32>(v.x, v.z) + pull(both.zw));
+        v = vec3<i32>(h.x, v.y, h.y);
+    }
     if resting {
         let norm = slope_norm(g);
-        let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
-        let h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), norm);
+        var h: vec2<i32>;
+        if flow {
+            // The landing slides as without flow; gravity's pull is the deep gradient's.
+            let landing = u32(max(0, -v_all.w));
+            h = flow_friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(both.zw));
+        } else {
+            let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
+            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), norm);
+        }
         v = vec3<i32>(h.x, v.y, h.y);
         w = 0;
     }

@@ -7,9 +7,10 @@
 // (cpu/slope.rs) runs the rule everywhere, with the same result. Kernels that include this
 // declare `slope_resting: array<atomic<u32>>` in group 0.
 
-// Flags brick b when a voxel of it ends with `total` sand and a vertical speed vy that does not fall.
+// Flags brick b when a voxel of it ends with `total` sand and a vertical speed vy that does not
+// fall; with flow, any sand (the pull moves sand that touches sand below it, falling or not).
 fn mark_resting(b: u32, total: u32, vy: i32) {
-    if sand_model() && total != 0u && vy >= 0 && atomicLoad(&slope_resting[b]) == 0u {
+    if sand_model() && total != 0u && (vy >= 0 || u.flow != 0u) && atomicLoad(&slope_resting[b]) == 0u {
         atomicStore(&slope_resting[b], 1u);
     }
 }

@@ -15,14 +15,31 @@ fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) 
         return;
     }
     let x = at.voxel;
+    // The local height (SLOPE_WINDOW levels each way, mass units) and, with flow, the deep
+    // height (DEEP_WINDOW levels, height units), packed in one texel (slope.wgsl). Without flow
+    // the deep height is 0 and its levels are not loaded.
+    let window = select(SLOPE_WINDOW, DEEP_WINDOW, u.flow != 0u);
     var h = 0u;
-    for (var j = -SLOPE_WINDOW; j <= SLOPE_WINDOW; j++) {
+    var deep = 0u;
+    // Above the voxel the deep height counts the sand that lies on it, up to the first empty
+    // voxel: sand falling through the air above presses on nothing yet.
+    var gap = false;
+    for (var j = -window; j <= window; j++) {
         let y = x.y + j;
+        var level = 0u;
         if y < 0 || (y < i32(u.size.y) && is_rock(vec3<i32>(x.x, y, x.z))) {
-            h += MASS_ONE;
+            level = MASS_ONE;
         } else if y < i32(u.size.y) {
-            h += min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);
+            level = min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);
+        }
+        gap = gap || (j > 0 && level == 0u);
+        if !gap && u.flow != 0u {
+            deep += level;
+        }
+        if abs(j) <= SLOPE_WINDOW {
+            h += level;
         }
     }
+    h |= (deep >> MASS_TO_HEIGHT) << LOCAL_HEIGHT_BITS;
     textureStore(heights_out, STORE_AT(x), vec4<u32>(h, 0u, 0u, 0u));
 }

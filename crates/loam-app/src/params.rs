@@ -36,6 +36,10 @@ pub struct ParamArgs {
     /// The sand model's angle of repose in degrees, 10..=60 [default 33].
     #[arg(long, value_parser = parse_repose, value_name = "DEG")]
     pub repose: Option<f32>,
+    /// Flow with inertia in the sand model: a column slumps and spreads instead of eroding from
+    /// its top (`--flow`, or `--flow false`) [default off].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub flow: Option<bool>,
 }
 
 /// Parses an angle of repose for clap: a number of degrees that [`SimParams::validate`] accepts.
@@ -141,6 +145,9 @@ impl ParamArgs {
         if let Some(v) = self.repose {
             params.repose = v;
         }
+        if let Some(v) = self.flow {
+            params.flow = v;
+        }
         params.validate()
     }
 }
@@ -158,15 +165,21 @@ mod tests {
 
     #[test]
     fn flags_and_scene_tables_read_the_same_parameters() {
-        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01", "--model", "seed", "--repose", "40"]).unwrap();
+        let cli = Cli::try_parse_from(["t", "--k", "2", "--heuristic", "2,1", "--passes", "8", "--wind", "1,0,-2", "--dt", "0.01", "--model", "sand", "--repose", "40", "--flow"]).unwrap();
         let toml: ParamArgs =
-            toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01\nmodel = \"seed\"\nrepose = 40").unwrap();
+            toml::from_str("k = 2\nheuristic = \"2,1\"\npasses = 8\nwind = [1.0, 0.0, -2.0]\ndt = 0.01\nmodel = \"sand\"\nrepose = 40\nflow = true").unwrap();
         assert_eq!(cli.p, toml);
         let bare: ParamArgs = toml::from_str("heuristic = 3").unwrap();
         assert_eq!(bare.heuristic, Some(Heuristics(vec![Heuristic::SpreadAbove])));
         let mut p = SimParams::default();
         cli.p.apply(&mut p).unwrap();
-        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len(), p.model, p.repose), (2, 8, [1.0, 0.0, -2.0], 2, Model::Seed, 40.0));
+        assert_eq!((p.k.get(), p.passes, p.wind, p.heuristics.len(), p.model, p.repose, p.flow), (2, 8, [1.0, 0.0, -2.0], 2, Model::Sand, 40.0, true));
+        // Flow is the sand model's: with the seed's rules it is refused, in one line.
+        let seed = Cli::try_parse_from(["t", "--model", "seed", "--flow"]).unwrap();
+        let e = seed.p.apply(&mut SimParams::default()).unwrap_err().to_string();
+        assert!(e.contains("flow needs the sand model") && !e.contains('\n'), "{e}");
+        let off = Cli::try_parse_from(["t", "--flow", "false"]).unwrap();
+        assert_eq!(off.p.flow, Some(false));
     }
 
     #[test]

@@ -61,6 +61,31 @@ pub const SUPPORT_DEPTH: i32 = 8;
 /// and a buried step read the same.
 pub const SLOPE_WINDOW: i32 = 2;
 
+/// Levels above and below a voxel that its column's deep height counts, with flow
+/// (`SimParams::flow`): the depth whose gradient pushes resting and flowing sand (`pull` in
+/// slope_apply.wgsl). A collapse is driven by the weight of the sand above and beside it, not only
+/// by the surface within SLOPE_WINDOW. Above the voxel only the sand lying on it counts (up to the
+/// first empty voxel): sand falling through the air presses on nothing.
+pub const DEEP_WINDOW: i32 = 8;
+
+/// With flow, the Coulomb friction of resting and flowing sand over tan(repose)
+/// (`loam.slope_apply`): sand that flows with inertia overshoots, and with friction at
+/// tan(repose) itself poured heaps came to rest 3° to 9° below the angle asked for.
+pub const FLOW_FRICTION_OVER_REST: f64 = 1.25;
+
+/// With flow, gravity's pull is held to a slope of 2^PULL_LIMIT_BITS and to max_speed over
+/// 2^PULL_LIMIT_BITS a step, so that its product stays within 32 bits under any gravity (a pull
+/// beyond max_speed is held there anyway).
+pub const PULL_LIMIT_BITS: u32 = 4;
+
+/// Bits of a heights texel that hold the local height (mass units, at most
+/// (2 SLOPE_WINDOW + 1) MASS_ONE); the bits above hold the deep height in height units (at
+/// most (2 DEEP_WINDOW + 1) HEIGHT_ONE).
+pub const LOCAL_HEIGHT_BITS: u32 = 19;
+const _: () = assert!(((2 * SLOPE_WINDOW + 1) as u64) * (MASS_ONE as u64) < 1u64 << LOCAL_HEIGHT_BITS);
+const _: () = assert!(((2 * DEEP_WINDOW + 1) as u64) * (HEIGHT_ONE as u64) < 1u64 << (32 - LOCAL_HEIGHT_BITS));
+const _: () = assert!(DEEP_WINDOW >= SLOPE_WINDOW);
+
 /// How much steeper (in tan) a surface must be to fail than the slope it comes to rest at: an
 /// avalanche overshoots (granular hysteresis, the angle of motion above the angle of repose),
 /// so the slope rule fails a surface at tan(repose) times this, and the deposit it leaves lies

@@ -1,6 +1,6 @@
 //! Simulation parameters, their validation, and the integer per-step constants derived from them.
 
-use crate::model::FAILURE_OVER_REST;
+use crate::model::{FAILURE_OVER_REST, FLOW_FRICTION_OVER_REST};
 use crate::units::{speed_to_units, MASS_ONE, VEL_ONE};
 use crate::{Error, Result};
 
@@ -160,6 +160,12 @@ pub struct SimParams {
     /// The sand model's angle of repose in degrees ([`REPOSE_RANGE`]): steeper surfaces fail,
     /// and tan(repose) is the friction coefficient of sliding sand. The seed model ignores it.
     pub repose: f32,
+    /// Flow with inertia in the sand model (off by default, and not in the seed model): gravity
+    /// pushes resting and flowing sand down the gradient of the depth of the sand above it (a
+    /// shallow granular layer's pressure, DEEP_WINDOW levels deep) and Coulomb friction,
+    /// tan(repose) · FLOW_FRICTION_OVER_REST, stops it; so a column slumps and spreads instead
+    /// of eroding from its top. docs/fidelity.md measures both.
+    pub flow: bool,
 }
 
 impl Default for SimParams {
@@ -173,6 +179,7 @@ impl Default for SimParams {
             wind: [0.0; 3],
             model: Model::Sand,
             repose: DEFAULT_REPOSE,
+            flow: false,
         }
     }
 }
@@ -196,6 +203,9 @@ impl SimParams {
         }
         if self.gravity.abs() > MAX_ACCELERATION {
             return Err(Error::OutOfRange(format!("gravity {:?} exceeds {MAX_ACCELERATION:e}", self.gravity)));
+        }
+        if self.flow && self.model != Model::Sand {
+            return Err(Error::OutOfRange("flow needs the sand model".into()));
         }
         if self.passes > MAX_PASSES {
             return Err(Error::OutOfRange(format!("{} overflow passes exceed {MAX_PASSES}", self.passes)));
@@ -253,11 +263,11 @@ impl SimParams {
             max_speed,
             k: self.k.get() as i32,
             model: self.model as u32,
-            _pad: 0,
+            flow: self.flow as u32,
             repose_rise: rise(1.0),
             repose_rise_diagonal: rise(std::f64::consts::SQRT_2),
             friction_step: speed_to_units(tan as f32 * self.gravity.abs() * self.dt),
-            _pad2: 0,
+            flow_friction_step: speed_to_units((tan * FLOW_FRICTION_OVER_REST) as f32 * self.gravity.abs() * self.dt),
         }
     }
 }
@@ -281,7 +291,8 @@ pub struct StepUniforms {
     /// The model: 0 seed, 1 sand.
     pub model: u32,
     /// Padding.
-    pub _pad: u32,
+    /// 1 with flow ([`SimParams::flow`]), else 0.
+    pub flow: u32,
     /// How far (mass units) a stable surface may rise over one voxel: tan(repose) *
     /// FAILURE_OVER_REST * MASS_ONE.
     pub repose_rise: u32,
@@ -291,6 +302,8 @@ pub struct StepUniforms {
     /// in velocity units.
     pub friction_step: i32,
     /// Padding to the WGSL struct size.
-    pub _pad2: u32,
+    /// The speed Coulomb friction takes from resting and flowing sand in one step (the sand
+    /// model's slope_apply, with flow): tan(repose) · FLOW_FRICTION_OVER_REST · g · dt, velocity units.
+    pub flow_friction_step: i32,
 }
 

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use crate::model::{
-    Model, ACC_WORDS, BRICK_COORD_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, MAX_BRICKS_PER_AXIS, SLOPE_WINDOW,
+    Model, ACC_WORDS, BRICK_COORD_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, MAX_BRICKS_PER_AXIS, SLOPE_WINDOW, DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS,
     SUPPORT_DEPTH, WORKGROUP_EDGE,
 };
 use crate::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
@@ -76,6 +76,9 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("MAX_GROUPS", "u32", MAX_GROUPS as i64),
         ("MODEL_SAND", "u32", Model::Sand as i64),
         ("SLOPE_WINDOW", "i32", SLOPE_WINDOW as i64),
+        ("DEEP_WINDOW", "i32", DEEP_WINDOW as i64),
+        ("LOCAL_HEIGHT_BITS", "u32", LOCAL_HEIGHT_BITS as i64),
+        ("PULL_LIMIT_BITS", "u32", PULL_LIMIT_BITS as i64),
         ("SUPPORT_DEPTH", "i32", SUPPORT_DEPTH as i64),
         ("HEIGHT_ONE", "u32", HEIGHT_ONE as i64),
         ("MASS_TO_HEIGHT", "u32", MASS_TO_HEIGHT as i64),

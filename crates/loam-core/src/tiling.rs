@@ -2,7 +2,7 @@
 //! how far one step's change reaches in bricks, and the packing of a brick on a list. Shared by
 //! the GPU world's brick lists ([`crate::gpu::bricks`]) and their CPU port ([`crate::cpu::bricks`]).
 
-use crate::model::{Model, BRICK_COORD_BITS, MAX_BRICKS_PER_AXIS, MAX_BRICK_EDGE, SLOPE_WINDOW, SUPPORT_DEPTH, WORKGROUP_EDGE};
+use crate::model::{Model, BRICK_COORD_BITS, DEEP_WINDOW, MAX_BRICKS_PER_AXIS, MAX_BRICK_EDGE, SLOPE_WINDOW, SUPPORT_DEPTH, WORKGROUP_EDGE};
 use crate::params::SimParams;
 use crate::shaders::{LIST_GROUP, MAX_GROUPS};
 use crate::{Error, Result};
@@ -37,8 +37,11 @@ pub struct BrickUniforms {
     pub lift: u32,
     /// 1 when the grid holds rock: the kernels read the solid field only then.
     pub rock: u32,
+    /// Bricks a change reaches downward beyond `reach`: with flow, the sand model's pull reads
+    /// the deep heights, DEEP_WINDOW levels up and down, so what lies below a change may change with it.
+    pub sink: u32,
     /// Padding to the WGSL struct size.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 impl BrickUniforms {
@@ -55,8 +58,9 @@ impl BrickUniforms {
         let total = u32::try_from(total).map_err(|_| Error::OutOfRange(format!("{total} bricks of {edge} voxels")))?;
         let source_reach = params.k.get().div_ceil(edge);
         let reach = reach_in_bricks(params, edge);
-        let lift = (reach_in_voxels(params) + support_in_voxels(params)).div_ceil(edge) - reach;
-        Ok(Self { grid, edge, groups_edge: edge / WORKGROUP_EDGE, reach, total, source_reach, lift, rock: 0, _pad: [0; 2] })
+        let lift = (reach_in_voxels(params) + deep_in_voxels(params) + support_in_voxels(params)).div_ceil(edge) - reach;
+        let sink = (reach_in_voxels(params) + deep_in_voxels(params)).div_ceil(edge) - reach;
+        Ok(Self { grid, edge, groups_edge: edge / WORKGROUP_EDGE, reach, total, source_reach, lift, rock: 0, sink, _pad: 0 })
     }
 
     /// Workgroups of `plan_bricks` (one invocation per brick), as (x, y).
@@ -84,11 +88,24 @@ pub fn support_in_voxels(params: &SimParams) -> u32 {
     }
 }
 
+/// How much further than [`reach_in_voxels`] a change reaches up and down: with flow, the sand
+/// model's pull reads the deep heights of the neighbour columns, DEEP_WINDOW levels up and down
+/// where the slope rule reads SLOPE_WINDOW.
+pub fn deep_in_voxels(params: &SimParams) -> u32 {
+    if params.model == Model::Sand && params.flow {
+        (DEEP_WINDOW - SLOPE_WINDOW) as u32
+    } else {
+        0
+    }
+}
+
 /// How far (voxels, per axis) a kernel looks for rock from the voxel it computes: advection's
 /// parts land within K + 1, the sand model's rest looks SUPPORT_DEPTH down and its slope
-/// SLOPE_WINDOW levels up and down and one column aside; wind and overflow one voxel.
+/// SLOPE_WINDOW levels up and down (with flow DEEP_WINDOW) and one column aside; wind and
+/// overflow one voxel.
 pub fn rock_reach(params: &SimParams) -> u32 {
-    (params.k.get() + 1).max(SUPPORT_DEPTH as u32).max(SLOPE_WINDOW as u32 + 1)
+    let window = if params.flow { DEEP_WINDOW } else { SLOPE_WINDOW };
+    (params.k.get() + 1).max(SUPPORT_DEPTH as u32).max(window as u32 + 1)
 }
 
 /// [`reach_in_voxels`] in bricks of `edge` voxels, rounded up.

@@ -103,7 +103,9 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
     let i = state.index([7, 7, 7]);
     state.mass[i] = 50 * MASS_ONE;
     let start = state.total_mass();
-    for (k, heuristics) in [(1, "1"), (2, "2,1,2,1"), (3, "4,3")] {
+    // The sand model where K is 3 and, with flow, where K is 2 a second time (the seed's
+    // elsewhere): its rules keep mass exact too.
+    for (k, heuristics, model, flow) in [(1, "1", Model::Seed, false), (2, "2,1,2,1", Model::Seed, false), (3, "4,3", Model::Sand, false), (2, "2", Model::Sand, true)] {
         let params = SimParams {
             k: Reach::new(k).unwrap(),
             dt: 0.05,
@@ -111,9 +113,9 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
             wind: [600.0, 0.0, -450.0],
             heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
             passes: 4,
-            // The sand model where K is 3 (the seed's elsewhere): its rules keep mass exact too.
-            model: if k == 3 { Model::Sand } else { Model::Seed },
+            model,
             repose: loam_core::params::DEFAULT_REPOSE,
+            flow,
         };
         let mut world = CpuWorld::new(state.clone(), params).unwrap();
         for chunk in 0..(if k == 1 { 20 } else { 4 }) {

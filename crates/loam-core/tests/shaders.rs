@@ -148,7 +148,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     use loam_core::model as m;
     assert_eq!(m::MAX_BRICKS_PER_AXIS, 1 << m::BRICK_COORD_BITS);
     assert_eq!(m::HEIGHT_ONE << m::MASS_TO_HEIGHT, MASS_ONE, "heights are mass units over 2^MASS_TO_HEIGHT");
-    let rust: [(&str, i64); 20] = [
+    let rust: [(&str, i64); 23] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -160,6 +160,9 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("MAX_GROUPS", shaders::MAX_GROUPS as i64),
         ("MODEL_SAND", loam_core::Model::Sand as i64),
         ("SLOPE_WINDOW", loam_core::model::SLOPE_WINDOW as i64),
+        ("DEEP_WINDOW", m::DEEP_WINDOW as i64),
+        ("LOCAL_HEIGHT_BITS", m::LOCAL_HEIGHT_BITS as i64),
+        ("PULL_LIMIT_BITS", m::PULL_LIMIT_BITS as i64),
         ("SUPPORT_DEPTH", loam_core::model::SUPPORT_DEPTH as i64),
         ("HEIGHT_ONE", m::HEIGHT_ONE as i64),
         ("MASS_TO_HEIGHT", m::MASS_TO_HEIGHT as i64),
@@ -232,11 +235,11 @@ fn uniform_struct_layout_matches_rust() {
         ("max_speed", offset_of!(StepUniforms, max_speed)),
         ("k", offset_of!(StepUniforms, k)),
         ("model", offset_of!(StepUniforms, model)),
-        ("_pad", offset_of!(StepUniforms, _pad)),
+        ("flow", offset_of!(StepUniforms, flow)),
         ("repose_rise", offset_of!(StepUniforms, repose_rise)),
         ("repose_rise_diagonal", offset_of!(StepUniforms, repose_rise_diagonal)),
         ("friction_step", offset_of!(StepUniforms, friction_step)),
-        ("_pad2", offset_of!(StepUniforms, _pad2)),
+        ("flow_friction_step", offset_of!(StepUniforms, flow_friction_step)),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }
@@ -266,8 +269,8 @@ fn brick_uniform_layout_matches_rust() {
         ("source_reach", offset_of!(BrickUniforms, source_reach)),
         ("lift", offset_of!(BrickUniforms, lift)),
         ("rock", offset_of!(BrickUniforms, rock)),
-        ("_pad1", offset_of!(BrickUniforms, _pad)),
-        ("_pad2", offset_of!(BrickUniforms, _pad) + 4),
+        ("sink", offset_of!(BrickUniforms, sink)),
+        ("_pad2", offset_of!(BrickUniforms, _pad)),
     ];
     assert_eq!(wgsl, rust.map(|(n, o)| (n.to_string(), o as u32)).to_vec());
 }

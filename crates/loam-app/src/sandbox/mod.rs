@@ -132,6 +132,8 @@ pub struct Settings {
     pub model: loam_core::Model,
     /// The sand model's angle of repose, degrees.
     pub repose: f32,
+    /// Flow with inertia in the sand model ([`SimParams::flow`]).
+    pub flow: bool,
     /// The parameters the panel does not set (dt, gravity): the scene's, or the defaults.
     pub base: SimParams,
 }
@@ -154,6 +156,7 @@ impl Default for Settings {
             every_frame: false,
             model: loam_core::Model::Sand,
             repose: loam_core::params::DEFAULT_REPOSE,
+            flow: false,
             base: SimParams::default(),
         }
     }
@@ -171,6 +174,7 @@ impl Settings {
             wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
             model: self.model,
             repose: self.repose,
+            flow: self.flow && self.model == loam_core::Model::Sand,
             ..self.base.clone()
         };
         p.validate().map_err(|e| e.to_string())?;
@@ -188,6 +192,7 @@ impl Settings {
         self.wind_dir_deg = p.wind[2].atan2(p.wind[0]).to_degrees();
         self.model = p.model;
         self.repose = p.repose;
+        self.flow = p.flow;
         self.base = p.clone();
     }
 }

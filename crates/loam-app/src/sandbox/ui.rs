@@ -81,6 +81,8 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
     });
     let repose = egui::Slider::new(&mut s.repose, loam_core::params::REPOSE_RANGE).text("angle of repose °");
     ui.add_enabled(s.model == loam_core::Model::Sand, repose);
+    ui.add_enabled(s.model == loam_core::Model::Sand, egui::Checkbox::new(&mut s.flow, "flow (inertia)"))
+        .on_hover_text("Gravity pushes sand down the gradient of the depth above it and friction stops it: a column slumps and spreads instead of eroding from its top");
     ui.horizontal(|ui| {
         ui.label("K");
         for k in [1, 2, 3, 8, 16] {

@@ -5,18 +5,18 @@
 use crate::tiling::BrickUniforms;
 
 /// `loam.bricks.plan_bricks`: the bricks within `reach` (Chebyshev, in bricks; `reach + lift`
-/// above a change) of a brick flagged in `changed_last`, in increasing id (the GPU list holds
-/// them in any order).
+/// above a change, `reach + sink` below it) of a brick flagged in `changed_last`, in increasing
+/// id (the GPU list holds them in any order).
 pub fn plan_bricks(bricks: &BrickUniforms, changed_last: &[bool]) -> Vec<u32> {
     let g = bricks.grid.map(|d| d as i64);
     let r = bricks.reach as i64;
-    let lift = bricks.lift as i64;
+    let (lift, sink) = (bricks.lift as i64, bricks.sink as i64);
     (0..bricks.total)
         .filter(|&b| {
             let b = b as i64;
             let c = [b % g[0], (b / g[0]) % g[1], b / (g[0] * g[1])];
             let lo = [(c[0] - r).max(0), (c[1] - r - lift).max(0), (c[2] - r).max(0)];
-            let hi = [0, 1, 2].map(|a| (c[a] + r).min(g[a] - 1));
+            let hi = [(c[0] + r).min(g[0] - 1), (c[1] + r + sink).min(g[1] - 1), (c[2] + r).min(g[2] - 1)];
             (lo[2]..=hi[2]).any(|z| {
                 (lo[1]..=hi[1]).any(|y| (lo[0]..=hi[0]).any(|x| changed_last[(x + g[0] * (y + g[1] * z)) as usize]))
             })
@@ -58,13 +58,19 @@ mod tests {
         // The sand model adds its slope's reach (3): 8 voxels, one brick; upward its rest's look
         // down (8) more: 16 voxels, one brick more.
         let sand = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, ..SimParams::default() }).unwrap();
-        assert_eq!((sand.grid, sand.reach, sand.lift), ([2, 5, 1], 1, 1));
+        assert_eq!((sand.grid, sand.reach, sand.lift, sand.sink), ([2, 5, 1], 1, 1, 0));
         let mut low = vec![false; sand.total as usize];
         low[0] = true;
         assert_eq!(plan_bricks(&sand, &low), vec![0, 1, 2, 3, 4, 5], "two bricks above a change, one beside it");
         let mut high = vec![false; sand.total as usize];
         high[8] = true;
         assert_eq!(plan_bricks(&sand, &high), vec![6, 7, 8, 9], "one brick below it");
+        // With flow, up and down the pull's deep heights (6) more: 14 voxels, one brick more
+        // below; 22 above, two more.
+        let flow = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, flow: true, ..SimParams::default() }).unwrap();
+        assert_eq!((flow.reach, flow.lift, flow.sink), (1, 2, 1));
+        assert_eq!(plan_bricks(&flow, &low), (0..8).collect::<Vec<u32>>(), "three bricks above a change");
+        assert_eq!(plan_bricks(&flow, &high), vec![4, 5, 6, 7, 8, 9], "two bricks below it");
         let mut changed = vec![false; b8.total as usize];
         assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");
         changed[0] = true;

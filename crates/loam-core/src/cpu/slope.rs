@@ -4,7 +4,7 @@
 //! GPU runs it over the bricks its lists hold (the results agree wherever they are read).
 
 use super::common::*;
-use crate::model::{FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW};
+use crate::model::{DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW};
 use crate::units::MASS_ONE;
 use crate::{Solid, StepUniforms};
 
@@ -56,21 +56,39 @@ pub fn slope_heights(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), heigh
 }
 
 fn measure_height(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), c: V3) -> u32 {
-    let mut h = 0u32;
-    for j in -SLOPE_WINDOW..=SLOPE_WINDOW {
+    let (mut h, mut deep) = (0u32, 0u32);
+    // With flow the deep height too, packed above the local height; above the voxel it counts
+    // the sand lying on it, up to the first empty voxel.
+    let window = if u.flow != 0 { DEEP_WINDOW } else { SLOPE_WINDOW };
+    let mut gap = false;
+    for j in -window..=window {
         let y = c[1] + j;
-        if y < 0 || (y < u.size[1] as i32 && solid.at([c[0], y, c[2]])) {
-            h += MASS_ONE;
+        let level = if y < 0 || (y < u.size[1] as i32 && solid.at([c[0], y, c[2]])) {
+            MASS_ONE
         } else if y < u.size[1] as i32 {
-            h += mass_at(mass_in, u, [c[0], y, c[2]]).min(MASS_ONE);
+            mass_at(mass_in, u, [c[0], y, c[2]]).min(MASS_ONE)
+        } else {
+            0
+        };
+        gap = gap || (j > 0 && level == 0);
+        if !gap && u.flow != 0 {
+            deep += level;
+        }
+        if j.abs() <= SLOPE_WINDOW {
+            h += level;
         }
     }
-    h
+    h | ((deep >> MASS_TO_HEIGHT) << LOCAL_HEIGHT_BITS)
 }
 
 /// The local height at `c`, as `slope_heights` measured it.
 fn local_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
-    heights_in[index(c, u.size)]
+    heights_in[index(c, u.size)] & ((1 << LOCAL_HEIGHT_BITS) - 1)
+}
+
+/// The deep height at `c` (with flow: DEEP_WINDOW levels, height units; else 0).
+fn deep_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
+    heights_in[index(c, u.size)] >> LOCAL_HEIGHT_BITS
 }
 
 /// Whether the sand at `p` rests, so that the slope rule may move it: it is not falling, and it
@@ -211,20 +229,26 @@ fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
 
 /// The surface's downhill gradient at `q` (x, z) in height units per voxel, so tan of its slope
 /// is |g| / HEIGHT_ONE: Sobel weights over the eight neighbour columns' local heights, exact for
-/// a plane. A column outside the grid counts as high as q's (a wall). Divided toward zero, so
-/// mirrored scenes stay mirrored.
-fn downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> [i32; 2] {
+/// a plane; and the same of their deep heights (0 without flow), the gradient of the depth that
+/// pushes the sand. A column outside the grid, or rock at q's level, counts as high as q's (a
+/// wall). Divided toward zero, so mirrored scenes stay mirrored.
+fn downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> ([i32; 2], [i32; 2]) {
     let hq = local_height(u, heights_in, q) as i32;
-    let mut g = [0i32; 2];
+    let dq = deep_height(u, heights_in, q) as i32;
+    let (mut g, mut gd) = ([0i32; 2], [0i32; 2]);
     for i in 0..8u32 {
         let d = slope_direction(i);
         let n = add(q, d);
-        let h = if column_in_grid(n, u) && !solid.at(n) { local_height(u, heights_in, n) as i32 } else { hq };
+        let open = column_in_grid(n, u) && !solid.at(n);
+        let h = if open { local_height(u, heights_in, n) as i32 } else { hq };
+        let hd = if open { deep_height(u, heights_in, n) as i32 } else { dq };
         let w = if is_diagonal(i) { 1 } else { 2 };
         g[0] += d[0] * ((hq - h) * w);
         g[1] += d[2] * ((hq - h) * w);
+        gd[0] += d[0] * ((dq - hd) * w);
+        gd[1] += d[2] * ((dq - hd) * w);
     }
-    g.map(|c| c / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT))
+    (g.map(|c| c / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT)), gd.map(|c| c / GRADIENT_WEIGHTS))
 }
 
 /// HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope of gradient g is HEIGHT_ONE over
@@ -261,6 +285,24 @@ fn sliding_impact(u: &StepUniforms, impact: u32, g: [i32; 2]) -> u32 {
 fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
     let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
     let f = div_wide(mul_wide(u.friction_step as u32, HEIGHT_ONE * HEIGHT_ONE), norm);
+    if speed <= f {
+        return [0, 0];
+    }
+    [scale(v[0], speed - f, speed), scale(v[1], speed - f, speed)]
+}
+
+/// With flow: gravity's push on sand that rests or touches sand below it, one step's worth, down
+/// the gradient `g` of the deep heights (slope_apply.wgsl's `pull`).
+fn pull(u: &StepUniforms, g: [i32; 2]) -> [i32; 2] {
+    let s = u.gravity_step.clamp(0, u.max_speed >> PULL_LIMIT_BITS);
+    g.map(|c| scale(s, c.unsigned_abs().min(HEIGHT_ONE << PULL_LIMIT_BITS), HEIGHT_ONE) * c.signum())
+}
+
+/// With flow: Coulomb friction on the horizontal speed, flow_friction_step per step, stopped
+/// rather than reversed.
+fn flow_friction(u: &StepUniforms, v: [i32; 2]) -> [i32; 2] {
+    let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
+    let f = u.flow_friction_step.max(0) as u32;
     if speed <= f {
         return [0, 0];
     }
@@ -304,12 +346,29 @@ pub fn slope_apply(
         // Resting sand slides with the impact it brings (the fall advection stopped, or one
         // step of gravity) where the slope is steep enough, then friction slows it.
         let mut w = v_all[3].max(0);
-        if total != 0 && rests(u, (mass_in, velocity_in, solid), q) {
-            let g = downhill(u, heights_in, solid, q);
+        let resting = total != 0 && rests(u, (mass_in, velocity_in, solid), q);
+        // With flow, sand touching sand below it (or the floor, or rock) is pushed too.
+        let flow = u.flow != 0;
+        let below = [q[0], q[1] - 1, q[2]];
+        let touching = flow && !resting && total != 0 && (q[1] == 0 || solid.at(below) || mass_at(mass_in, u, below) != 0);
+        if touching {
+            let p = pull(u, downhill(u, heights_in, solid, q).1);
+            let h = flow_friction(u, [v[0].wrapping_add(p[0]), v[2].wrapping_add(p[1])]);
+            v = [h[0], v[1], h[1]];
+        }
+        if resting {
+            let (g, deep) = downhill(u, heights_in, solid, q);
             let norm = slope_norm(g);
-            let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
-            let s = slide(sliding_impact(u, impact, g), g, norm);
-            let h = friction(u, [v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], norm);
+            let h = if flow {
+                let landing = v_all[3].wrapping_neg().max(0) as u32;
+                let s = slide(sliding_impact(u, landing, g), g, norm);
+                let p = pull(u, deep);
+                flow_friction(u, [v[0].wrapping_add(s[0]).wrapping_add(p[0]), v[2].wrapping_add(s[1]).wrapping_add(p[1])])
+            } else {
+                let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
+                let s = slide(sliding_impact(u, impact, g), g, norm);
+                friction(u, [v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], norm)
+            };
             v = [h[0], v[1], h[1]];
             w = 0;
         }

@@ -81,6 +81,7 @@ impl Config {
             wind: wind_m.map(|w| w * per_m),
             model: loam_core::Model::Seed,
             repose: loam_core::params::DEFAULT_REPOSE,
+            flow: false,
         };
         p.validate()?;
         Ok(p)

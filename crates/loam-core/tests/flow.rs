@@ -1,0 +1,161 @@
+//! Flow with inertia in the sand model (`SimParams::flow`): the GPU equals the CPU reference bit
+//! for bit, whatever the advection, brick size or sleeping state; a column slumps and spreads
+//! further and sooner than without flow, mass exact, and comes to rest with every velocity 0.
+
+mod common;
+
+use common::{gpu, random_state};
+use loam_core::analysis::Deposit;
+use loam_core::cpu::CpuWorld;
+use loam_core::{Advection, Heuristic, Model, Reach, SimParams, State, World};
+
+fn flow() -> SimParams {
+    SimParams { flow: true, ..SimParams::default() }
+}
+
+fn column(r0: f32, h0: f32, side: u32) -> State {
+    let mut s = State::new([side, h0 as u32 + 4, side]).unwrap();
+    let c = side as f32 / 2.0 - 0.5;
+    s.add_height_field(1.0, |x, z| if ((x - c).powi(2) + (z - c).powi(2)).sqrt() <= r0 { h0 } else { 0.0 }).unwrap();
+    s
+}
+
+/// The CPU world and a GPU world with bricks of `edge`, stepped together, compared every
+/// `every` steps.
+fn lockstep(state: &State, params: &SimParams, advection: Advection, edge: u32, steps: u32, every: u32, what: &str) {
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = World::with_brick_edge(device, queue, g.pipelines.clone(), state, params.clone(), edge).unwrap();
+    world.set_advection(advection);
+    let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+    let mut done = 0;
+    while done < steps {
+        let n = every.min(steps - done);
+        world.step(device, queue, n);
+        cpu.step_n(n);
+        done += n;
+        let gpu_state = world.read_state(device, queue).unwrap();
+        let c = cpu.state();
+        assert_eq!(c.total_mass(), state.total_mass(), "{what}: CPU mass after {done} steps");
+        if let Some(i) = (0..c.len()).find(|&i| c.mass[i] != gpu_state.mass[i] || c.velocity[i] != gpu_state.velocity[i]) {
+            panic!("{what}, step {done}: first difference at {:?}: cpu {} {:?}, gpu {} {:?}", c.position(i), c.mass[i], c.velocity[i], gpu_state.mass[i], gpu_state.velocity[i]);
+        }
+    }
+}
+
+#[test]
+fn flow_matches_the_cpu_bit_for_bit() {
+    if gpu().is_none() {
+        return;
+    }
+    let mut block = State::new([14, 20, 12]).unwrap();
+    block.add_box([0.0, 0.0, 0.0], [13.0, 2.0, 11.0], 1.0).unwrap();
+    block.add_box([4.0, 9.0, 3.0], [9.0, 14.0, 8.0], 1.0).unwrap();
+    let mut tall = column(3.0, 14.0, 20);
+    tall.add_box([1.0, 0.0, 1.0], [4.0, 2.0, 3.0], 0.7).unwrap();
+    // A column standing on a rock shelf, beside a rock wall: the deep heights count rock as full.
+    let mut shelf = column(3.0, 10.0, 20);
+    shelf.set_rock_where(|[x, y, z]| (y < 3.0 && x > 13.0) || (x > 16.0 && z < 12.0 && y < 12.0)).unwrap();
+    let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block), ("tall column", tall), ("column by rock", shelf)];
+    let variants = [(1, "1", 33.0), (2, "2,1", 25.0), (3, "3", 40.0)];
+    for (name, state) in &states {
+        for &(k, heuristics, repose) in &variants {
+            let params = SimParams {
+                k: Reach::new(k).unwrap(),
+                heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
+                passes: 3,
+                gravity: 9.81 * 4.0,
+                wind: [8.0, 0.0, -4.0],
+                repose,
+                ..flow()
+            };
+            for advection in [Advection::Gather, Advection::Scatter] {
+                lockstep(state, &params, advection, 8, 30, 30, &format!("flow, {name}, K={k}, h={heuristics}, repose {repose}, {advection:?}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn flow_matches_the_cpu_while_bricks_sleep_at_every_brick_size() {
+    if gpu().is_none() {
+        return;
+    }
+    // A settled floor (it sleeps), a column on it that collapses and wakes it, and a ball that
+    // falls onto it: the deep heights reach two bricks of 4 up and down.
+    let mut state = State::new([40, 30, 36]).unwrap();
+    state.add_box([0.0, 0.0, 0.0], [39.0, 3.0, 35.0], 1.0).unwrap();
+    state.add_box([8.0, 4.0, 8.0], [13.0, 20.0, 13.0], 1.0).unwrap();
+    state.add_sphere([28.0, 22.0, 24.0], 4.5, 1.0).unwrap();
+    for edge in [4, 8, 16] {
+        lockstep(&state, &flow(), Advection::Scatter, edge, 90, 15, &format!("flow, floor, column and ball, bricks of {edge}"));
+    }
+}
+
+#[test]
+fn switching_flow_on_and_off_between_steps_matches() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let start = column(3.0, 10.0, 20);
+    let (off, on) = (SimParams::default(), flow());
+    for (first, then) in [(&off, &on), (&on, &off)] {
+        let mut world = World::new(device, queue, g.pipelines.clone(), &start, first.clone()).unwrap();
+        let mut cpu = CpuWorld::new(start.clone(), first.clone()).unwrap();
+        world.step(device, queue, 10);
+        cpu.step_n(10);
+        world.set_params(queue, then.clone()).unwrap();
+        cpu.set_params(then.clone()).unwrap();
+        world.step(device, queue, 20);
+        cpu.step_n(20);
+        assert!(*cpu.state() == world.read_state(device, queue).unwrap(), "flow {} then {}: GPU = CPU", first.flow, then.flow);
+    }
+}
+
+/// Runs `state` on the GPU until two states 15 steps apart are alike; returns it and the steps.
+fn run_to_rest(state: &State, params: &SimParams, max: u32) -> (State, u32) {
+    let (g, _lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = World::new(device, queue, g.pipelines.clone(), state, params.clone()).unwrap();
+    let (mut last, mut steps) = (state.clone(), 0);
+    while steps < max {
+        world.step(device, queue, 15);
+        steps += 15;
+        let now = world.read_state(device, queue).unwrap();
+        if now == last {
+            return (now, steps);
+        }
+        last = now;
+    }
+    (last, steps)
+}
+
+#[test]
+fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
+    if gpu().is_none() {
+        return;
+    }
+    // a = 2, R0 = 4: τ = sqrt(H0 / g) = 0.90 s, 54 steps. Measured (lavapipe): without flow the
+    // front ran out 0.97 R0 and the column rested after 360 steps (6.6 τ); with flow 1.46 R0,
+    // after 225 (4.2 τ), its deposit half as tall.
+    let (r0, h0) = (4.0, 8.0);
+    let start = column(r0, h0, 40);
+    let tau_steps = (h0 as f64 / 9.81).sqrt() * 60.0;
+    let r0_area = (Deposit::of(&start).height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
+    let runout = |s: &State| (Deposit::of(s).front(0.25) - r0_area) / r0_area;
+    let (still, _) = run_to_rest(&start, &SimParams::default(), 1200);
+    let (flowed, steps) = run_to_rest(&start, &flow(), 1200);
+    assert_eq!(flowed.total_mass(), start.total_mass(), "mass exact");
+    assert!(flowed.velocity.iter().all(|v| *v == [0; 4]), "at rest every velocity is exactly 0");
+    assert!((steps as f64) <= 10.0 * tau_steps, "at rest by 10 τ: {steps} steps, τ = {tau_steps:.0} steps");
+    let (with, without) = (runout(&flowed), runout(&still));
+    assert!(with >= 1.25 * without, "flow runs out further: {with:.3} R0 against {without:.3} without");
+    let top = |s: &State| Deposit::of(s).height.iter().copied().fold(0.0, f64::max);
+    assert!(top(&flowed) < 0.8 * top(&still), "and leaves a flatter deposit: {:.2} against {:.2}", top(&flowed), top(&still));
+}
+
+#[test]
+fn flow_is_the_sand_models_only() {
+    let err = SimParams { flow: true, model: Model::Seed, ..SimParams::default() }.validate().unwrap_err();
+    assert!(err.to_string().contains("flow needs the sand model"), "{err}");
+    assert!(flow().validate().is_ok());
+}
