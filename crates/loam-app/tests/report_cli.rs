@@ -112,21 +112,33 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
         assert!(row.ends_with("| yes |"), "{row}");
     }
     assert!(md.contains("| exponent, a ≥ 2 |") && md.contains("| prefactor, a ≥ 2 |"), "{md}");
-    // The collapse in time and space: each column's front, R99 and times in τ; the front against
-    // time at a = 2; the resolution study's two R0.
-    let timed: Vec<Vec<&str>> = md
-        .lines()
-        .skip_while(|l| !l.starts_with("| a | R0 | front |"))
-        .skip(2)
-        .take_while(|l| l.starts_with("| "))
-        .map(|l| l.split('|').map(str::trim).collect())
+    // The collapse in time and space, in the sand model and with flow: each column's front, R99
+    // and times in τ; the front against time at a = 2; the resolution study's two R0.
+    let tables: Vec<Vec<Vec<&str>>> = md
+        .split("| a | R0 | front |")
+        .skip(1)
+        .map(|t| t.lines().skip(2).take_while(|l| l.starts_with("| ")).map(|l| l.split('|').map(str::trim).collect()).collect())
         .collect();
-    assert_eq!(timed.len(), 5, "{md}");
-    for row in &timed {
-        let (r0, front, r99): (f64, f64, f64) = (row[2].parse().unwrap(), row[3].parse().unwrap(), row[8].parse().unwrap());
-        assert!(front > r0 && r99 > r0 * 0.9, "the sand ran out: {row:?}");
-        assert!(row[11].ends_with('τ') && (row[13].ends_with('τ') || row[13] == "not at rest"), "times in τ: {row:?}");
+    assert_eq!(tables.len(), 2, "the sand model and flow: {md}");
+    assert_eq!((tables[0].len(), tables[1].len()), (5, 2), "five columns, two of them again with flow: {md}");
+    for rows in &tables {
+        for row in rows {
+            let (r0, front, r99): (f64, f64, f64) = (row[2].parse().unwrap(), row[3].parse().unwrap(), row[8].parse().unwrap());
+            assert!(front > r0 && r99 > r0 * 0.9, "the sand ran out: {row:?}");
+            assert!(row[11].ends_with('τ') && (row[13].ends_with('τ') || row[13] == "not at rest"), "times in τ: {row:?}");
+        }
     }
+    // With flow the tall columns run out further (measured at a = 2 and 4, R0 = 4: 1.46 and
+    // 2.93 R0 against 0.97 and 1.46) and rest sooner.
+    for flow in &tables[1] {
+        let sand = tables[0].iter().find(|r| r[1] == flow[1]).unwrap_or_else(|| panic!("no a = {} without flow: {md}", flow[1]));
+        let (without, with): (f64, f64) = (sand[4].parse().unwrap(), flow[4].parse().unwrap());
+        assert!(with >= 1.2 * without, "a = {}: runout {with} with flow, {without} without", flow[1]);
+    }
+    // Heaps poured from a source, with and without flow: mass all there, at rest.
+    let heaps: Vec<&str> = md.lines().filter(|l| l.starts_with("| 33° | no |") || l.starts_with("| 33° | yes |")).collect();
+    assert_eq!(heaps.len(), 2, "{md}");
+    assert!(heaps.iter().all(|l| l.ends_with("| yes | yes |")), "{heaps:?}");
     assert!(md.contains("The front against time at a = 1.97"), "{md}");
     assert!(md.contains("Resolution at a = 2") && md.contains("Spread of the runout over these R0:"), "{md}");
     let exact: Vec<&str> = md.lines().filter(|l| l.starts_with("| K=")).collect();
@@ -137,6 +149,8 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
     assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_runout,")).count(), 5);
     assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_front,")).count(), 5);
     assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_resolution,")).count(), 2);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("collapse_front_flow,")).count(), 2);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("poured_heap_flank_deg")).count(), 2);
     assert!(csv.lines().filter(|l| l.starts_with("collapse_front_in_time,")).count() >= 5 * 3, "{csv}");
     let png = std::fs::read(d.join("runout.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");

@@ -22,7 +22,7 @@ use loam_core::cpu::CpuWorld;
 use loam_core::analysis::power_law_fit;
 use loam_core::{Heuristic, Model, Reach, SimParams, World};
 
-use self::output::{csv, markdown, runout_plot};
+use self::output::{csv, markdown, runout_plot, CollapseSet};
 use self::runs::{collapse, free_fall, Collapse};
 use super::{check_out, header, write_outputs, CommonArgs, Progress, StepClock};
 use crate::error::{AppError, AppResult};
@@ -50,6 +50,13 @@ struct Plan {
     aspects: Vec<(f64, f64)>,
     /// R0 of the further a = 2 columns of the resolution study (beside the a = 2 of `aspects`).
     resolution: Vec<f64>,
+    /// The angles of the heaps poured from a source, and the voxels each holds.
+    heap_repose: Vec<f32>,
+    heap_voxels: f64,
+    /// The collapses run again with flow, and whether the resolution study is too (the quick
+    /// run keeps to two: on lavapipe the process's memory grows with every compute pass run).
+    flow_aspects: Vec<(f64, f64)>,
+    flow_resolution: bool,
     repose_r0: f64,
     max_steps: u32,
     /// Orifice diameters of the silos, and the one whose fill height and gravity vary.
@@ -74,6 +81,10 @@ impl Plan {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: vec![(0.5, 6.0), (1.0, 6.0), (2.0, 4.0), (3.0, 4.0), (4.0, 4.0)],
                 resolution: vec![6.0],
+                heap_repose: vec![33.0],
+                heap_voxels: 300.0,
+                flow_aspects: vec![(2.0, 4.0), (4.0, 4.0)],
+                flow_resolution: false,
                 repose_r0: 6.0,
                 max_steps: 2400,
                 orifices: vec![4.0, 5.0, 6.0],
@@ -87,6 +98,10 @@ impl Plan {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: aspects.to_vec(),
                 resolution: vec![12.0, 16.0],
+                heap_repose: vec![25.0, 33.0, 40.0],
+                heap_voxels: 1200.0,
+                flow_aspects: aspects.to_vec(),
+                flow_resolution: true,
                 repose_r0: 8.0,
                 max_steps: 4800,
                 orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0],
@@ -108,6 +123,8 @@ struct Cost {
     scene: &'static str,
     seed_ms: f64,
     sand_ms: f64,
+    /// The sand model with flow.
+    flow_ms: f64,
     source: String,
 }
 
@@ -192,13 +209,13 @@ fn cost(gpu: &Gpu) -> AppResult<Vec<Cost>> {
     let mut out = Vec::new();
     let mut clock = StepClock::new(gpu);
     for (scene, state) in [("drop 64³ (ball falling)", loam_bench::measure::bench_state([64; 3])?), ("column 64×40×64 (collapsing)", crate::scene::load("column")?.state)] {
-        let mut ms = [0.0; 2];
-        for (i, model) in Model::ALL.into_iter().enumerate() {
-            let params = SimParams { model, ..SimParams::default() };
+        let mut ms = [0.0; 3];
+        let runs = [SimParams::seed(), SimParams::default(), SimParams { flow: true, ..SimParams::default() }];
+        for (i, params) in runs.into_iter().enumerate() {
             let mut world = World::new(&gpu.ctx.device, &gpu.ctx.queue, gpu.pipelines.clone(), &state, params)?;
             ms[i] = clock.fastest_step(gpu, &mut world, 3, 5)?;
         }
-        out.push(Cost { scene, seed_ms: ms[0], sand_ms: ms[1], source: clock.source().describe().to_string() });
+        out.push(Cost { scene, seed_ms: ms[0], sand_ms: ms[1], flow_ms: ms[2], source: clock.source().describe().to_string() });
     }
     Ok(out)
 }
@@ -225,12 +242,25 @@ struct RockCost {
     source: String,
 }
 
+/// The resolution study at a = 2: the a = 2 collapse of `runout` and those of the plan's
+/// further R0, with `params`.
+fn resolution_study(gpu: &Gpu, plan: &Plan, runout: &[Collapse], params: &SimParams, progress: &Progress) -> AppResult<Vec<Collapse>> {
+    let mut study: Vec<Collapse> = runout.iter().filter(|c| (c.aspect - 2.0).abs() < 0.25).cloned().collect();
+    for &r0 in &plan.resolution {
+        progress.note(&format!("collapse a = 2, R0 = {r0}{}: running", if params.flow { " with flow" } else { "" }));
+        let c = collapse(gpu, 2.0, r0, params, plan.max_steps)?;
+        progress.tick(&format!("collapse a = 2, R0 = {r0}: runout {:.2}", c.front_runout()));
+        study.push(c);
+    }
+    Ok(study)
+}
+
 /// Runs `loam report fidelity`.
 pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + plan.aspects.len() + plan.resolution.len() + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
+    let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -247,13 +277,29 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
         progress.tick(&format!("collapse a = {a}: runout {:.2}", c.runout));
         runout.push(c);
     }
-    let mut resolution: Vec<Collapse> = runout.iter().filter(|c| (c.aspect - 2.0).abs() < 0.25).cloned().collect();
-    for &r0 in &plan.resolution {
-        progress.note(&format!("collapse a = 2, R0 = {r0}: running"));
-        let c = collapse(&gpu, 2.0, r0, &base, plan.max_steps)?;
-        progress.tick(&format!("collapse a = 2, R0 = {r0}: runout {:.2}", c.front_runout()));
-        resolution.push(c);
+    let mut heaps = Vec::new();
+    for flow in [false, true] {
+        for &r in &plan.heap_repose {
+            progress.note(&format!("heap poured at {r}°{}", if flow { " with flow" } else { "" }));
+            let h = runs::poured_heap(&gpu, r, flow, plan.heap_voxels, plan.max_steps)?;
+            progress.tick(&format!("heap poured at {r}°: flank {:.1}°", h.flank.unwrap_or(f64::NAN)));
+            heaps.push(h);
+        }
     }
+    let resolution = resolution_study(&gpu, &plan, &runout, &base, &progress)?;
+    let flowing = SimParams { flow: true, ..base.clone() };
+    let mut runout_flow = Vec::new();
+    for &(a, r0) in &plan.flow_aspects {
+        progress.note(&format!("collapse a = {a} with flow: running"));
+        let c = collapse(&gpu, a, r0, &flowing, plan.max_steps)?;
+        progress.tick(&format!("collapse a = {a} with flow: runout {:.2}", c.front_runout()));
+        runout_flow.push(c);
+    }
+    let resolution_flow = if plan.flow_resolution { resolution_study(&gpu, &plan, &runout_flow, &flowing, &progress)? } else { Vec::new() };
+    let sets = [
+        CollapseSet { name: "The sand model", runout: &runout, resolution: &resolution },
+        CollapseSet { name: "With flow", runout: &runout_flow, resolution: &resolution_flow },
+    ];
     let mut falls = Vec::new();
     for model in Model::ALL {
         let params = SimParams { model, passes: 4, ..SimParams::default() };
@@ -312,21 +358,24 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
 
     let head = header(Some(&gpu), None);
     let rock = output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
-    let mut md = markdown(&head, args.quick, &repose, &runout, &resolution, &falls, &exact, &costs);
+    let mut md = markdown(&head, args.quick, &repose, &runout, &sets, &falls, &exact, &costs);
+    md = md.replacen("\n## Column collapse: runout", &format!("{}\n## Column collapse: runout", output::heap_section(&heaps)), 1);
     md += &output::rock_section(&rock);
     md += &blade::section(&blade_run, &body_cost);
     let mut csv = csv(&repose, &runout, &falls);
-    csv += &output::collapse_time_csv(&runout, &resolution);
+    csv += &output::collapse_time_csv(&sets);
+    csv += &output::heap_csv(&heaps);
     csv += &output::rock_csv(&rock);
     csv += &blade::csv(&blade_run);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
-    let lost = repose.iter().map(|r| &r.1).chain(&runout).chain(&resolution).any(|c| !c.mass_exact)
+    let lost = repose.iter().map(|r| &r.1).chain(&runout).chain(&resolution).chain(&runout_flow).chain(&resolution_flow).any(|c| !c.mass_exact)
         || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
         || !rest.mass_exact
-        || !blade_run.mass_exact;
+        || !blade_run.mass_exact
+        || heaps.iter().any(|h| !h.books_exact);
     eprintln!("loam report fidelity: wrote {}", args.out.join("fidelity.md").display());
     if !broken.is_empty() || lost {
         return Err(AppError::run(format!("{} GPU/CPU or mass checks failed (see fidelity.md)", broken.len() + lost as usize)));

@@ -4,7 +4,7 @@
 use loam_core::Model;
 
 use super::super::plot::{log_grid, render, Curve, Panel, Point};
-use super::runs::{Collapse, FreeFall};
+use super::runs::{Collapse, FreeFall, PouredHeap};
 use super::{cone_runout, fit_short, fit_tall, lube_runout, Cost, Exactness};
 
 /// The aspect ratio where Lube et al.'s law changes form (and jumps a little).
@@ -22,7 +22,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 /// fidelity.md.
 #[allow(clippy::too_many_arguments)]
-pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[Collapse], resolution: &[Collapse], falls: &[(Model, FreeFall)], exact: &[Exactness], costs: &[Cost]) -> String {
+pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout: &[Collapse], sets: &[CollapseSet<'_>], falls: &[(Model, FreeFall)], exact: &[Exactness], costs: &[Cost]) -> String {
     let mut s = String::from("# Loam fidelity report: the sand model against granular physics\n\n");
     for h in head {
         s.push_str(&format!("- {h}\n"));
@@ -31,7 +31,7 @@ pub fn markdown(head: &[String], quick: bool, repose: &[(f32, Collapse)], runout
     s.push_str("Columns are cylinders of full sand (density 1) released at rest on the floor, run until the state is a fixed point (checked every 30 steps), dt = 1/60 s, g = 9.81 voxels/s², K = 1, heuristic 1, 4 passes. The deposit is measured on its height field (sum of densities per column), averaged in rings of one voxel about the vertical through its centre of mass: R∞ is where that profile falls below 0.25 voxel, R0 is the cylinder's from its floor area, and the flank angle is the least-squares slope of the profile between 20% and 80% of its peak.\n\n");
     s += &repose_section(repose);
     s += &runout_section(runout);
-    s += &collapse_time_section(runout, resolution);
+    s += &collapse_time_section(sets);
     s += &free_fall_section(falls);
     s += &exactness_section(exact);
     s += &cost_section(costs);
@@ -128,11 +128,41 @@ fn exactness_section(exact: &[Exactness]) -> String {
 }
 
 fn cost_section(costs: &[Cost]) -> String {
-    let mut s = String::from("\n## Cost of the sand model\n\nThe fastest of 5 steps after 3 warm-up steps, each model on the same scene in this run.\n\n| scene | seed (ms/step) | sand (ms/step) | sand / seed | times |\n|---|---|---|---|---|\n");
+    let mut s = String::from("\n## Cost of the sand model\n\nThe fastest of 5 steps after 3 warm-up steps, each model on the same scene in this run; flow is the sand model with `--flow` (target: at most 2× a seed step).\n\n| scene | seed (ms/step) | sand (ms/step) | sand / seed | flow (ms/step) | flow / seed | times |\n|---|---|---|---|---|---|---|\n");
     for c in costs {
-        s.push_str(&format!("| {} | {:.2} | {:.2} | {:.2} | {} |\n", c.scene, c.seed_ms, c.sand_ms, c.sand_ms / c.seed_ms, c.source));
+        s.push_str(&format!("| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |\n", c.scene, c.seed_ms, c.sand_ms, c.sand_ms / c.seed_ms, c.flow_ms, c.flow_ms / c.seed_ms, c.source));
     }
     s
+}
+
+/// The angle of repose on heaps poured from a source: the sand model's and with flow.
+pub fn heap_section(heaps: &[PouredHeap]) -> String {
+    let mut s = format!("\n### Heaps poured from a source\n\nSand poured at {} voxels/s (at {} voxels/s down) from a 3 × 1 × 3 source 17 voxels above the floor (the sources of `World::set_exchange`), then run to rest; the flank as above. Target: within ±2° of `--repose`.\n\n| --repose | flow | poured (voxels) | flank | error | within ±2° | top | foot | steps | poured mass all there | at rest, every speed 0 |\n|---|---|---|---|---|---|---|---|---|---|---|\n", super::runs::HEAP_RATE, super::runs::HEAP_POUR_SPEED);
+    for h in heaps {
+        let err = h.flank.map(|f| f - h.repose as f64);
+        s.push_str(&format!(
+            "| {}° | {} | {:.0} | {}° | {}{}° | {} | {:.2} | {:.2} | {}{} | {} | {} |\n",
+            h.repose,
+            if h.flow { "yes" } else { "no" },
+            h.voxels,
+            opt(h.flank, 2),
+            if err.unwrap_or(0.0) >= 0.0 { "+" } else { "" },
+            opt(err, 2),
+            yes_no(err.is_some_and(|e| e.abs() <= 2.0)),
+            h.top,
+            h.foot,
+            h.steps,
+            if h.settled { "" } else { " (cap)" },
+            yes_no(h.books_exact),
+            yes_no(h.settled && h.still),
+        ));
+    }
+    s
+}
+
+/// fidelity.csv's rows of the poured heaps.
+pub fn heap_csv(heaps: &[PouredHeap]) -> String {
+    heaps.iter().map(|h| format!("poured_heap_flank_deg{},repose,{},{},{},{}\n", if h.flow { "_flow" } else { "" }, h.repose, opt(h.flank, 4), h.repose, h.steps)).collect()
 }
 
 /// The reference of the deposit's height: Lajeunesse et al. (2004), axisymmetric, as
@@ -158,13 +188,30 @@ fn yes_no(ok: bool) -> &'static str {
 /// The collapse measured as the flow-with-inertia targets ask: in space with the front, the
 /// 99% radius and the deposit's height, in time with τ = sqrt(H0 / g); the front against time
 /// for the collapses nearest a = 2 and a = 8; and the runout at a = 2 for several R0.
-pub fn collapse_time_section(runout: &[Collapse], resolution: &[Collapse]) -> String {
-    let mut s = String::from("\n## Column collapse in time and space\n\nThe front is the outer edge of the outermost one-voxel ring, about the deposit's centre of mass, whose mean height exceeds 0.25 voxel (sand that ran out past a thinner ring counts); the runout here takes it as R∞. R99 is the radius holding 99% of the mass. τ = √(H0/g). Targets: runout within ±30% of Lube et al. (2004) at each a; the front at 95% of its way by 4.5 τ; at rest (two checks 30 steps apart alike, every speed 0) by 10 τ. H∞/R0 is beside Lajeunesse et al. (2004, axisymmetric): H∞/R0 follows a for small a and saturates near 0.74.\n\n| a | R0 | front | runout | Lube et al. | ratio | within ±30% | R99 | H∞/R0 | Lajeunesse et al. | front at 95% | by 4.5 τ | at rest by | by 10 τ |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+pub fn collapse_time_section(sets: &[CollapseSet<'_>]) -> String {
+    let mut s = String::from("\n## Column collapse in time and space\n\nThe front is the outer edge of the outermost one-voxel ring, about the deposit's centre of mass, whose mean height exceeds 0.25 voxel (sand that ran out past a thinner ring counts); the runout here takes it as R∞. R99 is the radius holding 99% of the mass. τ = √(H0/g). Targets: runout within ±30% of Lube et al. (2004) at each a; the front at 95% of its way by 4.5 τ; at rest (two checks 30 steps apart alike, every speed 0) by 10 τ. H∞/R0 is beside Lajeunesse et al. (2004, axisymmetric): H∞/R0 follows a for small a and saturates near 0.74. Each set is run twice: the sand model as it is by default, and with flow (`--flow`: gravity's pull down the gradient of the depth of the sand, Coulomb friction).\n");
+    for set in sets {
+        s += &collapse_time_set(set);
+    }
+    s
+}
+
+/// One set of collapses of [`collapse_time_section`]: its name, the collapses over a, and those
+/// of the resolution study at a = 2.
+pub struct CollapseSet<'a> {
+    pub name: &'static str,
+    pub runout: &'a [Collapse],
+    pub resolution: &'a [Collapse],
+}
+
+fn collapse_time_set(set: &CollapseSet<'_>) -> String {
+    let (runout, resolution) = (set.runout, set.resolution);
+    let mut s = format!("\n### {}\n\n| a | R0 | front | runout | Lube et al. | ratio | within ±30% | R99 | H∞/R0 | Lajeunesse et al. | front at 95% | by 4.5 τ | at rest by | by 10 τ | flank |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n", set.name);
     for c in runout {
         let lube = lube_runout(c.aspect);
         let ratio = c.front_runout() / lube;
         s.push_str(&format!(
-            "| {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.2} | {} | {:.2} | {:.2} | {:.2} | {} τ | {} | {} τ | {} |\n",
+            "| {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.2} | {} | {:.2} | {:.2} | {:.2} | {} τ | {} | {} τ | {} | {} |\n",
             c.aspect,
             c.r0,
             c.front,
@@ -179,6 +226,7 @@ pub fn collapse_time_section(runout: &[Collapse], resolution: &[Collapse]) -> St
             yes_no(c.t95_tau.is_some_and(|t| t <= FRONT_BY_TAU)),
             c.rest_tau.map_or("not at rest".into(), |t| format!("{t:.2}")),
             yes_no(c.rest_tau.is_some_and(|t| t <= REST_BY_TAU)),
+            c.flank.map_or("—".into(), |f| format!("{f:.1}°")),
         ));
     }
     for target in [2.0, 8.0] {
@@ -204,17 +252,21 @@ pub fn collapse_time_section(runout: &[Collapse], resolution: &[Collapse]) -> St
     s
 }
 
-/// fidelity.csv's rows of the collapse in time: the front against t / τ.
-pub fn collapse_time_csv(runout: &[Collapse], resolution: &[Collapse]) -> String {
+/// fidelity.csv's rows of the collapse in time: the runout with the front, the front against
+/// t / τ, the resolution study; `_flow` after the experiment's name for the runs with flow.
+pub fn collapse_time_csv(sets: &[CollapseSet<'_>]) -> String {
     let mut s = String::new();
-    for c in runout {
-        s.push_str(&format!("collapse_front,aspect,{:.4},{:.4},{:.4},{}\n", c.aspect, c.front_runout(), lube_runout(c.aspect), c.steps));
-        for (t, f) in &c.fronts {
-            s.push_str(&format!("collapse_front_in_time,aspect {:.4} t/tau,{t:.4},{f:.4},{:.4},\n", c.aspect, c.r0));
+    for (i, set) in sets.iter().enumerate() {
+        let tag = if i == 0 { "" } else { "_flow" };
+        for c in set.runout {
+            s.push_str(&format!("collapse_front{tag},aspect,{:.4},{:.4},{:.4},{}\n", c.aspect, c.front_runout(), lube_runout(c.aspect), c.steps));
+            for (t, f) in &c.fronts {
+                s.push_str(&format!("collapse_front_in_time{tag},aspect {:.4} t/tau,{t:.4},{f:.4},{:.4},\n", c.aspect, c.r0));
+            }
         }
-    }
-    for c in resolution {
-        s.push_str(&format!("collapse_resolution,r0,{:.4},{:.4},{:.4},{}\n", c.r0, c.front_runout(), lube_runout(c.aspect), c.steps));
+        for c in set.resolution {
+            s.push_str(&format!("collapse_resolution{tag},r0,{:.4},{:.4},{:.4},{}\n", c.r0, c.front_runout(), lube_runout(c.aspect), c.steps));
+        }
     }
     s
 }

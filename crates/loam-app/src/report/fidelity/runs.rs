@@ -190,3 +190,73 @@ pub fn free_fall(gpu: &Gpu, body: &'static str, edge: u32, density: f32, fall: u
         peak,
     })
 }
+
+/// A heap poured from a source onto the floor and run to rest.
+#[derive(Clone, Debug)]
+pub struct PouredHeap {
+    /// The angle of repose asked for, degrees.
+    pub repose: f32,
+    /// Whether the sand model ran with flow.
+    pub flow: bool,
+    /// The heap's flank ([`Deposit::flank_angle`] between 20% and 80% of its top), degrees.
+    pub flank: Option<f64>,
+    /// Its top and foot (the front at [`EDGE`]), voxels.
+    pub top: f64,
+    pub foot: f64,
+    /// Steps pouring and to rest after, and whether it came to rest before the cap.
+    pub steps: u32,
+    pub settled: bool,
+    /// What the source poured is all there, to the unit, and every speed is 0 at rest.
+    pub books_exact: bool,
+    pub still: bool,
+    /// Voxels poured.
+    pub voxels: f64,
+}
+
+/// The source's rate (voxels per second), the speed it pours at (down) and its height.
+pub const HEAP_RATE: f32 = 40.0;
+pub const HEAP_POUR_SPEED: f32 = 3.0;
+const HEAP_SOURCE_Y: f32 = 17.0;
+
+/// Pours `voxels` from a 3 × 1 × 3 source [`HEAP_SOURCE_Y`] voxels above the floor at
+/// [`HEAP_RATE`], in a grid wide enough for a cone at `repose` with room to spare, then removes
+/// the source and runs to rest.
+pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u32) -> AppResult<PouredHeap> {
+    use loam_core::{Exchange, Shape, Source};
+    let tan = (repose as f64).to_radians().tan();
+    let radius = (3.0 * voxels / (std::f64::consts::PI * tan)).cbrt();
+    let side = 2 * (radius * 1.5).ceil() as u32 + 2 * MARGIN;
+    let state = State::new([side, HEAP_SOURCE_Y as u32 + 3, side])?;
+    let c = side as f32 / 2.0 - 0.5;
+    let params = SimParams { repose, flow, ..SimParams::default() };
+    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
+    let mut world = World::new(device, queue, gpu.pipelines.clone(), &state, params.clone())?;
+    let source = Source { region: Shape::Box { min: [c - 1.0, HEAP_SOURCE_Y, c - 1.0], max: [c + 1.0, HEAP_SOURCE_Y, c + 1.0] }, rate: HEAP_RATE, velocity: [0.0, -HEAP_POUR_SPEED, 0.0] };
+    world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
+    let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
+    let mut steps = 0;
+    let mut poured = 0;
+    while steps < max_steps && poured < target {
+        world.step(device, queue, CHECK_EVERY);
+        steps += CHECK_EVERY;
+        poured = world.exchanged(device, queue)?.poured;
+    }
+    let heap_now = world.read_state(device, queue)?;
+    let books_exact = heap_now.total_mass() == poured;
+    world.set_exchange(device, Exchange::default())?;
+    let (end, rest_steps, settled, _) = run_to_rest(gpu, &heap_now, params, max_steps, |_, _| {})?;
+    let deposit = Deposit::of(&end);
+    let top = deposit.height.iter().copied().fold(0.0, f64::max);
+    Ok(PouredHeap {
+        repose,
+        flow,
+        flank: deposit.flank_angle(0.2, 0.8),
+        top,
+        foot: deposit.front(EDGE),
+        steps: steps + rest_steps,
+        settled,
+        books_exact: books_exact && end.total_mass() == poured,
+        still: end.stats().max_speed == 0.0,
+        voxels: poured as f64 / loam_core::units::MASS_ONE as f64,
+    })
+}

@@ -1,0 +1,78 @@
+//! Granular column collapses on the GPU, with and without flow: the front against time, the
+//! runout against Lube et al. (2004), the times in τ = sqrt(H0 / g), measured as `loam report
+//! fidelity` measures them (the front: the outer edge of the outermost one-voxel ring whose mean
+//! height exceeds 0.25 voxel). Quicker than the report for a few columns at a chosen R0:
+//!
+//! `cargo run --release -p loam-core --example collapse -- [R0] [a,a,...] [--flow] [--repose DEG]`
+//! (defaults: R0 = 8, a = 0.5,1,2,4, no flow, 33°).
+
+use std::sync::Arc;
+
+use loam_core::analysis::Deposit;
+use loam_core::{SimParams, SimPipelines, State, World};
+
+/// Lube et al. (2004), axisymmetric: (R∞ − R0) / R0 against a.
+fn lube(a: f64) -> f64 {
+    if a < 1.7 {
+        1.24 * a
+    } else {
+        1.6 * a.sqrt()
+    }
+}
+
+fn main() -> loam_core::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |name: &str| args.iter().position(|a| a == name);
+    let flow = flag("--flow").is_some();
+    let repose: f32 = flag("--repose").and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(33.0);
+    // The positional arguments: those that are neither a flag nor the value after --repose.
+    let after_repose = flag("--repose").map(|i| i + 1);
+    let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && Some(i) != after_repose).map(|(_, a)| a).collect();
+    let r0: f64 = plain.first().and_then(|a| a.parse().ok()).unwrap_or(8.0);
+    let aspects: Vec<f64> = plain.get(1).map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0]);
+    let ctx = loam_core::create_device_from_env()?;
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    println!("{}; R0 = {r0}, repose {repose}°, flow {flow}", ctx.adapter_line());
+    let pipelines = Arc::new(SimPipelines::new(device));
+    let params = SimParams { repose, flow, ..SimParams::default() };
+    for &a in &aspects {
+        let h0 = (a * r0).round().max(1.0);
+        let half = (r0 * (1.0 + 1.6 * lube(a))).ceil() as u32 + 6;
+        let mut start = State::new([2 * half, h0 as u32 + 4, 2 * half])?;
+        let c = half as f32 - 0.5;
+        start.add_height_field(1.0, |x, z| if ((x - c).powi(2) + (z - c).powi(2)).sqrt() <= r0 as f32 { h0 as f32 } else { 0.0 })?;
+        let before = Deposit::of(&start);
+        let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
+        let tau_steps = (h0 / params.gravity as f64).sqrt() / params.dt as f64;
+        let mut world = World::new(device, queue, pipelines.clone(), &start, params.clone())?;
+        let (mut last, mut steps, mut rest) = (start.clone(), 0u32, None);
+        let mut fronts = Vec::new();
+        while steps < 6000 {
+            world.step(device, queue, 30);
+            steps += 30;
+            let now = world.read_state(device, queue)?;
+            fronts.push((steps as f64 / tau_steps, Deposit::of(&now).front(0.25)));
+            if now == last && now.stats().max_speed == 0.0 {
+                rest = Some(steps as f64 / tau_steps);
+                break;
+            }
+            last = now;
+        }
+        let end = Deposit::of(&last);
+        let front = end.front(0.25);
+        let runout = (front - r0_area) / r0_area;
+        let start_front = before.front(0.25);
+        let t95 = fronts.iter().find(|p| p.1 >= start_front + 0.95 * (front - start_front)).map_or(f64::NAN, |p| p.0);
+        let a_area = h0 / r0_area;
+        println!(
+            "a {a_area:.2}: front {front:.2}, runout {runout:.3} against Lube's {:.3} ({:.2}), R99 {:.2}, H∞/R0 {:.2}, flank {:.1}°, front at 95% by {t95:.2} τ, at rest by {} τ",
+            lube(a_area),
+            runout / lube(a_area),
+            end.radius_holding(0.99),
+            end.height.iter().copied().fold(0.0, f64::max) / r0_area,
+            end.flank_angle(0.2, 0.8).unwrap_or(f64::NAN),
+            rest.map_or("—".into(), |t| format!("{t:.2}")),
+        );
+    }
+    Ok(())
+}
