@@ -144,16 +144,21 @@ fn sliding_impact(impact: u32, g: vec2<i32>) -> u32 {
     return select(0u, impact, u32(g.x * g.x) + u32(g.y * g.y) > rise * rise);
 }
 
-// Coulomb friction on the horizontal speed (vx, vz): the horizontal part of tan(repose) * g cos a
-// along the slope, friction_step cos² a per step; stopped rather than reversed. At the angle of
-// repose it balances the pull of slide() exactly.
-fn friction(v: vec2<i32>, norm: u32) -> vec2<i32> {
+// Coulomb friction on the horizontal speed (vx, vz): takes `f` of it, stopped rather than
+// reversed. Without flow f is slope_friction(); with flow, flow_friction_step.
+fn friction(v: vec2<i32>, f: u32) -> vec2<i32> {
     let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
-    let f = div_wide(mul_wide(u32(u.friction_step), HEIGHT_ONE * HEIGHT_ONE), norm);
     if speed <= f {
         return vec2<i32>(0);
     }
     return vec2<i32>(scale(v.x, speed - f, speed), scale(v.y, speed - f, speed));
+}
+
+// The friction of a step on a slope of normal `norm`: the horizontal part of tan(repose) * g cos a
+// along the slope, friction_step cos² a. At the angle of repose it balances the pull of slide()
+// exactly.
+fn slope_friction(norm: u32) -> u32 {
+    return div_wide(mul_wide(u32(u.friction_step), HEIGHT_ONE * HEIGHT_ONE), norm);
 }
 
 // With flow: gravity's push on sand that rests or touches sand below it, one step's worth,
@@ -166,17 +171,6 @@ fn pull(g: vec2<i32>) -> vec2<i32> {
     let s = clamp(u.gravity_step, 0, u.max_speed >> PULL_LIMIT_BITS);
     let t = min(vec2<u32>(abs(g)), vec2<u32>(HEIGHT_ONE << PULL_LIMIT_BITS));
     return vec2<i32>(scale(s, t.x, HEIGHT_ONE) * sign(g.x), scale(s, t.y, HEIGHT_ONE) * sign(g.y));
-}
-
-// With flow: Coulomb friction on the horizontal speed, flow_friction_step per step, stopped
-// rather than reversed. Sand at rest stays at rest where pull() is weaker.
-fn flow_friction(v: vec2<i32>) -> vec2<i32> {
-    let speed = norm2(u32(abs(v.x)), u32(abs(v.y)));
-    let f = u32(max(0, u.flow_friction_step));
-    if speed <= f {
-        return vec2<i32>(0);
-    }
-    return vec2<i32>(scale(v.x, speed - f, speed), scale(v.y, speed - f, speed));
 }
 
 @compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
@@ -229,7 +223,7 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     let both = downhill(q, resting || touching);
     let g = both.xy;
     if touching {
-        let h = flow_friction(vec2<i32>(v.x, v.z) + pull(both.zw));
+        let h = friction(vec2<i32>(v.x, v.z) + pull(both.zw), u32(max(0, u.flow_friction_step)));
         v = vec3<i32>(h.x, v.y, h.y);
     }
     if resting {
@@ -238,10 +232,10 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
         if flow {
             // The landing slides as without flow; gravity's pull is the deep gradient's.
             let landing = u32(max(0, -v_all.w));
-            h = flow_friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(both.zw));
+            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(both.zw), u32(max(0, u.flow_friction_step)));
         } else {
             let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
-            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), norm);
+            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), slope_friction(norm));
         }
         v = vec3<i32>(h.x, v.y, h.y);
         w = 0;

@@ -279,16 +279,21 @@ fn sliding_impact(u: &StepUniforms, impact: u32, g: [i32; 2]) -> u32 {
     }
 }
 
-/// Coulomb friction on the horizontal speed (vx, vz): the horizontal part of tan(repose) g cos a
-/// along the slope, friction_step cos² a per step; stopped rather than reversed. At the angle of
-/// repose it balances the pull of `slide` exactly.
-fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
+/// Coulomb friction on the horizontal speed (vx, vz): takes `f` of it, stopped rather than
+/// reversed. Without flow `f` is [`slope_friction`]; with flow, flow_friction_step.
+fn friction(v: [i32; 2], f: u32) -> [i32; 2] {
     let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
-    let f = div_wide(mul_wide(u.friction_step as u32, HEIGHT_ONE * HEIGHT_ONE), norm);
     if speed <= f {
         return [0, 0];
     }
     [scale(v[0], speed - f, speed), scale(v[1], speed - f, speed)]
+}
+
+/// The friction of a step on a slope of normal `norm`: the horizontal part of tan(repose) g cos a
+/// along the slope, friction_step cos² a. At the angle of repose it balances the pull of `slide`
+/// exactly.
+fn slope_friction(u: &StepUniforms, norm: u32) -> u32 {
+    div_wide(mul_wide(u.friction_step as u32, HEIGHT_ONE * HEIGHT_ONE), norm)
 }
 
 /// With flow: gravity's push on sand that rests or touches sand below it, one step's worth, down
@@ -296,17 +301,6 @@ fn friction(u: &StepUniforms, v: [i32; 2], norm: u32) -> [i32; 2] {
 fn pull(u: &StepUniforms, g: [i32; 2]) -> [i32; 2] {
     let s = u.gravity_step.clamp(0, u.max_speed >> PULL_LIMIT_BITS);
     g.map(|c| scale(s, c.unsigned_abs().min(HEIGHT_ONE << PULL_LIMIT_BITS), HEIGHT_ONE) * c.signum())
-}
-
-/// With flow: Coulomb friction on the horizontal speed, flow_friction_step per step, stopped
-/// rather than reversed.
-fn flow_friction(u: &StepUniforms, v: [i32; 2]) -> [i32; 2] {
-    let speed = norm2(v[0].unsigned_abs(), v[1].unsigned_abs());
-    let f = u.flow_friction_step.max(0) as u32;
-    if speed <= f {
-        return [0, 0];
-    }
-    [scale(v[0], speed - f, speed), scale(v[1], speed - f, speed)]
 }
 
 /// `loam.slope_apply` over the whole grid: moves what `slope_flux` sends, then sand's contact.
@@ -353,7 +347,7 @@ pub fn slope_apply(
         let touching = flow && !resting && total != 0 && (q[1] == 0 || solid.at(below) || mass_at(mass_in, u, below) != 0);
         if touching {
             let p = pull(u, downhill(u, heights_in, solid, q).1);
-            let h = flow_friction(u, [v[0].wrapping_add(p[0]), v[2].wrapping_add(p[1])]);
+            let h = friction([v[0].wrapping_add(p[0]), v[2].wrapping_add(p[1])], u.flow_friction_step.max(0) as u32);
             v = [h[0], v[1], h[1]];
         }
         if resting {
@@ -363,11 +357,11 @@ pub fn slope_apply(
                 let landing = v_all[3].wrapping_neg().max(0) as u32;
                 let s = slide(sliding_impact(u, landing, g), g, norm);
                 let p = pull(u, deep);
-                flow_friction(u, [v[0].wrapping_add(s[0]).wrapping_add(p[0]), v[2].wrapping_add(s[1]).wrapping_add(p[1])])
+                friction([v[0].wrapping_add(s[0]).wrapping_add(p[0]), v[2].wrapping_add(s[1]).wrapping_add(p[1])], u.flow_friction_step.max(0) as u32)
             } else {
                 let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
                 let s = slide(sliding_impact(u, impact, g), g, norm);
-                friction(u, [v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], norm)
+                friction([v[0].wrapping_add(s[0]), v[2].wrapping_add(s[1])], slope_friction(u, norm))
             };
             v = [h[0], v[1], h[1]];
             w = 0;
