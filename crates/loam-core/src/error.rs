@@ -75,6 +75,9 @@ pub enum Error {
         /// What is wrong with it.
         problem: String,
     },
+    /// A world file (`.loam`) is not one this Loam can load (the message says why).
+    #[error("{0}")]
+    WorldFile(String),
     /// Reading or writing a file failed.
     #[error("{}: cannot {action}: {source}", path.display())]
     Io {

@@ -63,6 +63,7 @@ pub mod step;
 pub mod stroke;
 pub mod surface;
 pub mod units;
+pub mod world_file;
 
 internal_modules! {
     /// The kernel registry: every compute kernel's WGSL parts, entry points and bindings.
@@ -93,3 +94,4 @@ pub use step::FixedStep;
 pub use stroke::{Moved, Stroke};
 pub use tiling::BrickUniforms;
 pub use wgpu;
+pub use world_file::WorldFile;

@@ -86,6 +86,28 @@ impl CpuWorld {
         Ok(())
     }
 
+    /// [`CpuWorld::set_exchange`], with counters that go on from `so_far` (a world file's).
+    pub fn resume_exchange(&mut self, exchange: crate::Exchange, so_far: crate::Exchanged) -> Result<()> {
+        self.set_exchange(exchange)?;
+        self.exchanged = so_far;
+        Ok(())
+    }
+
+    /// The sources and sinks.
+    pub fn exchange(&self) -> &crate::Exchange {
+        &self.exchange
+    }
+
+    /// Steps taken (from 0, or from where [`CpuWorld::set_steps`] set the count).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Sets the step count a world goes on from (a world file's): it numbers the bodies' forces.
+    pub fn set_steps(&mut self, steps: u64) {
+        self.steps = steps;
+    }
+
     /// Sets the bodies of later steps (as [`crate::World::set_bodies`]). Fails, changing nothing,
     /// on a body outside the grid, with a non-finite pose or velocity, or too large.
     pub fn set_bodies(&mut self, bodies: &[crate::Body]) -> Result<()> {

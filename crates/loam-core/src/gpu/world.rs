@@ -55,6 +55,8 @@ pub struct World {
     solid: crate::Solid,
     /// Sources and sinks, applied after every step; None without any.
     exchange: Option<exchange::GpuExchange>,
+    /// What a world without sources and sinks counts as poured and drained (a world file's).
+    exchanged_without: crate::Exchanged,
     /// Bodies (host side, shared with the CPU reference) and their buffers; the bricks near the
     /// rock alone (cached), and the poses of the last step with bodies.
     bodies: crate::body::Bodies,
@@ -155,6 +157,7 @@ impl World {
             last_body_poses: None,
             device: device.clone(),
             steps: 0,
+            exchanged_without: crate::Exchanged::default(),
             params,
         };
         world.write_uniforms(queue);
@@ -336,6 +339,11 @@ impl World {
         let mut state = State::from_fields(self.size, mass, velocity)?;
         state.set_solid_unchecked(self.solid.clone());
         Ok(state)
+    }
+
+    /// Sets the step count a world goes on from (a world file's): it numbers the bodies' forces.
+    pub fn set_steps(&mut self, steps: u64) {
+        self.steps = steps;
     }
 
     /// The rock (static: what the state given to [`World::new`] or [`World::set_state`] held).

@@ -13,6 +13,8 @@ pub(super) struct GpuExchange {
     strokes: Vec<GpuStroke>,
     /// [poured lo, hi, drained lo, hi] since the exchange was set.
     counters: wgpu::Buffer,
+    /// What was counted before it was set (a world file's counters, [`World::resume_exchange`]).
+    before: Exchanged,
 }
 
 #[derive(Debug)]
@@ -56,7 +58,18 @@ impl World {
             }
             gpu.push(GpuStroke { origin: stroke.origin, extent: stroke.extent, amounts, groups });
         }
-        self.exchange = (!exchange.is_empty()).then_some(GpuExchange { exchange, strokes: gpu, counters });
+        self.exchange = (!exchange.is_empty()).then_some(GpuExchange { exchange, strokes: gpu, counters, before: Exchanged::default() });
+        self.exchanged_without = Exchanged::default();
+        Ok(())
+    }
+
+    /// [`World::set_exchange`], with counters that go on from `so_far` (a world file's).
+    pub fn resume_exchange(&mut self, device: &wgpu::Device, exchange: Exchange, so_far: Exchanged) -> Result<()> {
+        self.set_exchange(device, exchange)?;
+        match &mut self.exchange {
+            Some(ex) => ex.before = so_far,
+            None => self.exchanged_without = so_far,
+        }
         Ok(())
     }
 
@@ -106,9 +119,10 @@ impl World {
     /// What the sources poured and the sinks drained since they were set (waits for the GPU).
     pub fn exchanged(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Exchanged> {
         let Some(ex) = &self.exchange else {
-            return Ok(Exchanged::default());
+            return Ok(self.exchanged_without);
         };
         let moved = super::brush::read_counters(device, queue, &ex.counters)?;
-        Ok(Exchanged { poured: moved.poured, drained: moved.dug })
+        let base = ex.before;
+        Ok(Exchanged { poured: base.poured + moved.poured, drained: base.drained + moved.dug })
     }
 }

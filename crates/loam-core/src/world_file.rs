@@ -1,0 +1,473 @@
+//! The world file (`.loam`): one file that holds a whole world — the state (mass and velocity
+//! exactly, in their fixed-point units), the rock, the bodies, the sources and sinks with what
+//! they moved so far, the parameters and the step count — so that a world saved after 50 steps
+//! and loaded again runs the same bits as one that never stopped.
+//!
+//! Layout (all integers little-endian):
+//!
+//! | bytes | what |
+//! |---|---|
+//! | 8 | magic `LOAMWRLD` |
+//! | 4 | format version ([`WORLD_FILE_VERSION`]) |
+//! | 4 | length H of the header |
+//! | H | the header: UTF-8 JSON (size, steps, parameters, bodies, sources, sinks, counters, total mass) |
+//! | 8 | length P of the fields |
+//! | P | the fields, zlib-compressed: mass (u32 × N), velocity (i32 × 4 × N), rock (one bit a voxel, N / 8 bytes rounded up), x fastest |
+//! | 4 | CRC-32 of every byte before it |
+//!
+//! The header is plain text so that `head -c 1200 world.loam` shows what a file holds. Reading
+//! refuses, in one line, a file that is not a world, one of another version, one that is
+//! truncated or damaged (its CRC), and one whose contents a world would refuse.
+
+use std::io::{Read as _, Write as _};
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::{Body, BodyShape};
+use crate::exchange::{Exchange, Exchanged, Sink, Source};
+use crate::shape::Shape;
+use crate::{Error, Heuristic, Model, Reach, Result, SimParams, Solid, State};
+
+/// The first bytes of every world file.
+pub const WORLD_FILE_MAGIC: &[u8; 8] = b"LOAMWRLD";
+/// The format version this Loam writes and reads.
+pub const WORLD_FILE_VERSION: u32 = 1;
+/// The extension world files take.
+pub const WORLD_FILE_EXTENSION: &str = "loam";
+
+/// Everything a world file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldFile {
+    /// Mass, velocity and rock.
+    pub state: State,
+    /// The parameters of its steps.
+    pub params: SimParams,
+    /// Steps taken so far.
+    pub steps: u64,
+    /// The bodies, as the next step will place them.
+    pub bodies: Vec<Body>,
+    /// Its sources and sinks.
+    pub exchange: Exchange,
+    /// What the sources poured and the sinks drained so far.
+    pub exchanged: Exchanged,
+}
+
+/// How compressed the fields are: fast (an undo snapshot of 64³ takes milliseconds) and, on sand
+/// worlds, already small (most voxels are empty or full and at rest).
+const COMPRESSION: u32 = 1;
+
+impl WorldFile {
+    /// The file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let header = Header::of(self);
+        let header = serde_json::to_vec_pretty(&header).expect("a header always serialises");
+        let n = self.state.len();
+        let mut fields = Vec::with_capacity(n * 20 + n.div_ceil(8));
+        fields.extend(self.state.mass.iter().flat_map(|m| m.to_le_bytes()));
+        fields.extend(self.state.velocity.iter().flat_map(|v| v.iter().flat_map(|c| c.to_le_bytes())));
+        let mut bits = vec![0u8; n.div_ceil(8)];
+        if !self.state.solid().is_empty() {
+            for (i, b) in bits.iter_mut().enumerate() {
+                *b = (0..8).filter(|k| self.state.solid().contains(i * 8 + k)).fold(0, |a, k| a | 1 << k);
+            }
+        }
+        fields.extend(bits);
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(COMPRESSION));
+        z.write_all(&fields).expect("writing to memory cannot fail");
+        let fields = z.finish().expect("writing to memory cannot fail");
+        let mut out = Vec::with_capacity(24 + header.len() + fields.len());
+        out.extend_from_slice(WORLD_FILE_MAGIC);
+        out.extend_from_slice(&WORLD_FILE_VERSION.to_le_bytes());
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(&header);
+        out.extend_from_slice(&(fields.len() as u64).to_le_bytes());
+        out.extend_from_slice(&fields);
+        let crc = crc32fast::hash(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        out
+    }
+
+    /// A world from a file's bytes. Fails, in one line, on anything but a whole world file of
+    /// this version whose contents a world accepts.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        let bad = |m: String| Error::WorldFile(m);
+        if bytes.len() < 8 || &bytes[..8] != WORLD_FILE_MAGIC {
+            return Err(bad("not a Loam world file (it does not start with LOAMWRLD)".into()));
+        }
+        let mut at: usize = 8;
+        let mut take = |len: usize, what: &str| -> Result<&[u8]> {
+            let end = at.checked_add(len).filter(|&e| e <= bytes.len()).ok_or_else(|| bad(format!("truncated: it ends inside its {what} ({} bytes)", bytes.len())))?;
+            let s = &bytes[at..end];
+            at = end;
+            Ok(s)
+        };
+        let version = u32::from_le_bytes(take(4, "version")?.try_into().expect("4 bytes"));
+        if version != WORLD_FILE_VERSION {
+            return Err(bad(format!("world file version {version}, but this Loam reads version {WORLD_FILE_VERSION} only")));
+        }
+        let header_len = u32::from_le_bytes(take(4, "header length")?.try_into().expect("4 bytes")) as usize;
+        let header = take(header_len, "header")?;
+        let fields_len = u64::from_le_bytes(take(8, "fields length")?.try_into().expect("8 bytes"));
+        let fields = take(usize::try_from(fields_len).unwrap_or(usize::MAX), "fields")?;
+        let crc = u32::from_le_bytes(take(4, "checksum")?.try_into().expect("4 bytes"));
+        if at != bytes.len() {
+            return Err(bad(format!("{} bytes after its end", bytes.len() - at)));
+        }
+        if crc32fast::hash(&bytes[..at - 4]) != crc {
+            return Err(bad("damaged: its checksum does not match its contents".into()));
+        }
+        let header: Header = serde_json::from_slice(header).map_err(|e| bad(format!("its header is not valid: {e}")))?;
+        crate::state::check_size(header.size)?;
+        let n = crate::state::voxel_count(header.size);
+        let expected = n as u64 * 20 + n.div_ceil(8) as u64;
+        let mut raw = Vec::new();
+        flate2::read::ZlibDecoder::new(fields)
+            .take(expected + 1)
+            .read_to_end(&mut raw)
+            .map_err(|e| bad(format!("its fields cannot be decompressed: {e}")))?;
+        if raw.len() as u64 != expected {
+            return Err(bad(format!("its fields hold {} bytes, but a {:?} grid needs {expected}", raw.len(), header.size)));
+        }
+        let (mass, rest) = raw.split_at(n * 4);
+        let (velocity, bits) = rest.split_at(n * 16);
+        let mass: Vec<u32> = mass.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
+        let velocity: Vec<[i32; 4]> = velocity
+            .chunks_exact(16)
+            .map(|c| [0, 1, 2, 3].map(|k| i32::from_le_bytes(c[4 * k..4 * k + 4].try_into().expect("4 bytes"))))
+            .collect();
+        let mut state = State::from_fields(header.size, mass, velocity)?;
+        let flags: Vec<bool> = (0..n).map(|i| bits[i / 8] >> (i % 8) & 1 != 0).collect();
+        if flags.iter().any(|&f| f) {
+            state.set_solid(Solid::from_flags(header.size, &flags)?)?;
+        }
+        if state.total_mass() != header.mass_units {
+            return Err(bad(format!("its fields hold {} mass units, but its header says {}", state.total_mass(), header.mass_units)));
+        }
+        let file = header.into_world(state)?;
+        file.check()?;
+        Ok(file)
+    }
+
+    /// Reads a world file.
+    pub fn read(path: &std::path::Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.into(), action: "read", source })?;
+        Self::from_bytes(&bytes).map_err(|e| match e {
+            Error::WorldFile(m) => Error::WorldFile(format!("{}: {m}", path.display())),
+            e => Error::WorldFile(format!("{}: {e}", path.display())),
+        })
+    }
+
+    /// Checks what a world would refuse: the parameters, the bodies, the sources and sinks.
+    pub fn check(&self) -> Result<()> {
+        self.params.validate()?;
+        let mut bodies = crate::body::Bodies::default();
+        bodies.set(self.state.size(), &self.bodies)?;
+        self.exchange.strokes(self.state.size(), self.state.solid(), &self.params)?;
+        Ok(())
+    }
+
+    /// A CPU world that goes on from this one: its state, parameters, bodies, sources and sinks
+    /// with their counters, and its step count.
+    pub fn cpu_world(&self) -> Result<crate::CpuWorld> {
+        let mut w = crate::CpuWorld::new(self.state.clone(), self.params.clone())?;
+        w.resume_exchange(self.exchange.clone(), self.exchanged)?;
+        w.set_bodies(&self.bodies)?;
+        w.set_steps(self.steps);
+        Ok(w)
+    }
+
+    /// A GPU world on `device` that goes on from this one (as [`WorldFile::cpu_world`]).
+    pub fn gpu_world(&self, device: &wgpu::Device, queue: &wgpu::Queue, pipelines: std::sync::Arc<crate::SimPipelines>) -> Result<crate::World> {
+        let mut w = crate::World::new(device, queue, pipelines, &self.state, self.params.clone())?;
+        w.resume_exchange(device, self.exchange.clone(), self.exchanged)?;
+        w.set_bodies(device, queue, &self.bodies)?;
+        w.set_steps(self.steps);
+        Ok(w)
+    }
+
+    /// The world file of a CPU world as it stands.
+    pub fn of_cpu_world(world: &crate::CpuWorld) -> Self {
+        Self {
+            state: world.state().clone(),
+            params: world.params().clone(),
+            steps: world.steps(),
+            bodies: world.bodies().to_vec(),
+            exchange: world.exchange().clone(),
+            exchanged: world.exchanged(),
+        }
+    }
+
+    /// The world file of a GPU world as it stands (reads its state back: waits for the GPU).
+    pub fn of_gpu_world(world: &crate::World, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self> {
+        Ok(Self {
+            state: world.read_state(device, queue)?,
+            params: world.params().clone(),
+            steps: world.steps(),
+            bodies: world.bodies().to_vec(),
+            exchange: world.exchange().cloned().unwrap_or_default(),
+            exchanged: if world.exchange().is_some() { world.exchanged(device, queue)? } else { Exchanged::default() },
+        })
+    }
+}
+
+/// The header as written: names and units spelled out, independent of the Rust types' layout.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Header {
+    /// The Loam that wrote it (for people; the format version is what is checked).
+    written_by: String,
+    size: [u32; 3],
+    steps: u64,
+    mass_units_per_voxel: u32,
+    velocity_units_per_voxel_per_second: i32,
+    /// The fields' total, checked on reading.
+    mass_units: u64,
+    rock_voxels: u64,
+    params: ParamsRecord,
+    bodies: Vec<BodyRecord>,
+    sources: Vec<SourceRecord>,
+    sinks: Vec<SinkRecord>,
+    poured_units: u64,
+    drained_units: u64,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamsRecord {
+    dt: f32,
+    gravity: f32,
+    k: u32,
+    heuristics: Vec<u32>,
+    passes: u32,
+    wind: [f32; 3],
+    model: String,
+    repose: f32,
+    flow: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BodyRecord {
+    shape: BodyShapeRecord,
+    centre: [f32; 3],
+    rotation: [f32; 4],
+    velocity: [f32; 3],
+    angular_velocity: [f32; 3],
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum BodyShapeRecord {
+    Box { half_extents: [f32; 3] },
+    Sphere { radius: f32 },
+    Capsule { radius: f32, half_height: f32 },
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum ShapeRecord {
+    Sphere { centre: [f32; 3], radius: f32 },
+    Box { min: [f32; 3], max: [f32; 3] },
+    Cylinder { centre: [f32; 3], radius: f32, height: f32, wall: f32 },
+    Plate { min: [f32; 3], max: [f32; 3], hole_centre: [f32; 2], hole_radius: f32 },
+    Hopper { centre: [f32; 3], bottom_radius: f32, top_radius: f32, height: f32, wall: f32 },
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SourceRecord {
+    region: ShapeRecord,
+    rate: f32,
+    velocity: [f32; 3],
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SinkRecord {
+    min: [u32; 3],
+    max: [u32; 3],
+}
+
+impl Header {
+    fn of(w: &WorldFile) -> Self {
+        let p = &w.params;
+        Self {
+            written_by: format!("loam-core {}", env!("CARGO_PKG_VERSION")),
+            size: w.state.size(),
+            steps: w.steps,
+            mass_units_per_voxel: crate::units::MASS_ONE,
+            velocity_units_per_voxel_per_second: crate::units::VEL_ONE,
+            mass_units: w.state.total_mass(),
+            rock_voxels: w.state.solid().count(),
+            params: ParamsRecord {
+                dt: p.dt,
+                gravity: p.gravity,
+                k: p.k.get(),
+                heuristics: p.heuristics.iter().map(|h| h.number()).collect(),
+                passes: p.passes,
+                wind: p.wind,
+                model: model_name(p.model).into(),
+                repose: p.repose,
+                flow: p.flow,
+            },
+            bodies: w.bodies.iter().map(BodyRecord::of).collect(),
+            sources: w.exchange.sources.iter().map(|s| SourceRecord { region: ShapeRecord::of(&s.region), rate: s.rate, velocity: s.velocity }).collect(),
+            sinks: w.exchange.sinks.iter().map(|s| SinkRecord { min: s.min, max: s.max }).collect(),
+            poured_units: w.exchanged.poured,
+            drained_units: w.exchanged.drained,
+        }
+    }
+
+    fn into_world(self, state: State) -> Result<WorldFile> {
+        let bad = |m: String| Error::WorldFile(m);
+        if self.mass_units_per_voxel != crate::units::MASS_ONE || self.velocity_units_per_voxel_per_second != crate::units::VEL_ONE {
+            return Err(bad(format!(
+                "its units ({} mass, {} velocity) are not this Loam's ({}, {})",
+                self.mass_units_per_voxel,
+                self.velocity_units_per_voxel_per_second,
+                crate::units::MASS_ONE,
+                crate::units::VEL_ONE
+            )));
+        }
+        if state.solid().count() != self.rock_voxels {
+            return Err(bad(format!("its fields hold {} rock voxels, but its header says {}", state.solid().count(), self.rock_voxels)));
+        }
+        let p = self.params;
+        let model = match p.model.as_str() {
+            "seed" => Model::Seed,
+            "sand" => Model::Sand,
+            other => return Err(bad(format!("model {other:?} is not \"seed\" or \"sand\""))),
+        };
+        let heuristics = p.heuristics.iter().map(|&h| Heuristic::from_number(h)).collect::<Result<Vec<_>>>()?;
+        let params = SimParams { dt: p.dt, gravity: p.gravity, k: Reach::new(p.k)?, heuristics, passes: p.passes, wind: p.wind, model, repose: p.repose, flow: p.flow };
+        Ok(WorldFile {
+            state,
+            params,
+            steps: self.steps,
+            bodies: self.bodies.into_iter().map(BodyRecord::into_body).collect(),
+            exchange: Exchange {
+                sources: self.sources.into_iter().map(|s| Source { region: s.region.into_shape(), rate: s.rate, velocity: s.velocity }).collect(),
+                sinks: self.sinks.into_iter().map(|s| Sink { min: s.min, max: s.max }).collect(),
+            },
+            exchanged: Exchanged { poured: self.poured_units, drained: self.drained_units },
+        })
+    }
+}
+
+fn model_name(m: Model) -> &'static str {
+    match m {
+        Model::Seed => "seed",
+        Model::Sand => "sand",
+    }
+}
+
+impl BodyRecord {
+    fn of(b: &Body) -> Self {
+        let shape = match b.shape {
+            BodyShape::Box { half_extents } => BodyShapeRecord::Box { half_extents },
+            BodyShape::Sphere { radius } => BodyShapeRecord::Sphere { radius },
+            BodyShape::Capsule { radius, half_height } => BodyShapeRecord::Capsule { radius, half_height },
+        };
+        Self { shape, centre: b.centre, rotation: b.rotation, velocity: b.velocity, angular_velocity: b.angular_velocity }
+    }
+
+    fn into_body(self) -> Body {
+        let shape = match self.shape {
+            BodyShapeRecord::Box { half_extents } => BodyShape::Box { half_extents },
+            BodyShapeRecord::Sphere { radius } => BodyShape::Sphere { radius },
+            BodyShapeRecord::Capsule { radius, half_height } => BodyShape::Capsule { radius, half_height },
+        };
+        Body { shape, centre: self.centre, rotation: self.rotation, velocity: self.velocity, angular_velocity: self.angular_velocity }
+    }
+}
+
+impl ShapeRecord {
+    fn of(s: &Shape) -> Self {
+        match *s {
+            Shape::Sphere { centre, radius } => Self::Sphere { centre, radius },
+            Shape::Box { min, max } => Self::Box { min, max },
+            Shape::Cylinder { centre, radius, height, wall } => Self::Cylinder { centre, radius, height, wall },
+            Shape::Plate { min, max, hole_centre, hole_radius } => Self::Plate { min, max, hole_centre, hole_radius },
+            Shape::Hopper { centre, bottom_radius, top_radius, height, wall } => Self::Hopper { centre, bottom_radius, top_radius, height, wall },
+        }
+    }
+
+    fn into_shape(self) -> Shape {
+        match self {
+            Self::Sphere { centre, radius } => Shape::Sphere { centre, radius },
+            Self::Box { min, max } => Shape::Box { min, max },
+            Self::Cylinder { centre, radius, height, wall } => Shape::Cylinder { centre, radius, height, wall },
+            Self::Plate { min, max, hole_centre, hole_radius } => Shape::Plate { min, max, hole_centre, hole_radius },
+            Self::Hopper { centre, bottom_radius, top_radius, height, wall } => Shape::Hopper { centre, bottom_radius, top_radius, height, wall },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world() -> WorldFile {
+        let mut state = State::new([12, 10, 9]).unwrap();
+        state.add_sphere([6.0, 5.0, 4.0], 3.0, 0.7).unwrap();
+        state.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [11.0, 0.0, 8.0] }).unwrap();
+        for (i, v) in state.velocity.iter_mut().enumerate() {
+            *v = [i as i32 * 7 - 300, -(i as i32), 3, 0];
+        }
+        WorldFile {
+            state,
+            params: SimParams { flow: true, repose: 31.5, wind: [0.5, 0.0, -0.25], heuristics: vec![Heuristic::Spread, Heuristic::PushUp], ..SimParams::default() },
+            steps: 1234,
+            bodies: vec![Body::new(BodyShape::Capsule { radius: 1.5, half_height: 1.0 }, [3.3, 7.1, 4.9]).moving([0.1, -2.0, 0.3])],
+            exchange: Exchange {
+                sources: vec![Source { region: Shape::Sphere { centre: [8.0, 8.0, 4.0], radius: 1.5 }, rate: 12.5, velocity: [0.0, -1.0, 0.0] }],
+                sinks: vec![Sink { min: [0, 1, 0], max: [1, 2, 1] }],
+            },
+            exchanged: Exchanged { poured: 987_654_321_012, drained: 42 },
+        }
+    }
+
+    #[test]
+    fn a_world_comes_back_from_its_bytes_bit_for_bit() {
+        let w = world();
+        let bytes = w.to_bytes();
+        assert_eq!(&bytes[..8], WORLD_FILE_MAGIC);
+        assert_eq!(WorldFile::from_bytes(&bytes).unwrap(), w);
+    }
+
+    #[test]
+    fn files_that_are_not_whole_worlds_of_this_version_are_refused_in_one_line() {
+        let bytes = world().to_bytes();
+        let refuse = |b: &[u8], says: &str| {
+            let e = WorldFile::from_bytes(b).unwrap_err().to_string();
+            assert!(e.contains(says) && !e.contains('\n'), "{e:?} should say {says:?}");
+        };
+        refuse(b"P6 not a world", "not a Loam world file");
+        refuse(b"", "not a Loam world file");
+        let mut other = bytes.clone();
+        other[8..12].copy_from_slice(&2u32.to_le_bytes());
+        refuse(&other, "version 2");
+        for cut in [10, 20, bytes.len() / 2, bytes.len() - 1] {
+            refuse(&bytes[..cut], "truncated");
+        }
+        let mut flipped = bytes.clone();
+        let mid = bytes.len() - 10;
+        flipped[mid] ^= 0x40;
+        refuse(&flipped, "checksum");
+        let mut longer = bytes.clone();
+        longer.push(0);
+        refuse(&longer, "after its end");
+    }
+
+    #[test]
+    fn a_header_a_world_would_refuse_is_refused() {
+        let mut w = world();
+        w.params.dt = -1.0;
+        let e = WorldFile::from_bytes(&w.to_bytes()).unwrap_err().to_string();
+        assert!(e.contains("dt"), "{e}");
+        let mut w = world();
+        w.bodies[0].centre = [100.0, 1.0, 1.0];
+        let e = WorldFile::from_bytes(&w.to_bytes()).unwrap_err().to_string();
+        assert!(e.contains("outside"), "{e}");
+    }
+}
