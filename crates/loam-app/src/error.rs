@@ -119,6 +119,7 @@ fn core_exit_code(e: &loam_core::Error) -> i32 {
         | E::EmptyHeuristicSequence
         | E::Npy { .. }
         | E::SandInRock { .. }
+        | E::WorldFile(_)
         | E::Io { action: "read", .. }
         | E::HostMemory { .. } => 2,
         _ => 1,

@@ -14,6 +14,7 @@ mod report;
 mod scene;
 mod sim;
 mod simulate;
+mod vtk;
 
 use clap::{Parser, Subcommand};
 

@@ -141,18 +141,16 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     check_writable("out", &out)?;
     let frame_size = parse_size(&args.size)?;
     let iso = check_iso(args.iso)?;
-    let Initial { state, params, steps, exchange, bodies, .. } = initial(&args.input, &args.params, 0)?;
-    let cam = camera(state.size(), args.yaw, args.pitch, args.distance)?;
+    let Initial { world: start, steps, .. } = initial(&args.input, &args.params, 0)?;
+    let cam = camera(start.state.size(), args.yaw, args.pitch, args.distance)?;
     let gpu = Gpu::open()?;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let limit = device.limits().max_texture_dimension_2d;
     if frame_size.iter().any(|&s| s > limit) {
         return Err(AppError::input(format!("--size {}x{}: this adapter allows at most {limit} per side", frame_size[0], frame_size[1])));
     }
-    let mut sim = Sim::new(Some(&gpu), &state, params)?;
-    // A scene's sources and sinks run while it is stepped, as in `simulate`.
-    sim.set_exchange(exchange)?;
-    sim.set_bodies(&bodies)?;
+    // A scene's sources, sinks and bodies run while it is stepped, as in `simulate`.
+    let mut sim = Sim::from_file(Some(&gpu), &start)?;
     sim.step(steps);
     let world = match &sim {
         Sim::Gpu(_, w) => w,

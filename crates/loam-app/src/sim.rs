@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use loam_core::cpu::CpuWorld;
-use loam_core::{GpuContext, SimParams, SimPipelines, State, World};
+use loam_core::{GpuContext, SimPipelines, State, World};
 
 use crate::error::{AppError, AppResult};
 
@@ -42,30 +42,23 @@ pub enum Sim<'g> {
 }
 
 impl<'g> Sim<'g> {
-    /// Starts a simulation of `state`; `gpu` is needed for the GPU backend.
-    pub fn new(gpu: Option<&'g Gpu>, state: &State, params: SimParams) -> AppResult<Self> {
+    /// Starts a simulation that goes on from a world file's world; `gpu` is needed for the GPU
+    /// backend.
+    pub fn from_file(gpu: Option<&'g Gpu>, file: &loam_core::WorldFile) -> AppResult<Self> {
         match gpu {
-            Some(g) => Ok(Self::Gpu(g, Box::new(World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), state, params)?))),
-            None => Ok(Self::Cpu(Box::new(CpuWorld::new(state.clone(), params)?))),
+            Some(g) => Ok(Self::Gpu(g, Box::new(file.gpu_world(&g.ctx.device, &g.ctx.queue, g.pipelines.clone())?))),
+            None => Ok(Self::Cpu(Box::new(file.cpu_world()?))),
         }
     }
 
-    /// Sets the sources and sinks applied after every step.
-    pub fn set_exchange(&mut self, exchange: loam_core::Exchange) -> AppResult<()> {
-        match self {
-            Self::Gpu(g, w) => w.set_exchange(&g.ctx.device, exchange)?,
-            Self::Cpu(w) => w.set_exchange(exchange)?,
-        }
-        Ok(())
-    }
-
-    /// Sets the bodies moving through the sand.
-    pub fn set_bodies(&mut self, bodies: &[loam_core::Body]) -> AppResult<()> {
-        match self {
-            Self::Gpu(g, w) => w.set_bodies(&g.ctx.device, &g.ctx.queue, bodies)?,
-            Self::Cpu(w) => w.set_bodies(bodies)?,
-        }
-        Ok(())
+    /// The world file of the simulation whose current state is `state` (read with
+    /// [`Sim::state`]; on the GPU, its counters are read back and waited for).
+    pub fn world_file_of(&self, state: &State) -> AppResult<loam_core::WorldFile> {
+        let (params, steps, bodies, exchange) = match self {
+            Self::Gpu(_, w) => (w.params().clone(), w.steps(), w.bodies().to_vec(), w.exchange().cloned().unwrap_or_default()),
+            Self::Cpu(w) => (w.params().clone(), w.steps(), w.bodies().to_vec(), w.exchange().clone()),
+        };
+        Ok(loam_core::WorldFile { state: state.clone(), params, steps, bodies, exchange, exchanged: self.exchanged()? })
     }
 
     /// The force and torque the sand exerted on each body in the last step (on the GPU, read
