@@ -23,6 +23,8 @@ struct Frame {
     rock: vec4<f32>,
     // x: ambient term, y: diffuse term, z: draw grid lines (0/1), w: unused.
     shading: vec4<f32>,
+    // The cross-section: x its axis (0, 1, 2; negative: none), y its plane's coordinate.
+    section: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -171,8 +173,17 @@ fn light(normal: vec3<f32>, front: bool) -> f32 {
     return ambient + frame.shading.y * lambert;
 }
 
+/// Whether a point lies beyond the cross-section's plane (cut away).
+fn cut_away(world: vec3<f32>) -> bool {
+    let axis = i32(frame.section.x);
+    return axis >= 0 && world[axis] > frame.section.y;
+}
+
 @fragment
 fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if cut_away(in.world) {
+        discard;
+    }
     return vec4<f32>(sand_colour(in.world.y) * light(in.normal, front), 1.0);
 }
 
@@ -180,5 +191,56 @@ fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
 
 @fragment
 fn rock_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if cut_away(in.world) {
+        discard;
+    }
     return vec4<f32>(frame.rock.rgb * light(in.normal, front), 1.0);
+}
+
+// ---- cross-section: the plane across frame.section's axis, showing the image the host made of
+// that layer of voxels (one texel a voxel; see-through where its alpha is below half) ----------
+
+@group(1) @binding(0) var section_image: texture_2d<f32>;
+
+struct SectionOut {
+    @builtin(position) clip: vec4<f32>,
+    // The image's columns and rows, in voxels.
+    @location(0) texel: vec2<f32>,
+}
+
+@vertex
+fn section_vs(@builtin(vertex_index) i: u32) -> SectionOut {
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
+    );
+    let axis = u32(max(frame.section.x, 0.0));
+    // Columns and rows along (z, y) across x, (x, z) across y, (x, y) across z: Section::image_axes.
+    var u = 0u;
+    var v = 1u;
+    if axis == 0u {
+        u = 2u;
+    } else if axis == 1u {
+        v = 2u;
+    }
+    let uv = corners[i];
+    var p = vec3<f32>(0.0);
+    p[axis] = frame.section.y;
+    p[u] = mix(-0.5, frame.grid[u] - 0.5, uv.x);
+    p[v] = mix(-0.5, frame.grid[v] - 0.5, uv.y);
+    var out: SectionOut;
+    out.clip = frame.view_proj * vec4<f32>(p, 1.0);
+    out.texel = uv * vec2<f32>(frame.grid[u], frame.grid[v]);
+    return out;
+}
+
+@fragment
+fn section_fs(in: SectionOut) -> @location(0) vec4<f32> {
+    let size = vec2<i32>(textureDimensions(section_image));
+    let t = clamp(vec2<i32>(floor(in.texel)), vec2<i32>(0), size - 1);
+    let c = textureLoad(section_image, t, 0);
+    if c.a < 0.5 {
+        discard;
+    }
+    return vec4<f32>(c.rgb, 1.0);
 }

@@ -1,6 +1,6 @@
-//! Brush strokes: pouring or digging in a sphere of the grid, on the GPU
+//! Brush strokes: pouring or digging in a sphere or a cube of the grid, on the GPU
 //! ([`crate::World::encode_brush`], `loam.brush`) or on the CPU ([`crate::cpu::brush`]), with the
-//! same bits. The host turns a sphere into the mass
+//! same bits. The host turns a sphere or cube into the mass
 //! units each voxel of its box is to gain or lose; the kernel applies them against the state,
 //! so nothing is read back, and wakes the bricks it changed.
 
@@ -41,6 +41,18 @@ impl Stroke {
     /// A stroke of `amount` capacity at `centre` (voxel units), falling to a quarter of it at
     /// `radius`, clipped to a grid of `size`. `None` when the sphere misses the grid.
     pub fn sphere(size: [u32; 3], centre: [f32; 3], radius: f32, amount: f32, pour: bool) -> Result<Option<Self>> {
+        Self::shaped(size, centre, radius, amount, pour, |d| (d[0].powi(2) + d[1].powi(2) + d[2].powi(2)).sqrt())
+    }
+
+    /// [`Stroke::sphere`] in a cube of half side `radius` (its distance the largest of the
+    /// three offsets, so the amount falls off towards the cube's faces).
+    pub fn cube(size: [u32; 3], centre: [f32; 3], radius: f32, amount: f32, pour: bool) -> Result<Option<Self>> {
+        Self::shaped(size, centre, radius, amount, pour, |d| d[0].abs().max(d[1].abs()).max(d[2].abs()))
+    }
+
+    /// A stroke whose weight at offset `d` from the centre is 1 − 0.75 · distance(d) / radius
+    /// within the radius.
+    fn shaped(size: [u32; 3], centre: [f32; 3], radius: f32, amount: f32, pour: bool, distance: fn([f32; 3]) -> f32) -> Result<Option<Self>> {
         if !(radius.is_finite() && radius > 0.0 && radius <= MAX_BRUSH_RADIUS) {
             return Err(Error::OutOfRange(format!("brush radius {radius} must be above 0 and at most {MAX_BRUSH_RADIUS}")));
         }
@@ -59,7 +71,7 @@ impl Stroke {
             for y in 0..extent[1] {
                 for x in 0..extent[0] {
                     let p = [origin[0] + x, origin[1] + y, origin[2] + z].map(|v| v as f32);
-                    let d = ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2) + (p[2] - centre[2]).powi(2)).sqrt();
+                    let d = distance([p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]]);
                     let w = if d <= radius { 1.0 - 0.75 * d / radius } else { 0.0 };
                     amounts.push(((amount * w) as f64 * MASS_ONE as f64).round() as u32);
                 }

@@ -112,6 +112,31 @@ pub struct Frame {
     pub ground: bool,
     /// Draw the domain's bounding box.
     pub bounding_box: bool,
+    /// A cross-section: the surfaces beyond the plane are cut away and the plane shows the
+    /// image given to [`Renderer::set_section_image`].
+    pub section: Option<Section>,
+}
+
+/// A cross-section's plane: across `axis` (0 x, 1 y, 2 z) through the voxel centres at `at`.
+/// Everything with a larger coordinate along the axis is cut away.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Section {
+    /// The axis the plane is across.
+    pub axis: usize,
+    /// The plane's coordinate (voxel centres are at integers).
+    pub at: f32,
+}
+
+impl Section {
+    /// The grid axes along the section image's columns and rows: (z, y) across x, (x, z)
+    /// across y, (x, y) across z.
+    pub fn image_axes(axis: usize) -> [usize; 2] {
+        match axis {
+            0 => [2, 1],
+            1 => [0, 2],
+            _ => [0, 1],
+        }
+    }
 }
 
 impl Frame {
@@ -130,6 +155,7 @@ impl Frame {
             diffuse: 0.65,
             ground: true,
             bounding_box: true,
+            section: None,
         }
     }
 }
@@ -160,6 +186,8 @@ pub struct FrameUniforms {
     pub rock: [f32; 4],
     /// Ambient, diffuse, grid lines on/off, unused.
     pub shading: [f32; 4],
+    /// The cross-section: x its axis (−1: none), y its coordinate.
+    pub section: [f32; 4],
 }
 
 impl FrameUniforms {
@@ -182,6 +210,7 @@ impl FrameUniforms {
             sky_zenith: v4(frame.sky_zenith, 1.0),
             rock: v4(frame.rock, 1.0),
             shading: [frame.ambient, frame.diffuse, 1.0, 0.0],
+            section: frame.section.map_or([-1.0, 0.0, 0.0, 0.0], |s| [s.axis as f32, s.at, 0.0, 0.0]),
         }
     }
 }
@@ -203,6 +232,17 @@ pub struct Renderer {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     depth: Option<(wgpu::TextureView, [u32; 2])>,
+    /// The cross-section's image and its pipeline, made when first given.
+    section: Option<SectionImage>,
+    frame_layout: wgpu::BindGroupLayout,
+}
+
+/// A cross-section's image on the GPU, and the pipeline that draws it on its plane.
+#[derive(Debug)]
+struct SectionImage {
+    texture: wgpu::Texture,
+    group: wgpu::BindGroup,
+    pipeline: wgpu::RenderPipeline,
 }
 
 impl Renderer {
@@ -229,7 +269,68 @@ impl Renderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Validation(e.to_string()));
         }
-        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None })
+        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None, section: None, frame_layout: bind_group_layout })
+    }
+
+    /// Sets the cross-section's image: `size` texels (columns along the first of
+    /// [`Section::image_axes`], rows along the second, row 0 at the lowest coordinate), sRGB
+    /// RGBA; a texel with alpha below half is see-through. Drawn on the plane of
+    /// [`Frame::section`] while it is set.
+    pub fn set_section_image(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, size: [u32; 2], rgba: &[u8]) -> Result<()> {
+        if size.contains(&0) || rgba.len() != 4 * size[0] as usize * size[1] as usize {
+            return Err(RenderError::BadMesh(format!("a section image of {}x{} needs {} bytes, got {}", size[0], size[1], 4 * size[0] as usize * size[1] as usize, rgba.len())));
+        }
+        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 };
+        if self.section.as_ref().is_none_or(|s| s.texture.size() != extent) {
+            self.section = Some(self.section_image(device, extent)?);
+        }
+        let texture = &self.section.as_ref().expect("made above").texture;
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            rgba,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * size[0]), rows_per_image: Some(size[1]) },
+            extent,
+        );
+        Ok(())
+    }
+
+    fn section_image(&self, device: &wgpu::Device, extent: wgpu::Extent3d) -> Result<SectionImage> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("loam.render.section.image"),
+            size: extent,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let image_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("loam.render.section.layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                count: None,
+            }],
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("loam.render.section.group"),
+            layout: &image_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&texture.create_view(&Default::default())) }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("loam.render.section.pipeline_layout"),
+            bind_group_layouts: &[Some(&self.frame_layout), Some(&image_layout)],
+            immediate_size: 0,
+        });
+        let spec = PipelineSpec { label: "loam.render.section", vs: "section_vs", fs: "section_fs", buffers: &[], topology: wgpu::PrimitiveTopology::TriangleList, depth_write: true };
+        let pipeline = render_pipeline(device, &layout, &self.module, self.target_format, spec);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Validation(e.to_string()));
+        }
+        Ok(SectionImage { texture, group, pipeline })
     }
 
     /// The rock's pipeline, compiled on first use.
@@ -300,6 +401,7 @@ impl Renderer {
             false => Some(self.rock_pipeline(device)?.clone()),
             true => None,
         };
+        let section = self.section.as_ref().filter(|_| frame.section.is_some()).map(|s| (s.pipeline.clone(), s.group.clone()));
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, width, height)));
         let depth = self.depth_view(device, target_size).clone();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -332,6 +434,11 @@ impl Renderer {
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.draw_indirect(m.indirect, m.indirect_offset);
             }
+        }
+        if let Some((pipeline, group)) = &section {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, group, &[]);
+            pass.draw(0..6, 0..1);
         }
         if frame.ground {
             pass.set_pipeline(&self.ground);

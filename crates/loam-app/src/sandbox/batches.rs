@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use loam_core::gpu::resources::{map_and_read, read_texture};
 use loam_core::wgpu;
-use loam_core::{Exchange, Exchanged, FixedStep, GpuTimer, Shape, SimParams, SimPipelines, State, World};
+use loam_core::{Exchange, Exchanged, FixedStep, GpuTimer, Shape, SimParams, SimPipelines, State, World, WorldFile};
 
 use super::MAX_STEPS_PER_BATCH;
 use crate::error::{AppError, AppResult};
@@ -92,6 +92,8 @@ pub struct Batches {
     /// What earlier exchanges poured and drained (the world's counters start again at 0 each
     /// time its sources and sinks are set).
     exchanged_before: Exchanged,
+    /// No batch runs past this step (a recording's next frame), when set.
+    step_limit: Option<u64>,
 }
 
 impl Batches {
@@ -121,6 +123,7 @@ impl Batches {
             asleep: false,
             active_count,
             exchanged_before: Exchanged::default(),
+            step_limit: None,
         })
     }
 
@@ -143,6 +146,27 @@ impl Batches {
     pub fn restart(&mut self, state: &State, params: SimParams) -> AppResult<()> {
         self.wait()?;
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
+        self.pending = 0;
+        self.asleep = false;
+        self.exchanged_before = Exchanged::default();
+        Ok(())
+    }
+
+    /// The world as a world file (waits for the batch in flight first, if any, and hands it
+    /// back so that its mass reaches the view); what earlier exchanges moved is counted in.
+    pub fn snapshot(&mut self) -> AppResult<(WorldFile, Option<Landed>)> {
+        let landed = self.wait()?;
+        let mut file = WorldFile::of_gpu_world(&self.world, &self.device, &self.queue)?;
+        file.exchanged = self.exchanged()?;
+        Ok((file, landed))
+    }
+
+    /// Starts again from a world file's world (waits for the batch in flight, and drops it).
+    /// Fails, changing nothing, where the file's world cannot be made here.
+    pub fn load(&mut self, file: &WorldFile) -> AppResult<()> {
+        let world = file.gpu_world(&self.device, &self.queue, self.pipelines.clone())?;
+        self.wait()?;
+        self.world = world;
         self.pending = 0;
         self.asleep = false;
         self.exchanged_before = Exchanged::default();
@@ -219,6 +243,12 @@ impl Batches {
         Ok(())
     }
 
+    /// Holds batches at step `limit` (none past it) until it is moved or cleared: a recording
+    /// draws a frame at each of its steps, however fast the machine is.
+    pub fn set_step_limit(&mut self, limit: Option<u64>) {
+        self.step_limit = limit;
+    }
+
     /// Asks for one step with the next frame.
     pub fn single_step(&mut self) {
         self.single_step = true;
@@ -265,8 +295,12 @@ impl Batches {
             return;
         }
         if self.in_flight.is_none() && self.pending > 0 && Instant::now() >= self.next_launch {
-            let n = std::mem::take(&mut self.pending);
-            self.launch(n);
+            let room = self.step_limit.map_or(u32::MAX, |l| l.saturating_sub(self.world.steps()).min(u64::from(u32::MAX)) as u32);
+            let n = self.pending.min(room);
+            if n > 0 {
+                self.pending -= n;
+                self.launch(n);
+            }
         }
     }
 
@@ -347,6 +381,24 @@ impl Batches {
     pub fn read_state(&self) -> AppResult<State> {
         debug_assert!(self.idle());
         Ok(self.world.read_state(&self.device, &self.queue)?)
+    }
+
+    /// The velocity field (waits for the GPU), or `None` while a batch is in flight: for the
+    /// cross-section's speed.
+    pub fn velocity(&self) -> AppResult<Option<Vec<[i32; 4]>>> {
+        if !self.idle() {
+            return Ok(None);
+        }
+        Ok(Some(read_texture::<[i32; 4]>(&self.device, &self.queue, self.world.velocity_texture(), self.world.size(), 16)?))
+    }
+
+    /// The bricks the last step ran on (waits for the GPU), or `None` while a batch is in
+    /// flight: for the cross-section's awake bricks.
+    pub fn awake_bricks(&self) -> AppResult<Option<Vec<u32>>> {
+        if !self.idle() {
+            return Ok(None);
+        }
+        Ok(Some(self.world.active_bricks(&self.device, &self.queue)?))
     }
 
     /// Records a brush stroke on the GPU (no readback; it wakes the bricks it changes); only

@@ -13,7 +13,11 @@
 //! Controls are listed in `docs/sandbox.md`.
 
 mod app;
+mod autosave;
 mod batches;
+mod capture;
+mod history;
+mod section;
 #[cfg(test)]
 mod gpu_tests;
 mod handoff;
@@ -35,6 +39,8 @@ pub const GRID_SIZES: [u32; 4] = [32, 48, 64, 96];
 pub const DEFAULT_GRID: u32 = 64;
 /// Most simulation steps in one batch.
 pub const MAX_STEPS_PER_BATCH: u32 = 8;
+/// The world file Ctrl+S saves to and Ctrl+O loads until another is named (current folder).
+pub const DEFAULT_WORLD_FILE: &str = "world.loam";
 
 /// `loam sandbox`'s options (the panel's switches they set can be changed there later).
 #[derive(Clone, Debug, Default, clap::Args)]
@@ -51,8 +57,13 @@ pub struct SandboxArgs {
     pub one_device: bool,
     /// Open a scene (a built-in name such as `terrain`, `hourglass`, `silo`, or a TOML file)
     /// instead of the default drop: its grid, rock, sources, sinks and parameters.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "world")]
     pub scene: Option<String>,
+    /// Open paused (Space runs).
+    #[arg(long)]
+    pub paused: bool,
+    /// A world file (.loam, saved by the sandbox or `loam simulate --out-world`) to open.
+    pub world: Option<std::path::PathBuf>,
 }
 
 /// Opens the sandbox window and runs until it is closed. Without a display it returns an error
@@ -63,13 +74,17 @@ pub fn run(args: SandboxArgs) -> AppResult<()> {
         return Err(no_display());
     }
     let event_loop = EventLoop::new().map_err(|e| AppError::run(format!("{}: {e}", no_display())))?;
-    let mut settings = Settings { turntable: args.turntable, every_frame: args.every_frame, ..Settings::default() };
+    let mut settings = Settings { turntable: args.turntable, every_frame: args.every_frame, paused: args.paused, ..Settings::default() };
     // Loaded before the window opens, so that a bad scene fails at once.
     let scene = args.scene.as_deref().map(crate::scene::load).transpose()?;
     if let Some(s) = &scene {
         settings.take_params(&s.params);
     }
-    let mut app = app::App::new(settings, args.one_device, scene);
+    let world = args.world.map(|p| loam_core::WorldFile::read(&p).map(|w| (p, w))).transpose()?;
+    if let Some((_, w)) = &world {
+        settings.take_params(&w.params);
+    }
+    let mut app = app::App::new(settings, args.one_device, scene, world);
     event_loop.run_app(&mut app).map_err(|e| AppError::run(format!("event loop: {e}")))?;
     app.finish()
 }
@@ -122,6 +137,8 @@ pub struct Settings {
     pub brush_radius: f32,
     /// Brush strength: capacity added or removed per edit at the brush centre.
     pub brush_amount: f32,
+    /// The brush (and the rock tool's ball) is a cube of half side `brush_radius`.
+    pub brush_cube: bool,
     /// Most steps per batch.
     pub max_steps: u32,
     /// The camera turns about the grid on its own.
@@ -136,6 +153,12 @@ pub struct Settings {
     pub flow: bool,
     /// The parameters the panel does not set (dt, gravity): the scene's, or the defaults.
     pub base: SimParams,
+    /// The cross-section's axis (or off).
+    pub section: section::SectionAxis,
+    /// Where its plane lies along the axis, 0 (the lowest layer) to 1 (the highest).
+    pub section_at: f32,
+    /// What its plane shows.
+    pub section_shows: section::SectionShows,
 }
 
 impl Default for Settings {
@@ -151,6 +174,7 @@ impl Default for Settings {
             tool: Tool::Orbit,
             brush_radius: 3.0,
             brush_amount: 0.5,
+            brush_cube: false,
             max_steps: 2,
             turntable: false,
             every_frame: false,
@@ -158,6 +182,9 @@ impl Default for Settings {
             repose: loam_core::params::DEFAULT_REPOSE,
             flow: false,
             base: SimParams::default(),
+            section: section::SectionAxis::Off,
+            section_at: 0.5,
+            section_shows: section::SectionShows::Density,
         }
     }
 }

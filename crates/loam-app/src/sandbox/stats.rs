@@ -107,20 +107,28 @@ pub struct Stats {
     poured: u64,
     dug: u64,
     exchanged: Exchanged,
+    /// What the world's sources and sinks had moved when the account started.
+    exchanged_before: Exchanged,
 }
 
 impl Stats {
     /// Statistics for a world that starts with `start_units` of mass.
     pub fn new(adapter: String, timestamps: bool, start_units: u64) -> Self {
         let overlay = Overlay { adapter, timestamps, start_units, ..Default::default() };
-        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD, poured: 0, dug: 0, exchanged: Exchanged::default() }
+        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD, poured: 0, dug: 0, exchanged: Exchanged::default(), exchanged_before: Exchanged::default() }
     }
 
     /// A new world (reset or new grid): the mass account starts again, the timings stay.
     pub fn restart(&mut self, start_units: u64) {
+        self.restart_from(start_units, Exchanged::default());
+    }
+
+    /// A world that goes on from a file (a load, an undo): the account starts again from its
+    /// mass, and what its sources and sinks had moved before (`before`) is not counted again.
+    pub fn restart_from(&mut self, start_units: u64, before: Exchanged) {
         let o = &mut self.overlay;
         (o.start_units, o.poured_units, o.dug_units, o.exchanged) = (start_units, 0, 0, Exchanged::default());
-        (self.poured, self.dug, self.exchanged) = (0, 0, Exchanged::default());
+        (self.poured, self.dug, self.exchanged, self.exchanged_before) = (0, 0, Exchanged::default(), before);
         self.last_refresh = Instant::now() - READBACK_PERIOD;
     }
 
@@ -150,7 +158,8 @@ impl Stats {
     pub fn batch(&mut self, landed: &Landed, step_wall_ms: f64) {
         self.steps += landed.steps as u64;
         let n = landed.steps.max(1) as f64;
-        self.exchanged = landed.exchanged;
+        let (now, before) = (landed.exchanged, self.exchanged_before);
+        self.exchanged = Exchanged { poured: now.poured.saturating_sub(before.poured), drained: now.drained.saturating_sub(before.drained) };
         let o = &mut self.overlay;
         o.step_wall_ms = step_wall_ms;
         o.active_bricks = landed.active_bricks;

@@ -30,6 +30,8 @@ pub struct Brush {
     pub strength: f32,
     /// The tool's opposite (Shift held): Pour digs, Dig pours, Rock clears rock.
     pub invert: bool,
+    /// A cube of half side `radius` rather than a sphere of that radius.
+    pub cube: bool,
 }
 
 /// What the held tool does to the world now.
@@ -45,6 +47,8 @@ pub enum Action {
         radius: f32,
         /// Make rock (true) or clear it.
         add: bool,
+        /// A cube of half side `radius` rather than a ball.
+        cube: bool,
     },
     /// A source placed, a sphere of [`SOURCE_RADIUS`] about `centre`.
     Source {
@@ -76,6 +80,8 @@ pub struct Edit {
     pub radius: f32,
     /// Capacity at the centre.
     pub amount: f32,
+    /// A cube of half side `radius` rather than a sphere.
+    pub cube: bool,
 }
 
 /// The mass one edit moved, units.
@@ -102,13 +108,14 @@ impl Edit {
     pub fn at(brush: Brush, hit: Vec3, doses: f32, height: u32) -> Option<Action> {
         let r = brush.radius;
         let amount = brush.strength * doses;
-        let pour = Self { pour: true, centre: above(hit, r, height), radius: r, amount };
-        let dig = Self { pour: false, centre: hit, radius: r, amount };
+        let cube = brush.cube;
+        let pour = Self { pour: true, centre: above(hit, r, height), radius: r, amount, cube };
+        let dig = Self { pour: false, centre: hit, radius: r, amount, cube };
         match (brush.tool, brush.invert) {
             (Tool::Orbit | Tool::Body, _) => None,
             (Tool::Pour, false) | (Tool::Dig, true) => Some(Action::Brush(pour)),
             (Tool::Dig, false) | (Tool::Pour, true) => Some(Action::Brush(dig)),
-            (Tool::Rock, invert) => Some(Action::Rock { centre: hit, radius: r, add: !invert }),
+            (Tool::Rock, invert) => Some(Action::Rock { centre: hit, radius: r, add: !invert, cube }),
             (Tool::Source, _) => Some(Action::Source { centre: above(hit, SOURCE_RADIUS, height) }),
         }
     }
@@ -116,7 +123,8 @@ impl Edit {
     /// The edit as a brush stroke on a grid of `size` (`None` when it misses the grid or its
     /// brush is out of range).
     pub fn stroke(&self, size: [u32; 3]) -> Option<Stroke> {
-        Stroke::sphere(size, self.centre.to_array(), self.radius, self.amount, self.pour).ok().flatten()
+        let shape = if self.cube { Stroke::cube } else { Stroke::sphere };
+        shape(size, self.centre.to_array(), self.radius, self.amount, self.pour).ok().flatten()
     }
 
     /// Applies the edit to `state` (what `loam.brush` does on the GPU); returns the mass it
@@ -184,14 +192,14 @@ impl ToolState {
 /// mass added, in mass units.
 #[cfg(test)]
 pub fn pour(state: &mut State, centre: Vec3, radius: f32, amount: f32) -> u64 {
-    Edit { pour: true, centre, radius, amount }.apply(state).poured
+    Edit { pour: true, centre, radius, amount, cube: false }.apply(state).poured
 }
 
 /// Removes up to `amount` of capacity from each voxel within `radius` of `centre` (less
 /// towards the rim). Returns the mass removed, in mass units.
 #[cfg(test)]
 pub fn dig(state: &mut State, centre: Vec3, radius: f32, amount: f32) -> u64 {
-    Edit { pour: false, centre, radius, amount }.apply(state).dug
+    Edit { pour: false, centre, radius, amount, cube: false }.apply(state).dug
 }
 
 #[cfg(test)]
@@ -224,8 +232,8 @@ pub(super) mod tests {
         assert_eq!(pour(&mut s, Vec3::new(-50.0, 8.0, 8.0), 2.0, 1.0), 0);
     }
 
-    const POUR: Brush = Brush { tool: Tool::Pour, radius: 3.0, strength: 0.04, invert: false };
-    const DIG: Brush = Brush { tool: Tool::Dig, radius: 3.0, strength: 0.04, invert: false };
+    const POUR: Brush = Brush { tool: Tool::Pour, radius: 3.0, strength: 0.04, invert: false, cube: false };
+    const DIG: Brush = Brush { tool: Tool::Dig, radius: 3.0, strength: 0.04, invert: false, cube: false };
 
     /// Holds the button still over `hit` for `held`, ticking every `frame`, and applies the edits
     /// to `state`; returns the edits and the mass they moved.
@@ -309,12 +317,29 @@ pub(super) mod tests {
         assert!(pour.pour && !dig.pour && pour.centre.y > hit.y && dig.centre == hit);
         assert_eq!(at(Tool::Pour, true).and_then(Action::brush), Some(dig));
         assert_eq!(at(Tool::Dig, true).and_then(Action::brush), Some(pour));
-        assert_eq!(at(Tool::Rock, false), Some(Action::Rock { centre: hit, radius: POUR.radius, add: true }));
-        assert_eq!(at(Tool::Rock, true), Some(Action::Rock { centre: hit, radius: POUR.radius, add: false }));
+        assert_eq!(at(Tool::Rock, false), Some(Action::Rock { centre: hit, radius: POUR.radius, add: true, cube: false }));
+        assert_eq!(at(Tool::Rock, true), Some(Action::Rock { centre: hit, radius: POUR.radius, add: false, cube: false }));
         match at(Tool::Source, false) {
             Some(Action::Source { centre }) => assert!(centre.y - SOURCE_RADIUS > hit.y && centre.x == hit.x, "{centre}"),
             other => panic!("{other:?}"),
         }
         assert_eq!(at(Tool::Orbit, true), None);
+    }
+
+    #[test]
+    fn a_cube_brush_reaches_the_corners_a_sphere_misses_and_counts_its_mass_alike() {
+        let mut cubed = State::new([24, 16, 24]).unwrap();
+        let mut round = cubed.clone();
+        let centre = Vec3::new(12.0, 8.0, 12.0);
+        let cube = Edit { pour: true, centre, radius: 3.0, amount: 1.0, cube: true };
+        let sphere = Edit { cube: false, ..cube };
+        let (c, r) = (cube.apply(&mut cubed).poured, sphere.apply(&mut round).poured);
+        assert_eq!(cubed.total_mass(), c);
+        assert_eq!(round.total_mass(), r);
+        let corner = cubed.index([14, 10, 14]);
+        assert!(cubed.mass[corner] > 0 && round.mass[corner] == 0, "the corner (2, 2, 2) from the centre");
+        assert!(c > r, "a cube holds more than its inscribed ball ({c} against {r})");
+        let rock = Edit::at(Brush { cube: true, tool: Tool::Rock, ..POUR }, centre, 1.0, 16);
+        assert_eq!(rock, Some(Action::Rock { centre, radius: POUR.radius, add: true, cube: true }));
     }
 }

@@ -27,20 +27,134 @@ pub struct Actions {
     pub clear_sources: bool,
     /// Leave the scene for the default drop (in the grid size picked).
     pub default_drop: bool,
+    /// Save the world to the file named in the panel.
+    pub save: bool,
+    /// Load the world file named in the panel.
+    pub load: bool,
+    /// Undo the last edit.
+    pub undo: bool,
+    /// Redo the last undo.
+    pub redo: bool,
+    /// Start or stop recording.
+    pub record: bool,
+    /// Take a screenshot of the next frame.
+    pub screenshot: bool,
+    /// The answer to the restore offered after a crash: Some(true) restores the autosave.
+    pub recovery: Option<bool>,
 }
 
+/// The panel's "World" section: the world file, undo and redo, recording; and the help and the
+/// restore offer drawn over the view.
+pub struct Keeping<'a> {
+    /// The world file's path (edited in the panel).
+    pub path: &'a mut String,
+    /// Edits that can be undone, and the next one's name.
+    pub undo: (usize, Option<&'static str>),
+    /// Undos that can be redone.
+    pub redo: usize,
+    /// Bytes undo and redo hold.
+    pub history_bytes: usize,
+    /// Frames written and the folder, while recording.
+    pub recording: Option<(u32, String)>,
+    /// Steps between recorded frames.
+    pub record_every: &'a mut u32,
+    /// Whether frames can be copied out of the window (screenshots, recording).
+    pub readable: bool,
+    /// The help overlay is shown.
+    pub help: &'a mut bool,
+    /// The restore offered after a crash: its path and age, while unanswered.
+    pub recovery: Option<String>,
+}
+
+/// The controls, as the help overlay lists them (and docs/sandbox.md).
+pub const CONTROLS: &[(&str, &str)] = &[
+    ("left drag", "the tool: orbit, pour, dig, rock, source, body"),
+    ("right drag · wheel", "orbit · zoom"),
+    ("Shift + tool", "its opposite: pour digs, dig pours, rock clears rock; a box body"),
+    ("1 … 6 · P D B", "orbit, pour, dig, rock, source, body"),
+    ("Space · S / N", "pause · one step"),
+    ("Ctrl+Z · Ctrl+Y", "undo · redo (Ctrl+Shift+Z too)"),
+    ("Ctrl+S · Ctrl+O", "save · load the world file named in the panel"),
+    ("drop a .loam file", "load it"),
+    ("F12 · F9", "screenshot (PNG in the current folder) · record frames"),
+    ("K", "brush: sphere or cube"),
+    ("V", "cross-section: off, x, y, z"),
+    ("R · C · X", "reset · frame the grid · clear sources and bodies"),
+    ("W · T", "wind on/off · turntable"),
+    ("H · F1", "this help"),
+    ("Esc", "quit (the world is autosaved)"),
+];
+
 /// Draws the panel, editing `s`; returns the buttons pressed.
-pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64) -> Actions {
+pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64, k: &mut Keeping) -> Actions {
     let mut a = Actions::default();
     egui::Panel::left("loam.sandbox.panel").resizable(false).exact_size(PANEL_WIDTH).show(ui, |ui| {
-        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| panel_body(ui, s, o, hover, steps, &mut a));
+        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| panel_body(ui, s, o, hover, steps, k, &mut a));
     });
+    if *k.help {
+        egui::Window::new("Controls").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [PANEL_WIDTH / 2.0, 0.0]).show(ui.ctx(), |ui| {
+            egui::Grid::new("loam.sandbox.help").striped(true).show(ui, |ui| {
+                for (keys, what) in CONTROLS {
+                    ui.strong(*keys);
+                    ui.label(*what);
+                    ui.end_row();
+                }
+            });
+            if ui.button("Close (H)").clicked() {
+                *k.help = false;
+            }
+        });
+    }
+    if let Some(offer) = &k.recovery {
+        egui::Window::new("Restore the autosave?").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [PANEL_WIDTH / 2.0, 0.0]).show(ui.ctx(), |ui| {
+            ui.label("The last sandbox did not close cleanly.");
+            ui.label(offer);
+            ui.horizontal(|ui| {
+                if ui.button("Restore").clicked() {
+                    a.recovery = Some(true);
+                }
+                if ui.button("Start fresh").clicked() {
+                    a.recovery = Some(false);
+                }
+            });
+        });
+    }
     a
 }
 
+/// The world file, undo and redo, screenshots and recording.
+fn keeping(ui: &mut egui::Ui, k: &mut Keeping, a: &mut Actions) {
+    ui.horizontal(|ui| {
+        ui.label("world file");
+        ui.add(egui::TextEdit::singleline(k.path).desired_width(f32::INFINITY));
+    });
+    ui.horizontal(|ui| {
+        a.save = ui.button("Save").on_hover_text("Ctrl+S").clicked();
+        a.load = ui.button("Load").on_hover_text("Ctrl+O, or drop a .loam file on the window").clicked();
+        let undo = egui::Button::new(format!("Undo {}", k.undo.1.unwrap_or("")));
+        a.undo = ui.add_enabled(k.undo.0 > 0, undo).on_hover_text("Ctrl+Z").clicked();
+        a.redo = ui.add_enabled(k.redo > 0, egui::Button::new("Redo")).on_hover_text("Ctrl+Y").clicked();
+    });
+    ui.small(format!("undo {} · redo {} of {} kept · {:.1} MiB", k.undo.0, k.redo, super::history::UNDO_DEPTH, k.history_bytes as f64 / (1 << 20) as f64));
+    ui.horizontal(|ui| {
+        a.screenshot = ui.add_enabled(k.readable, egui::Button::new("Screenshot")).on_hover_text("F12: a PNG in the current folder").clicked();
+        let label = if k.recording.is_some() { "⏹ Stop" } else { "⏺ Record" };
+        a.record = ui.add_enabled(k.readable, egui::Button::new(label)).on_hover_text("F9: numbered PNG frames, one every N steps").clicked();
+        ui.add(egui::DragValue::new(k.record_every).range(1..=100).prefix("every ").suffix(" steps"));
+    });
+    if let Some((frames, folder)) = &k.recording {
+        ui.small(format!("recording: {frames} frames in {folder}"));
+    }
+}
+
 /// The panel's switches and figures, top to bottom.
-fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64, a: &mut Actions) {
-    ui.heading("Loam sandbox");
+fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec3>, steps: u64, k: &mut Keeping, a: &mut Actions) {
+    ui.horizontal(|ui| {
+        ui.heading("Loam sandbox");
+        if ui.small_button("?").on_hover_text("H: the controls").clicked() {
+            *k.help = !*k.help;
+        }
+    });
     if let Some(scene) = &o.scene {
         ui.label(format!("scene {scene}"));
     }
@@ -65,8 +179,31 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
         ui.label(format!("{} source(s)", o.sources));
         a.clear_sources = ui.add_enabled(o.sources > 0, egui::Button::new("Clear sources")).clicked();
     });
+    ui.horizontal(|ui| {
+        ui.label("brush");
+        ui.selectable_value(&mut s.brush_cube, false, "sphere");
+        ui.selectable_value(&mut s.brush_cube, true, "cube");
+    });
     ui.add(egui::Slider::new(&mut s.brush_radius, 1.0..=10.0).text("brush radius"));
     ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("cross-section");
+        for axis in super::section::SectionAxis::ALL {
+            ui.selectable_value(&mut s.section, axis, axis.name());
+        }
+    });
+    if s.section != super::section::SectionAxis::Off {
+        ui.add(egui::Slider::new(&mut s.section_at, 0.0..=1.0).text("plane").show_value(false));
+        ui.horizontal(|ui| {
+            ui.label("shows");
+            for shows in super::section::SectionShows::ALL {
+                ui.selectable_value(&mut s.section_shows, shows, shows.name());
+            }
+        });
+    }
+    ui.separator();
+    keeping(ui, k, a);
     ui.separator();
     ui.label("Wind");
     ui.add(egui::Slider::new(&mut s.wind_dir_deg, -180.0..=180.0).text("direction °"));
@@ -117,7 +254,7 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
         ui.checkbox(&mut s.every_frame, "draw every frame");
     });
     a.reset_camera = ui.button("Frame the grid").clicked();
-    ui.small("Space pause · S step · R reset · C frame\n1 orbit · 2/P pour · 3/D dig · 4 rock · 5 source\nShift: the tool's opposite (dig, pour, clear rock)\nX clear sources · W wind · T turntable\nright drag orbit · wheel zoom · Esc quit");
+    ui.small("H or F1: all the controls");
     ui.small(&o.adapter);
     ui.separator();
     figures(ui, o, hover, steps, s.every_frame);
@@ -202,11 +339,11 @@ impl EguiLayer {
     }
 
     /// Runs the panel for this frame, editing `settings`.
-    pub fn run(&mut self, window: &Window, settings: &mut Settings, overlay: &Overlay, hover: Option<Vec3>, steps: u64) -> PanelRun {
+    pub fn run(&mut self, window: &Window, settings: &mut Settings, overlay: &Overlay, hover: Option<Vec3>, steps: u64, keeping: &mut Keeping) -> PanelRun {
         let raw = self.state.take_egui_input(window);
         let mut actions = Actions::default();
         let mut output = self.ctx.run_ui(raw, |ui| {
-            actions = panel(ui, settings, overlay, hover, steps);
+            actions = panel(ui, settings, overlay, hover, steps, keeping);
         });
         self.state.handle_platform_output(window, std::mem::take(&mut output.platform_output));
         PanelRun { actions, output }

@@ -7,6 +7,8 @@ use std::time::{Duration, Instant};
 use loam_core::wgpu;
 use loam_render::Frame;
 
+use super::super::capture;
+use super::super::section;
 use super::super::pick::HeightField;
 use super::super::ui;
 use super::super::view::ISO;
@@ -21,7 +23,18 @@ impl Running {
         // The window's texture first: without one there is no frame (and no egui pass to run).
         let Some(frame_tex) = self.screen.acquire() else { return Ok(()) };
         let steps = self.batches.world().steps();
-        let panel = self.egui.run(&self.screen.window, &mut self.settings, &self.stats.overlay, self.pointer.hover, steps);
+        let mut keeping = ui::Keeping {
+            path: &mut self.world_path,
+            undo: (self.history.undo_len(), self.history.next_undo()),
+            redo: self.history.redo_len(),
+            history_bytes: self.history.bytes(),
+            recording: self.recording.as_ref().map(|r| (r.frames, r.folder.display().to_string())),
+            record_every: &mut self.record_every,
+            readable: self.screen.readable,
+            help: &mut self.help,
+            recovery: self.recovery.as_ref().map(|r| format!("{} (written {} s before)", r.path.display(), r.age.as_secs())),
+        };
+        let panel = self.egui.run(&self.screen.window, &mut self.settings, &self.stats.overlay, self.pointer.hover, steps, &mut keeping);
         let delay = panel.output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
         self.pacing.egui_repaint_after(delay);
         self.act(panel.actions)?;
@@ -55,15 +68,66 @@ impl Running {
         }
         let mut frame = Frame::new(self.view.size(), self.camera);
         frame.bounding_box = true;
+        if let Some(axis) = self.settings.section.index() {
+            let grid = self.view.size();
+            let data = section::SectionData {
+                size: grid,
+                mass: &self.host.mass,
+                solid: self.batches.world().solid(),
+                velocity: self.section_velocity.as_deref(),
+                awake: self.section_awake.as_deref().map(|a| (a, self.batches.world().bricks().edge)),
+            };
+            let layer = section::layer(grid, axis, self.settings.section_at);
+            let (image_size, rgba) = section::image(&data, axis, layer, self.settings.section_shows);
+            self.renderer.set_section_image(device, queue, image_size, &rgba).map_err(AppError::run)?;
+            frame.section = Some(section::plane(grid, axis, self.settings.section_at));
+        }
         self.renderer.render(device, queue, &mut encoder, &view, size, &frame, Some(self.view.mesh()), &self.view.solid_meshes()).map_err(AppError::run)?;
         let extra = self.egui.paint(device, queue, &mut encoder, &view, size, output);
+        // A screenshot, or a recording's frame once the world reached its step and the view shows it.
+        let record_due = self.recording.as_ref().is_some_and(|r| self.batches.idle() && self.batches.world().steps() == r.next_step);
+        let capture = if (std::mem::take(&mut self.screenshot) || record_due) && self.screen.readable {
+            capture::copy_frame(device, &mut encoder, &frame_tex.texture, self.screen.config.format, size)
+        } else {
+            None
+        };
         let submitted = Instant::now();
         queue.submit(extra.into_iter().chain([encoder.finish()]));
         self.screen.window.pre_present_notify();
         queue.present(frame_tex);
+        if let Some(pending) = capture {
+            self.write_capture(pending, record_due)?;
+        }
         if timed {
             self.refresh(submitted)?;
         }
+        Ok(())
+    }
+
+    /// Writes a captured frame: the recording's next, or a screenshot named with the time.
+    fn write_capture(&mut self, pending: capture::PendingFrame, recorded: bool) -> AppResult<()> {
+        let device = &self.screen.device;
+        match self.recording.as_mut().filter(|_| recorded) {
+            Some(r) => {
+                let path = r.next_path();
+                if let Err(e) = pending.write_png(device, &path) {
+                    self.stats.overlay.message = Some(format!("recording stopped: {}", e.one_line()));
+                    self.recording = None;
+                    self.batches.set_step_limit(None);
+                    return Ok(());
+                }
+                r.wrote();
+                self.batches.set_step_limit(Some(r.next_step));
+            }
+            None => {
+                let path = capture::screenshot_path();
+                self.stats.overlay.message = Some(match pending.write_png(device, &path) {
+                    Ok(()) => format!("screenshot {}", std::fs::canonicalize(&path).unwrap_or(path).display()),
+                    Err(e) => format!("no screenshot: {}", e.one_line()),
+                });
+            }
+        }
+        self.pacing.redraw = true;
         Ok(())
     }
 
@@ -77,6 +141,13 @@ impl Running {
         let host = Instant::now();
         self.host.heights = Some(HeightField::from_mass(self.view.size(), &self.host.mass, self.batches.world().solid(), ISO));
         self.stats.overlay.rock_triangles = self.view.rock_triangles();
+        if self.settings.section != section::SectionAxis::Off {
+            match self.settings.section_shows {
+                section::SectionShows::Speed => self.section_velocity = self.batches.velocity()?.or(self.section_velocity.take()),
+                section::SectionShows::Awake => self.section_awake = self.batches.awake_bricks()?.or(self.section_awake.take()),
+                section::SectionShows::Density => {}
+            }
+        }
         self.stats.refresh(&self.host.mass, self.batches.world().steps(), triangles, host);
         Ok(())
     }

@@ -31,6 +31,8 @@ pub struct Pointer {
     pub hover: Option<Vec3>,
     /// Shift is held: the tool does its opposite (Pour digs, Rock clears rock).
     pub shift: bool,
+    /// Ctrl (or Cmd) is held: keys are commands (save, load, undo, redo).
+    pub ctrl: bool,
     right_down: bool,
     last_drag: Option<(f32, f32)>,
 }
@@ -45,15 +47,19 @@ impl Running {
         }
         let egui_keys = self.egui.ctx.egui_wants_keyboard_input();
         match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::CloseRequested => self.quit(event_loop)?,
+            WindowEvent::DroppedFile(path) => self.load(path)?,
             WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => self.screen.resize(size.width, size.height),
             WindowEvent::KeyboardInput { event, .. }
                 if !egui_keys && !response.consumed && event.state == ElementState::Pressed && !event.repeat =>
             {
-                self.key(event_loop, &event.logical_key);
+                self.key(event_loop, &event.logical_key)?;
             }
             WindowEvent::MouseInput { state, button, .. } => self.mouse_button(state == ElementState::Pressed, button, response.consumed),
-            WindowEvent::ModifiersChanged(m) => self.pointer.shift = m.state().shift_key(),
+            WindowEvent::ModifiersChanged(m) => {
+                self.pointer.shift = m.state().shift_key();
+                self.pointer.ctrl = m.state().control_key() || m.state().super_key();
+            }
             WindowEvent::CursorMoved { position, .. } => self.cursor_moved(position.x as f32, position.y as f32),
             WindowEvent::CursorLeft { .. } => (self.pointer.cursor, self.pointer.hover) = (None, None),
             WindowEvent::MouseWheel { delta, .. } if !self.egui.ctx.egui_wants_pointer_input() => {
@@ -91,6 +97,7 @@ impl Running {
             MouseButton::Left => {
                 if down {
                     self.tools.press(Instant::now());
+                    self.hold_kept = false;
                 } else {
                     self.tools.release();
                 }
@@ -101,12 +108,28 @@ impl Running {
         p.last_drag = p.cursor;
     }
 
-    /// A key pressed (the controls of docs/sandbox.md).
-    fn key(&mut self, event_loop: &ActiveEventLoop, key: &Key) {
+    /// A key pressed (the controls of docs/sandbox.md and the help overlay).
+    fn key(&mut self, event_loop: &ActiveEventLoop, key: &Key) -> AppResult<()> {
+        if self.pointer.ctrl {
+            if let Key::Character(c) = key {
+                match c.to_lowercase().as_str() {
+                    "s" => self.save(self.world_path.clone().into())?,
+                    "o" => self.load(self.world_path.clone().into())?,
+                    "z" if self.pointer.shift => self.redo()?,
+                    "z" => self.undo()?,
+                    "y" => self.redo()?,
+                    _ => {}
+                }
+            }
+            return Ok(());
+        }
         let s = &mut self.settings;
         match key {
             Key::Named(NamedKey::Space) => s.paused = !s.paused,
-            Key::Named(NamedKey::Escape) => event_loop.exit(),
+            Key::Named(NamedKey::Escape) => self.quit(event_loop)?,
+            Key::Named(NamedKey::F1) => self.help = !self.help,
+            Key::Named(NamedKey::F12) if self.screen.readable => self.screenshot = true,
+            Key::Named(NamedKey::F9) if self.screen.readable => self.toggle_recording(),
             Key::Character(c) => match c.to_lowercase().as_str() {
                 "s" | "n" => {
                     s.paused = true;
@@ -123,9 +146,13 @@ impl Running {
                 "x" => self.clear_sources = true,
                 "w" => s.wind_strength = if s.wind_strength > 0.0 { 0.0 } else { WIND_KEY_STRENGTH },
                 "t" => s.turntable = !s.turntable,
+                "k" => s.brush_cube = !s.brush_cube,
+                "v" => s.section = s.section.next(),
+                "h" => self.help = !self.help,
                 _ => {}
             },
             _ => {}
         }
+        Ok(())
     }
 }

@@ -16,6 +16,7 @@ mod input;
 mod pacing;
 mod stepping;
 mod window;
+mod worlds;
 
 use std::time::Instant;
 
@@ -29,7 +30,10 @@ use self::input::Pointer;
 use self::pacing::Pacing;
 use self::stepping::HostMass;
 use self::window::{Opened, Screen};
+use super::autosave::{Autosave, Recovery};
 use super::batches::Batches;
+use super::capture::Recording;
+use super::history::History;
 use super::handoff::Handoff;
 use super::stats::Stats;
 use super::grip::Grip;
@@ -47,6 +51,8 @@ pub struct App {
     one_device: bool,
     /// The scene it opens, when not the default drop.
     scene: Option<Scene>,
+    /// The world file it opens (its path and world), when given.
+    world: Option<(std::path::PathBuf, loam_core::WorldFile)>,
     running: Option<Running>,
     error: Option<AppError>,
 }
@@ -55,8 +61,8 @@ impl App {
     /// A sandbox that opens with `settings` on `scene` (the default drop without one); with
     /// `one_device`, the simulation shares the window's device (the mass is then copied on
     /// the GPU).
-    pub fn new(settings: Settings, one_device: bool, scene: Option<Scene>) -> Self {
-        Self { initial: settings, one_device, scene, running: None, error: None }
+    pub fn new(settings: Settings, one_device: bool, scene: Option<Scene>, world: Option<(std::path::PathBuf, loam_core::WorldFile)>) -> Self {
+        Self { initial: settings, one_device, scene, world, running: None, error: None }
     }
 
     /// How the event loop ended.
@@ -70,7 +76,7 @@ impl ApplicationHandler for App {
         if self.running.is_some() {
             return;
         }
-        match Running::new(event_loop, self.initial.clone(), self.one_device, self.scene.take()) {
+        match Running::new(event_loop, self.initial.clone(), self.one_device, self.scene.take(), self.world.take()) {
             Ok(r) => self.running = Some(r),
             Err(e) => {
                 self.error = Some(e);
@@ -129,10 +135,35 @@ struct Running {
     pacing: Pacing,
     /// The Body tool's body (the world's last), while dragged or falling.
     grip: Option<Grip>,
+    /// The worlds before the last edits, for undo and redo.
+    history: History,
+    /// The held button's edits are already kept for undo (one undo step per press).
+    hold_kept: bool,
+    /// The world file a reset goes back to (its name and world), once one was loaded.
+    opened: Option<(String, loam_core::WorldFile)>,
+    /// The path in the panel's world file field: what Ctrl+S saves to and Ctrl+O loads.
+    world_path: String,
+    /// The autosave, when its folder could be used.
+    autosave: Option<Autosave>,
+    /// An autosave a crashed sandbox left, offered until answered.
+    recovery: Option<Recovery>,
+    /// The world changed since the last autosave.
+    changed: bool,
+    /// F12 asked for a screenshot of the next frame.
+    screenshot: bool,
+    /// A recording in progress.
+    recording: Option<Recording>,
+    /// The steps between recorded frames (the panel's).
+    record_every: u32,
+    /// The help overlay is shown (H, F1).
+    help: bool,
+    /// The velocity and the awake bricks the cross-section shows, as of the last refresh.
+    section_velocity: Option<Vec<[i32; 4]>>,
+    section_awake: Option<Vec<u32>>,
 }
 
 impl Running {
-    fn new(event_loop: &ActiveEventLoop, settings: Settings, one_device: bool, scene: Option<Scene>) -> AppResult<Self> {
+    fn new(event_loop: &ActiveEventLoop, settings: Settings, one_device: bool, scene: Option<Scene>, world: Option<(std::path::PathBuf, loam_core::WorldFile)>) -> AppResult<Self> {
         let Opened { screen, adapter_line, sim_device, sim_queue } = window::open(event_loop, one_device)?;
         let (device, queue) = (&screen.device, &screen.queue);
         let renderer = Renderer::new(device, screen.config.format).map_err(AppError::run)?;
@@ -151,7 +182,12 @@ impl Running {
         let mut stats = Stats::new(adapter_line, batches.timestamps(), state.total_mass());
         stats.overlay.sources = sources;
         stats.overlay.scene = name.map(|n| scene_line(&n, state.size()));
-        Ok(Self {
+        let (autosave, recovery, note) = Autosave::start(super::autosave::folder());
+        if let Some(note) = note {
+            log::warn!("{note}");
+            stats.overlay.message = Some(note);
+        }
+        let mut running = Self {
             screen,
             egui,
             renderer,
@@ -170,7 +206,29 @@ impl Running {
             pointer: Pointer::default(),
             host: HostMass::new(state.mass),
             pacing: Pacing::new(),
-        })
+            history: History::default(),
+            hold_kept: false,
+            opened: None,
+            world_path: super::DEFAULT_WORLD_FILE.to_string(),
+            autosave,
+            recovery,
+            changed: false,
+            screenshot: false,
+            recording: None,
+            record_every: super::capture::DEFAULT_RECORD_EVERY,
+            help: false,
+            section_velocity: None,
+            section_awake: None,
+        };
+        if let Some((path, file)) = world {
+            running.restore(&file)?;
+            let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            running.stats.overlay.scene = Some(scene_line(&name, file.state.size()));
+            running.world_path = path.display().to_string();
+            running.opened = Some((name, file));
+            running.scene = None;
+        }
+        Ok(running)
     }
 
     /// Between events: the simulation and the tools, the turntable, then a frame when
@@ -179,12 +237,14 @@ impl Running {
         let now = Instant::now();
         let tick_s = self.pacing.tick(now);
         self.simulate(tick_s)?;
+        self.autosave_tick(now)?;
         self.stats.overlay.asleep = self.batches.asleep();
         if self.settings.turntable {
             self.camera.orbit(pacing::TURNTABLE_RAD_PER_S * tick_s as f32, 0.0);
             self.pacing.redraw = true;
         }
-        let wanted = self.settings.every_frame || self.stats.due();
+        let record_due = self.recording.as_ref().is_some_and(|r| self.batches.idle() && self.batches.world().steps() == r.next_step);
+        let wanted = self.settings.every_frame || self.stats.due() || record_due || self.screenshot;
         let costly = self.batches.busy() && self.stats.overlay.submit_to_idle_ms > pacing::COSTLY_DRAW_MS;
         if self.pacing.frame_due(now, wanted, costly) {
             self.screen.window.request_redraw();

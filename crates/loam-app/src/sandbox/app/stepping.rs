@@ -45,6 +45,7 @@ impl Running {
         }
         if self.batches.idle() {
             if std::mem::take(&mut self.clear_sources) {
+                self.checkpoint("clear sources")?;
                 self.set_sources(Vec::new())?;
                 self.grip = None;
                 self.set_bodies(&[])?;
@@ -58,7 +59,8 @@ impl Running {
     }
 
     /// A batch landed: its mass goes to the view and the statistics.
-    fn land(&mut self, landed: Landed) {
+    pub(super) fn land(&mut self, landed: Landed) {
+        self.changed = true;
         self.stats.batch(&landed, self.batches.step_wall_ms());
         if !self.batches.world().bodies().is_empty() {
             let (device, queue) = (&self.screen.device, &self.screen.queue);
@@ -88,6 +90,10 @@ impl Running {
             if bodies.len() >= loam_core::body::MAX_BODIES {
                 self.stats.overlay.message = Some(format!("at most {} bodies: X clears them", loam_core::body::MAX_BODIES));
                 return Ok(());
+            }
+            if !std::mem::replace(&mut self.hold_kept, true) {
+                self.checkpoint("body")?;
+                bodies = self.batches.world().bodies().to_vec();
             }
             let grip = Grip::new(self.settings.brush_radius, self.pointer.shift);
             bodies.push(grip.place(h, size));
@@ -133,13 +139,25 @@ impl Running {
             return Ok(());
         }
         let s = &self.settings;
-        let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount, invert: self.pointer.shift };
+        let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount, invert: self.pointer.shift, cube: s.brush_cube };
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let size = self.view.size();
         let Some(action) = self.tools.tick(Instant::now(), brush, hit, size[1]) else { return Ok(()) };
+        // One undo step per press, however many edits the held button makes.
+        if !std::mem::replace(&mut self.hold_kept, true) {
+            let what = match action {
+                Action::Brush(e) if e.pour => "pour",
+                Action::Brush(_) => "dig",
+                Action::Rock { add: true, .. } => "rock",
+                Action::Rock { add: false, .. } => "clear rock",
+                Action::Source { .. } => "source",
+            };
+            self.checkpoint(what)?;
+        }
+        self.changed = true;
         match action {
             Action::Brush(edit) => self.brush(edit)?,
-            Action::Rock { centre, radius, add } => self.rock(centre, radius, add)?,
+            Action::Rock { centre, radius, add, cube } => self.rock(centre, radius, add, cube)?,
             Action::Source { centre } => {
                 // One source a click, however long the button is held.
                 self.tools.release();
@@ -170,8 +188,12 @@ impl Running {
 
     /// Rock made (`add`) or cleared in a ball: the world's state is read back, edited (its sand
     /// pushed up out of the new rock, none lost) and written again; the rock is meshed again.
-    fn rock(&mut self, centre: Vec3, radius: f32, add: bool) -> AppResult<()> {
-        let shape = Shape::Sphere { centre: centre.to_array(), radius };
+    fn rock(&mut self, centre: Vec3, radius: f32, add: bool, cube: bool) -> AppResult<()> {
+        let shape = if cube {
+            Shape::Box { min: (centre - radius).to_array(), max: (centre + radius).to_array() }
+        } else {
+            Shape::Sphere { centre: centre.to_array(), radius }
+        };
         let start = Instant::now();
         match self.batches.edit_rock(&shape, add)? {
             RockEdit::Unchanged => {}
@@ -221,6 +243,7 @@ impl Running {
         self.clear_sources |= actions.clear_sources;
         if actions.default_drop {
             self.scene = None;
+            self.opened = None;
             self.reset = true;
         }
         if actions.step {
@@ -230,7 +253,48 @@ impl Running {
         if actions.reset_camera {
             self.camera = OrbitCamera::framing(self.view.size());
         }
+        if let Some(restore) = actions.recovery {
+            self.answer_recovery(restore)?;
+        }
+        if actions.save {
+            self.save(self.world_path.clone().into())?;
+        }
+        if actions.load {
+            self.load(self.world_path.clone().into())?;
+        }
+        if actions.undo {
+            self.undo()?;
+        }
+        if actions.redo {
+            self.redo()?;
+        }
+        if actions.screenshot {
+            self.screenshot = true;
+            self.pacing.redraw = true;
+        }
+        if actions.record {
+            self.toggle_recording();
+        }
         self.apply_settings()
+    }
+
+    /// Starts a recording (its first frame this step) or stops the one in progress.
+    pub(super) fn toggle_recording(&mut self) {
+        if let Some(r) = self.recording.take() {
+            self.batches.set_step_limit(None);
+            self.stats.overlay.message = Some(format!("recorded {} frames in {}", r.frames, r.folder.display()));
+            return;
+        }
+        let steps = self.batches.world().steps();
+        match super::super::capture::Recording::start(self.record_every, steps) {
+            Ok(r) => {
+                self.batches.set_step_limit(Some(r.next_step));
+                self.stats.overlay.message = Some(format!("recording into {}", r.folder.display()));
+                self.recording = Some(r);
+                self.pacing.redraw = true;
+            }
+            Err(e) => self.stats.overlay.message = Some(format!("cannot record: {}", e.one_line())),
+        }
     }
 
     /// Applies changed settings: new parameters, or a new world for a reset or a new grid size.
@@ -248,9 +312,17 @@ impl Running {
         self.stats.overlay.message = None;
         let new_grid = self.settings.grid != self.applied.grid;
         if new_grid || std::mem::take(&mut self.reset) {
+            self.checkpoint(if new_grid { "new grid" } else { "reset" })?;
             if new_grid {
                 // A grid size from the panel: the default drop in it.
                 self.scene = None;
+                self.opened = None;
+            }
+            if let Some((name, file)) = self.opened.clone() {
+                // A reset after a world file was loaded goes back to that file.
+                self.restore(&file)?;
+                self.stats.overlay.scene = Some(scene_line(&name, file.state.size()));
+                return Ok(());
             }
             let Opening { name, state, exchange, bodies } = Opening::of(self.scene.as_ref(), self.settings.grid);
             let size_changed = state.size() != self.view.size();

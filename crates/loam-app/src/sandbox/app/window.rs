@@ -21,6 +21,8 @@ pub struct Screen {
     pub device: wgpu::Device,
     /// Its queue.
     pub queue: wgpu::Queue,
+    /// Whether its frames can be copied out (screenshots and recordings).
+    pub readable: bool,
 }
 
 /// A window just opened: its screen, the adapter's name, and the simulation's device.
@@ -52,6 +54,10 @@ pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened>
         config.format = *f;
     }
     config.present_mode = wgpu::PresentMode::AutoVsync;
+    let readable = surface.get_capabilities(&adapter).usages.contains(wgpu::TextureUsages::COPY_SRC);
+    if readable {
+        config.usage |= wgpu::TextureUsages::COPY_SRC;
+    }
     surface.configure(&device, &config);
     let second = if one_device { None } else { Some(pollster::block_on(loam_core::gpu::device::request_device(&adapter))) };
     let (sim_device, sim_queue) = match second {
@@ -63,7 +69,7 @@ pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened>
         None => (device.clone(), queue.clone()),
     };
     let adapter_line = loam_core::adapter_line(&adapter.get_info());
-    Ok(Opened { screen: Screen { window, surface, config, device, queue }, adapter_line, sim_device, sim_queue })
+    Ok(Opened { screen: Screen { window, surface, config, device, queue, readable }, adapter_line, sim_device, sim_queue })
 }
 
 impl Screen {

@@ -1,0 +1,172 @@
+//! Keeping worlds and going back to them: the world before each edit for undo and redo, saving
+//! and loading world files (Ctrl+S, Ctrl+O, a file dropped on the window or given on the
+//! command line), the autosave and its restore after a crash, and a clean exit.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use loam_core::WorldFile;
+use loam_render::OrbitCamera;
+use winit::event_loop::ActiveEventLoop;
+
+use super::super::history::Snapshot;
+use super::stepping::HostMass;
+use super::{scene_line, Running};
+use crate::error::AppResult;
+
+/// The name a world loaded from `path` shows in the panel.
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+impl Running {
+    /// The world as it stands (the batch in flight landed first, its mass shown).
+    fn world_file(&mut self) -> AppResult<WorldFile> {
+        let (file, landed) = self.batches.snapshot()?;
+        if let Some(landed) = landed {
+            self.land(landed);
+        }
+        Ok(file)
+    }
+
+    /// Keeps the world before an edit (`what`) for undo.
+    pub(super) fn checkpoint(&mut self, what: &'static str) -> AppResult<()> {
+        let file = self.world_file()?;
+        self.history.push(Snapshot { what, bytes: file.to_bytes() });
+        self.changed = true;
+        Ok(())
+    }
+
+    /// Goes back to the world before the last edit (Ctrl+Z).
+    pub(super) fn undo(&mut self) -> AppResult<()> {
+        if self.history.undo_len() == 0 {
+            self.stats.overlay.message = Some("nothing to undo".into());
+            return Ok(());
+        }
+        let now = Snapshot { what: "", bytes: self.world_file()?.to_bytes() };
+        let back = self.history.undo(now).expect("checked above");
+        self.restore(&WorldFile::from_bytes(&back.bytes)?)?;
+        self.stats.overlay.message = Some(format!("undid {}", back.what));
+        Ok(())
+    }
+
+    /// Goes forward to the world the last undo left (Ctrl+Y, Ctrl+Shift+Z).
+    pub(super) fn redo(&mut self) -> AppResult<()> {
+        if self.history.redo_len() == 0 {
+            self.stats.overlay.message = Some("nothing to redo".into());
+            return Ok(());
+        }
+        let now = Snapshot { what: "", bytes: self.world_file()?.to_bytes() };
+        let forward = self.history.redo(now).expect("checked above");
+        self.restore(&WorldFile::from_bytes(&forward.bytes)?)?;
+        self.stats.overlay.message = Some(format!("redid {}", forward.what));
+        Ok(())
+    }
+
+    /// Runs `file`'s world from here on: the simulation, the view, the mass account and the
+    /// panel's parameters. Fails, changing nothing, where its world cannot be made.
+    pub(super) fn restore(&mut self, file: &WorldFile) -> AppResult<()> {
+        self.batches.load(file)?;
+        let state = &file.state;
+        let size_changed = state.size() != self.view.size();
+        let (device, queue) = (&self.screen.device, &self.screen.queue);
+        self.view.restart(device, queue, state.size(), &state.mass)?;
+        self.view.set_rock(device, queue, state.solid());
+        self.view.set_bodies(device, queue, &file.bodies);
+        self.grip = None;
+        self.stats.restart_from(state.total_mass(), file.exchanged);
+        self.stats.overlay.sources = file.exchange.sources.len();
+        self.settings.take_params(&file.params);
+        self.batches.set_params(file.params.clone(), self.settings.max_steps)?;
+        if size_changed {
+            self.camera = OrbitCamera::framing(state.size());
+        }
+        if let Some(r) = &mut self.recording {
+            r.next_step = file.steps;
+        }
+        self.applied = self.settings.clone();
+        self.host = HostMass::new(state.mass.clone());
+        self.pacing.redraw = true;
+        Ok(())
+    }
+
+    /// Saves the world to `path` (Ctrl+S, the Save button).
+    pub(super) fn save(&mut self, path: PathBuf) -> AppResult<()> {
+        let file = self.world_file()?;
+        let bytes = file.to_bytes();
+        self.stats.overlay.message = Some(match crate::files::write_atomic(&path, &bytes) {
+            Ok(()) => format!("saved {} ({} KiB, step {})", path.display(), bytes.len().div_ceil(1024), file.steps),
+            Err(e) => format!("not saved: {}", e.one_line()),
+        });
+        Ok(())
+    }
+
+    /// Loads the world file at `path` (Ctrl+O, the Load button, a file dropped on the window):
+    /// the world before it is kept for undo, and Reset goes back to the file. A file that is not
+    /// a world this Loam loads changes nothing and says why.
+    pub(super) fn load(&mut self, path: PathBuf) -> AppResult<()> {
+        let file = match WorldFile::read(&path) {
+            Ok(f) => f,
+            Err(e) => {
+                self.stats.overlay.message = Some(format!("not loaded: {e}"));
+                return Ok(());
+            }
+        };
+        self.checkpoint("load")?;
+        if let Err(e) = self.restore(&file) {
+            self.stats.overlay.message = Some(format!("not loaded: {}", e.one_line()));
+            return Ok(());
+        }
+        let name = file_name(&path);
+        self.stats.overlay.scene = Some(scene_line(&name, file.state.size()));
+        self.stats.overlay.message = Some(format!("loaded {} (step {})", path.display(), file.steps));
+        self.world_path = path.display().to_string();
+        self.opened = Some((name, file));
+        self.scene = None;
+        Ok(())
+    }
+
+    /// Writes the autosave when one is due and the world changed since the last, between
+    /// batches (never while a restore is offered: that would overwrite what it offers).
+    pub(super) fn autosave_tick(&mut self, now: Instant) -> AppResult<()> {
+        let due = self.autosave.as_ref().is_some_and(|a| a.due(now));
+        if due && self.changed && self.recovery.is_none() && self.batches.idle() {
+            self.write_autosave()?;
+        }
+        Ok(())
+    }
+
+    fn write_autosave(&mut self) -> AppResult<()> {
+        let bytes = self.world_file()?.to_bytes();
+        if let Some(a) = self.autosave.as_mut() {
+            match a.write(&bytes) {
+                Ok(path) => log::info!("autosaved {} ({} KiB)", path.display(), bytes.len().div_ceil(1024)),
+                Err(e) => self.stats.overlay.message = Some(format!("autosave failed: {e}")),
+            }
+        }
+        self.changed = false;
+        Ok(())
+    }
+
+    /// The answer to the restore offered after a crash: the autosave loaded, or left alone.
+    pub(super) fn answer_recovery(&mut self, restore: bool) -> AppResult<()> {
+        let Some(r) = self.recovery.take() else { return Ok(()) };
+        if restore {
+            self.load(r.path)?;
+        }
+        Ok(())
+    }
+
+    /// Closes the sandbox: the autosave written and its lock released (a clean exit offers no
+    /// restore next time).
+    pub(super) fn quit(&mut self, event_loop: &ActiveEventLoop) -> AppResult<()> {
+        if self.autosave.is_some() && self.recovery.is_none() {
+            self.write_autosave()?;
+        }
+        if let Some(a) = self.autosave.take() {
+            a.finish();
+        }
+        event_loop.exit();
+        Ok(())
+    }
+}
