@@ -288,6 +288,51 @@ fn the_books_stay_exact_with_sources_and_sinks_across_new_sources_and_rock() {
 }
 
 #[test]
+fn a_snapshot_loaded_again_undoes_every_edit_exactly_and_the_books_go_on_from_it() {
+    use loam_core::{Exchange, Shape, Sink, Source, WorldFile};
+    let Some((_turn, ctx)) = device_turn() else { return };
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut state = loam_core::State::new([24, 24, 24]).unwrap();
+    state.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();
+    state.add_sphere([12.0, 12.0, 12.0], 3.0, 1.0).unwrap();
+    let mut batches = Batches::new(device.clone(), queue.clone(), &state, SimParams::default(), 2).unwrap();
+    let source = Source { region: Shape::Sphere { centre: [6.0, 18.0, 6.0], radius: 2.0 }, rate: 20.0, velocity: [0.0; 3] };
+    batches.set_exchange(Exchange { sources: vec![source.clone()], sinks: vec![Sink { min: [20, 0, 20], max: [23, 1, 23] }] }).unwrap();
+    for _ in 0..3 {
+        run_batch(&mut batches).expect("a batch ran");
+    }
+    let (before, landed) = batches.snapshot().unwrap();
+    assert!(landed.is_none(), "nothing was in flight");
+    assert!(before.exchanged.poured > 0 && before.exchanged.drained > 0, "{:?}", before.exchanged);
+    let bytes = before.to_bytes();
+    // Edits of every kind: a stroke, rock, a second source, a body.
+    let stroke = loam_core::Stroke::sphere(state.size(), [12.0, 6.0, 12.0], 4.0, 1.0, false).unwrap().unwrap();
+    batches.brush(&stroke).unwrap();
+    assert!(matches!(batches.edit_rock(&Shape::Sphere { centre: [16.0, 3.0, 8.0], radius: 3.0 }, true).unwrap(), RockEdit::Done { .. }));
+    let mut ex = batches.exchange();
+    ex.sources.push(Source { region: Shape::Sphere { centre: [18.0, 18.0, 18.0], radius: 2.0 }, ..source });
+    batches.set_exchange(ex).unwrap();
+    batches.set_bodies(&[loam_core::Body::new(loam_core::BodyShape::Sphere { radius: 2.0 }, [8.0, 8.0, 16.0])]).unwrap();
+    run_batch(&mut batches).expect("a batch ran");
+    assert_ne!(batches.read_state().unwrap(), before.state);
+    // Undo: the world file's bytes loaded again give the world before the edits, bit for bit.
+    let undone = WorldFile::from_bytes(&bytes).unwrap();
+    batches.load(&undone).unwrap();
+    let (again, _) = batches.snapshot().unwrap();
+    assert_eq!(again, before, "the world before the edits, mass to the unit, with its sources, bodies and books");
+    assert_eq!(again.to_bytes(), bytes);
+    // The books go on from the file: the drift line reads 0 after more steps.
+    let mut stats = Stats::new("test".into(), false, 0);
+    stats.restart_from(undone.state.total_mass(), undone.exchanged);
+    for _ in 0..2 {
+        let landed = run_batch(&mut batches).expect("a batch ran");
+        stats.batch(&landed, 0.0);
+        stats.refresh(&landed.mass, 0, 0, std::time::Instant::now());
+        assert_eq!(stats.overlay.drift_units(), 0, "after a load ({:?})", landed.exchanged);
+    }
+}
+
+#[test]
 fn a_frame_of_the_terrain_scene_shows_its_rock_in_the_rock_colour() {
     let Some((_turn, ctx)) = device_turn() else { return };
     let (device, queue) = (&ctx.device, &ctx.queue);

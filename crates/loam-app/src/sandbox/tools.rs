@@ -143,6 +143,8 @@ impl Edit {
 #[derive(Clone, Debug, Default)]
 pub struct ToolState {
     held: Option<Held>,
+    /// A press let go before any edit was made (a quick click): its dose is still owed once.
+    click: Option<Held>,
 }
 
 #[derive(Copy, Clone, Debug)]
@@ -151,17 +153,21 @@ struct Held {
     counted: Instant,
     /// Held time not yet turned into an edit.
     owed: Duration,
+    /// An edit was made during this press.
+    edited: bool,
 }
 
 impl ToolState {
     /// The button went down at `now`.
     pub fn press(&mut self, now: Instant) {
-        self.held = Some(Held { counted: now, owed: TOOL_PERIOD });
+        self.held = Some(Held { counted: now, owed: TOOL_PERIOD, edited: false });
+        self.click = None;
     }
 
     /// The button went up: nothing more is owed.
     pub fn release(&mut self) {
-        self.held = None;
+        // A click shorter than a tick still makes its one edit, on the next tick.
+        self.click = self.held.take().filter(|h| !h.edited);
     }
 
     /// Whether the button is held.
@@ -174,6 +180,10 @@ impl ToolState {
     /// and starts owing again. `None` with the button up, with nothing over the soil, or under a
     /// dose owed. Call it when an edit can be applied right away.
     pub fn tick(&mut self, now: Instant, brush: Brush, hit: Option<Vec3>, height: u32) -> Option<Action> {
+        if self.held.is_none() {
+            let click = self.click.take()?;
+            return Edit::at(brush, hit?, click.owed.as_nanos() as f32 / TOOL_PERIOD.as_nanos() as f32, height);
+        }
         let held = self.held.as_mut()?;
         held.owed += now.saturating_duration_since(held.counted);
         held.counted = now;
@@ -183,6 +193,7 @@ impl ToolState {
         }
         let edit = Edit::at(brush, hit?, held.owed.as_nanos() as f32 / TOOL_PERIOD.as_nanos() as f32, height)?;
         held.owed = Duration::ZERO;
+        held.edited = true;
         Some(edit)
     }
 }
@@ -341,5 +352,22 @@ pub(super) mod tests {
         assert!(c > r, "a cube holds more than its inscribed ball ({c} against {r})");
         let rock = Edit::at(Brush { cube: true, tool: Tool::Rock, ..POUR }, centre, 1.0, 16);
         assert_eq!(rock, Some(Action::Rock { centre, radius: POUR.radius, add: true, cube: true }));
+    }
+
+    #[test]
+    fn a_click_let_go_before_the_first_tick_still_makes_its_one_edit() {
+        let hit = Some(Vec3::new(16.0, 3.5, 16.0));
+        let (t0, mut tools) = (Instant::now(), ToolState::default());
+        tools.press(t0);
+        tools.release();
+        assert!(!tools.is_held());
+        let edit = tools.tick(t0 + Duration::from_millis(30), POUR, hit, 32).and_then(Action::brush);
+        assert_eq!(edit.map(|e| e.amount), Some(POUR.strength), "one dose");
+        assert_eq!(tools.tick(t0 + Duration::from_secs(1), POUR, hit, 32), None, "and only one");
+        // A press that made its edit owes nothing after it is let go.
+        tools.press(t0);
+        assert!(tools.tick(t0, POUR, hit, 32).is_some());
+        tools.release();
+        assert_eq!(tools.tick(t0 + Duration::from_secs(1), POUR, hit, 32), None);
     }
 }
