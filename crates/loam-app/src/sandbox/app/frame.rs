@@ -116,6 +116,7 @@ impl Running {
                     self.batches.set_step_limit(None);
                     return Ok(());
                 }
+                log::info!("recorded {} at step {}", path.display(), r.next_step);
                 r.wrote();
                 self.batches.set_step_limit(Some(r.next_step));
             }
