@@ -187,6 +187,33 @@ fn surface_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0
     return vec4<f32>(sand_colour(in.world.y) * light(in.normal, front), 1.0);
 }
 
+// ---- the sand's surface coloured by speed: the voxel its position rounds to, from the volume the
+// host fills (0 at rest to 1 at the top of the ramp), on the cross-section's ramp ---------------
+
+@group(1) @binding(0) var speed_volume: texture_3d<f32>;
+
+/// Dark blue at rest, through teal and yellow, to white at the top (linear RGB).
+fn speed_colour(t: f32) -> vec3<f32> {
+    var stops = array<vec3<f32>, 5>(
+        vec3<f32>(0.012, 0.021, 0.156), vec3<f32>(0.012, 0.262, 0.305), vec3<f32>(0.188, 0.578, 0.102),
+        vec3<f32>(0.955, 0.716, 0.045), vec3<f32>(1.0, 0.955, 0.831),
+    );
+    let x = clamp(t, 0.0, 1.0) * 4.0;
+    let i = min(u32(floor(x)), 3u);
+    return mix(stops[i], stops[i + 1u], x - f32(i));
+}
+
+@fragment
+fn surface_speed_fs(in: SurfaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if cut_away(in.world) {
+        discard;
+    }
+    let size = vec3<i32>(textureDimensions(speed_volume));
+    let v = clamp(vec3<i32>(round(in.world)), vec3<i32>(0), size - 1);
+    let t = textureLoad(speed_volume, v, 0).r;
+    return vec4<f32>(speed_colour(t) * light(in.normal, front), 1.0);
+}
+
 // ---- rock: its surface, meshed once on the host, drawn with surface_vs in the rock's colour -----
 
 @fragment

@@ -110,6 +110,20 @@ pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
 /// sees it into a `size` offscreen target; returns its RGBA8 rows (top first) and the surface's
 /// counts. The frame is recorded under a validation error scope.
 pub fn draw_frame(device: &wgpu::Device, queue: &wgpu::Queue, world: &World, iso: f32, frame: &Frame, size: [u32; 2]) -> AppResult<(Vec<u8>, SurfaceCounts)> {
+    draw_frame_with(device, queue, world, iso, frame, size, |_| Ok(()))
+}
+
+/// [`draw_frame`], with `setup` given the renderer first (a cross-section's image, a speed
+/// volume).
+pub fn draw_frame_with(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    world: &World,
+    iso: f32,
+    frame: &Frame,
+    size: [u32; 2],
+    setup: impl FnOnce(&mut Renderer) -> loam_render::Result<()>,
+) -> AppResult<(Vec<u8>, SurfaceCounts)> {
     // The surface is extracted on the GPU and drawn from its buffers; only its counts come back.
     let surface_pipelines = SurfacePipelines::new(device, world.texture_layout());
     let mut surface = Surface::new(device, world.size(), 1 << 16)?;
@@ -122,6 +136,7 @@ pub fn draw_frame(device: &wgpu::Device, queue: &wgpu::Queue, world: &World, iso
     }
     let rock = (!vertices.is_empty()).then(|| GpuMesh::from_vertices(device, queue, bytemuck::cast_slice(&vertices)));
     let mut renderer = Renderer::new(device, OffscreenTarget::FORMAT).map_err(AppError::run)?;
+    setup(&mut renderer).map_err(AppError::run)?;
     let target = OffscreenTarget::new(device, size);
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.render.frame") });
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -115,6 +115,9 @@ pub struct Frame {
     /// A cross-section: the surfaces beyond the plane are cut away and the plane shows the
     /// image given to [`Renderer::set_section_image`].
     pub section: Option<Section>,
+    /// Colour the sand's surface by the speed given to [`Renderer::set_speed_volume`] rather
+    /// than by altitude (while a volume is set).
+    pub colour_by_speed: bool,
 }
 
 /// A cross-section's plane: across `axis` (0 x, 1 y, 2 z) through the voxel centres at `at`.
@@ -156,6 +159,7 @@ impl Frame {
             ground: true,
             bounding_box: true,
             section: None,
+            colour_by_speed: false,
         }
     }
 }
@@ -233,13 +237,16 @@ pub struct Renderer {
     layout: wgpu::PipelineLayout,
     depth: Option<(wgpu::TextureView, [u32; 2])>,
     /// The cross-section's image and its pipeline, made when first given.
-    section: Option<SectionImage>,
+    section: Option<Textured>,
+    /// The speed per voxel the surface can be coloured by, and its pipeline, made when first given.
+    speed: Option<Textured>,
     frame_layout: wgpu::BindGroupLayout,
 }
 
-/// A cross-section's image on the GPU, and the pipeline that draws it on its plane.
+/// A texture the host fills (the cross-section's image, the speed volume) and the pipeline that
+/// draws with it (its group 1).
 #[derive(Debug)]
-struct SectionImage {
+struct Textured {
     texture: wgpu::Texture,
     group: wgpu::BindGroup,
     pipeline: wgpu::RenderPipeline,
@@ -269,7 +276,7 @@ impl Renderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Validation(e.to_string()));
         }
-        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None, section: None, frame_layout: bind_group_layout })
+        Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None, section: None, speed: None, frame_layout: bind_group_layout })
     }
 
     /// Sets the cross-section's image: `size` texels (columns along the first of
@@ -282,55 +289,72 @@ impl Renderer {
         }
         let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 };
         if self.section.as_ref().is_none_or(|s| s.texture.size() != extent) {
-            self.section = Some(self.section_image(device, extent)?);
+            let spec = PipelineSpec { label: "loam.render.section", vs: "section_vs", fs: "section_fs", buffers: &[], topology: wgpu::PrimitiveTopology::TriangleList, depth_write: true };
+            self.section = Some(self.textured(device, extent, wgpu::TextureDimension::D2, wgpu::TextureFormat::Rgba8UnormSrgb, spec)?);
         }
-        let texture = &self.section.as_ref().expect("made above").texture;
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            rgba,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * size[0]), rows_per_image: Some(size[1]) },
-            extent,
-        );
+        write_texels(queue, &self.section.as_ref().expect("made above").texture, rgba, 4);
         Ok(())
     }
 
-    fn section_image(&self, device: &wgpu::Device, extent: wgpu::Extent3d) -> Result<SectionImage> {
+    /// Sets the speed per voxel the surface is coloured by when [`Frame::colour_by_speed`]:
+    /// one byte a voxel of a grid of `size` (x fastest), 0 at rest to 255 at the top of the
+    /// ramp. A surface point takes the speed of the voxel its position rounds to, so the host
+    /// gives the empty voxels beside sand the speed of that sand.
+    pub fn set_speed_volume(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, size: [u32; 3], speed: &[u8]) -> Result<()> {
+        if size.contains(&0) || speed.len() != size.iter().map(|&s| s as usize).product::<usize>() {
+            return Err(RenderError::BadMesh(format!("a speed volume of {size:?} needs a byte a voxel, got {}", speed.len())));
+        }
+        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+        if self.speed.as_ref().is_none_or(|s| s.texture.size() != extent) {
+            let spec = PipelineSpec { label: "loam.render.surface_speed", fs: "surface_speed_fs", ..SURFACE };
+            self.speed = Some(self.textured(device, extent, wgpu::TextureDimension::D3, wgpu::TextureFormat::R8Unorm, spec)?);
+        }
+        write_texels(queue, &self.speed.as_ref().expect("made above").texture, speed, 1);
+        Ok(())
+    }
+
+    /// A texture of `extent` the fragment shader reads (group 1, binding 0) and the pipeline
+    /// `spec` that reads it.
+    fn textured(&self, device: &wgpu::Device, extent: wgpu::Extent3d, dimension: wgpu::TextureDimension, format: wgpu::TextureFormat, spec: PipelineSpec) -> Result<Textured> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("loam.render.section.image"),
+            label: Some(spec.label),
             size: extent,
             mip_level_count: 1,
             sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            dimension,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let image_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("loam.render.section.layout"),
+        let view_dimension = match dimension {
+            wgpu::TextureDimension::D3 => wgpu::TextureViewDimension::D3,
+            _ => wgpu::TextureViewDimension::D2,
+        };
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(spec.label),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension, multisampled: false },
                 count: None,
             }],
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("loam.render.section.group"),
-            layout: &image_layout,
+            label: Some(spec.label),
+            layout: &texture_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&texture.create_view(&Default::default())) }],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("loam.render.section.pipeline_layout"),
-            bind_group_layouts: &[Some(&self.frame_layout), Some(&image_layout)],
+            label: Some(spec.label),
+            bind_group_layouts: &[Some(&self.frame_layout), Some(&texture_layout)],
             immediate_size: 0,
         });
-        let spec = PipelineSpec { label: "loam.render.section", vs: "section_vs", fs: "section_fs", buffers: &[], topology: wgpu::PrimitiveTopology::TriangleList, depth_write: true };
         let pipeline = render_pipeline(device, &layout, &self.module, self.target_format, spec);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Validation(e.to_string()));
         }
-        Ok(SectionImage { texture, group, pipeline })
+        Ok(Textured { texture, group, pipeline })
     }
 
     /// The rock's pipeline, compiled on first use.
@@ -402,6 +426,7 @@ impl Renderer {
             true => None,
         };
         let section = self.section.as_ref().filter(|_| frame.section.is_some()).map(|s| (s.pipeline.clone(), s.group.clone()));
+        let speed = self.speed.as_ref().filter(|_| frame.colour_by_speed).map(|s| (s.pipeline.clone(), s.group.clone()));
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, width, height)));
         let depth = self.depth_view(device, target_size).clone();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -424,7 +449,13 @@ impl Renderer {
         // Front to back, so the depth test spares the fragment shaders of what is hidden.
         pass.set_bind_group(0, &self.bind_group, &[]);
         if let Some(m) = mesh {
-            pass.set_pipeline(&self.surface);
+            match &speed {
+                Some((pipeline, group)) => {
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(1, group, &[]);
+                }
+                None => pass.set_pipeline(&self.surface),
+            }
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.draw_indirect(m.indirect, m.indirect_offset);
         }
@@ -453,6 +484,17 @@ impl Renderer {
         }
         Ok(())
     }
+}
+
+/// Writes a whole texture of `texel_bytes` texels, x fastest, then y, then layers.
+fn write_texels(queue: &wgpu::Queue, texture: &wgpu::Texture, bytes: &[u8], texel_bytes: u32) {
+    let extent = texture.size();
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        bytes,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(texel_bytes * extent.width), rows_per_image: Some(extent.height) },
+        extent,
+    );
 }
 
 /// Checks a mesh's buffers: usages, and room for the draw arguments at an aligned offset.

@@ -367,3 +367,43 @@ fn a_frame_of_the_terrain_scene_shows_its_rock_in_the_rock_colour() {
     let bare_world = loam_core::World::new(device, queue, pipelines, &bare, scene.params.clone()).unwrap();
     assert_eq!(pixels(&draw(&bare_world, &frame)).iter().filter(|p| is_magenta(p)).count(), 0, "no rock, no rock pixels");
 }
+
+#[test]
+fn a_cross_section_draws_its_image_on_its_plane_and_a_speed_volume_colours_the_surface() {
+    let Some((_turn, ctx)) = device_turn() else { return };
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut state = loam_core::State::new([24, 16, 24]).unwrap();
+    state.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();
+    state.add_box([6.0, 4.0, 6.0], [17.0, 11.0, 17.0], 1.0).unwrap();
+    let pipelines = std::sync::Arc::new(loam_core::SimPipelines::new(device));
+    let world = loam_core::World::new(device, queue, pipelines, &state, SimParams::default()).unwrap();
+    let size = [320, 200];
+    let grid = state.size();
+    let frame = loam_render::Frame::new(grid, loam_render::OrbitCamera::framing(grid));
+    let pixels = |rgba: Vec<u8>| rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2]]).collect::<Vec<_>>();
+    let plain = pixels(crate::render::draw_frame(device, queue, &world, ISO, &frame, size).unwrap().0);
+    // A magenta image on a plane across x through the block: magenta where the plane shows.
+    let cut = loam_render::Frame { section: Some(super::section::plane(grid, 0, 0.5)), ..frame.clone() };
+    let [u, v] = loam_render::Section::image_axes(0);
+    let (w, h) = (grid[u], grid[v]);
+    let magenta: Vec<u8> = (0..w * h).flat_map(|_| [255, 0, 255, 255]).collect();
+    let drawn = pixels(crate::render::draw_frame_with(device, queue, &world, ISO, &cut, size, |r| r.set_section_image(device, queue, [w, h], &magenta)).unwrap().0);
+    let is_magenta = |p: &[u8; 3]| p[0] > 200 && p[1] < 30 && p[2] > 200;
+    let shown = drawn.iter().filter(|p| is_magenta(p)).count();
+    assert!(shown > drawn.len() / 50, "{shown} pixels of the plane's image");
+    assert_eq!(plain.iter().filter(|p| is_magenta(p)).count(), 0);
+    // A see-through image: the plane shows nothing, and the surfaces beyond it are cut away.
+    let clear: Vec<u8> = vec![0; (4 * w * h) as usize];
+    let cut_only = pixels(crate::render::draw_frame_with(device, queue, &world, ISO, &cut, size, |r| r.set_section_image(device, queue, [w, h], &clear)).unwrap().0);
+    assert_eq!(cut_only.iter().filter(|p| is_magenta(p)).count(), 0);
+    assert_ne!(cut_only, plain, "the half beyond the plane is cut away");
+    // The surface by speed: at rest it is the ramp's dark blue, not the sand's ochre.
+    let rest = vec![0u8; state.len()];
+    let by_speed = loam_render::Frame { colour_by_speed: true, ..frame.clone() };
+    let blue = pixels(crate::render::draw_frame_with(device, queue, &world, ISO, &by_speed, size, |r| r.set_speed_volume(device, queue, grid, &rest)).unwrap().0);
+    let changed: Vec<usize> = (0..plain.len()).filter(|&i| plain[i] != blue[i]).collect();
+    assert!(changed.len() > plain.len() / 20, "{} pixels of the surface", changed.len());
+    assert!(changed.iter().all(|&i| blue[i][2] >= blue[i][0]), "dark blue at rest");
+    assert!(changed.iter().all(|&i| plain[i][0] >= plain[i][2]), "ochre by altitude");
+}
+

@@ -159,6 +159,8 @@ pub struct Settings {
     pub section_at: f32,
     /// What its plane shows.
     pub section_shows: section::SectionShows,
+    /// The sand's surface is coloured by speed rather than altitude.
+    pub colour_by_speed: bool,
 }
 
 impl Default for Settings {
@@ -185,6 +187,7 @@ impl Default for Settings {
             section: section::SectionAxis::Off,
             section_at: 0.5,
             section_shows: section::SectionShows::Density,
+            colour_by_speed: false,
         }
     }
 }

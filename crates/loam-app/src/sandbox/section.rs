@@ -170,6 +170,38 @@ pub fn image(d: &SectionData, axis: usize, layer: u32, shows: SectionShows) -> (
     ([w, h], rgba)
 }
 
+/// The speed volume the surface is coloured by: a byte a voxel, 0 at rest to 255 at
+/// [`SPEED_SCALE`]; an empty voxel beside sand takes the fastest of its six neighbours', so the
+/// surface between them shows the sand's speed.
+pub fn speed_volume(size: [u32; 3], mass: &[u32], velocity: &[[i32; 4]]) -> Vec<u8> {
+    let [x, y, z] = size.map(|s| s as usize);
+    let byte = |c: [i32; 4]| {
+        let speed = ((c[0] as f32).powi(2) + (c[1] as f32).powi(2) + (c[2] as f32).powi(2)).sqrt() / VEL_ONE as f32;
+        (speed / SPEED_SCALE * 255.0).round().clamp(0.0, 255.0) as u8
+    };
+    let own: Vec<u8> = mass.iter().zip(velocity).map(|(&m, &v)| if m > 0 { byte(v) } else { 0 }).collect();
+    let mut out = own.clone();
+    for k in 0..z {
+        for j in 0..y {
+            for i in 0..x {
+                let at = i + x * (j + y * k);
+                if mass[at] > 0 {
+                    continue;
+                }
+                let mut best = 0;
+                for (di, dj, dk) in [(-1i64, 0i64, 0i64), (1, 0, 0), (0, -1, 0), (0, 1, 0), (0, 0, -1), (0, 0, 1)] {
+                    let (a, b, c) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+                    if a >= 0 && b >= 0 && c >= 0 && (a as usize) < x && (b as usize) < y && (c as usize) < z {
+                        best = best.max(own[a as usize + x * (b as usize + y * c as usize)]);
+                    }
+                }
+                out[at] = best;
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,5 +247,18 @@ mod tests {
         assert_eq!(&awake[0..4], &[60, 90, 170, 255], "sand in a sleeping brick");
         assert_eq!(&awake[28..32], &[245, 150, 40, 255], "sand in the awake brick 1 (x 4..8)");
         assert_eq!(&awake[4 * 5..4 * 5 + 4], &[90, 60, 30, 255], "empty voxel of the awake brick");
+    }
+
+    #[test]
+    fn the_speed_volume_gives_the_empty_voxels_beside_sand_its_speed() {
+        let size = [3, 3, 1];
+        let mut mass = vec![0u32; 9];
+        let mut vel = vec![[0i32; 4]; 9];
+        mass[4] = MASS_ONE;
+        vel[4] = [0, -10 * VEL_ONE, 0, 0];
+        let v = speed_volume(size, &mass, &vel);
+        assert_eq!(v[4], 128, "half the ramp: 10 of 20 voxels/s");
+        assert_eq!((v[1], v[3], v[5], v[7]), (128, 128, 128, 128), "its empty neighbours");
+        assert_eq!((v[0], v[8]), (0, 0), "diagonals are not neighbours");
     }
 }

@@ -188,6 +188,11 @@ fn panel_body(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Ve
     ui.add(egui::Slider::new(&mut s.brush_amount, 0.05..=1.0).text("brush strength"));
     ui.separator();
     ui.horizontal(|ui| {
+        ui.label("surface colour");
+        ui.selectable_value(&mut s.colour_by_speed, false, "altitude");
+        ui.selectable_value(&mut s.colour_by_speed, true, "speed");
+    });
+    ui.horizontal(|ui| {
         ui.label("cross-section");
         for axis in super::section::SectionAxis::ALL {
             ui.selectable_value(&mut s.section, axis, axis.name());

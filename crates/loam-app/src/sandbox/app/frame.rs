@@ -68,6 +68,15 @@ impl Running {
         }
         let mut frame = Frame::new(self.view.size(), self.camera);
         frame.bounding_box = true;
+        if self.settings.colour_by_speed {
+            if let Some(velocity) = self.section_velocity.as_deref().filter(|v| v.len() == self.host.mass.len()) {
+                if std::mem::take(&mut self.speed_changed) {
+                    let volume = section::speed_volume(self.view.size(), &self.host.mass, velocity);
+                    self.renderer.set_speed_volume(device, queue, self.view.size(), &volume).map_err(AppError::run)?;
+                }
+                frame.colour_by_speed = true;
+            }
+        }
         if let Some(axis) = self.settings.section.index() {
             let grid = self.view.size();
             let data = section::SectionData {
@@ -142,12 +151,15 @@ impl Running {
         let host = Instant::now();
         self.host.heights = Some(HeightField::from_mass(self.view.size(), &self.host.mass, self.batches.world().solid(), ISO));
         self.stats.overlay.rock_triangles = self.view.rock_triangles();
-        if self.settings.section != section::SectionAxis::Off {
-            match self.settings.section_shows {
-                section::SectionShows::Speed => self.section_velocity = self.batches.velocity()?.or(self.section_velocity.take()),
-                section::SectionShows::Awake => self.section_awake = self.batches.awake_bricks()?.or(self.section_awake.take()),
-                section::SectionShows::Density => {}
+        let shows = (self.settings.section != section::SectionAxis::Off).then_some(self.settings.section_shows);
+        if self.settings.colour_by_speed || shows == Some(section::SectionShows::Speed) {
+            if let Some(v) = self.batches.velocity()? {
+                self.section_velocity = Some(v);
+                self.speed_changed = true;
             }
+        }
+        if shows == Some(section::SectionShows::Awake) {
+            self.section_awake = self.batches.awake_bricks()?.or(self.section_awake.take());
         }
         self.stats.refresh(&self.host.mass, self.batches.world().steps(), triangles, host);
         Ok(())

@@ -160,6 +160,8 @@ struct Running {
     /// The velocity and the awake bricks the cross-section shows, as of the last refresh.
     section_velocity: Option<Vec<[i32; 4]>>,
     section_awake: Option<Vec<u32>>,
+    /// The velocity was read again since the speed volume was made.
+    speed_changed: bool,
 }
 
 impl Running {
@@ -219,6 +221,7 @@ impl Running {
             help: false,
             section_velocity: None,
             section_awake: None,
+            speed_changed: false,
         };
         if let Some((path, file)) = world {
             running.restore(&file)?;
