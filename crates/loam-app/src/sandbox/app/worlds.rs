@@ -39,27 +39,26 @@ impl Running {
 
     /// Goes back to the world before the last edit (Ctrl+Z).
     pub(super) fn undo(&mut self) -> AppResult<()> {
-        if self.history.undo_len() == 0 {
-            self.stats.overlay.message = Some("nothing to undo".into());
-            return Ok(());
-        }
-        let now = Snapshot { what: "", bytes: self.world_file()?.to_bytes() };
-        let back = self.history.undo(now).expect("checked above");
-        self.restore(&WorldFile::from_bytes(&back.bytes)?)?;
-        self.stats.overlay.message = Some(format!("undid {}", back.what));
-        Ok(())
+        self.travel(true)
     }
 
     /// Goes forward to the world the last undo left (Ctrl+Y, Ctrl+Shift+Z).
     pub(super) fn redo(&mut self) -> AppResult<()> {
-        if self.history.redo_len() == 0 {
-            self.stats.overlay.message = Some("nothing to redo".into());
+        self.travel(false)
+    }
+
+    /// Loads the world an undo (`back`) or a redo goes to, keeping the world now for the way
+    /// back.
+    fn travel(&mut self, back: bool) -> AppResult<()> {
+        let (left, verb) = if back { (self.history.undo_len(), "undo") } else { (self.history.redo_len(), "redo") };
+        if left == 0 {
+            self.stats.overlay.message = Some(format!("nothing to {verb}"));
             return Ok(());
         }
         let now = Snapshot { what: "", bytes: self.world_file()?.to_bytes() };
-        let forward = self.history.redo(now).expect("checked above");
-        self.restore(&WorldFile::from_bytes(&forward.bytes)?)?;
-        self.stats.overlay.message = Some(format!("redid {}", forward.what));
+        let to = if back { self.history.undo(now) } else { self.history.redo(now) }.expect("checked above");
+        self.restore(&WorldFile::from_bytes(&to.bytes)?)?;
+        self.stats.overlay.message = Some(format!("{} {}", if back { "undid" } else { "redid" }, to.what));
         Ok(())
     }
 
