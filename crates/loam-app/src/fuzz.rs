@@ -24,7 +24,8 @@ fn check_npy(bytes: &[u8]) {
     let Ok(a) = parse_npy(p, bytes) else { return };
     let count: usize = a.shape.iter().product();
     assert_eq!(a.data.len(), count, "data matches the shape");
-    assert!(a.data.len() * 4 <= bytes.len(), "{} values from {} bytes", a.data.len(), bytes.len());
+    // A value takes at least a byte (bool and uint8 arrays, for rock; four or eight for floats).
+    assert!(a.data.len() <= bytes.len(), "{} values from {} bytes", a.data.len(), bytes.len());
     if let Ok((size, density)) = density_from_npy(p, &a) {
         assert_eq!(density.len(), count);
         if let Ok(state) = State::from_densities(size, &density) {

@@ -261,7 +261,7 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
     if series_due {
         output_at(0, &sim)?;
     }
-    // Without --every, the VTK output is the last step's alone.
+    // Without --every, the VTK series is the start and the end.
     let every = series_due.then_some(args.every.unwrap_or(steps.max(1)));
     run_steps(
         &mut sim,

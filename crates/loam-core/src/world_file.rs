@@ -34,6 +34,10 @@ pub const WORLD_FILE_MAGIC: &[u8; 8] = b"LOAMWRLD";
 pub const WORLD_FILE_VERSION: u32 = 1;
 /// The extension world files take.
 pub const WORLD_FILE_EXTENSION: &str = "loam";
+/// Most sources and sinks a world file holds (each is checked against the whole grid on loading).
+pub const MAX_EXCHANGES: usize = 4096;
+/// Largest poured or drained count a world file holds: room to count on for 2^62 units.
+const MAX_COUNTED: u64 = 1 << 62;
 
 /// Everything a world file holds.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,9 +122,18 @@ impl WorldFile {
         }
         let header: Header = serde_json::from_slice(header).map_err(|e| bad(format!("its header is not valid: {e}")))?;
         crate::state::check_size(header.size)?;
+        if header.sources.len() + header.sinks.len() > MAX_EXCHANGES {
+            return Err(bad(format!("{} sources and sinks: a world file holds at most {MAX_EXCHANGES}", header.sources.len() + header.sinks.len())));
+        }
         let n = crate::state::voxel_count(header.size);
         let expected = n as u64 * 20 + n.div_ceil(8) as u64;
+        // The fields and the state made of them are held together for a moment: refused before
+        // inflating when the host cannot hold both (a small file can inflate a thousandfold).
+        if let Some(available) = crate::memory::available_host_memory().filter(|&a| 2 * expected > a) {
+            return Err(Error::HostMemory { what: "the world file's grid", bytes: 2 * expected, available: Some(available) });
+        }
         let mut raw = Vec::new();
+        raw.try_reserve_exact(expected as usize).map_err(|_| Error::HostMemory { what: "the world file's fields", bytes: expected, available: None })?;
         flate2::read::ZlibDecoder::new(fields)
             .take(expected + 1)
             .read_to_end(&mut raw)
@@ -205,7 +218,7 @@ impl WorldFile {
             steps: world.steps(),
             bodies: world.bodies().to_vec(),
             exchange: world.exchange().cloned().unwrap_or_default(),
-            exchanged: if world.exchange().is_some() { world.exchanged(device, queue)? } else { Exchanged::default() },
+            exchanged: world.exchanged(device, queue)?,
         })
     }
 }
@@ -332,6 +345,9 @@ impl Header {
         if state.solid().count() != self.rock_voxels {
             return Err(bad(format!("its fields hold {} rock voxels, but its header says {}", state.solid().count(), self.rock_voxels)));
         }
+        if self.poured_units > MAX_COUNTED || self.drained_units > MAX_COUNTED {
+            return Err(bad(format!("its poured and drained counts ({}, {}) are beyond {MAX_COUNTED}", self.poured_units, self.drained_units)));
+        }
         let p = self.params;
         let model = match p.model.as_str() {
             "seed" => Model::Seed,
@@ -457,6 +473,35 @@ mod tests {
         let mut longer = bytes.clone();
         longer.push(0);
         refuse(&longer, "after its end");
+    }
+
+    /// The file with its header's text edited (lengths and checksum made right again).
+    fn reheader(bytes: &[u8], edit: impl Fn(String) -> String) -> Vec<u8> {
+        let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        let header = edit(String::from_utf8(bytes[16..16 + len].to_vec()).unwrap());
+        let mut out = bytes[..12].to_vec();
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.extend_from_slice(&bytes[16 + len..bytes.len() - 4]);
+        let crc = crc32fast::hash(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        out
+    }
+
+    #[test]
+    fn a_header_that_lies_is_refused_before_anything_is_allocated_for_it() {
+        let bytes = world().to_bytes();
+        let size = |h: String| h.replacen("\"size\": [\n    12,\n    10,\n    9\n  ]", "\"size\": [1024, 1024, 1024]", 1);
+        assert!(reheader(&bytes, size) != bytes);
+        let e = WorldFile::from_bytes(&reheader(&bytes, size)).unwrap_err();
+        // Either the host cannot hold it (refused before inflating) or it can, and the fields are
+        // too short for the grid.
+        assert!(matches!(e, Error::HostMemory { .. }) || e.to_string().contains("needs"), "{e}");
+        let counted = |h: String| h.replace("\"poured_units\": 987654321012", "\"poured_units\": 18446744073709551615");
+        assert!(WorldFile::from_bytes(&reheader(&bytes, counted)).unwrap_err().to_string().contains("beyond"));
+        let model = |h: String| h.replace("\"model\": \"sand\"", "\"model\": \"water\"");
+        assert!(WorldFile::from_bytes(&reheader(&bytes, model)).unwrap_err().to_string().contains("water"));
+        assert_eq!(WorldFile::from_bytes(&reheader(&bytes, |h| h)).unwrap(), world(), "an unedited header reads back");
     }
 
     #[test]

@@ -80,6 +80,21 @@ fn saving_and_loading_halfway_on_the_gpu_gives_the_cpus_bits() {
 }
 
 #[test]
+fn what_sources_moved_stays_counted_in_a_world_that_has_none_left() {
+    let mut file = busy_world(SimParams::default());
+    file.exchange = Exchange::default();
+    file.exchanged = loam_core::Exchanged { poured: 123_456, drained: 789 };
+    let mut cpu = file.cpu_world().unwrap();
+    cpu.step_n(3);
+    assert_eq!(WorldFile::of_cpu_world(&cpu).exchanged, file.exchanged);
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = file.gpu_world(device, queue, g.pipelines.clone()).unwrap();
+    world.step(device, queue, 3);
+    assert_same(&WorldFile::of_cpu_world(&cpu), &WorldFile::of_gpu_world(&world, device, queue).unwrap(), "no sources left");
+}
+
+#[test]
 fn a_world_file_on_disk_is_refused_in_one_line_when_it_is_not_whole() {
     let dir = std::env::temp_dir().join(format!("loam-world-file-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

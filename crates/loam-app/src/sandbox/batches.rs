@@ -176,10 +176,8 @@ impl Batches {
     /// What the world's sources poured and its sinks drained since it was made (waits for the
     /// GPU when it has any; between batches, it matches the mass of the last one).
     pub fn exchanged(&self) -> AppResult<Exchanged> {
-        let now = match self.world.exchange() {
-            Some(_) => self.world.exchanged(&self.device, &self.queue)?,
-            None => Exchanged::default(),
-        };
+        // Asked even without sources and sinks: a world from a file counts what they moved.
+        let now = self.world.exchanged(&self.device, &self.queue)?;
         Ok(Exchanged { poured: self.exchanged_before.poured + now.poured, drained: self.exchanged_before.drained + now.drained })
     }
 

@@ -196,12 +196,17 @@ impl Settings {
     /// The simulation parameters these settings ask for.
     pub fn params(&self) -> Result<SimParams, String> {
         let heuristics = Heuristic::parse_sequence(&self.heuristic).map_err(|e| e.to_string())?;
+        // The wind the panel shows for the base parameters is theirs, to the bit (and with
+        // their vertical part, which the panel does not set).
         let (s, c) = self.wind_dir_deg.to_radians().sin_cos();
+        let b = self.base.wind;
+        let base_wind = (b[0] * b[0] + b[2] * b[2]).sqrt() == self.wind_strength && b[2].atan2(b[0]).to_degrees() == self.wind_dir_deg;
+        let wind = if base_wind { b } else { [self.wind_strength * c, b[1], self.wind_strength * s] };
         let p = SimParams {
             k: loam_core::Reach::new(self.k).map_err(|e| e.to_string())?,
             heuristics,
             passes: self.passes,
-            wind: [self.wind_strength * c, 0.0, self.wind_strength * s],
+            wind,
             model: self.model,
             repose: self.repose,
             flow: self.flow && self.model == loam_core::Model::Sand,
@@ -289,6 +294,19 @@ mod tests {
             assert_eq!((p.k, &p.heuristics, p.passes, p.model, p.repose, p.dt, p.gravity), (scene.params.k, &scene.params.heuristics, scene.params.passes, scene.params.model, scene.params.repose, scene.params.dt, scene.params.gravity), "{name}");
             assert!((0..3).all(|a| (p.wind[a] - scene.params.wind[a]).abs() < 1e-4), "{name}");
         }
+    }
+
+    #[test]
+    fn a_loaded_worlds_wind_survives_the_panel_to_the_bit_until_it_is_changed() {
+        let mut s = Settings::default();
+        let loaded = SimParams { wind: [1.3, 0.7, -2.1], ..SimParams::default() };
+        s.take_params(&loaded);
+        s.paused = true;
+        assert_eq!(s.params().unwrap().wind, loaded.wind, "vertical part and all");
+        s.wind_strength += 1.0;
+        let w = s.params().unwrap().wind;
+        assert_eq!(w[1], 0.7, "the panel sets the horizontal wind only");
+        assert!((w[0].hypot(w[2]) - s.wind_strength).abs() < 1e-5);
     }
 
     #[test]

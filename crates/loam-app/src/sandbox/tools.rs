@@ -170,6 +170,11 @@ impl ToolState {
         self.click = self.held.take().filter(|h| !h.edited);
     }
 
+    /// Drops the dose a quick click still owes (the tool that would make it does not).
+    pub fn forget_click(&mut self) {
+        self.click = None;
+    }
+
     /// Whether the button is held.
     pub fn is_held(&self) -> bool {
         self.held.is_some()

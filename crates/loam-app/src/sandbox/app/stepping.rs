@@ -136,6 +136,8 @@ impl Running {
     /// The held tool's edit, when one is owed.
     fn use_tool(&mut self) -> AppResult<()> {
         if self.settings.tool == Tool::Body {
+            // The grip made the Body tool's edit; a quick click's dose is not another tool's.
+            self.tools.forget_click();
             return Ok(());
         }
         let s = &self.settings;
@@ -342,6 +344,7 @@ impl Running {
                 self.camera = OrbitCamera::framing(state.size());
             }
             self.host = HostMass::new(state.mass);
+            self.follow_recording(0);
         }
         self.batches.set_params(params, self.settings.max_steps)?;
         self.applied = self.settings.clone();

@@ -54,7 +54,10 @@ pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened>
         config.format = *f;
     }
     config.present_mode = wgpu::PresentMode::AutoVsync;
-    let readable = surface.get_capabilities(&adapter).usages.contains(wgpu::TextureUsages::COPY_SRC);
+    // Frames are copied out as 8-bit RGBA or BGRA (capture.rs); other formats are not offered.
+    use wgpu::TextureFormat as F;
+    let eight_bit = matches!(config.format, F::Bgra8Unorm | F::Bgra8UnormSrgb | F::Rgba8Unorm | F::Rgba8UnormSrgb);
+    let readable = eight_bit && surface.get_capabilities(&adapter).usages.contains(wgpu::TextureUsages::COPY_SRC);
     if readable {
         config.usage |= wgpu::TextureUsages::COPY_SRC;
     }

@@ -58,14 +58,22 @@ impl Running {
         let now = Snapshot { what: "", bytes: self.world_file()?.to_bytes() };
         let to = if back { self.history.undo(now) } else { self.history.redo(now) }.expect("checked above");
         self.restore(&WorldFile::from_bytes(&to.bytes)?)?;
+        // A button still held edits the world undone to: its next edit is kept for undo again.
+        self.hold_kept = false;
         self.stats.overlay.message = Some(format!("{} {}", if back { "undid" } else { "redid" }, to.what));
         Ok(())
     }
 
     /// Runs `file`'s world from here on: the simulation, the view, the mass account and the
-    /// panel's parameters. Fails, changing nothing, where its world cannot be made.
+    /// panel's parameters. An error once the simulation has taken the world (the view's
+    /// device failing) ends the sandbox rather than leave the two apart.
     pub(super) fn restore(&mut self, file: &WorldFile) -> AppResult<()> {
         self.batches.load(file)?;
+        self.show(file)
+    }
+
+    /// The view, the account and the panel follow `file`'s world, which the simulation now runs.
+    fn show(&mut self, file: &WorldFile) -> AppResult<()> {
         let state = &file.state;
         let size_changed = state.size() != self.view.size();
         let (device, queue) = (&self.screen.device, &self.screen.queue);
@@ -80,9 +88,7 @@ impl Running {
         if size_changed {
             self.camera = OrbitCamera::framing(state.size());
         }
-        if let Some(r) = &mut self.recording {
-            r.next_step = file.steps;
-        }
+        self.follow_recording(file.steps);
         self.applied = self.settings.clone();
         self.host = HostMass::new(state.mass.clone());
         self.pacing.redraw = true;
@@ -111,11 +117,16 @@ impl Running {
                 return Ok(());
             }
         };
-        self.checkpoint("load")?;
-        if let Err(e) = self.restore(&file) {
+        // The world before it is kept only once the file's world could be made: a refused load
+        // changes nothing, the undo history included.
+        let before = Snapshot { what: "load", bytes: self.world_file()?.to_bytes() };
+        if let Err(e) = self.batches.load(&file) {
             self.stats.overlay.message = Some(format!("not loaded: {}", e.one_line()));
             return Ok(());
         }
+        self.history.push(before);
+        self.changed = true;
+        self.show(&file)?;
         let name = file_name(&path);
         self.stats.overlay.scene = Some(scene_line(&name, file.state.size()));
         self.stats.overlay.message = Some(format!("loaded {} (step {})", path.display(), file.steps));
@@ -157,15 +168,27 @@ impl Running {
     }
 
     /// Closes the sandbox: the autosave written and its lock released (a clean exit offers no
-    /// restore next time).
+    /// restore next time). With the restore offer unanswered, neither: the next sandbox offers
+    /// it again.
     pub(super) fn quit(&mut self, event_loop: &ActiveEventLoop) -> AppResult<()> {
-        if self.autosave.is_some() && self.recovery.is_none() {
-            self.write_autosave()?;
-        }
-        if let Some(a) = self.autosave.take() {
-            a.finish();
+        if self.recovery.is_none() {
+            if self.autosave.is_some() {
+                self.write_autosave()?;
+            }
+            if let Some(a) = self.autosave.take() {
+                a.finish();
+            }
         }
         event_loop.exit();
         Ok(())
+    }
+
+    /// A recording goes on from step `steps` (a world loaded, undone or reset): its next frame
+    /// there, and the batches held at it.
+    pub(super) fn follow_recording(&mut self, steps: u64) {
+        if let Some(r) = &mut self.recording {
+            r.next_step = steps;
+            self.batches.set_step_limit(Some(steps));
+        }
     }
 }
