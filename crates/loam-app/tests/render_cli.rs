@@ -198,7 +198,7 @@ fn bad_input_exits_2_with_one_line_and_no_output() {
     let o = out_png.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["render", "--scene", "drop"], "--out"),
-        (vec!["render", "--out", o], "--density IN.npy or --scene"),
+        (vec!["render", "--out", o], "--density IN.npy, --scene NAME|FILE or --world"),
         (vec!["render", "--scene", "no-such-scene", "--out", o], "no-such-scene"),
         (vec!["render", "--density", "/nonexistent/x.npy", "--out", o], "x.npy"),
         (vec!["render", "--scene", "drop", "--out", o, "--size", "0x10"], "--size"),
