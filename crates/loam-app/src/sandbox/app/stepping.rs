@@ -145,19 +145,17 @@ impl Running {
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let size = self.view.size();
         let Some(action) = self.tools.tick(Instant::now(), brush, hit, size[1]) else { return Ok(()) };
-        // One undo step per press, however many edits the held button makes.
-        if !std::mem::replace(&mut self.hold_kept, true) {
-            let what = match action {
-                Action::Brush(e) if e.pour => "pour",
-                Action::Brush(_) => "dig",
-                Action::Rock { add: true, .. } => "rock",
-                Action::Rock { add: false, .. } => "clear rock",
-                Action::Source { .. } => "source",
-            };
-            self.checkpoint(what)?;
-        }
-        self.changed = true;
-        match action {
+        // One undo step per press, however many edits the held button makes: the world before
+        // its first edit that changes anything (one that changes nothing keeps no undo step).
+        let what = match action {
+            Action::Brush(e) if e.pour => "pour",
+            Action::Brush(_) => "dig",
+            Action::Rock { add: true, .. } => "rock",
+            Action::Rock { add: false, .. } => "clear rock",
+            Action::Source { .. } => "source",
+        };
+        let before = if self.hold_kept { None } else { Some(self.snapshot(what)?) };
+        let changed = match action {
             Action::Brush(edit) => self.brush(edit)?,
             Action::Rock { centre, radius, add, cube } => self.rock(centre, radius, add, cube)?,
             Action::Source { centre } => {
@@ -165,18 +163,26 @@ impl Running {
                 self.tools.release();
                 let mut sources = self.batches.exchange().sources;
                 sources.push(Source { region: Shape::Sphere { centre: centre.to_array(), radius: SOURCE_RADIUS }, rate: SOURCE_RATE, velocity: [0.0; 3] });
-                self.set_sources(sources)?;
+                self.set_sources(sources)?
             }
+        };
+        if changed {
+            if let Some(before) = before {
+                self.history.push(before);
+                self.hold_kept = true;
+            }
+            self.changed = true;
         }
         self.pacing.redraw = true;
         Ok(())
     }
 
     /// A brush stroke on the GPU (nothing is read back), applied alike to the host's copy of
-    /// the mass (outside the rock, as the world applies it), which counts the mass it moved.
-    fn brush(&mut self, edit: Edit) -> AppResult<()> {
+    /// the mass (outside the rock, as the world applies it), which counts the mass it moved;
+    /// returns whether it moved any.
+    fn brush(&mut self, edit: Edit) -> AppResult<bool> {
         let size = self.view.size();
-        let Some(stroke) = edit.stroke(size) else { return Ok(()) };
+        let Some(stroke) = edit.stroke(size) else { return Ok(false) };
         let stroke = stroke.outside_rock(self.batches.world().solid());
         self.batches.brush(&stroke)?;
         let mut edited = self.host.mass.clone();
@@ -185,12 +191,13 @@ impl Running {
         self.hand_to_view(&edited);
         self.host.heights = Some(HeightField::from_mass(size, &edited, self.batches.world().solid(), ISO));
         self.host.mass = edited;
-        Ok(())
+        Ok(moved.poured + moved.dug > 0)
     }
 
     /// Rock made (`add`) or cleared in a ball: the world's state is read back, edited (its sand
     /// pushed up out of the new rock, none lost) and written again; the rock is meshed again.
-    fn rock(&mut self, centre: Vec3, radius: f32, add: bool, cube: bool) -> AppResult<()> {
+    /// Returns whether the rock changed.
+    fn rock(&mut self, centre: Vec3, radius: f32, add: bool, cube: bool) -> AppResult<bool> {
         let shape = if cube {
             Shape::Box { min: (centre - radius).to_array(), max: (centre + radius).to_array() }
         } else {
@@ -198,8 +205,11 @@ impl Running {
         };
         let start = Instant::now();
         match self.batches.edit_rock(&shape, add)? {
-            RockEdit::Unchanged => {}
-            RockEdit::Refused(why) => self.stats.overlay.message = Some(format!("rock: {why}")),
+            RockEdit::Unchanged => Ok(false),
+            RockEdit::Refused(why) => {
+                self.stats.overlay.message = Some(format!("rock: {why}"));
+                Ok(false)
+            }
             RockEdit::Done { state, dropped_sources } => {
                 let edited_ms = start.elapsed().as_secs_f64() * 1e3;
                 let (device, queue) = (&self.screen.device, &self.screen.queue);
@@ -221,22 +231,28 @@ impl Running {
                 if dropped_sources > 0 {
                     self.stats.overlay.message = Some(format!("the rock buried {dropped_sources} source(s): removed"));
                 }
+                Ok(true)
             }
         }
-        Ok(())
     }
 
     /// Sets the world's sources (its sinks kept); what earlier ones poured stays counted.
-    fn set_sources(&mut self, sources: Vec<Source>) -> AppResult<()> {
+    /// Returns whether the world took them.
+    fn set_sources(&mut self, sources: Vec<Source>) -> AppResult<bool> {
         let mut exchange = self.batches.exchange();
         exchange.sources = sources;
         let n = exchange.sources.len();
-        match self.batches.set_exchange(exchange) {
-            Ok(()) => self.stats.overlay.sources = n,
-            Err(e) => self.stats.overlay.message = Some(format!("source: {e}")),
-        }
         self.pacing.redraw = true;
-        Ok(())
+        match self.batches.set_exchange(exchange) {
+            Ok(()) => {
+                self.stats.overlay.sources = n;
+                Ok(true)
+            }
+            Err(e) => {
+                self.stats.overlay.message = Some(format!("source: {e}"));
+                Ok(false)
+            }
+        }
     }
 
     /// The panel's buttons, then its changed settings.

@@ -31,10 +31,15 @@ impl Running {
 
     /// Keeps the world before an edit (`what`) for undo.
     pub(super) fn checkpoint(&mut self, what: &'static str) -> AppResult<()> {
-        let file = self.world_file()?;
-        self.history.push(Snapshot { what, bytes: file.to_bytes() });
+        let before = self.snapshot(what)?;
+        self.history.push(before);
         self.changed = true;
         Ok(())
+    }
+
+    /// The world as it stands, as an undo step for the edit `what` (kept once it changed something).
+    pub(super) fn snapshot(&mut self, what: &'static str) -> AppResult<Snapshot> {
+        Ok(Snapshot { what, bytes: self.world_file()?.to_bytes() })
     }
 
     /// Goes back to the world before the last edit (Ctrl+Z).
@@ -84,6 +89,12 @@ impl Running {
         self.stats.restart_from(state.total_mass(), file.exchanged);
         self.stats.overlay.sources = file.exchange.sources.len();
         self.settings.take_params(&file.params);
+        // The panel's grid follows a cube it offers, so that a reset after undoing a new grid
+        // stays in the grid on screen.
+        let [x, y, z] = state.size();
+        if x == y && y == z && super::super::GRID_SIZES.contains(&x) {
+            self.settings.grid = x;
+        }
         self.batches.set_params(file.params.clone(), self.settings.max_steps)?;
         if size_changed {
             self.camera = OrbitCamera::framing(state.size());
@@ -119,7 +130,7 @@ impl Running {
         };
         // The world before it is kept only once the file's world could be made: a refused load
         // changes nothing, the undo history included.
-        let before = Snapshot { what: "load", bytes: self.world_file()?.to_bytes() };
+        let before = self.snapshot("load")?;
         if let Err(e) = self.batches.load(&file) {
             self.stats.overlay.message = Some(format!("not loaded: {}", e.one_line()));
             return Ok(());
