@@ -89,9 +89,6 @@ pub struct Batches {
     /// Where each batch copies the count of bricks its last step ran on, for the readback
     /// thread (one batch in flight at a time, and the readback unmaps it).
     active_count: wgpu::Buffer,
-    /// What earlier exchanges poured and drained (the world's counters start again at 0 each
-    /// time its sources and sinks are set).
-    exchanged_before: Exchanged,
     /// No batch runs past this step (a recording's next frame), when set.
     step_limit: Option<u64>,
 }
@@ -122,7 +119,6 @@ impl Batches {
             step_wall_ms: 0.0,
             asleep: false,
             active_count,
-            exchanged_before: Exchanged::default(),
             step_limit: None,
         })
     }
@@ -148,7 +144,6 @@ impl Batches {
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
         self.pending = 0;
         self.asleep = false;
-        self.exchanged_before = Exchanged::default();
         Ok(())
     }
 
@@ -169,16 +164,15 @@ impl Batches {
         self.world = world;
         self.pending = 0;
         self.asleep = false;
-        self.exchanged_before = Exchanged::default();
         Ok(())
     }
 
     /// What the world's sources poured and its sinks drained since it was made (waits for the
     /// GPU when it has any; between batches, it matches the mass of the last one).
     pub fn exchanged(&self) -> AppResult<Exchanged> {
-        // Asked even without sources and sinks: a world from a file counts what they moved.
-        let now = self.world.exchanged(&self.device, &self.queue)?;
-        Ok(Exchanged { poured: self.exchanged_before.poured + now.poured, drained: self.exchanged_before.drained + now.drained })
+        // The world keeps what earlier sources and sinks moved (World::resume_exchange), and a
+        // world from a file what its file counted: asked even without sources and sinks.
+        Ok(self.world.exchanged(&self.device, &self.queue)?)
     }
 
     /// The world's sources and sinks (none when it has none).
@@ -191,8 +185,7 @@ impl Batches {
     pub fn set_exchange(&mut self, exchange: Exchange) -> AppResult<()> {
         debug_assert!(self.idle());
         let so_far = self.exchanged()?;
-        self.world.set_exchange(&self.device, exchange)?;
-        self.exchanged_before = so_far;
+        self.world.resume_exchange(&self.device, exchange, so_far)?;
         self.asleep = false;
         Ok(())
     }
