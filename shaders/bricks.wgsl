@@ -4,6 +4,8 @@
 // Everything a step computes for a voxel depends only on voxels within advection's K, wind's
 // one and one per overflow pass; `reach` covers that distance, so a brick left out would have
 // computed exactly what it holds (and both ping-pong copies hold it: it was quiet all last step).
+// The per-brick flags that follow from being active are loam.brick_flags's (brick_flags.wgsl),
+// the next dispatch: together the two would bind more storage buffers than WebGPU's default 8.
 
 @group(0) @binding(0) var<uniform> bricks: BrickUniforms;
 // Set by the last step's kernels (or by a wake); read here.
@@ -19,19 +21,8 @@
 @group(0) @binding(5) var<storage, read_write> brick_active: array<u32>;
 // Indirect dispatch arguments over the two lists: [x, y, z] of the active list, then the sources'.
 @group(0) @binding(6) var<storage, read_write> dispatch_args: array<u32>;
-// Which bricks held a voxel above capacity at the end of the last step.
-@group(0) @binding(7) var<storage, read> overfull_end: array<u32>;
-// The same at the start of this step's overflow passes: kept for a brick that sleeps, cleared
-// for an active one (advection sets it again from what it writes).
-@group(0) @binding(8) var<storage, read_write> overfull_start: array<u32>;
 // Which bricks held sand at the end of the last step (or were woken: set by an edit).
-@group(0) @binding(9) var<storage, read> occupied_last: array<u32>;
-// The same for this step: kept for a brick that sleeps, cleared for an active one (the kernels
-// set it again where they leave sand).
-@group(0) @binding(10) var<storage, read_write> occupied_now: array<u32>;
-// Whether an active brick may hold sand in either ping-pong copy (the scatter adds the bricks
-// it brings sand into): what scattering advection's resolve runs on (resolve_bricks.wgsl).
-@group(0) @binding(11) var<storage, read_write> must_resolve: array<u32>;
+@group(0) @binding(7) var<storage, read> occupied_last: array<u32>;
 
 @compute @workgroup_size(LIST_GROUP)
 fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) ng: vec3<u32>) {
@@ -62,11 +53,6 @@ fn plan_bricks(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     }
     changed_now[b] = 0u;
     let is_active = nearest <= i32(bricks.reach);
-    overfull_start[b] = select(overfull_end[b], 0u, is_active);
-    // occupied_now still holds the flags of the step before last: the other ping-pong copy.
-    let sand_in_other_copy = occupied_now[b] != 0u;
-    must_resolve[b] = select(0u, 1u, is_active && (occupied_last[b] != 0u || sand_in_other_copy));
-    occupied_now[b] = select(occupied_last[b], 0u, is_active);
     brick_active[b] = select(0u, 1u, is_active);
     if is_active {
         let slot = atomicAdd(&active_list[0], 1u);

@@ -133,6 +133,9 @@ pub enum Error {
     /// A GPU validation error was caught.
     #[error("GPU validation error: {0}")]
     Validation(String),
+    /// A blocking readback in a browser page, which cannot wait for the GPU.
+    #[error("{0} waits for the GPU, which a browser page cannot do: use its _async form")]
+    WouldBlock(&'static str),
 }
 
 /// Result with [`Error`].

@@ -43,6 +43,8 @@ pub const BRICK_UNIFORMS: &str = include_str!("../../../shaders/brick_uniforms.w
 pub const BRICK_LIST: &str = include_str!("../../../shaders/brick_list.wgsl");
 /// `loam.bricks`: builds each step's list of active bricks.
 pub const BRICKS: &str = include_str!("../../../shaders/bricks.wgsl");
+/// `loam.brick_flags`: the flags that follow from the active bricks.
+pub const BRICK_FLAGS: &str = include_str!("../../../shaders/brick_flags.wgsl");
 /// `loam.overflow_bricks`: the list each overflow pass runs on.
 pub const OVERFLOW_BRICKS: &str = include_str!("../../../shaders/overflow_bricks.wgsl");
 /// `loam.slope_bricks`: the lists the sand model's slope kernels run on.

@@ -112,6 +112,38 @@ fn entry_points_use_only_the_groups_they_declare() {
 }
 
 #[test]
+fn every_pipeline_fits_webgpus_default_limits_but_scattering() {
+    // What a browser grants without asking (wgpu's `Limits::defaults()` is WebGPU's): storage
+    // buffers, storage textures, sampled textures and uniform buffers per stage, bind groups and
+    // workgroup sizes, counted over the groups each entry point's pipeline layout holds. (A
+    // read-write storage texture would fail the binding test above: none is declared.)
+    // Scattering advection alone binds more storage buffers than 8: a device that allows fewer
+    // than it needs gathers (K 1 to 3), see tests/webgpu_limits.rs.
+    let limits = wgpu::Limits::defaults();
+    let scattering = kernels::ADVECT_SCATTER.storage_buffers("scatter");
+    assert_eq!(scattering, 10, "what the README says scattering asks for");
+    for k in kernels::ALL {
+        for e in k.entry_points {
+            let count = |is: fn(&BindingKind) -> bool| k.bindings_counted(e.name, is);
+            let storage = k.storage_buffers(e.name);
+            let storage_textures = count(|k| matches!(k, BindingKind::GridWrite(_)));
+            let sampled = count(|k| matches!(k, BindingKind::GridRead(_)));
+            let uniforms = count(|k| matches!(k, BindingKind::Uniform));
+            let what = format!("{}::{}", k.label, e.name);
+            let storage_limit = if k.label == kernels::ADVECT_SCATTER.label { scattering } else { limits.max_storage_buffers_per_shader_stage };
+            assert!(storage <= storage_limit, "{what}: {storage} storage buffers");
+            assert!(storage_textures <= limits.max_storage_textures_per_shader_stage, "{what}: {storage_textures} storage textures");
+            assert!(sampled <= limits.max_sampled_textures_per_shader_stage, "{what}: {sampled} textures");
+            assert!(uniforms <= limits.max_uniform_buffers_per_shader_stage, "{what}: {uniforms} uniform buffers");
+            assert!(e.groups as u32 <= limits.max_bind_groups, "{what}: {} groups", e.groups);
+            let [x, y, z] = e.workgroup;
+            assert!(x <= limits.max_compute_workgroup_size_x && y <= limits.max_compute_workgroup_size_y && z <= limits.max_compute_workgroup_size_z, "{what}: workgroup {:?}", e.workgroup);
+            assert!(x * y * z <= limits.max_compute_invocations_per_workgroup, "{what}: {} invocations", x * y * z);
+        }
+    }
+}
+
+#[test]
 fn kernels_validate_with_every_override_value() {
     let cases: [(&KernelDef, &str, Vec<f64>); 2] = [
         (&kernels::ADVECT, "K", Reach::seed().map(|k| k.get() as f64).collect()),

@@ -3,7 +3,7 @@
 //! dispatched indirectly, so nothing is read back to decide what runs.
 
 use super::timer::GpuTimer;
-use crate::kernels::{self, ComputeKernel, KernelDef, Resource, BRICKS};
+use crate::kernels::{self, ComputeKernel, KernelDef, Resource, BRICKS, BRICK_FLAGS};
 use crate::shaders::TextureLayout;
 use crate::tiling::BrickUniforms;
 use crate::Result;
@@ -37,14 +37,16 @@ impl BrickList {
 /// A list's planning kernels: `plan` over every brick, then `prepare` (the indirect arguments).
 pub(crate) type ListPlanner<'a> = (&'a ComputeKernel, &'a ComputeKernel);
 
-/// The tiling's pipelines (per device): `loam.bricks`, and the layout of group 1 that every
+/// The tiling's pipelines (per device): `loam.bricks` and `loam.brick_flags`, and the layout of group 1 that every
 /// simulation kernel shares, so one bind group over a list serves all of them.
 #[derive(Debug)]
 pub(crate) struct BrickPipelines {
     pub list_layout: wgpu::BindGroupLayout,
     plan_layout: wgpu::BindGroupLayout,
+    flags_layout: wgpu::BindGroupLayout,
     plan: ComputeKernel,
     prepare: ComputeKernel,
+    flags: ComputeKernel,
 }
 
 impl BrickPipelines {
@@ -54,7 +56,10 @@ impl BrickPipelines {
         let module = BRICKS.module(device, tex);
         let plan = BRICKS.pipeline(device, &module, &layouts, "plan_bricks", &[]);
         let prepare = BRICKS.pipeline(device, &module, &layouts, "prepare_bricks", &[]);
-        Self { list_layout, plan_layout: first_group(layouts), plan, prepare }
+        let flags_layouts = BRICK_FLAGS.bind_group_layouts(device, tex);
+        let module = BRICK_FLAGS.module(device, tex);
+        let flags = BRICK_FLAGS.pipeline(device, &module, &flags_layouts, "plan_brick_flags", &[]);
+        Self { list_layout, plan_layout: first_group(layouts), flags_layout: first_group(flags_layouts), plan, prepare, flags }
     }
 
     /// A simulation kernel's bind-group layouts, with the shared group 1.
@@ -96,6 +101,8 @@ pub(crate) struct Bricks {
     occupied: [wgpu::Buffer; 2],
     /// plan[last]: the planner's group when the last step's flags are in `changed[last]`.
     plan_groups: [wgpu::BindGroup; 2],
+    /// flags[last]: `loam.brick_flags`'s group when the last step's are in `occupied[last]`.
+    flag_groups: [wgpu::BindGroup; 2],
     /// The rock, a bit per voxel (`solid` in brick_list.wgsl), sized for the whole grid, and
     /// the bricks with rock within the kernels' reach (`rock_near`).
     solid: wgpu::Buffer,
@@ -140,13 +147,22 @@ impl Bricks {
                 ("source_list", B("source_list", &sources)),
                 ("brick_active", B("active", &active)),
                 ("dispatch_args", B("dispatch_args", &args)),
+                ("occupied_last", B("occupied", &occupied[last])),
+            ];
+            BRICKS.bind_group(device, &pipelines.plan_layout, 0, &resources)
+        })?;
+        let flag_groups = pair(|last| {
+            use Resource::Buffer as B;
+            let resources = [
+                ("bricks", B("bricks", &uniform_buffer)),
+                ("brick_active", B("active", &active)),
                 ("overfull_end", B("overfull_end", &overfull_end)),
                 ("overfull_start", B("overfull", &overfull[0])),
                 ("occupied_last", B("occupied", &occupied[last])),
                 ("occupied_now", B("occupied", &occupied[1 - last])),
                 ("must_resolve", B("must_resolve", &must_resolve)),
             ];
-            BRICKS.bind_group(device, &pipelines.plan_layout, 0, &resources)
+            BRICK_FLAGS.bind_group(device, &pipelines.flags_layout, 0, &resources)
         })?;
         let flagged = (&uniform_buffer, &changed, &overfull, &occupied, (&solid, &rock_near));
         let active_list = BrickList { groups: list_groups(device, pipelines, flagged, "active_list", &list)?, list, args: (args.clone(), 0) };
@@ -165,6 +181,7 @@ impl Bricks {
             slope_resting,
             slope_sending,
             plan_groups,
+            flag_groups,
             solid,
             rock_near,
             last: 0,
@@ -223,11 +240,23 @@ impl Bricks {
         }
     }
 
-    /// Records the planning of one step: the active list and advection's sources, then the
-    /// indirect arguments over them.
+    /// Records the planning of one step: the active list and advection's sources, the
+    /// indirect arguments over them, then the flags that follow from them (in the same pass:
+    /// each dispatch sees the last one's writes).
     pub fn encode_plan(&self, encoder: &mut wgpu::CommandEncoder, pipelines: &BrickPipelines, timer: Option<&mut GpuTimer>) {
         encoder.clear_buffer(&self.source_list.list, 0, Some(4));
-        self.encode_list(encoder, (&pipelines.plan, &pipelines.prepare), &self.plan_groups[self.last], &self.active_list, timer);
+        encoder.clear_buffer(&self.active_list.list, 0, Some(4));
+        let timestamp_writes = timer.and_then(|t| t.pass_writes(pipelines.plan.label));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(pipelines.plan.label), timestamp_writes });
+        let (x, y) = self.uniforms.plan_groups();
+        pass.set_bind_group(0, &self.plan_groups[self.last], &[]);
+        pass.set_pipeline(&pipelines.plan.pipeline);
+        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(&pipelines.prepare.pipeline);
+        pass.dispatch_workgroups(1, 1, 1);
+        pass.set_bind_group(0, &self.flag_groups[self.last], &[]);
+        pass.set_pipeline(&pipelines.flags.pipeline);
+        pass.dispatch_workgroups(x, y, 1);
     }
 
     /// One list pass (labelled after `planner.plan`): clears `list`'s count, runs `plan` over

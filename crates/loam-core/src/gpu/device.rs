@@ -107,21 +107,42 @@ async fn select_adapter_in(
 
 /// Requests a device with the adapter's own limits and the optional features Loam can use.
 pub async fn request_device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Queue)> {
+    request_device_with_limits(adapter, adapter.limits()).await
+}
+
+/// [`request_device`] with `limits`, each held to what the adapter allows: with
+/// `wgpu::Limits::defaults()`, what a browser's WebGPU grants a page that asks for nothing more.
+/// A device that allows fewer storage buffers per stage than scattering advection binds gathers
+/// instead (K 1 to 3, the same bits).
+pub async fn request_device_with_limits(adapter: &wgpu::Adapter, limits: wgpu::Limits) -> Result<(wgpu::Device, wgpu::Queue)> {
     let optional = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
     let desc = wgpu::DeviceDescriptor {
         label: Some("loam.device"),
         required_features: adapter.features() & optional,
-        required_limits: adapter.limits(),
+        required_limits: limits.or_worse_values_from(&adapter.limits()),
         ..Default::default()
     };
     adapter.request_device(&desc).await.map_err(Error::RequestDevice)
 }
 
-/// Runs `f` inside a validation error scope and turns a caught error into [`Error::Validation`].
+/// Runs `f` inside a validation error scope and turns a caught error into [`Error::Validation`]
+/// (waits for the GPU; in a browser use [`validated_async`]).
 pub fn validated<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let out = f();
-    match pollster::block_on(scope.pop()) {
+    crate::gpu::resources::block_on_readback("validated", async {
+        match scope.pop().await {
+            None => Ok(out),
+            Some(e) => Err(Error::Validation(e.to_string())),
+        }
+    })
+}
+
+/// [`validated`] without blocking.
+pub async fn validated_async<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    match scope.pop().await {
         None => Ok(out),
         Some(e) => Err(Error::Validation(e.to_string())),
     }

@@ -11,13 +11,13 @@ mod inspect;
 
 use std::sync::Arc;
 
-use allocate::{allocate, check_texture_limits, Allocated, ACC_BYTES_PER_VOXEL, FLUX_BYTES_PER_VOXEL, SCATTER_LIMIT};
+use allocate::{allocate, check_texture_limits, scatter_refused, Allocated, ACC_BYTES_PER_VOXEL, FLUX_BYTES_PER_VOXEL};
 
 use super::bricks::Bricks;
 use crate::model::DEFAULT_BRICK_EDGE;
 use crate::tiling::BrickUniforms;
 use super::pipelines::SimPipelines;
-use super::resources::{read_texture, write_grid_texture};
+use super::resources::{read_texture_async, write_grid_texture};
 use super::stages::advect::AdvectStage;
 use super::stages::overflow::OverflowStage;
 use super::stages::slope::SlopeStage;
@@ -48,7 +48,6 @@ pub struct World {
     advection: Advection,
     /// Whether the accumulators of scattering fit the adapter's largest storage binding.
     scatter_fits: bool,
-    scatter_limit: u64,
     current: Current,
     bricks: Bricks,
     /// The rock, as the state gave it (static: the kernels only read it).
@@ -109,7 +108,7 @@ impl World {
         let limits = device.limits();
         check_texture_limits(&limits, pipelines.layout(), size)?;
         let brick_uniforms = BrickUniforms { rock: u32::from(!state.solid().is_empty()), ..BrickUniforms::new(size, brick_edge, &params)? };
-        let Allocated { mass, velocity, flux, heights, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params)?;
+        let Allocated { mass, velocity, flux, heights, acc, scatter_fits } = allocate(device, &limits, pipelines.layout(), size, &params, pipelines.advect.scatters())?;
         let view_dimension = Some(pipelines.layout().view_dimension());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor { dimension: view_dimension, ..Default::default() });
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -146,7 +145,6 @@ impl World {
             stages,
             advection: if scatter_fits { Advection::default_for(params.k) } else { Advection::Gather },
             scatter_fits,
-            scatter_limit: limits.max_storage_buffer_binding_size,
             current: Current::default(),
             bricks,
             solid: state.solid().clone(),
@@ -181,7 +179,7 @@ impl World {
     pub fn set_params(&mut self, queue: &wgpu::Queue, params: SimParams) -> Result<()> {
         params.validate()?;
         if !self.scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
-            return Err(Error::GridTooLarge { size: self.size, what: SCATTER_LIMIT, limit: self.scatter_limit });
+            return Err(scatter_refused(self.pipelines.advect.scatters(), self.size, &self.device.limits()));
         }
         let bricks = BrickUniforms { rock: self.bricks.uniforms.rock, ..BrickUniforms::new(self.size, self.bricks.uniforms.edge, &params)? };
         self.rewrite_exchange(queue, &params)?;
@@ -318,7 +316,8 @@ impl World {
 
     /// Chooses how advection is computed (same bits either way). [`Advection::Gather`] applies
     /// to the seed's K only; a larger K scatters whatever is chosen. A world whose grid is too
-    /// large for scattering's accumulators on this adapter keeps gathering.
+    /// large for scattering's accumulators on this adapter, or on a device that allows fewer
+    /// storage buffers per stage than scattering binds (WebGPU's default 8), keeps gathering.
     pub fn set_advection(&mut self, advection: Advection) {
         self.advection = if self.scatter_fits { advection } else { Advection::Gather };
     }
@@ -332,10 +331,15 @@ impl World {
         queue.submit([encoder.finish()]);
     }
 
-    /// Reads the current state back (waits for the GPU).
+    /// Reads the current state back (waits for the GPU; in a browser use [`World::read_state_async`]).
     pub fn read_state(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
-        let mass: Vec<u32> = read_texture(device, queue, self.mass_texture(), self.size, 4)?;
-        let velocity: Vec<[i32; 4]> = read_texture(device, queue, self.velocity_texture(), self.size, 16)?;
+        super::resources::block_on_readback("World::read_state", self.read_state_async(device, queue))
+    }
+
+    /// Reads the current state back without blocking (what a browser page can do).
+    pub async fn read_state_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
+        let mass: Vec<u32> = read_texture_async(device, queue, self.mass_texture(), self.size, 4).await?;
+        let velocity: Vec<[i32; 4]> = read_texture_async(device, queue, self.velocity_texture(), self.size, 16).await?;
         let mut state = State::from_fields(self.size, mass, velocity)?;
         state.set_solid_unchecked(self.solid.clone());
         Ok(state)

@@ -192,11 +192,26 @@ pub const BRICKS: KernelDef = KernelDef {
         b(4, "source_list", READ_WRITE),
         b(5, "brick_active", READ_WRITE),
         b(6, "dispatch_args", READ_WRITE),
-        b(7, "overfull_end", READ_ONLY),
-        b(8, "overfull_start", READ_WRITE),
-        b(9, "occupied_last", READ_ONLY),
-        b(10, "occupied_now", READ_WRITE),
-        b(11, "must_resolve", READ_WRITE),
+        b(7, "occupied_last", READ_ONLY),
+    ]],
+};
+
+/// `loam.brick_flags`: the per-brick flags that follow from each step's active bricks (the
+/// overflow passes' start, occupancy, where scattering's resolve runs), the dispatch after
+/// `loam.bricks` (the two as one would bind more storage buffers than WebGPU allows by default).
+pub const BRICK_FLAGS: KernelDef = KernelDef {
+    label: "loam.brick_flags",
+    parts: &[shaders::BRICK_UNIFORMS, shaders::BRICK_FLAGS],
+    entry_points: &[EntryPoint { name: "plan_brick_flags", label: "loam.brick_flags", workgroup: [LIST_GROUP, 1, 1], groups: 1 }],
+    overrides: &[],
+    groups: &[&[
+        b(0, "bricks", BindingKind::Uniform),
+        b(1, "brick_active", READ_ONLY),
+        b(2, "overfull_end", READ_ONLY),
+        b(3, "overfull_start", READ_WRITE),
+        b(4, "occupied_last", READ_ONLY),
+        b(5, "occupied_now", READ_WRITE),
+        b(6, "must_resolve", READ_WRITE),
     ]],
 };
 
@@ -339,7 +354,7 @@ pub const SURFACE: KernelDef = KernelDef {
 
 /// Every kernel of loam-core (the naga test walks this list).
 #[cfg_attr(not(feature = "internals"), allow(dead_code))]
-pub const ALL: [&KernelDef; 14] = [
+pub const ALL: [&KernelDef; 15] = [
     &ADVECT,
     &ADVECT_SCATTER,
     &WIND,
@@ -348,6 +363,7 @@ pub const ALL: [&KernelDef; 14] = [
     &SLOPE_APPLY,
     &OVERFLOW,
     &BRICKS,
+    &BRICK_FLAGS,
     &OVERFLOW_BRICKS,
     &RESOLVE_BRICKS,
     &SLOPE_BRICKS,

@@ -99,6 +99,18 @@ impl KernelDef {
         self.entry_points.iter().find(|e| e.name == name)
     }
 
+    /// How many of the bindings the pipeline of entry point `name` holds (the groups it
+    /// declares) are of a kind `is`: what a device's per-stage limits count.
+    pub fn bindings_counted(&self, name: &str, is: fn(&BindingKind) -> bool) -> u32 {
+        let groups = self.entry(name).map_or(self.groups.len(), |e| e.groups);
+        self.groups[..groups].iter().flat_map(|g| g.iter()).filter(|b| is(&b.kind)).count() as u32
+    }
+
+    /// The storage buffers the pipeline of entry point `name` binds.
+    pub fn storage_buffers(&self, name: &str) -> u32 {
+        self.bindings_counted(name, |k| matches!(k, BindingKind::Storage { .. }))
+    }
+
     /// The kernel's bind-group layouts for grids in `layout`, group 0 first.
     pub fn bind_group_layouts(&self, device: &wgpu::Device, layout: TextureLayout) -> Vec<wgpu::BindGroupLayout> {
         self.groups

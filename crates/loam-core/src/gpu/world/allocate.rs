@@ -1,7 +1,6 @@
 //! A world's device memory: its state textures and advection's accumulators, allocated under
 //! error scopes, and the limits a grid must fit.
 
-use super::World;
 use crate::gpu::pipelines::{FLUX_FORMAT, MASS_FORMAT, VELOCITY_FORMAT};
 use crate::gpu::resources::grid_texture;
 use crate::shaders::TextureLayout;
@@ -38,9 +37,14 @@ pub(super) struct Allocated {
 
 /// Allocates a world's state under error scopes: a grid the device cannot hold is an error
 /// naming what it needed, never an abort.
-pub(super) fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout, size: [u32; 3], params: &SimParams) -> Result<Allocated> {
+/// `scatters`: whether the device's pipelines scatter (else the accumulators are a stand-in).
+pub(super) fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: TextureLayout, size: [u32; 3], params: &SimParams, scatters: bool) -> Result<Allocated> {
     let texture = |label, format| grid_texture(device, layout, size, label, format);
+    // In a browser the scopes cannot be waited for: there an allocation that fails reaches the
+    // device's error handler (the page's console) instead.
+    #[cfg(not(target_arch = "wasm32"))]
     let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    #[cfg(not(target_arch = "wasm32"))]
     let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let mass = [texture("loam.mass.0", MASS_FORMAT), texture("loam.mass.1", MASS_FORMAT)];
     let velocity = [texture("loam.velocity.0", VELOCITY_FORMAT), texture("loam.velocity.1", VELOCITY_FORMAT)];
@@ -50,25 +54,41 @@ pub(super) fn allocate(device: &wgpu::Device, limits: &wgpu::Limits, layout: Tex
     // Scattering needs its accumulators in one storage binding; where the adapter's largest
     // binding is smaller (lavapipe: 128 MiB, about 160³ at 32 bytes a voxel), the world gathers (K <= 3).
     let acc_bytes = voxels * ACC_BYTES_PER_VOXEL;
-    let scatter_fits = acc_bytes <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let scatter_fits = scatters && acc_bytes <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
     let acc = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("loam.advect.acc"),
         size: if scatter_fits { acc_bytes.max(4) } else { 4 },
         usage: wgpu::BufferUsages::STORAGE,
         mapped_at_creation: false,
     });
+    #[cfg(not(target_arch = "wasm32"))]
     let invalid = pollster::block_on(invalid.pop());
+    #[cfg(not(target_arch = "wasm32"))]
     if let Some(e) = pollster::block_on(out_of_memory.pop()).or(invalid) {
         return Err(Error::DeviceMemory {
             what: "the world's state textures and accumulators",
-            bytes: World::DEVICE_BYTES_PER_VOXEL * voxels,
+            bytes: super::World::DEVICE_BYTES_PER_VOXEL * voxels,
             message: e.to_string().lines().next().unwrap_or_default().to_string(),
         });
     }
     if !scatter_fits && params.k.get() > crate::params::SEED_MAX_K {
-        return Err(Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size });
+        return Err(scatter_refused(scatters, size, limits));
     }
     Ok(Allocated { mass, velocity, flux, heights, acc, scatter_fits })
+}
+
+/// Why K above 3 (which only scattering computes) is refused: the device's pipelines do not
+/// scatter, or the grid's accumulators exceed its largest binding.
+pub(super) fn scatter_refused(scatters: bool, size: [u32; 3], limits: &wgpu::Limits) -> Error {
+    if scatters {
+        Error::GridTooLarge { size, what: SCATTER_LIMIT, limit: limits.max_storage_buffer_binding_size }
+    } else {
+        Error::MissingFeature(format!(
+            "the {} storage buffers per shader stage that K above 3 needs (scattering advection; the device allows {})",
+            crate::kernels::ADVECT_SCATTER.storage_buffers("scatter"),
+            limits.max_storage_buffers_per_shader_stage
+        ))
+    }
 }
 
 /// What a grid too large to scatter exceeds, when K needs scattering.

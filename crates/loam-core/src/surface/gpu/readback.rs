@@ -6,7 +6,7 @@ use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 
 use super::{Surface, VERTEX_BYTES};
-use crate::gpu::resources::map_and_read;
+use crate::gpu::resources::{block_on_readback, map_and_read, map_and_read_async};
 use crate::surface::Mesh;
 use crate::{Error, Result};
 
@@ -79,8 +79,14 @@ impl Surface {
         }
     }
 
-    /// Waits for the GPU and reads what the last extraction needed.
+    /// Waits for the GPU and reads what the last extraction needed (in a browser use
+    /// [`Surface::read_counts_async`]).
     pub fn read_counts(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<SurfaceCounts> {
+        block_on_readback("Surface::read_counts", self.read_counts_async(device, queue))
+    }
+
+    /// [`Surface::read_counts`] without blocking.
+    pub async fn read_counts_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<SurfaceCounts> {
         if !self.extracted.load(Ordering::Relaxed) {
             return Err(Error::OutOfRange("the surface has not been extracted since its buffers were made".into()));
         }
@@ -88,7 +94,7 @@ impl Surface {
         encoder.copy_buffer_to_buffer(&self.counters, 0, &self.readback, 0, 8);
         encoder.copy_buffer_to_buffer(&self.draw, 0, &self.readback, 8, 16);
         queue.submit([encoder.finish()]);
-        let bytes = map_and_read(device, &self.readback)?;
+        let bytes = map_and_read_async(device, &self.readback).await?;
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
         Ok(self.counts_from(&words))
     }
@@ -169,7 +175,12 @@ impl Surface {
     /// Waits for the GPU and reads the last extraction's triangles. Fails when it overflowed
     /// (the mesh would be incomplete).
     pub fn read_mesh(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh> {
-        let counts = self.read_counts(device, queue)?;
+        block_on_readback("Surface::read_mesh", self.read_mesh_async(device, queue))
+    }
+
+    /// [`Surface::read_mesh`] without blocking (what a browser page can do).
+    pub async fn read_mesh_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Mesh> {
+        let counts = self.read_counts_async(device, queue).await?;
         if counts.overflowed() {
             return Err(Error::OutOfRange(format!(
                 "the surface needed {} active cells and {} triangles but holds {} and {}: call ensure_capacity or \
@@ -190,7 +201,7 @@ impl Surface {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.surface.read_mesh") });
         encoder.copy_buffer_to_buffer(&self.buffers.vertices, 0, &staging, 0, bytes);
         queue.submit([encoder.finish()]);
-        let data = map_and_read(device, &staging)?;
+        let data = map_and_read_async(device, &staging).await?;
         Ok(Mesh { vertices: bytemuck::pod_collect_to_vec(&data) })
     }
 
