@@ -52,7 +52,7 @@ fn rests(p: vec3<i32>) -> bool {
         return true;
     }
     let below = p - vec3<i32>(0, 1, 0);
-    return is_rock(below) || load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0;
+    return is_rock(below) || (load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0);
 }
 
 // How much (height units, 1/HEIGHT_ONE of a voxel) the surface at p is steeper than the angle
