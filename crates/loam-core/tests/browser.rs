@@ -58,13 +58,15 @@ async fn check(device: &wgpu::Device, queue: &wgpu::Queue, pipelines: &Arc<SimPi
         let mut encoder = device.create_command_encoder(&Default::default());
         world.encode_brush(device, &mut encoder, stroke).unwrap();
         queue.submit([encoder.finish()]);
-        loam_core::cpu::brush::brush(stroke, &mut start);
+        let moved = loam_core::cpu::brush::brush(stroke, &mut start);
+        assert_eq!(world.brush_moved_async(device, queue).await.unwrap(), moved, "{}: what the stroke moved", case.what);
     }
     let mut cpu = CpuWorld::new(start, case.params.clone()).unwrap();
     if !case.bodies.is_empty() {
         world.set_bodies(device, queue, &case.bodies).unwrap();
         cpu.set_bodies(&case.bodies).unwrap();
     }
+    let has_exchange = case.exchange.is_some();
     if let Some(exchange) = case.exchange {
         world.set_exchange(device, exchange.clone()).unwrap();
         cpu.set_exchange(exchange).unwrap();
@@ -72,6 +74,9 @@ async fn check(device: &wgpu::Device, queue: &wgpu::Queue, pipelines: &Arc<SimPi
     loam_core::gpu::device::validated_async(device, || world.step(device, queue, case.steps)).await.unwrap();
     cpu.step_n(case.steps);
     let gpu = world.read_state_async(device, queue).await.unwrap();
+    let exchanged = world.exchanged_async(device, queue).await.unwrap();
+    assert_eq!(exchanged, cpu.exchanged(), "{}: what the sources poured and the sinks drained", case.what);
+    assert!(!has_exchange || exchanged.poured > 0, "{}: the source poured", case.what);
     let cpu = cpu.state();
     assert_eq!(gpu.total_mass(), cpu.total_mass(), "{}: mass", case.what);
     assert!(gpu.densities() == cpu.densities() && gpu.velocities() == cpu.velocities(), "{}: the GPU's bits differ from the CPU reference's", case.what);

@@ -99,12 +99,17 @@ impl World {
 
     /// The mass brush strokes moved since the world was made (waits for the GPU).
     pub fn brush_moved(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Moved> {
-        read_counters(device, queue, &self.brush_moved)
+        crate::gpu::resources::block_on_readback("World::brush_moved", self.brush_moved_async(device, queue))
+    }
+
+    /// [`World::brush_moved`] without blocking.
+    pub async fn brush_moved_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Moved> {
+        read_counters(device, queue, &self.brush_moved).await
     }
 }
 
-/// Reads a stroke's counters, [poured lo, hi, dug lo, hi] (waits for the GPU).
-pub(super) fn read_counters(device: &wgpu::Device, queue: &wgpu::Queue, counters: &wgpu::Buffer) -> Result<Moved> {
+/// Reads a stroke's counters, [poured lo, hi, dug lo, hi].
+pub(super) async fn read_counters(device: &wgpu::Device, queue: &wgpu::Queue, counters: &wgpu::Buffer) -> Result<Moved> {
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("loam.brush.readback"),
         size: 16,
@@ -114,7 +119,7 @@ pub(super) fn read_counters(device: &wgpu::Device, queue: &wgpu::Queue, counters
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.brush.readback") });
     encoder.copy_buffer_to_buffer(counters, 0, &staging, 0, 16);
     queue.submit([encoder.finish()]);
-    let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
+    let w: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read_async(device, &staging).await?);
     let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
     Ok(Moved { poured: wide(w[0], w[1]), dug: wide(w[2], w[3]) })
 }

@@ -116,12 +116,21 @@ impl World {
         self.exchange.as_ref().map(|e| &e.exchange)
     }
 
-    /// What the sources poured and the sinks drained since they were set (waits for the GPU).
+    /// What the sources poured and the sinks drained since they were set (waits for the GPU
+    /// when there are any; in a browser use [`World::exchanged_async`]).
     pub fn exchanged(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Exchanged> {
+        if self.exchange.is_none() {
+            return Ok(self.exchanged_without);
+        }
+        crate::gpu::resources::block_on_readback("World::exchanged", self.exchanged_async(device, queue))
+    }
+
+    /// [`World::exchanged`] without blocking.
+    pub async fn exchanged_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Exchanged> {
         let Some(ex) = &self.exchange else {
             return Ok(self.exchanged_without);
         };
-        let moved = super::brush::read_counters(device, queue, &ex.counters)?;
+        let moved = super::brush::read_counters(device, queue, &ex.counters).await?;
         let base = ex.before;
         Ok(Exchanged { poured: base.poured + moved.poured, drained: base.drained + moved.dug })
     }
