@@ -118,9 +118,13 @@ pub async fn map_and_read_async(device: &wgpu::Device, buffer: &wgpu::Buffer) ->
     let mapped = Arc::new(Mutex::new(Mapping::default()));
     let done = mapped.clone();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-        let mut m = done.lock().unwrap_or_else(|p| p.into_inner());
-        m.result = Some(r);
-        if let Some(w) = m.waker.take() {
+        // The lock is let go before the wake: a waker may poll at once.
+        let waker = {
+            let mut m = done.lock().unwrap_or_else(|p| p.into_inner());
+            m.result = Some(r);
+            m.waker.take()
+        };
+        if let Some(w) = waker {
             w.wake();
         }
     });
