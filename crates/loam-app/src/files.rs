@@ -31,3 +31,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> AppResult<()> {
         AppError::Write { path: path.into(), source }
     })
 }
+
+/// Encodes RGBA8 rows (top first) as a PNG.
+pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgba)?;
+        writer.finish()?;
+    }
+    Ok(bytes)
+}

@@ -91,21 +91,6 @@ pub fn check_iso(iso: f32) -> AppResult<f32> {
     Ok(iso)
 }
 
-/// Encodes RGBA8 rows (top first) as a PNG.
-pub fn encode_png(rgba: &[u8], width: u32, height: u32) -> AppResult<Vec<u8>> {
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, width, height);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(rgba)?;
-        writer.finish()?;
-    }
-    Ok(bytes)
-}
-
 /// Draws `world` (the sand's surface at `iso`, extracted on the GPU, and its rock) as `frame`
 /// sees it into a `size` offscreen target; returns its RGBA8 rows (top first) and the surface's
 /// counts. The frame is recorded under a validation error scope.
@@ -174,7 +159,7 @@ pub fn run(args: RenderArgs) -> AppResult<()> {
     let last = sim.state()?;
     let frame = Frame::new(last.size(), cam);
     let (rgba, counts) = draw_frame(device, queue, world, iso, &frame, frame_size)?;
-    let png = encode_png(&rgba, frame_size[0], frame_size[1])?;
+    let png = crate::files::encode_png(&rgba, frame_size[0], frame_size[1])?;
     crate::files::write_atomic(&out, &png)?;
     let s = last.stats();
     eprintln!(

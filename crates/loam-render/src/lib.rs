@@ -250,7 +250,7 @@ pub struct Renderer {
 impl Renderer {
     /// Compiles the pipelines for colour targets of `target_format` on `device`.
     pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Result<Self> {
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let scope = ValidationScope::push(device);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("loam.render.shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -268,7 +268,7 @@ impl Renderer {
             pipeline(PipelineSpec { label: "loam.render.ground", vs: "ground_vs", fs: "ground_fs", buffers: &[], topology: TriangleList, depth_write: true });
         let bounding_box = pipeline(PipelineSpec { label: "loam.render.box", vs: "box_vs", fs: "box_fs", buffers: &[], topology: LineList, depth_write: false });
         let surface = pipeline(SURFACE);
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = scope.pop() {
             return Err(RenderError::Validation(e.to_string()));
         }
         Ok(Self { target_format, uniforms, bind_group, sky, ground, bounding_box, surface, rock: None, module, layout, depth: None, section: None, speed: None, frame_layout: bind_group_layout })
@@ -278,10 +278,10 @@ impl Renderer {
     /// The rock's pipeline, compiled on first use.
     fn rock_pipeline(&mut self, device: &wgpu::Device) -> Result<&wgpu::RenderPipeline> {
         if self.rock.is_none() {
-            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let scope = ValidationScope::push(device);
             let spec = PipelineSpec { label: "loam.render.rock", fs: "rock_fs", ..SURFACE };
             let pipeline = render_pipeline(device, &self.layout, &self.module, self.target_format, spec);
-            if let Some(e) = pollster::block_on(scope.pop()) {
+            if let Some(e) = scope.pop() {
                 return Err(RenderError::Validation(e.to_string()));
             }
             self.rock = Some(pipeline);
@@ -419,4 +419,19 @@ fn check_mesh(m: &MeshBuffers<'_>) -> Result<()> {
 /// The view-projection matrix [`Renderer::render`] uses for `frame` on a `width` x `height` target.
 pub fn view_proj(frame: &Frame, width: u32, height: u32) -> Mat4 {
     frame.camera.view_proj(width as f32 / height.max(1) as f32)
+}
+
+/// A validation error scope natively; in a browser none is pushed (a page cannot wait for one
+/// to pop), and validation errors reach the device's handler (the console) instead.
+pub(crate) struct ValidationScope(Option<wgpu::ErrorScopeGuard>);
+
+impl ValidationScope {
+    pub(crate) fn push(device: &wgpu::Device) -> Self {
+        Self((!cfg!(target_arch = "wasm32")).then(|| device.push_error_scope(wgpu::ErrorFilter::Validation)))
+    }
+
+    /// The error caught, waiting for the GPU to report (natively).
+    pub(crate) fn pop(self) -> Option<wgpu::Error> {
+        self.0.and_then(|scope| pollster::block_on(scope.pop()))
+    }
 }

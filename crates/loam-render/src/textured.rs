@@ -52,7 +52,7 @@ impl Renderer {
     /// A texture of `extent` the fragment shader reads (group 1, binding 0) and the pipeline
     /// `spec` that reads it.
     fn textured(&self, device: &wgpu::Device, extent: wgpu::Extent3d, dimension: wgpu::TextureDimension, format: wgpu::TextureFormat, spec: PipelineSpec) -> Result<Textured> {
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let scope = crate::ValidationScope::push(device);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some(spec.label),
             size: extent,
@@ -87,7 +87,7 @@ impl Renderer {
             immediate_size: 0,
         });
         let pipeline = render_pipeline(device, &layout, &self.module, self.target_format, spec);
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = scope.pop() {
             return Err(RenderError::Validation(e.to_string()));
         }
         Ok(Textured { texture, group, pipeline })

@@ -8,13 +8,19 @@
 //! `~/.local/state/loam`.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime};
+use std::time::SystemTime;
+
+use web_time::{Duration, Instant};
 
 /// How often a changing world is autosaved.
 pub const AUTOSAVE_PERIOD: Duration = Duration::from_secs(60);
 
 /// The autosave's folder (see the module's documentation).
 pub fn folder() -> PathBuf {
+    // A page has no files (and std's temp_dir panics there): Autosave::start turns it off.
+    if cfg!(target_arch = "wasm32") {
+        return PathBuf::new();
+    }
     if let Some(d) = std::env::var_os("LOAM_AUTOSAVE_DIR").filter(|d| !d.is_empty()) {
         return PathBuf::from(d);
     }
@@ -56,6 +62,9 @@ impl Autosave {
     /// Starts the autosave in `folder`: the autosave a crashed sandbox left, if any, and the
     /// lock taken. A folder that cannot be made leaves autosave off (`None`, with why).
     pub fn start(folder: PathBuf) -> (Option<Self>, Option<Recovery>, Option<String>) {
+        if cfg!(target_arch = "wasm32") {
+            return (None, None, Some("autosave is off in the browser (a page has no files)".into()));
+        }
         if let Err(e) = std::fs::create_dir_all(&folder) {
             return (None, None, Some(format!("autosave off: cannot make {}: {e}", folder.display())));
         }

@@ -6,9 +6,9 @@
 use std::collections::BTreeMap;
 use std::sync::mpsc;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
-use loam_core::gpu::resources::{map_and_read, read_texture};
+use loam_core::gpu::resources::read_texture;
 use loam_core::wgpu;
 use loam_core::{Exchange, Exchanged, FixedStep, GpuTimer, Shape, SimParams, SimPipelines, State, World, WorldFile};
 
@@ -63,7 +63,7 @@ pub enum RockEdit {
 struct InFlight {
     steps: u32,
     submitted: Instant,
-    mass: mpsc::Receiver<loam_core::Result<(Vec<u32>, u32)>>,
+    mass: mpsc::Receiver<loam_core::Result<(Vec<u32>, [u32; 5])>>,
 }
 
 /// The simulation's world on its own device, and the batches of steps it runs.
@@ -86,11 +86,15 @@ pub struct Batches {
     /// The last batch's last step ran on no brick and nothing woke the world since: later
     /// steps would leave the state as it is, so none is launched.
     asleep: bool,
-    /// Where each batch copies the count of bricks its last step ran on, for the readback
-    /// thread (one batch in flight at a time, and the readback unmaps it).
+    /// Where each batch copies the count of bricks its last step ran on and the sources' and
+    /// sinks' counters, for the readback (one batch in flight at a time, and the readback
+    /// unmaps it).
     active_count: wgpu::Buffer,
     /// No batch runs past this step (a recording's next frame), when set.
     step_limit: Option<u64>,
+    /// The sources' and sinks' counters as the last batch left them (zero once they are set
+    /// again): what a page, which cannot wait for a readback, counts between batches.
+    exchange_words: [u32; 4],
 }
 
 impl Batches {
@@ -98,10 +102,11 @@ impl Batches {
     pub fn new(device: wgpu::Device, queue: wgpu::Queue, state: &State, params: SimParams, max_steps: u32) -> AppResult<Self> {
         let pipelines = Arc::new(SimPipelines::new(&device));
         let world = World::new(&device, &queue, pipelines.clone(), state, params.clone())?;
-        let timer = GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * passes_per_step());
+        // Timestamps are read back blocking: not in a browser.
+        let timer = if cfg!(target_arch = "wasm32") { None } else { GpuTimer::new(&device, &queue, 4 + MAX_STEPS_PER_BATCH * passes_per_step()) };
         let active_count = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.sandbox.active_count"),
-            size: 4,
+            size: 4 + 16,
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
@@ -120,6 +125,7 @@ impl Batches {
             asleep: false,
             active_count,
             step_limit: None,
+            exchange_words: [0; 4],
         })
     }
 
@@ -142,6 +148,7 @@ impl Batches {
     pub fn restart(&mut self, state: &State, params: SimParams) -> AppResult<()> {
         self.wait()?;
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
+        self.exchange_words = [0; 4];
         self.pending = 0;
         self.asleep = false;
         Ok(())
@@ -162,6 +169,7 @@ impl Batches {
         let world = file.gpu_world(&self.device, &self.queue, self.pipelines.clone())?;
         self.wait()?;
         self.world = world;
+        self.exchange_words = [0; 4];
         self.pending = 0;
         self.asleep = false;
         Ok(())
@@ -171,7 +179,11 @@ impl Batches {
     /// GPU when it has any; between batches, it matches the mass of the last one).
     pub fn exchanged(&self) -> AppResult<Exchanged> {
         // The world keeps what earlier sources and sinks moved (World::resume_exchange), and a
-        // world from a file what its file counted: asked even without sources and sinks.
+        // world from a file what its file counted: asked even without sources and sinks. A page
+        // counts from the last batch's readback (between batches nothing else moves them).
+        if cfg!(target_arch = "wasm32") {
+            return Ok(self.world.exchanged_of(self.exchange_words));
+        }
         Ok(self.world.exchanged(&self.device, &self.queue)?)
     }
 
@@ -186,6 +198,7 @@ impl Batches {
         debug_assert!(self.idle());
         let so_far = self.exchanged()?;
         self.world.resume_exchange(&self.device, exchange, so_far)?;
+        self.exchange_words = [0; 4];
         self.asleep = false;
         Ok(())
     }
@@ -308,18 +321,26 @@ impl Batches {
             t.resolve(&mut enc);
         }
         self.world.encode_copy_active_count(&mut enc, &self.active_count, 0);
+        self.world.encode_copy_exchanged(&mut enc, &self.active_count, 4);
         let count = self.active_count.clone();
         self.queue.submit([enc.finish()]);
         let (tx, rx) = mpsc::channel();
         let (device, queue) = (self.device.clone(), self.queue.clone());
         let (texture, size) = (self.world.mass_texture().clone(), self.world.size());
+        let read = async move {
+            let mass = loam_core::gpu::resources::read_texture_async::<u32>(&device, &queue, &texture, size, 4).await?;
+            let words: Vec<u32> = bytemuck::pod_collect_to_vec(&loam_core::gpu::resources::map_and_read_async(&device, &count).await?);
+            Ok((mass, [words[0], words[1], words[2], words[3], words[4]]))
+        };
+        // Natively a thread waits for the device; in a browser the page's event loop completes
+        // the readback.
+        #[cfg(not(target_arch = "wasm32"))]
         std::thread::spawn(move || {
-            let read = || -> loam_core::Result<(Vec<u32>, u32)> {
-                let mass = read_texture::<u32>(&device, &queue, &texture, size, 4)?;
-                let words: Vec<u32> = bytemuck::pod_collect_to_vec(&map_and_read(&device, &count)?);
-                Ok((mass, words[0]))
-            };
-            let _ = tx.send(read());
+            let _ = tx.send(pollster::block_on(read));
+        });
+        #[cfg(target_arch = "wasm32")]
+        wasm_bindgen_futures::spawn_local(async move {
+            let _ = tx.send(read.await);
         });
         self.in_flight = Some(InFlight { steps, submitted, mass: rx });
     }
@@ -337,13 +358,21 @@ impl Batches {
     /// Waits for the batch in flight, if any, and collects it.
     pub fn wait(&mut self) -> AppResult<Option<Landed>> {
         let Some(f) = &self.in_flight else { return Ok(None) };
+        #[cfg(target_arch = "wasm32")]
+        let mass = match f.mass.try_recv() {
+            Ok(m) => m,
+            Err(mpsc::TryRecvError::Empty) => return Err(loam_core::Error::WouldBlock("waiting for the batch of steps in flight").into()),
+            Err(mpsc::TryRecvError::Disconnected) => Err(loam_core::Error::Map(wgpu::BufferAsyncError)),
+        };
+        #[cfg(not(target_arch = "wasm32"))]
         let mass = f.mass.recv().unwrap_or(Err(loam_core::Error::Map(wgpu::BufferAsyncError)));
         self.landed(mass)
     }
 
-    fn landed(&mut self, read: loam_core::Result<(Vec<u32>, u32)>) -> AppResult<Option<Landed>> {
+    fn landed(&mut self, read: loam_core::Result<(Vec<u32>, [u32; 5])>) -> AppResult<Option<Landed>> {
         let f = self.in_flight.take().expect("a batch in flight");
-        let (mass, active_bricks) = read.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
+        let (mass, words) = read.map_err(|e| AppError::run(format!("mass readback: {e}")))?;
+        let active_bricks = words[0];
         // An edit made while the batch ran would have cleared `asleep` after this launch; edits
         // wait for an idle world, so the count read is the world's latest.
         self.asleep = active_bricks == 0;
@@ -363,7 +392,8 @@ impl Batches {
             }
             None => None,
         };
-        let exchanged = self.exchanged()?;
+        self.exchange_words = [words[1], words[2], words[3], words[4]];
+        let exchanged = self.world.exchanged_of(self.exchange_words);
         Ok(Some(Landed { steps: f.steps, mass, passes_ms, active_bricks, exchanged }))
     }
 

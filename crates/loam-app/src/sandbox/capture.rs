@@ -128,7 +128,7 @@ impl PendingFrame {
                 rgba.extend_from_slice(&[r, px[1], b, 255]);
             }
         }
-        let png = crate::render::encode_png(&rgba, w, h)?;
+        let png = crate::files::encode_png(&rgba, w, h)?;
         crate::files::write_atomic(path, &png)
     }
 }

@@ -27,10 +27,14 @@ mod grip;
 mod tools;
 mod ui;
 mod view;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 use loam_core::{Exchange, Heuristic, SimParams, State};
+#[cfg(not(target_arch = "wasm32"))]
 use winit::event_loop::EventLoop;
 
+#[cfg(not(target_arch = "wasm32"))]
 use crate::error::{AppError, AppResult};
 
 /// Grid sizes offered in the panel (cubes).
@@ -68,6 +72,7 @@ pub struct SandboxArgs {
 
 /// Opens the sandbox window and runs until it is closed. Without a display it returns an error
 /// pointing to `loam render`.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(args: SandboxArgs) -> AppResult<()> {
     let no_display = || AppError::run("no display to open the sandbox window on (DISPLAY / WAYLAND_DISPLAY unset or unusable); for headless frames use `loam render --scene drop --out frame.png`");
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {

@@ -2,7 +2,7 @@
 //! mass with its drift from what the start, the tools' edits and the sources and sinks account
 //! for.
 
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
 use loam_core::units::MASS_ONE;
 use loam_core::Exchanged;
@@ -115,7 +115,7 @@ impl Stats {
     /// Statistics for a world that starts with `start_units` of mass.
     pub fn new(adapter: String, timestamps: bool, start_units: u64) -> Self {
         let overlay = Overlay { adapter, timestamps, start_units, ..Default::default() };
-        Self { overlay, frames: 0, steps: 0, last_refresh: Instant::now() - READBACK_PERIOD, poured: 0, dug: 0, exchanged: Exchanged::default(), exchanged_before: Exchanged::default() }
+        Self { overlay, frames: 0, steps: 0, last_refresh: refresh_due_now(), poured: 0, dug: 0, exchanged: Exchanged::default(), exchanged_before: Exchanged::default() }
     }
 
     /// A new world (reset or new grid): the mass account starts again, the timings stay.
@@ -129,7 +129,7 @@ impl Stats {
         let o = &mut self.overlay;
         (o.start_units, o.poured_units, o.dug_units, o.exchanged) = (start_units, 0, 0, Exchanged::default());
         (self.poured, self.dug, self.exchanged, self.exchanged_before) = (0, 0, Exchanged::default(), before);
-        self.last_refresh = Instant::now() - READBACK_PERIOD;
+        self.last_refresh = refresh_due_now();
     }
 
     /// Whether this frame is the timed one that refreshes the figures.
@@ -206,15 +206,53 @@ impl Stats {
             o.overflowed,
             o.triangles
         );
+        #[cfg(target_arch = "wasm32")]
+        super::web::set_status(&o.status_line());
         self.frames = 0;
         self.steps = 0;
         self.last_refresh = Instant::now();
     }
 }
 
+/// A last refresh that makes the next one due at once (a page's clock starts near 0, so it
+/// cannot always go back a whole period).
+fn refresh_due_now() -> Instant {
+    let now = Instant::now();
+    now.checked_sub(READBACK_PERIOD).unwrap_or(now)
+}
+
+impl Overlay {
+    /// The page's status line (web.rs's `#status`), which scripts read: `key=value` fields
+    /// separated by ` | `.
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    pub fn status_line(&self) -> String {
+        format!(
+            "adapter={} | steps={} | steps/s={:.1} | fps={:.1} | drift={} | mass={:.3} | bricks={} | triangles={}",
+            self.adapter,
+            self.steps,
+            self.steps_per_s,
+            self.fps,
+            self.drift_units(),
+            self.mass,
+            self.active_bricks,
+            self.triangles
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pages_status_line_names_what_a_script_reads() {
+        let mut s = Stats::new("SwiftShader (BrowserWebGpu)".into(), false, 1200);
+        s.refresh(&[700, 500], 42, 10, Instant::now());
+        let line = s.overlay.status_line();
+        for field in ["adapter=SwiftShader (BrowserWebGpu)", "steps=42", "drift=0", "triangles=10", "steps/s=", "fps="] {
+            assert!(line.contains(field), "{line}: {field}");
+        }
+    }
 
     #[test]
     fn the_drift_is_measured_minus_start_plus_poured_minus_dug() {

@@ -4,7 +4,7 @@
 //! clearing a ball of rock; placing a source of sand; and [`ToolState`], which turns a held
 //! mouse button into edits at a steady rate whether or not the mouse moves.
 
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
 use glam::Vec3;
 use loam_core::Stroke;

@@ -3,7 +3,7 @@
 //! the GPU when the world shares the device), and the surface marching cubes extracts from it;
 //! and the rock's surface, meshed on the host when the rock is set (static between edits).
 
-use std::time::Instant;
+use web_time::Instant;
 
 use loam_core::gpu::resources::{grid_texture, write_grid_texture};
 use loam_core::TextureLayout;
@@ -48,6 +48,8 @@ pub struct GridView {
     rock: Option<GpuMesh>,
     /// The bodies' surfaces, meshed each time they move; `None` without bodies.
     bodies: Option<GpuMesh>,
+    /// The triangles the last counts read back said were drawn.
+    drawn_triangles: u32,
 }
 
 impl GridView {
@@ -56,7 +58,7 @@ impl GridView {
         let pipelines = SurfacePipelines::new(device, layout);
         let timer = GpuTimer::new(device, queue, 4);
         let (texture, view, surface) = grid(device, layout, size)?;
-        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None, rock: None, bodies: None };
+        let mut v = Self { pipelines, timer, size, mass: texture, mass_view: view, surface, dirty: true, changed: None, rock: None, bodies: None, drawn_triangles: 0 };
         v.upload(queue, mass);
         Ok(v)
     }
@@ -177,10 +179,15 @@ impl GridView {
         Ok(Some(ExtractTimes { wall_ms, gpu_ms }))
     }
 
-    /// Reads what the last extraction needed (waits for the GPU); when it did not fit, grows
-    /// the surface and asks for another extraction. Returns the triangles drawn.
+    /// Reads what the last extraction needed (waits for the GPU; in a browser the counts of an
+    /// earlier extraction, polled); when it did not fit, grows the surface and asks for another
+    /// extraction. Returns the triangles drawn.
     pub fn check_capacity(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> AppResult<u32> {
+        #[cfg(target_arch = "wasm32")]
+        let Some(counts) = self.surface.poll_counts(device, queue) else { return Ok(self.drawn_triangles) };
+        #[cfg(not(target_arch = "wasm32"))]
         let counts = self.surface.read_counts(device, queue)?;
+        self.drawn_triangles = counts.drawn_triangles;
         if self.surface.grow_for(device, &counts)? {
             self.dirty = true;
             self.changed = None;

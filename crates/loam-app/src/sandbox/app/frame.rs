@@ -2,7 +2,7 @@
 //! changed, the picture and the panel drawn and presented; on the timed frame (twice a second),
 //! the figures refreshed.
 
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
 use loam_core::wgpu;
 use loam_render::Frame;
@@ -58,10 +58,12 @@ impl Running {
     /// Extracts the surface when the mass changed, draws it and the panel, presents; on the
     /// timed frame, times the stages and refreshes the statistics.
     fn draw(&mut self, frame_tex: wgpu::SurfaceTexture, output: egui::FullOutput) -> AppResult<()> {
-        let timed = self.stats.due();
+        // Timing an extraction waits for the GPU: not in a browser.
+        let timed = self.stats.due() && !cfg!(target_arch = "wasm32");
+        let refresh_due = self.stats.due();
         let (device, queue) = (&self.screen.device, &self.screen.queue);
         let size = self.screen.size();
-        let view = frame_tex.texture.create_view(&Default::default());
+        let view = frame_tex.texture.create_view(&wgpu::TextureViewDescriptor { format: Some(self.screen.view_format()), ..Default::default() });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.frame") });
         if let Some(t) = self.view.extract(device, queue, &mut encoder, timed)? {
             (self.stats.overlay.surface_wall_ms, self.stats.overlay.surface_ms) = (t.wall_ms, t.gpu_ms);
@@ -107,7 +109,7 @@ impl Running {
         if let Some(pending) = capture {
             self.write_capture(pending, record_due)?;
         }
-        if timed {
+        if refresh_due {
             self.refresh(submitted)?;
         }
         Ok(())
@@ -145,6 +147,7 @@ impl Running {
     /// the surface outgrew its buffers.
     fn refresh(&mut self, submitted: Instant) -> AppResult<()> {
         let (device, queue) = (&self.screen.device, &self.screen.queue);
+        #[cfg(not(target_arch = "wasm32"))]
         device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| AppError::run(e.to_string()))?;
         self.stats.overlay.submit_to_idle_ms = submitted.elapsed().as_secs_f64() * 1e3;
         let triangles = self.view.check_capacity(device, queue)?;

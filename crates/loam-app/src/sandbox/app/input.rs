@@ -1,7 +1,7 @@
 //! The window's events: egui sees them first; what it does not take goes to the camera
 //! (orbit, zoom), the tools (the left button) and the settings (keys).
 
-use std::time::Instant;
+use web_time::Instant;
 
 use glam::Vec3;
 use loam_render::OrbitCamera;

@@ -18,7 +18,7 @@ mod stepping;
 mod window;
 mod worlds;
 
-use std::time::Instant;
+use web_time::Instant;
 
 use loam_render::{OrbitCamera, Renderer};
 use winit::application::ApplicationHandler;
@@ -55,6 +55,9 @@ pub struct App {
     world: Option<(std::path::PathBuf, loam_core::WorldFile)>,
     running: Option<Running>,
     error: Option<AppError>,
+    /// In a browser: the device being requested for the canvas (a page cannot wait for it).
+    #[cfg(target_arch = "wasm32")]
+    connecting: Option<std::rc::Rc<std::cell::RefCell<Option<AppResult<Opened>>>>>,
 }
 
 impl App {
@@ -62,7 +65,16 @@ impl App {
     /// `one_device`, the simulation shares the window's device (the mass is then copied on
     /// the GPU).
     pub fn new(settings: Settings, one_device: bool, scene: Option<Scene>, world: Option<(std::path::PathBuf, loam_core::WorldFile)>) -> Self {
-        Self { initial: settings, one_device, scene, world, running: None, error: None }
+        Self {
+            initial: settings,
+            one_device,
+            scene,
+            world,
+            running: None,
+            error: None,
+            #[cfg(target_arch = "wasm32")]
+            connecting: None,
+        }
     }
 
     /// How the event loop ended.
@@ -76,28 +88,79 @@ impl ApplicationHandler for App {
         if self.running.is_some() {
             return;
         }
-        match Running::new(event_loop, self.initial.clone(), self.one_device, self.scene.take(), self.world.take()) {
-            Ok(r) => self.running = Some(r),
-            Err(e) => {
-                self.error = Some(e);
-                event_loop.exit();
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let opened = window::open(event_loop, self.one_device);
+            self.start(event_loop, opened);
+        }
+        #[cfg(target_arch = "wasm32")]
+        if self.connecting.is_none() {
+            let slot = std::rc::Rc::new(std::cell::RefCell::new(None));
+            match window::create_canvas(event_loop) {
+                Ok(canvas) => {
+                    let (filled, one_device) = (slot.clone(), self.one_device);
+                    wasm_bindgen_futures::spawn_local(async move {
+                        let opened = window::connect(canvas.clone(), one_device).await;
+                        *filled.borrow_mut() = Some(opened);
+                        canvas.request_redraw();
+                    });
+                    self.connecting = Some(slot);
+                }
+                Err(e) => self.start(event_loop, Err(e)),
             }
         }
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        #[cfg(target_arch = "wasm32")]
+        self.connected(event_loop);
         let Some(r) = self.running.as_mut() else { return };
-        if let Err(e) = r.window_event(event_loop, event) {
-            self.error = Some(e);
-            event_loop.exit();
+        if let Some(e) = r.window_event(event_loop, event).err().and_then(|e| r.fatal(e)) {
+            self.stop(event_loop, e);
         }
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        #[cfg(target_arch = "wasm32")]
+        self.connected(event_loop);
         let Some(r) = self.running.as_mut() else { return };
-        if let Err(e) = r.tick(event_loop) {
-            self.error = Some(e);
-            event_loop.exit();
+        if let Some(e) = r.tick(event_loop).err().and_then(|e| r.fatal(e)) {
+            self.stop(event_loop, e);
+        }
+    }
+}
+
+impl App {
+    /// The sandbox starts on the window just `opened` (or stops, saying why).
+    fn start(&mut self, event_loop: &ActiveEventLoop, opened: AppResult<Opened>) {
+        match opened.and_then(|o| Running::new(o, self.initial.clone(), self.scene.take(), self.world.take())) {
+            Ok(r) => self.running = Some(r),
+            Err(e) => self.stop(event_loop, e),
+        }
+    }
+
+    /// The sandbox stops on `e` (`finish` returns it; a page shows it in `#status`).
+    fn stop(&mut self, event_loop: &ActiveEventLoop, e: AppError) {
+        // Natively `loam` prints it as it exits; a page has no exit.
+        #[cfg(target_arch = "wasm32")]
+        {
+            log::error!("{}", e.one_line());
+            super::web::set_status(&format!("error: {}", e.one_line()));
+        }
+        self.error = Some(e);
+        event_loop.exit();
+    }
+
+    /// In a browser: starts once the canvas's device has come.
+    #[cfg(target_arch = "wasm32")]
+    fn connected(&mut self, event_loop: &ActiveEventLoop) {
+        let ready = self.connecting.as_ref().and_then(|slot| slot.borrow_mut().take());
+        if let Some(opened) = ready {
+            self.connecting = None;
+            self.start(event_loop, opened);
+            if let Some(r) = &self.running {
+                r.screen.window.request_redraw();
+            }
         }
     }
 }
@@ -165,11 +228,11 @@ struct Running {
 }
 
 impl Running {
-    fn new(event_loop: &ActiveEventLoop, settings: Settings, one_device: bool, scene: Option<Scene>, world: Option<(std::path::PathBuf, loam_core::WorldFile)>) -> AppResult<Self> {
-        let Opened { screen, adapter_line, sim_device, sim_queue } = window::open(event_loop, one_device)?;
+    fn new(opened: Opened, settings: Settings, scene: Option<Scene>, world: Option<(std::path::PathBuf, loam_core::WorldFile)>) -> AppResult<Self> {
+        let Opened { screen, adapter_line, sim_device, sim_queue } = opened;
         let (device, queue) = (&screen.device, &screen.queue);
-        let renderer = Renderer::new(device, screen.config.format).map_err(AppError::run)?;
-        let egui = ui::EguiLayer::new(&screen.window, device, screen.config.format);
+        let renderer = Renderer::new(device, screen.view_format()).map_err(AppError::run)?;
+        let egui = ui::EguiLayer::new(&screen.window, device, screen.view_format());
         let params = settings.params().map_err(AppError::run)?;
         let Opening { name, state, exchange, bodies } = Opening::of(scene.as_ref(), settings.grid);
         let handoff = Handoff::between(&sim_device, device);
@@ -232,6 +295,18 @@ impl Running {
             running.scene = None;
         }
         Ok(running)
+    }
+
+    /// `e`, if it ends the sandbox. In a browser what would wait for the GPU (rock edits,
+    /// undo, world files) says so in the overlay, and the sandbox goes on.
+    fn fatal(&mut self, e: AppError) -> Option<AppError> {
+        let waits = matches!(&e, AppError::Core(loam_core::Error::WouldBlock(_)) | AppError::CoreAt { source: loam_core::Error::WouldBlock(_), .. });
+        if cfg!(target_arch = "wasm32") && waits {
+            self.stats.overlay.message = Some(format!("not in the browser yet: {}", e.one_line()));
+            self.pacing.redraw = true;
+            return None;
+        }
+        Some(e)
     }
 
     /// Between events: the simulation and the tools, the turntable, then a frame when

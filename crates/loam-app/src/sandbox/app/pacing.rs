@@ -3,7 +3,7 @@
 //! adapter while steps run; wake-ups on a short tick while the world moves, otherwise at the
 //! next repaint egui or the figures need.
 
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
 /// How often the event loop wakes while the simulation runs or a tool is held, to collect and
 /// launch batches (a tick only polls: it never waits for the GPU).

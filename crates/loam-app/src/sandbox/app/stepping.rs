@@ -4,7 +4,7 @@
 //! are applied. Each batch and edit brings the mass to the host's copy and to the view (see
 //! [`Handoff`](super::super::handoff::Handoff)).
 
-use std::time::Instant;
+use web_time::Instant;
 
 use loam_render::OrbitCamera;
 
@@ -154,7 +154,8 @@ impl Running {
             Action::Rock { add: false, .. } => "clear rock",
             Action::Source { .. } => "source",
         };
-        let before = if self.hold_kept { None } else { Some(self.snapshot(what)?) };
+        // No undo in a browser (a snapshot waits for the GPU).
+        let before = if self.hold_kept || cfg!(target_arch = "wasm32") { None } else { Some(self.snapshot(what)?) };
         let changed = match action {
             Action::Brush(edit) => self.brush(edit)?,
             Action::Rock { centre, radius, add, cube } => self.rock(centre, radius, add, cube)?,

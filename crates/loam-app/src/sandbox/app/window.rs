@@ -39,19 +39,47 @@ pub struct Opened {
 
 /// Opens the window and its device, and a second device on the same adapter for the
 /// simulation (unless `one_device`, or none can be had: then the simulation shares the window's).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened> {
     let attrs = Window::default_attributes().with_title("Loam sandbox").with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
     let window = Arc::new(event_loop.create_window(attrs).map_err(|e| AppError::run(format!("cannot open a window: {e}")))?);
+    pollster::block_on(connect(window, one_device))
+}
+
+/// The page's canvas as the window (appended to the page, which styles it to fill the view).
+#[cfg(target_arch = "wasm32")]
+pub fn create_canvas(event_loop: &ActiveEventLoop) -> AppResult<Arc<Window>> {
+    use winit::platform::web::WindowAttributesExtWebSys;
+    let attrs = Window::default_attributes().with_title("Loam sandbox").with_append(true);
+    Ok(Arc::new(event_loop.create_window(attrs).map_err(|e| AppError::run(format!("cannot make the canvas: {e}")))?))
+}
+
+/// The window's surface and device (and the simulation's: in a browser always the window's),
+/// without blocking, as a page must.
+pub async fn connect(window: Arc<Window>, one_device: bool) -> AppResult<Opened> {
+    #[cfg(not(target_arch = "wasm32"))]
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(window.clone())));
+    #[cfg(target_arch = "wasm32")]
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor { backends: wgpu::Backends::BROWSER_WEBGPU, ..wgpu::InstanceDescriptor::new_without_display_handle() });
     let surface = instance.create_surface(window.clone()).map_err(|e| AppError::run(format!("cannot make a wgpu surface: {e}")))?;
-    let adapter = pollster::block_on(loam_core::gpu::device::select_adapter(&instance, Some(&surface)))?;
-    let (device, queue) = pollster::block_on(loam_core::gpu::device::request_device(&adapter))?;
+    let adapter = loam_core::gpu::device::select_adapter(&instance, Some(&surface)).await?;
+    let (device, queue) = request_device(&adapter).await?;
+    // A page pushes no error scopes (it cannot wait for them): what the device reports goes to
+    // the console.
+    #[cfg(target_arch = "wasm32")]
+    device.on_uncaptured_error(std::sync::Arc::new(|e| log::error!("WebGPU: {e}")));
+    #[cfg(target_arch = "wasm32")]
+    device.set_device_lost_callback(|reason, message| log::error!("WebGPU device lost ({reason:?}): {message}"));
     let size = window.inner_size();
     let mut config = surface
         .get_default_config(&adapter, size.width.max(1), size.height.max(1))
         .ok_or_else(|| AppError::run("the adapter cannot present to this window"))?;
+    // An sRGB format natively; a page's canvas offers none, so its frames are drawn through an
+    // sRGB view of its preferred format.
     if let Some(f) = surface.get_capabilities(&adapter).formats.iter().find(|f| f.is_srgb()) {
         config.format = *f;
+    } else if cfg!(target_arch = "wasm32") && config.format.add_srgb_suffix() != config.format {
+        config.view_formats = vec![config.format.add_srgb_suffix()];
     }
     config.present_mode = wgpu::PresentMode::AutoVsync;
     // Frames are copied out as 8-bit RGBA or BGRA (capture.rs); other formats are not offered.
@@ -62,7 +90,7 @@ pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened>
         config.usage |= wgpu::TextureUsages::COPY_SRC;
     }
     surface.configure(&device, &config);
-    let second = if one_device { None } else { Some(pollster::block_on(loam_core::gpu::device::request_device(&adapter))) };
+    let second = if one_device || cfg!(target_arch = "wasm32") { None } else { Some(request_device(&adapter).await) };
     let (sim_device, sim_queue) = match second {
         Some(Ok(dq)) => dq,
         Some(Err(e)) => {
@@ -75,7 +103,26 @@ pub fn open(event_loop: &ActiveEventLoop, one_device: bool) -> AppResult<Opened>
     Ok(Opened { screen: Screen { window, surface, config, device, queue, readable }, adapter_line, sim_device, sim_queue })
 }
 
+/// The device Loam asks for: natively the adapter's limits; in a browser WebGPU's defaults and
+/// the 10 storage buffers per stage scattering advection binds where the adapter grants them
+/// (Chrome does), so that the page runs wherever WebGPU does (with 8 its worlds gather).
+async fn request_device(adapter: &wgpu::Adapter) -> loam_core::Result<(wgpu::Device, wgpu::Queue)> {
+    #[cfg(not(target_arch = "wasm32"))]
+    return loam_core::gpu::device::request_device(adapter).await;
+    #[cfg(target_arch = "wasm32")]
+    {
+        let storage = adapter.limits().max_storage_buffers_per_shader_stage.min(10);
+        let limits = wgpu::Limits { max_storage_buffers_per_shader_stage: storage, ..wgpu::Limits::defaults() };
+        loam_core::gpu::device::request_device_with_limits(adapter, limits).await
+    }
+}
+
 impl Screen {
+    /// The format frames are drawn in: the surface's, or its sRGB view's.
+    pub fn view_format(&self) -> wgpu::TextureFormat {
+        self.config.view_formats.first().copied().unwrap_or(self.config.format)
+    }
+
     /// The surface's size in pixels.
     pub fn size(&self) -> [u32; 2] {
         [self.config.width, self.config.height]

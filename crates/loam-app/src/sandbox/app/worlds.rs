@@ -3,7 +3,7 @@
 //! command line), the autosave and its restore after a crash, and a clean exit.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use web_time::Instant;
 
 use loam_core::WorldFile;
 use loam_render::OrbitCamera;
@@ -31,6 +31,11 @@ impl Running {
 
     /// Keeps the world before an edit (`what`) for undo.
     pub(super) fn checkpoint(&mut self, what: &'static str) -> AppResult<()> {
+        // A snapshot reads the world back, waiting for it: no undo in a browser (yet).
+        if cfg!(target_arch = "wasm32") {
+            self.changed = true;
+            return Ok(());
+        }
         let before = self.snapshot(what)?;
         self.history.push(before);
         self.changed = true;

@@ -125,6 +125,26 @@ impl World {
         crate::gpu::resources::block_on_readback("World::exchanged", self.exchanged_async(device, queue))
     }
 
+    /// Records a copy of the sources' and sinks' counters (16 bytes) into `dst` at `offset` (a
+    /// COPY_DST buffer; nothing without sources and sinks): read back with a batch's other
+    /// figures, [`World::exchanged_of`] turns them into what [`World::exchanged`] returns,
+    /// without a wait of their own.
+    pub fn encode_copy_exchanged(&self, encoder: &mut wgpu::CommandEncoder, dst: &wgpu::Buffer, offset: u64) {
+        if let Some(ex) = &self.exchange {
+            encoder.copy_buffer_to_buffer(&ex.counters, 0, dst, offset, 16);
+        }
+    }
+
+    /// What the sources poured and the sinks drained, from the counters' four words that
+    /// [`World::encode_copy_exchanged`] copied since the exchange was last set.
+    pub fn exchanged_of(&self, words: [u32; 4]) -> Exchanged {
+        let Some(ex) = &self.exchange else {
+            return self.exchanged_without;
+        };
+        let wide = |lo: u32, hi: u32| lo as u64 | (hi as u64) << 32;
+        Exchanged { poured: ex.before.poured + wide(words[0], words[1]), drained: ex.before.drained + wide(words[2], words[3]) }
+    }
+
     /// [`World::exchanged`] without blocking.
     pub async fn exchanged_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Exchanged> {
         let Some(ex) = &self.exchange else {

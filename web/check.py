@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Drives the sandbox's page in headless Chromium through chromedriver (plain WebDriver over
+HTTP, no packages beyond Python's own): waits until steps run, reads the page's #status, drags
+the pointer to pour and to dig, and reports what it read. Exit status 1 when the page fails its
+checks. Usage: check.py URL [--seconds N] [--screenshot OUT.png]."""
+
+import argparse
+import base64
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Driver:
+    def __init__(self, chromedriver, args):
+        self.port = free_port()
+        extra = os.environ.get("LOAM_CHROMEDRIVER_ARGS", "").split()
+        self.proc = subprocess.Popen([chromedriver, f"--port={self.port}", *extra], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.base = f"http://127.0.0.1:{self.port}"
+        for _ in range(100):
+            try:
+                self.call("GET", "/status")
+                break
+            except OSError:
+                time.sleep(0.1)
+        caps = {"capabilities": {"alwaysMatch": {"browserName": "chrome", "goog:chromeOptions": {"args": args}, "goog:loggingPrefs": {"browser": "ALL"}}}}
+        self.session = self.call("POST", "/session", caps)["value"]["sessionId"]
+
+    def call(self, method, path, body=None):
+        data = json.dumps(body).encode() if body is not None else None
+        req = urllib.request.Request(self.base + path, data=data, method=method, headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req, timeout=120) as r:
+            return json.loads(r.read())
+
+    def s(self, method, path, body=None):
+        return self.call(method, f"/session/{self.session}{path}", body)
+
+    def script(self, js, *args):
+        return self.s("POST", "/execute/sync", {"script": js, "args": list(args)})["value"]
+
+    def script_async(self, js, *args):
+        return self.s("POST", "/execute/async", {"script": js, "args": list(args)})["value"]
+
+    def actions(self, actions):
+        self.s("POST", "/actions", {"actions": actions})
+
+    def quit(self):
+        try:
+            self.s("DELETE", "")
+        finally:
+            self.proc.terminate()
+
+
+def status(d):
+    text = d.script("const e = document.getElementById('status'); return e ? e.textContent : '';")
+    fields = dict(kv.split("=", 1) for kv in text.split(" | ") if "=" in kv)
+    return text, fields
+
+
+def key(d, k):
+    d.actions([{"type": "key", "id": "kb", "actions": [{"type": "keyDown", "value": k}, {"type": "keyUp", "value": k}]}])
+
+
+def drag(d, x0, y0, x1, y1, ms):
+    moves = [{"type": "pointerMove", "x": x0, "y": y0, "duration": 0}, {"type": "pointerDown", "button": 0}]
+    steps = max(1, ms // 100)
+    for i in range(1, steps + 1):
+        t = i / steps
+        moves.append({"type": "pointerMove", "x": int(x0 + (x1 - x0) * t), "y": int(y0 + (y1 - y0) * t), "duration": 100})
+    moves.append({"type": "pointerUp", "button": 0})
+    d.actions([{"type": "pointer", "id": "mouse", "parameters": {"pointerType": "mouse"}, "actions": moves}])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("url")
+    ap.add_argument("--seconds", type=float, default=20)
+    ap.add_argument("--screenshot")
+    a = ap.parse_args()
+    chromedriver = os.environ.get("CHROMEDRIVER") or shutil.which("chromedriver")
+    # WebGPU on SwiftShader needs --enable-unsafe-webgpu; a canvas presents its frames only with
+    # the compositor on Vulkan too (without these three flags the device is lost at the first).
+    args = ["--headless=new", "--no-sandbox", "--enable-unsafe-webgpu", "--enable-features=Vulkan", "--use-angle=vulkan", "--use-vulkan=swiftshader", "--disable-dev-shm-usage", "--window-size=1280,800"]
+    args += os.environ.get("LOAM_CHROME_ARGS", "").split()
+    d = Driver(chromedriver, args)
+    failures = []
+    try:
+        d.s("POST", "/url", {"url": a.url})
+        t0 = time.time()
+        text, f = status(d)
+        while time.time() - t0 < 60 and int(f.get("steps", "0")) < 10:
+            if text.startswith("error"):
+                break
+            time.sleep(0.5)
+            text, f = status(d)
+        print(f"web: after {time.time() - t0:.1f} s: {text}")
+        if text.startswith("error") or int(f.get("steps", "0")) < 10:
+            failures.append(f"no steps ran: {text!r}")
+        else:
+            samples = []
+            end = time.time() + a.seconds
+            while time.time() < end:
+                time.sleep(1.0)
+                text, f = status(d)
+                samples.append(f)
+            print(f"web: running: {text}")
+            rates = sorted(float(s.get("steps/s", 0)) for s in samples)
+            fps = sorted(float(s.get("fps", 0)) for s in samples)
+            print(f"web: steps/s median {rates[len(rates) // 2]:.1f} (range {rates[0]:.1f}-{rates[-1]:.1f}), fps median {fps[len(fps) // 2]:.1f} ({fps[0]:.1f}-{fps[-1]:.1f})")
+            drifts = {s.get("drift") for s in samples}
+            if drifts != {"0"}:
+                failures.append(f"mass drift {drifts}")
+            # Pour (tool 2) then dig (tool 3): drags over the middle of the picture.
+            before = float(f.get("mass", 0))
+            key(d, "2")
+            drag(d, 700, 420, 800, 440, 2500)
+            time.sleep(2.0)
+            _, f = status(d)
+            poured = float(f.get("mass", 0))
+            key(d, "3")
+            drag(d, 700, 440, 800, 460, 2500)
+            time.sleep(2.0)
+            text, f = status(d)
+            dug = float(f.get("mass", 0))
+            print(f"web: mass {before:.3f} -> poured {poured:.3f} -> dug {dug:.3f}: {text}")
+            if not poured > before:
+                failures.append("pouring added no sand")
+            if not dug < poured:
+                failures.append("digging took no sand")
+            # A source (tool 5, a click) pours on; a ball body (tool 6) dragged through the sand.
+            key(d, "5")
+            drag(d, 760, 400, 760, 400, 100)
+            time.sleep(3.0)
+            _, f = status(d)
+            sourced = float(f.get("mass", 0))
+            key(d, "6")
+            drag(d, 650, 470, 850, 470, 3000)
+            time.sleep(2.0)
+            text, f = status(d)
+            print(f"web: a source: mass {dug:.3f} -> {sourced:.3f}; after a body dragged: {text}")
+            if not sourced > dug:
+                failures.append("the source poured nothing")
+            if f.get("drift") != "0" or text.startswith("error"):
+                failures.append(f"drift {f.get('drift')} after the tools ({text})")
+        if a.screenshot:
+            png = d.s("GET", "/screenshot")["value"]
+            with open(a.screenshot, "wb") as out:
+                out.write(base64.b64decode(png))
+        try:
+            for entry in d.s("POST", "/se/log", {"type": "browser"})["value"]:
+                if entry["level"] in ("SEVERE", "WARNING") and "favicon" not in entry["message"]:
+                    print(f"web: console: {entry['level']}: {entry['message'][:400]}")
+        except OSError as e:
+            print(f"web: no console log: {e}")
+    finally:
+        d.quit()
+    if failures:
+        print("web: FAILED: " + "; ".join(failures))
+        sys.exit(1)
+    print("web: the page steps, pours, digs, drops a source and drags a body with drift 0")
+
+
+if __name__ == "__main__":
+    main()
