@@ -126,16 +126,23 @@ pub async fn request_device_with_limits(adapter: &wgpu::Adapter, limits: wgpu::L
 }
 
 /// Runs `f` inside a validation error scope and turns a caught error into [`Error::Validation`]
-/// (waits for the GPU; in a browser use [`validated_async`]).
+/// (waits for the GPU). In a browser, which cannot wait, it pushes no scope: errors reach the
+/// device's handler (use [`validated_async`] to catch them there).
 pub fn validated<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> Result<T> {
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let out = f();
-    crate::gpu::resources::block_on_readback("validated", async {
-        match scope.pop().await {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = device;
+        Ok(f())
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = f();
+        match pollster::block_on(scope.pop()) {
             None => Ok(out),
             Some(e) => Err(Error::Validation(e.to_string())),
         }
-    })
+    }
 }
 
 /// [`validated`] without blocking.
