@@ -93,7 +93,8 @@ pub struct Batches {
     /// No batch runs past this step (a recording's next frame), when set.
     step_limit: Option<u64>,
     /// The sources' and sinks' counters as the last batch left them (zero once they are set
-    /// again): what a page, which cannot wait for a readback, counts between batches.
+    /// again or the world is replaced): only batches move them, so between batches this is
+    /// what they moved, without a readback of its own.
     exchange_words: [u32; 4],
 }
 
@@ -159,7 +160,7 @@ impl Batches {
     pub fn snapshot(&mut self) -> AppResult<(WorldFile, Option<Landed>)> {
         let landed = self.wait()?;
         let mut file = WorldFile::of_gpu_world(&self.world, &self.device, &self.queue)?;
-        file.exchanged = self.exchanged()?;
+        file.exchanged = self.exchanged();
         Ok((file, landed))
     }
 
@@ -175,16 +176,12 @@ impl Batches {
         Ok(())
     }
 
-    /// What the world's sources poured and its sinks drained since it was made (waits for the
-    /// GPU when it has any; between batches, it matches the mass of the last one).
-    pub fn exchanged(&self) -> AppResult<Exchanged> {
+    /// What the world's sources poured and its sinks drained since it was made, as of the last
+    /// batch that landed (between batches, it matches that batch's mass; nothing is read back).
+    pub fn exchanged(&self) -> Exchanged {
         // The world keeps what earlier sources and sinks moved (World::resume_exchange), and a
-        // world from a file what its file counted: asked even without sources and sinks. A page
-        // counts from the last batch's readback (between batches nothing else moves them).
-        if cfg!(target_arch = "wasm32") {
-            return Ok(self.world.exchanged_of(self.exchange_words));
-        }
-        Ok(self.world.exchanged(&self.device, &self.queue)?)
+        // world from a file what its file counted: asked even without sources and sinks.
+        self.world.exchanged_of(self.exchange_words)
     }
 
     /// The world's sources and sinks (none when it has none).
@@ -196,7 +193,7 @@ impl Batches {
     /// only between batches. Fails, changing nothing, where the world refuses them.
     pub fn set_exchange(&mut self, exchange: Exchange) -> AppResult<()> {
         debug_assert!(self.idle());
-        let so_far = self.exchanged()?;
+        let so_far = self.exchanged();
         self.world.resume_exchange(&self.device, exchange, so_far)?;
         self.exchange_words = [0; 4];
         self.asleep = false;

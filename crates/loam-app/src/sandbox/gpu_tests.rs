@@ -301,6 +301,10 @@ fn a_snapshot_loaded_again_undoes_every_edit_exactly_and_the_books_go_on_from_it
     for _ in 0..3 {
         run_batch(&mut batches).expect("a batch ran");
     }
+    // The batches' account (their readbacks') is the world's counters, read back.
+    let account = |b: &Batches| (b.exchanged(), b.world().exchanged(device, queue).unwrap());
+    let (kept, read) = account(&batches);
+    assert_eq!(kept, read, "after the batches");
     let (before, landed) = batches.snapshot().unwrap();
     assert!(landed.is_none(), "nothing was in flight");
     assert!(before.exchanged.poured > 0 && before.exchanged.drained > 0, "{:?}", before.exchanged);
@@ -314,10 +318,14 @@ fn a_snapshot_loaded_again_undoes_every_edit_exactly_and_the_books_go_on_from_it
     batches.set_exchange(ex).unwrap();
     batches.set_bodies(&[loam_core::Body::new(loam_core::BodyShape::Sphere { radius: 2.0 }, [8.0, 8.0, 16.0])]).unwrap();
     run_batch(&mut batches).expect("a batch ran");
+    let (kept, read) = account(&batches);
+    assert_eq!(kept, read, "after a new exchange and a batch");
     assert_ne!(batches.read_state().unwrap(), before.state);
     // Undo: the world file's bytes loaded again give the world before the edits, bit for bit.
     let undone = WorldFile::from_bytes(&bytes).unwrap();
     batches.load(&undone).unwrap();
+    let (kept, read) = account(&batches);
+    assert_eq!(kept, read, "after a load");
     let (again, _) = batches.snapshot().unwrap();
     assert_eq!(again, before, "the world before the edits, mass to the unit, with its sources, bodies and books");
     assert_eq!(again.to_bytes(), bytes);
