@@ -6,11 +6,16 @@
 //! the worlds gather (`tests/webgpu_limits.rs` is the same check natively). Empty natively.
 #![cfg(target_arch = "wasm32")]
 
+#[path = "common/states.rs"]
+mod states;
+
 use std::sync::Arc;
+
+use states::{random_state, rock_blade_source_sink};
 
 use loam_core::cpu::CpuWorld;
 use loam_core::surface::{cpu as surface_cpu, Surface, SurfacePipelines};
-use loam_core::{Advection, Body, BodyShape, Exchange, Heuristic, Reach, Shape, SimParams, SimPipelines, Sink, Source, State, Stroke, TextureLayout, World};
+use loam_core::{Advection, Body, Exchange, Heuristic, Reach, SimParams, SimPipelines, State, Stroke, TextureLayout, World};
 use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
 
 wasm_bindgen_test_configure!(run_in_browser);
@@ -20,21 +25,6 @@ async fn webgpu() -> (wgpu::Adapter, wgpu::Device, wgpu::Queue) {
     let adapter = instance.request_adapter(&wgpu::RequestAdapterOptions::default()).await.expect("a WebGPU adapter (Chromium needs --enable-unsafe-webgpu)");
     let (device, queue) = loam_core::gpu::device::request_device_with_limits(&adapter, wgpu::Limits::defaults()).await.expect("a device with WebGPU's default limits");
     (adapter, device, queue)
-}
-
-/// A random state: a density and a velocity per voxel from a small generator (no dependency).
-fn random_state(size: [u32; 3], seed: u64) -> State {
-    let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    let mut next = move || {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (x >> 33) as f32 / (1u64 << 31) as f32
-    };
-    let n = (size[0] * size[1] * size[2]) as usize;
-    let density: Vec<f32> = (0..n).map(|_| if next() < 0.6 { next() * 1.2 } else { 0.0 }).collect();
-    let mut state = State::from_densities(size, &density).unwrap();
-    let velocity: Vec<[f32; 3]> = (0..n).map(|_| [0, 1, 2].map(|_| (next() - 0.5) * 120.0)).collect();
-    state.set_velocities(&velocity).unwrap();
-    state
 }
 
 struct Case<'a> {
@@ -93,7 +83,7 @@ async fn every_kernel_in_the_browser_gives_the_cpu_references_bits() {
     let (adapter, device, queue) = webgpu().await;
     web_sys_log(&format!("adapter {}", loam_core::adapter_line(&adapter.get_info())));
     let pipelines = Arc::new(loam_core::gpu::device::validated_async(&device, || SimPipelines::new(&device)).await.expect("every pipeline within the limits"));
-    let state = random_state([12, 10, 9], 5);
+    let state = random_state([12, 10, 9], 5, 0.6, 60.0);
     let case = |what: String, params, steps| Case { what, state: &state, params, steps, bodies: vec![], exchange: None, stroke: None };
     for k in Reach::seed() {
         let params = SimParams { k, passes: 1, heuristics: vec![Heuristic::Spread], wind: [20.0, 0.0, -8.0], ..SimParams::seed() };
@@ -106,18 +96,13 @@ async fn every_kernel_in_the_browser_gives_the_cpu_references_bits() {
     check(&device, &queue, &pipelines, case("sand".into(), SimParams::default(), 3)).await;
     check(&device, &queue, &pipelines, case("sand with flow".into(), SimParams { flow: true, ..SimParams::default() }, 3)).await;
     // Rock, a body pushed through the sand, a brush stroke, a source and a sink.
-    let mut rocky = State::new([16, 12, 12]).unwrap();
-    rocky.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [15.0, 1.0, 11.0] }).unwrap();
-    rocky.add_box([0.0, 2.0, 0.0], [15.0, 5.0, 11.0], 1.0).unwrap();
-    let blade = Body::new(BodyShape::Box { half_extents: [1.0, 3.0, 4.0] }, [4.0, 6.0, 6.0]).moving([8.0, 0.0, 0.0]);
-    let source = Source { region: Shape::Sphere { centre: [8.0, 10.0, 6.0], radius: 1.5 }, rate: 30.0, velocity: [0.0, -2.0, 0.0] };
-    let sink = Sink { min: [13, 2, 0], max: [15, 4, 3] };
+    let (rocky, blade, exchange) = rock_blade_source_sink();
     let stroke = Stroke::sphere(rocky.size(), [11.0, 7.0, 6.0], 2.5, 0.7, true).unwrap();
     let world = check(
         &device,
         &queue,
         &pipelines,
-        Case { what: "sand with rock, a body, a stroke, a source and a sink".into(), state: &rocky, params: SimParams::default(), steps: 4, bodies: vec![blade], exchange: Some(Exchange { sources: vec![source], sinks: vec![sink] }), stroke },
+        Case { what: "sand with rock, a body, a stroke, a source and a sink".into(), state: &rocky, params: SimParams::default(), steps: 4, bodies: vec![blade], exchange: Some(exchange), stroke },
     )
     .await;
     // The surface: marching cubes, the CPU reference's triangles.

@@ -6,10 +6,10 @@
 
 mod common;
 
-use common::{random_state, skip};
+use common::{random_state, rock_blade_source_sink, skip};
 use loam_core::cpu::CpuWorld;
 use loam_core::surface::{cpu as surface_cpu, Surface, SurfacePipelines};
-use loam_core::{Advection, Body, BodyShape, Exchange, Heuristic, Model, Reach, Shape, SimParams, SimPipelines, Sink, Source, State, TextureLayout, World};
+use loam_core::{Advection, Body, Exchange, Heuristic, Model, Reach, SimParams, SimPipelines, State, TextureLayout, World};
 use std::sync::Arc;
 
 /// A device on the environment's adapter with WebGPU's default limits, or `None` (reported
@@ -73,13 +73,8 @@ fn every_kernel_runs_within_webgpus_default_limits_with_the_cpu_references_bits(
         run(&state, &params, 6, &[], None, &format!("sand, flow {flow}"));
     }
     // Rock, a body pushed through sand, a source and a sink.
-    let mut rocky = State::new([16, 12, 12]).unwrap();
-    rocky.add_rock(&Shape::Box { min: [0.0, 0.0, 0.0], max: [15.0, 1.0, 11.0] }).unwrap();
-    rocky.add_box([0.0, 2.0, 0.0], [15.0, 5.0, 11.0], 1.0).unwrap();
-    let blade = Body::new(BodyShape::Box { half_extents: [1.0, 3.0, 4.0] }, [4.0, 6.0, 6.0]).moving([8.0, 0.0, 0.0]);
-    let source = Source { region: Shape::Sphere { centre: [8.0, 10.0, 6.0], radius: 1.5 }, rate: 30.0, velocity: [0.0, -2.0, 0.0] };
-    let sink = Sink { min: [13, 2, 0], max: [15, 4, 3] };
-    let world = run(&rocky, &SimParams::default(), 12, &[blade], Some(Exchange { sources: vec![source], sinks: vec![sink] }), "sand with rock, a body, a source and a sink");
+    let (rocky, blade, exchange) = rock_blade_source_sink();
+    let world = run(&rocky, &SimParams::default(), 12, &[blade], Some(exchange), "sand with rock, a body, a source and a sink");
     // The surface: marching cubes within the same limits, the CPU reference's triangles.
     let layout = TextureLayout::for_backend(device.adapter_info().backend);
     let mc = loam_core::gpu::device::validated(&device, || SurfacePipelines::new(&device, layout)).expect("the surface's pipelines within the limits");
