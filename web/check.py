@@ -2,7 +2,10 @@
 """Drives the sandbox's page in headless Chromium through chromedriver (plain WebDriver over
 HTTP, no packages beyond Python's own): waits until steps run, reads the page's #status, drags
 the pointer to pour and to dig, and reports what it read. Exit status 1 when the page fails its
-checks. Usage: check.py URL [--seconds N] [--screenshot OUT.png]."""
+checks. Usage: check.py URL [--seconds N] [--screenshot OUT.png].
+
+LOAM_CHROME_ARGS adds flags for Chromium, LOAM_CHROMEDRIVER_ARGS for chromedriver (such as
+`--enable-chrome-logs --log-path=F`, whose log holds Chromium's GPU process messages)."""
 
 import argparse
 import base64
@@ -83,6 +86,16 @@ def drag(d, x0, y0, x1, y1, ms):
     d.actions([{"type": "pointer", "id": "mouse", "parameters": {"pointerType": "mouse"}, "actions": moves}])
 
 
+def use_tool(d, tool_key, start, end, ms, settle):
+    """Picks a tool by its key, drags from `start` to `end` over `ms`, waits `settle` seconds;
+    returns the mass then and the status (its text and fields)."""
+    key(d, tool_key)
+    drag(d, *start, *end, ms)
+    time.sleep(settle)
+    text, f = status(d)
+    return float(f.get("mass", 0)), (text, f)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("url")
@@ -122,34 +135,19 @@ def main():
             drifts = {s.get("drift") for s in samples}
             if drifts != {"0"}:
                 failures.append(f"mass drift {drifts}")
-            # Pour (tool 2) then dig (tool 3): drags over the middle of the picture.
+            # Pour (tool 2), dig (tool 3), a source (tool 5, a click), then a ball body (tool 6)
+            # dragged through the sand: drags over the middle of the picture.
             before = float(f.get("mass", 0))
-            key(d, "2")
-            drag(d, 700, 420, 800, 440, 2500)
-            time.sleep(2.0)
-            _, f = status(d)
-            poured = float(f.get("mass", 0))
-            key(d, "3")
-            drag(d, 700, 440, 800, 460, 2500)
-            time.sleep(2.0)
-            text, f = status(d)
-            dug = float(f.get("mass", 0))
-            print(f"web: mass {before:.3f} -> poured {poured:.3f} -> dug {dug:.3f}: {text}")
+            poured, _ = use_tool(d, "2", (700, 420), (800, 440), 2500, 2.0)
+            dug, _ = use_tool(d, "3", (700, 440), (800, 460), 2500, 2.0)
+            print(f"web: mass {before:.3f} -> poured {poured:.3f} -> dug {dug:.3f}")
+            sourced, _ = use_tool(d, "5", (760, 400), (760, 400), 100, 3.0)
+            _, (text, f) = use_tool(d, "6", (650, 470), (850, 470), 3000, 2.0)
+            print(f"web: a source: mass {dug:.3f} -> {sourced:.3f}; after a body dragged: {text}")
             if not poured > before:
                 failures.append("pouring added no sand")
             if not dug < poured:
                 failures.append("digging took no sand")
-            # A source (tool 5, a click) pours on; a ball body (tool 6) dragged through the sand.
-            key(d, "5")
-            drag(d, 760, 400, 760, 400, 100)
-            time.sleep(3.0)
-            _, f = status(d)
-            sourced = float(f.get("mass", 0))
-            key(d, "6")
-            drag(d, 650, 470, 850, 470, 3000)
-            time.sleep(2.0)
-            text, f = status(d)
-            print(f"web: a source: mass {dug:.3f} -> {sourced:.3f}; after a body dragged: {text}")
             if not sourced > dug:
                 failures.append("the source poured nothing")
             if f.get("drift") != "0" or text.startswith("error"):
