@@ -16,6 +16,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 
@@ -76,6 +77,39 @@ def key(d, k):
     d.actions([{"type": "key", "id": "kb", "actions": [{"type": "keyDown", "value": k}, {"type": "keyUp", "value": k}]}])
 
 
+CONTROL = "\ue009"
+
+
+def ctrl(d, k):
+    """Ctrl+k (undo, redo, save)."""
+    d.actions([{"type": "key", "id": "kb", "actions": [{"type": "keyDown", "value": CONTROL}, {"type": "keyDown", "value": k}, {"type": "keyUp", "value": k}, {"type": "keyUp", "value": CONTROL}]}])
+
+
+def wait_for(d, ok, seconds=15):
+    """Polls #status until ok(fields) holds; returns whether it did, and the last text and fields."""
+    end = time.time() + seconds
+    while True:
+        text, f = status(d)
+        if ok(f) or time.time() > end:
+            return ok(f), text, f
+        time.sleep(0.25)
+
+
+def units(f):
+    return int(f.get("units", "-1"))
+
+
+def wait_for_file(folder, suffix, seconds=15):
+    """The first file in `folder` ending in `suffix`, once the browser has finished writing it."""
+    end = time.time() + seconds
+    while time.time() < end:
+        done = [n for n in os.listdir(folder) if n.endswith(suffix)]
+        if done:
+            return os.path.join(folder, done[0])
+        time.sleep(0.25)
+    return None
+
+
 def drag(d, x0, y0, x1, y1, ms):
     moves = [{"type": "pointerMove", "x": x0, "y": y0, "duration": 0}, {"type": "pointerDown", "button": 0}]
     steps = max(1, ms // 100)
@@ -109,7 +143,10 @@ def main():
     args += os.environ.get("LOAM_CHROME_ARGS", "").split()
     d = Driver(chromedriver, args)
     failures = []
+    downloads = tempfile.mkdtemp(prefix="loam-web-downloads-")
     try:
+        # Saves and screenshots are downloads: into a folder of our own.
+        d.s("POST", "/goog/cdp/execute", {"cmd": "Browser.setDownloadBehavior", "params": {"behavior": "allow", "downloadPath": downloads}})
         d.s("POST", "/url", {"url": a.url})
         t0 = time.time()
         text, f = status(d)
@@ -141,14 +178,16 @@ def main():
             poured, _ = use_tool(d, "2", (700, 420), (800, 440), 2500, 2.0)
             dug, _ = use_tool(d, "3", (700, 440), (800, 460), 2500, 2.0)
             print(f"web: mass {before:.3f} -> poured {poured:.3f} -> dug {dug:.3f}")
+            failures += keeping(d, downloads)
+            kept = float(status(d)[1].get("mass", 0))
             sourced, _ = use_tool(d, "5", (760, 400), (760, 400), 100, 3.0)
             _, (text, f) = use_tool(d, "6", (650, 470), (850, 470), 3000, 2.0)
-            print(f"web: a source: mass {dug:.3f} -> {sourced:.3f}; after a body dragged: {text}")
+            print(f"web: a source: mass {kept:.3f} -> {sourced:.3f}; after a body dragged: {text}")
             if not poured > before:
                 failures.append("pouring added no sand")
             if not dug < poured:
                 failures.append("digging took no sand")
-            if not sourced > dug:
+            if not sourced > kept:
                 failures.append("the source poured nothing")
             if f.get("drift") != "0" or text.startswith("error"):
                 failures.append(f"drift {f.get('drift')} after the tools ({text})")
@@ -164,10 +203,67 @@ def main():
             print(f"web: no console log: {e}")
     finally:
         d.quit()
+        shutil.rmtree(downloads, ignore_errors=True)
     if failures:
         print("web: FAILED: " + "; ".join(failures))
         sys.exit(1)
-    print("web: the page steps, pours, digs, drops a source and drags a body with drift 0")
+    print("web: the page steps, pours, digs, undoes and redoes, makes rock, saves and loads, takes a screenshot, drops a source and drags a body with drift 0")
+
+
+def keeping(d, downloads):
+    """Undo and redo, the Rock tool, Save (a download) and Load (a file given to the page's
+    input), a screenshot: each exact to the mass unit. Returns the failures."""
+    failures = []
+    _, f = status(d)
+    # After the pour (tool 2) and the dig (tool 3): undo twice, redo once.
+    after_dig = units(f)
+    ctrl(d, "z")
+    ok1, _, f = wait_for(d, lambda f: units(f) != after_dig and f.get("undo") == "1")
+    after_pour = units(f)
+    ctrl(d, "z")
+    ok2, _, f = wait_for(d, lambda f: f.get("undo") == "0")
+    start = units(f)
+    ctrl(d, "y")
+    ok3, text, f = wait_for(d, lambda f: units(f) == after_pour)
+    print(f"web: undo: {after_dig} -> {after_pour} -> {start} units, redo -> {units(f)} ({f.get('message')})")
+    if not (ok1 and ok2 and ok3 and start < after_pour and after_dig < after_pour):
+        failures.append(f"undo and redo did not give the worlds back ({after_dig}, {after_pour}, {start}, {units(f)}): {text}")
+    # Rock (tool 4) painted over the sand pushes it up: the rock grows, the mass stays.
+    rock_before = int(f.get("rock", "0"))
+    key(d, "4")
+    drag(d, 700, 430, 800, 450, 1500)
+    ok, text, f = wait_for(d, lambda f: int(f.get("rock", "0")) > rock_before)
+    print(f"web: rock: {rock_before} -> {f.get('rock')} triangles, {after_pour} -> {units(f)} units")
+    if not ok or units(f) != after_pour or f.get("drift") != "0":
+        failures.append(f"the Rock tool made no rock or moved the mass: {text}")
+    ctrl(d, "z")
+    ok, text, f = wait_for(d, lambda f: int(f.get("rock", "-1")) == rock_before)
+    if not ok:
+        failures.append(f"undo left the rock: {text}")
+    # Save (Ctrl+S) downloads the world; dig; Load the download: the mass saved comes back.
+    saved_units = units(f)
+    ctrl(d, "s")
+    saved = wait_for_file(downloads, ".loam")
+    dug, _ = use_tool(d, "3", (700, 440), (800, 460), 1500, 1.0)
+    _, f = status(d)
+    if saved is None:
+        failures.append("Save downloaded no world file")
+    else:
+        element = d.s("POST", "/element", {"using": "css selector", "value": "#loam-load"})["value"]
+        d.s("POST", f"/element/{list(element.values())[0]}/value", {"text": saved})
+        ok, text, f2 = wait_for(d, lambda f: f.get("message", "").startswith("loaded") and units(f) == saved_units)
+        print(f"web: saved {os.path.basename(saved)} ({os.path.getsize(saved)} bytes) at {saved_units} units, dug to {units(f)}, loaded: {units(f2)} ({f2.get('message')})")
+        if not ok or units(f) >= saved_units:
+            failures.append(f"the world saved did not load back: {text}")
+    key(d, "\ue03c")  # F12
+    shot = wait_for_file(downloads, ".png")
+    print(f"web: screenshot: {os.path.basename(shot) if shot else 'none'} ({os.path.getsize(shot) if shot else 0} bytes)")
+    if shot is None or os.path.getsize(shot) < 1000:
+        failures.append("the screenshot was not downloaded")
+    _, text, f = wait_for(d, lambda f: True)
+    if f.get("drift") != "0":
+        failures.append(f"drift {f.get('drift')} after undo, rock, save and load ({text})")
+    return failures
 
 
 if __name__ == "__main__":

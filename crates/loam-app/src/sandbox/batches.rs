@@ -2,6 +2,11 @@
 //! collected without waiting. Each batch brings the mass after it back to the host, and what the
 //! world's sources and sinks poured and drained so far. Edits of the rock and of the sources
 //! rewrite the world between batches.
+//!
+//! What reads the whole world back (a snapshot for undo, a world file, a rock edit) waits for the
+//! GPU natively. A page cannot wait: there such a read is started, the batches are held until it
+//! lands, and the caller asks again on a later tick (`None` until then), when it gets the
+//! world's state as it still stands.
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
@@ -45,6 +50,8 @@ pub struct Landed {
 /// What an edit of the rock did.
 #[derive(Debug)]
 pub enum RockEdit {
+    /// In a page: the world's state is being read back; ask again on a later tick.
+    Waiting,
     /// The rock was already as asked there: nothing was rewritten.
     Unchanged,
     /// The state cannot take it (a column with no open voxel left for its sand); nothing changed.
@@ -56,6 +63,41 @@ pub enum RockEdit {
         /// Sources dropped because the rock left them no open voxel.
         dropped_sources: usize,
     },
+}
+
+/// A readback on its way (a thread waits for it natively; the page's event loop completes it).
+struct Reading<T> {
+    /// The world's state version it reads.
+    version: u64,
+    rx: mpsc::Receiver<loam_core::Result<T>>,
+}
+
+/// Runs a readback without blocking the caller: natively on a thread of its own, which waits for
+/// the device; in a page on its event loop.
+#[cfg(not(target_arch = "wasm32"))]
+fn spawn_readback<T: Send + 'static>(read: impl std::future::Future<Output = loam_core::Result<T>> + Send + 'static) -> mpsc::Receiver<loam_core::Result<T>> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(pollster::block_on(read));
+    });
+    rx
+}
+
+#[cfg(target_arch = "wasm32")]
+fn spawn_readback<T: 'static>(read: impl std::future::Future<Output = loam_core::Result<T>> + 'static) -> mpsc::Receiver<loam_core::Result<T>> {
+    let (tx, rx) = mpsc::channel();
+    wasm_bindgen_futures::spawn_local(async move {
+        let _ = tx.send(read.await);
+    });
+    rx
+}
+
+/// What a readback brought, if it landed: `Err(TryRecvError::Empty)` while it is on its way.
+fn arrived<T>(rx: &mpsc::Receiver<loam_core::Result<T>>) -> Result<loam_core::Result<T>, mpsc::TryRecvError> {
+    match rx.try_recv() {
+        Err(mpsc::TryRecvError::Disconnected) => Ok(Err(loam_core::Error::Map(wgpu::BufferAsyncError))),
+        r => r,
+    }
 }
 
 /// A batch submitted, and the mass readback that follows it (made on a thread of its own, which
@@ -96,6 +138,20 @@ pub struct Batches {
     /// again or the world is replaced): only batches move them, so between batches this is
     /// what they moved, without a readback of its own.
     exchange_words: [u32; 4],
+    /// Whether reads of the whole world are started and landed on later ticks instead of
+    /// waited for: in a page (and in the tests of that path natively).
+    defer_reads: bool,
+    /// Counts the changes of the world's state on the GPU (a batch, a stroke, a state written,
+    /// a new world): a state read back is the world's while this has not moved.
+    version: u64,
+    /// In a page: the world's state being read back (batches are held meanwhile) …
+    state_read: Option<Reading<State>>,
+    /// … and the state it brought, kept while the world has not changed since.
+    kept_state: Option<(u64, State)>,
+    /// In a page: the velocity and the awake bricks being read back for the cross-section, and
+    /// the last that landed (the views show the latest; nothing is held for them).
+    velocity_read: Option<mpsc::Receiver<loam_core::Result<Vec<[i32; 4]>>>>,
+    awake_read: Option<mpsc::Receiver<loam_core::Result<Vec<u32>>>>,
 }
 
 impl Batches {
@@ -127,6 +183,12 @@ impl Batches {
             active_count,
             step_limit: None,
             exchange_words: [0; 4],
+            defer_reads: cfg!(target_arch = "wasm32"),
+            version: 0,
+            state_read: None,
+            kept_state: None,
+            velocity_read: None,
+            awake_read: None,
         })
     }
 
@@ -149,19 +211,85 @@ impl Batches {
     pub fn restart(&mut self, state: &State, params: SimParams) -> AppResult<()> {
         self.wait()?;
         self.world = World::new(&self.device, &self.queue, self.pipelines.clone(), state, params)?;
+        self.state_changed();
         self.exchange_words = [0; 4];
         self.pending = 0;
         self.asleep = false;
         Ok(())
     }
 
-    /// The world as a world file (waits for the batch in flight first, if any, and hands it
-    /// back so that its mass reaches the view); what earlier exchanges moved is counted in.
-    pub fn snapshot(&mut self) -> AppResult<(WorldFile, Option<Landed>)> {
-        let landed = self.wait()?;
-        let mut file = WorldFile::of_gpu_world(&self.world, &self.device, &self.queue)?;
-        file.exchanged = self.exchanged();
+    /// The world as a world file, and the batch that was in flight if it landed first (its
+    /// mass is to reach the view); what earlier exchanges moved is counted in. Natively it waits
+    /// for the batch in flight and for the state. In a page the file is `None` until the batch
+    /// landed and the state was read back: ask again on a later tick.
+    pub fn snapshot(&mut self) -> AppResult<(Option<WorldFile>, Option<Landed>)> {
+        let landed = if self.defer_reads { self.collect()? } else { self.wait()? };
+        if !self.idle() {
+            return Ok((None, landed));
+        }
+        let file = self.state_now()?.map(|state| WorldFile {
+            state,
+            params: self.world.params().clone(),
+            steps: self.world.steps(),
+            bodies: self.world.bodies().to_vec(),
+            exchange: self.exchange(),
+            exchanged: self.exchanged(),
+        });
         Ok((file, landed))
+    }
+
+    /// The world's state (only between batches): natively read back at once, waiting for the
+    /// GPU. In a page `None` until a read this starts has landed; the batches are held
+    /// meanwhile, so what it brings is the world's state still.
+    fn state_now(&mut self) -> AppResult<Option<State>> {
+        debug_assert!(self.idle());
+        if !self.defer_reads {
+            return Ok(Some(self.world.read_state(&self.device, &self.queue)?));
+        }
+        self.take_state_read();
+        if let Some((_, state)) = self.kept_state.as_ref().filter(|(v, _)| *v == self.version) {
+            return Ok(Some(state.clone()));
+        }
+        if self.state_read.is_none() {
+            let rx = spawn_readback(self.world.read_state_async(&self.device, &self.queue));
+            self.state_read = Some(Reading { version: self.version, rx });
+        }
+        Ok(None)
+    }
+
+    /// Keeps the state a read brought, once it landed (a read of an older state is dropped).
+    fn take_state_read(&mut self) {
+        let Some(read) = &self.state_read else { return };
+        match arrived(&read.rx) {
+            Err(_) => {}
+            Ok(Err(e)) => {
+                log::warn!("the world's state could not be read back: {e}");
+                self.state_read = None;
+            }
+            Ok(Ok(state)) => {
+                if read.version == self.version {
+                    self.kept_state = Some((read.version, state));
+                }
+                self.state_read = None;
+            }
+        }
+    }
+
+    /// Reads of the whole world land on later ticks, as in a page (for the tests of that path).
+    #[cfg(test)]
+    pub fn defer_reads(&mut self) {
+        self.defer_reads = true;
+    }
+
+    /// Whether a read of the world's state is on its way (batches are held until it lands).
+    pub fn reading(&self) -> bool {
+        self.state_read.is_some()
+    }
+
+    /// The world's state on the GPU changed: a state read before is no longer its state.
+    fn state_changed(&mut self) {
+        self.version += 1;
+        self.kept_state = None;
     }
 
     /// Starts again from a world file's world (waits for the batch in flight, and drops it).
@@ -170,6 +298,7 @@ impl Batches {
         let world = file.gpu_world(&self.device, &self.queue, self.pipelines.clone())?;
         self.wait()?;
         self.world = world;
+        self.state_changed();
         self.exchange_words = [0; 4];
         self.pending = 0;
         self.asleep = false;
@@ -212,8 +341,7 @@ impl Batches {
     /// again; only between batches. Sources the new rock leaves no open voxel are dropped, the
     /// others kept, with the account of what they moved.
     pub fn edit_rock(&mut self, shape: &Shape, add: bool) -> AppResult<RockEdit> {
-        debug_assert!(self.idle());
-        let mut state = self.world.read_state(&self.device, &self.queue)?;
+        let Some(mut state) = self.state_now()? else { return Ok(RockEdit::Waiting) };
         let edited = if add { state.add_rock(shape) } else { state.clear_rock(shape) };
         if let Err(e) = edited {
             return Ok(RockEdit::Refused(e.to_string()));
@@ -226,6 +354,7 @@ impl Batches {
         let exchange = self.exchange();
         self.set_exchange(Exchange::default())?;
         self.world.set_state(&self.queue, &state)?;
+        self.state_changed();
         let (size, params) = (state.size(), self.world.params().clone());
         let open = |s: &&loam_core::Source| Exchange { sources: vec![(*s).clone()], sinks: vec![] }.strokes(size, state.solid(), &params).is_ok();
         let sources: Vec<_> = exchange.sources.iter().filter(open).cloned().collect();
@@ -291,6 +420,11 @@ impl Batches {
     /// Launches the pending steps when nothing is in flight and the pause after a slow batch
     /// is over; drops them while the world is asleep.
     pub fn launch_due(&mut self) {
+        // A read of the state holds the batches until it lands (it reads the state as it is).
+        self.take_state_read();
+        if self.state_read.is_some() {
+            return;
+        }
         if self.asleep {
             self.pending = 0;
             return;
@@ -321,7 +455,7 @@ impl Batches {
         self.world.encode_copy_exchanged(&mut enc, &self.active_count, 4);
         let count = self.active_count.clone();
         self.queue.submit([enc.finish()]);
-        let (tx, rx) = mpsc::channel();
+        self.state_changed();
         let (device, queue) = (self.device.clone(), self.queue.clone());
         let (texture, size) = (self.world.mass_texture().clone(), self.world.size());
         let read = async move {
@@ -329,17 +463,7 @@ impl Batches {
             let words: Vec<u32> = bytemuck::pod_collect_to_vec(&loam_core::gpu::resources::map_and_read_async(&device, &count).await?);
             Ok((mass, [words[0], words[1], words[2], words[3], words[4]]))
         };
-        // Natively a thread waits for the device; in a browser the page's event loop completes
-        // the readback.
-        #[cfg(not(target_arch = "wasm32"))]
-        std::thread::spawn(move || {
-            let _ = tx.send(pollster::block_on(read));
-        });
-        #[cfg(target_arch = "wasm32")]
-        wasm_bindgen_futures::spawn_local(async move {
-            let _ = tx.send(read.await);
-        });
-        self.in_flight = Some(InFlight { steps, submitted, mass: rx });
+        self.in_flight = Some(InFlight { steps, submitted, mass: spawn_readback(read) });
     }
 
     /// The batch in flight, if it has landed; never waits.
@@ -401,22 +525,48 @@ impl Batches {
         Ok(self.world.read_state(&self.device, &self.queue)?)
     }
 
-    /// The velocity field (waits for the GPU), or `None` while a batch is in flight: for the
-    /// cross-section's speed.
-    pub fn velocity(&self) -> AppResult<Option<Vec<[i32; 4]>>> {
-        if !self.idle() {
-            return Ok(None);
+    /// The velocity field, for the cross-section's speed and the colours by speed: natively
+    /// read back between batches (waiting for the GPU), `None` while a batch is in flight. In a
+    /// page the one a read started by an earlier call brought, `None` until it landed.
+    pub fn velocity(&mut self) -> AppResult<Option<Vec<[i32; 4]>>> {
+        if !cfg!(target_arch = "wasm32") {
+            if !self.idle() {
+                return Ok(None);
+            }
+            return Ok(Some(read_texture::<[i32; 4]>(&self.device, &self.queue, self.world.velocity_texture(), self.world.size(), 16)?));
         }
-        Ok(Some(read_texture::<[i32; 4]>(&self.device, &self.queue, self.world.velocity_texture(), self.world.size(), 16)?))
+        let (device, queue, texture, size) = (self.device.clone(), self.queue.clone(), self.world.velocity_texture().clone(), self.world.size());
+        Self::latest(&mut self.velocity_read, || {
+            spawn_readback(async move { loam_core::gpu::resources::read_texture_async::<[i32; 4]>(&device, &queue, &texture, size, 16).await })
+        })
     }
 
-    /// The bricks the last step ran on (waits for the GPU), or `None` while a batch is in
-    /// flight: for the cross-section's awake bricks.
-    pub fn awake_bricks(&self) -> AppResult<Option<Vec<u32>>> {
-        if !self.idle() {
-            return Ok(None);
+    /// The bricks the last step ran on, for the cross-section's awake bricks: as
+    /// [`Batches::velocity`].
+    pub fn awake_bricks(&mut self) -> AppResult<Option<Vec<u32>>> {
+        if !cfg!(target_arch = "wasm32") {
+            if !self.idle() {
+                return Ok(None);
+            }
+            return Ok(Some(self.world.active_bricks(&self.device, &self.queue)?));
         }
-        Ok(Some(self.world.active_bricks(&self.device, &self.queue)?))
+        Self::latest(&mut self.awake_read, || spawn_readback(self.world.active_bricks_async(&self.device, &self.queue)))
+    }
+
+    /// In a page: what the read in `slot` brought once it landed (and the next is started then),
+    /// or `None` while it is on its way (a first call starts it).
+    fn latest<T>(slot: &mut Option<mpsc::Receiver<loam_core::Result<T>>>, start: impl FnOnce() -> mpsc::Receiver<loam_core::Result<T>>) -> AppResult<Option<T>> {
+        let Some(rx) = slot else {
+            *slot = Some(start());
+            return Ok(None);
+        };
+        match arrived(rx) {
+            Err(_) => Ok(None),
+            Ok(r) => {
+                *slot = None;
+                Ok(Some(r?))
+            }
+        }
     }
 
     /// Records a brush stroke on the GPU (no readback; it wakes the bricks it changes); only
@@ -426,6 +576,7 @@ impl Batches {
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.sandbox.brush") });
         self.world.encode_brush(&self.device, &mut enc, stroke)?;
         self.queue.submit([enc.finish()]);
+        self.state_changed();
         self.asleep = false;
         Ok(())
     }

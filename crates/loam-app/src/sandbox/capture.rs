@@ -14,6 +14,10 @@ use crate::error::{AppError, AppResult};
 /// The steps between recorded frames the sandbox starts with.
 pub const DEFAULT_RECORD_EVERY: u32 = 2;
 
+/// Whether the sandbox records: a recording writes a folder of frames, which a page cannot
+/// (screenshots there are downloads).
+pub const RECORDS: bool = !cfg!(target_arch = "wasm32");
+
 /// A recording in progress.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recording {
@@ -50,7 +54,8 @@ impl Recording {
 
 /// The current time (UTC) as `YYYYMMDD-HHMMSS`, for file names.
 pub fn stamp() -> String {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    // The browser's clock in a page (std's panics on wasm32).
+    let secs = web_time::SystemTime::now().duration_since(web_time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     let (days, rest) = (secs / 86_400, secs % 86_400);
     let (y, m, d) = civil_from_days(days as i64);
     format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rest / 3600, rest % 3600 / 60, rest % 60)
@@ -119,6 +124,19 @@ impl PendingFrame {
     /// Waits for the copy (submitted) and writes the frame as a PNG at `path`.
     pub fn write_png(self, device: &wgpu::Device, path: &Path) -> AppResult<()> {
         let bytes = loam_core::gpu::resources::map_and_read(device, &self.buffer)?;
+        crate::files::write_atomic(path, &self.png(&bytes)?)
+    }
+
+    /// The frame as a PNG, once the copy (submitted) has been read back without blocking (in a
+    /// page).
+    #[cfg(target_arch = "wasm32")]
+    pub async fn png_async(self, device: wgpu::Device) -> AppResult<Vec<u8>> {
+        let bytes = loam_core::gpu::resources::map_and_read_async(&device, &self.buffer).await?;
+        self.png(&bytes)
+    }
+
+    /// The frame's pixels read back (rows padded) as a PNG.
+    fn png(&self, bytes: &[u8]) -> AppResult<Vec<u8>> {
         let [w, h] = self.size;
         let mut rgba = Vec::with_capacity((4 * w * h) as usize);
         for row in bytes.chunks_exact(self.padded_row as usize).take(h as usize) {
@@ -128,8 +146,7 @@ impl PendingFrame {
                 rgba.extend_from_slice(&[r, px[1], b, 255]);
             }
         }
-        let png = crate::files::encode_png(&rgba, w, h)?;
-        crate::files::write_atomic(path, &png)
+        crate::files::encode_png(&rgba, w, h)
     }
 }
 

@@ -69,6 +69,8 @@ pub struct Overlay {
     pub triangles: u32,
     /// Triangles drawn of the rock's (0 without rock).
     pub rock_triangles: u32,
+    /// Edits that can be undone.
+    pub undo: usize,
     /// Steps run.
     pub steps: u64,
     /// The adapter.
@@ -227,15 +229,20 @@ impl Overlay {
     #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
     pub fn status_line(&self) -> String {
         format!(
-            "adapter={} | steps={} | steps/s={:.1} | fps={:.1} | drift={} | mass={:.3} | bricks={} | triangles={}",
+            "adapter={} | steps={} | steps/s={:.1} | fps={:.1} | drift={} | mass={:.3} | units={} | bricks={} | triangles={} | rock={} | undo={} | message={}",
             self.adapter,
             self.steps,
             self.steps_per_s,
             self.fps,
             self.drift_units(),
             self.mass,
+            self.mass_units,
             self.active_bricks,
-            self.triangles
+            self.triangles,
+            self.rock_triangles,
+            self.undo,
+            // The message last: a script reads it to the end of the line.
+            self.message.as_deref().unwrap_or("").replace('\n', " ")
         )
     }
 }
@@ -248,10 +255,12 @@ mod tests {
     fn the_pages_status_line_names_what_a_script_reads() {
         let mut s = Stats::new("SwiftShader (BrowserWebGpu)".into(), false, 1200);
         s.refresh(&[700, 500], 42, 10, Instant::now());
+        s.overlay.message = Some("saved a.loam".into());
         let line = s.overlay.status_line();
-        for field in ["adapter=SwiftShader (BrowserWebGpu)", "steps=42", "drift=0", "triangles=10", "steps/s=", "fps="] {
+        for field in ["adapter=SwiftShader (BrowserWebGpu)", "steps=42", "drift=0", "units=1200", "triangles=10", "rock=0", "undo=0", "steps/s=", "fps="] {
             assert!(line.contains(field), "{line}: {field}");
         }
+        assert!(line.ends_with(" | message=saved a.loam"), "{line}");
     }
 
     #[test]

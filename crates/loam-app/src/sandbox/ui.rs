@@ -128,19 +128,28 @@ fn keeping(ui: &mut egui::Ui, k: &mut Keeping, a: &mut Actions) {
         ui.label("world file");
         ui.add(egui::TextEdit::singleline(k.path).desired_width(f32::INFINITY));
     });
+    // In a page Save downloads the world under the file's name, and Load asks for a file.
+    let (save_hint, load_hint) = if cfg!(target_arch = "wasm32") {
+        ("Ctrl+S: downloads the world under this name", "Ctrl+O: pick a .loam file")
+    } else {
+        ("Ctrl+S", "Ctrl+O, or drop a .loam file on the window")
+    };
     ui.horizontal(|ui| {
-        a.save = ui.button("Save").on_hover_text("Ctrl+S").clicked();
-        a.load = ui.button("Load").on_hover_text("Ctrl+O, or drop a .loam file on the window").clicked();
+        a.save = ui.button("Save").on_hover_text(save_hint).clicked();
+        a.load = ui.button("Load").on_hover_text(load_hint).clicked();
         let undo = egui::Button::new(format!("Undo {}", k.undo.1.unwrap_or("")));
         a.undo = ui.add_enabled(k.undo.0 > 0, undo).on_hover_text("Ctrl+Z").clicked();
         a.redo = ui.add_enabled(k.redo > 0, egui::Button::new("Redo")).on_hover_text("Ctrl+Y").clicked();
     });
     ui.small(format!("undo {} · redo {} of {} kept · {:.1} MiB", k.undo.0, k.redo, super::history::UNDO_DEPTH, k.history_bytes as f64 / (1 << 20) as f64));
     ui.horizontal(|ui| {
-        a.screenshot = ui.add_enabled(k.readable, egui::Button::new("Screenshot")).on_hover_text("F12: a PNG in the current folder").clicked();
-        let label = if k.recording.is_some() { "⏹ Stop" } else { "⏺ Record" };
-        a.record = ui.add_enabled(k.readable, egui::Button::new(label)).on_hover_text("F9: numbered PNG frames, one every N steps").clicked();
-        ui.add(egui::DragValue::new(k.record_every).range(1..=100).prefix("every ").suffix(" steps"));
+        let shot_hint = if cfg!(target_arch = "wasm32") { "F12: a PNG, downloaded" } else { "F12: a PNG in the current folder" };
+        a.screenshot = ui.add_enabled(k.readable, egui::Button::new("Screenshot")).on_hover_text(shot_hint).clicked();
+        if super::capture::RECORDS {
+            let label = if k.recording.is_some() { "⏹ Stop" } else { "⏺ Record" };
+            a.record = ui.add_enabled(k.readable, egui::Button::new(label)).on_hover_text("F9: numbered PNG frames, one every N steps").clicked();
+            ui.add(egui::DragValue::new(k.record_every).range(1..=100).prefix("every ").suffix(" steps"));
+        }
     });
     if let Some((frames, folder)) = &k.recording {
         ui.small(format!("recording: {frames} frames in {folder}"));

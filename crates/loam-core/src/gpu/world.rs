@@ -336,13 +336,20 @@ impl World {
         super::resources::block_on_readback("World::read_state", self.read_state_async(device, queue))
     }
 
-    /// Reads the current state back without blocking (what a browser page can do).
-    pub async fn read_state_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<State> {
-        let mass: Vec<u32> = read_texture_async(device, queue, self.mass_texture(), self.size, 4).await?;
-        let velocity: Vec<[i32; 4]> = read_texture_async(device, queue, self.velocity_texture(), self.size, 16).await?;
-        let mut state = State::from_fields(self.size, mass, velocity)?;
-        state.set_solid_unchecked(self.solid.clone());
-        Ok(state)
+    /// Reads the current state back without blocking (what a browser page can do). The future
+    /// borrows nothing (it can be spawned); the copies are submitted when it is first polled,
+    /// so the state it reads is the world's as of then.
+    pub fn read_state_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> impl std::future::Future<Output = Result<State>> + 'static {
+        let (device, queue) = (device.clone(), queue.clone());
+        let (mass, velocity) = (self.mass_texture().clone(), self.velocity_texture().clone());
+        let (size, solid) = (self.size, self.solid.clone());
+        async move {
+            let mass: Vec<u32> = read_texture_async(&device, &queue, &mass, size, 4).await?;
+            let velocity: Vec<[i32; 4]> = read_texture_async(&device, &queue, &velocity, size, 16).await?;
+            let mut state = State::from_fields(size, mass, velocity)?;
+            state.set_solid_unchecked(solid);
+            Ok(state)
+        }
     }
 
     /// Sets the step count a world goes on from (a world file's): it numbers the bodies' forces.

@@ -23,6 +23,7 @@ impl Running {
         // The window's texture first: without one there is no frame (and no egui pass to run).
         let Some(frame_tex) = self.screen.acquire() else { return Ok(()) };
         let steps = self.batches.world().steps();
+        self.stats.overlay.undo = self.history.undo_len();
         let mut keeping = ui::Keeping {
             path: &mut self.world_path,
             undo: (self.history.undo_len(), self.history.next_undo()),
@@ -131,11 +132,25 @@ impl Running {
                 r.wrote();
                 self.batches.set_step_limit(Some(r.next_step));
             }
+            #[cfg(not(target_arch = "wasm32"))]
             None => {
                 let path = capture::screenshot_path();
                 self.stats.overlay.message = Some(match pending.write_png(device, &path) {
                     Ok(()) => format!("screenshot {}", std::fs::canonicalize(&path).unwrap_or(path).display()),
                     Err(e) => format!("no screenshot: {}", e.one_line()),
+                });
+            }
+            // In a page the frame is read back on its event loop, then downloaded.
+            #[cfg(target_arch = "wasm32")]
+            None => {
+                let name = format!("loam-{}.png", capture::stamp());
+                self.stats.overlay.message = Some(format!("screenshot {name} (downloaded)"));
+                let device = device.clone();
+                wasm_bindgen_futures::spawn_local(async move {
+                    let saved = pending.png_async(device).await.map_err(|e| e.one_line()).and_then(|png| super::super::web::download(&name, &png, "image/png"));
+                    if let Err(e) = saved {
+                        log::error!("no screenshot: {e}");
+                    }
                 });
             }
         }

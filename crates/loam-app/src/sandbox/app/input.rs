@@ -10,6 +10,7 @@ use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{Key, NamedKey};
 
 use super::super::Tool;
+use super::worlds::Owed;
 use super::Running;
 use crate::error::AppResult;
 
@@ -48,7 +49,7 @@ impl Running {
         let egui_keys = self.egui.ctx.egui_wants_keyboard_input();
         match event {
             WindowEvent::CloseRequested => self.quit(event_loop)?,
-            WindowEvent::DroppedFile(path) => self.load(path)?,
+            WindowEvent::DroppedFile(path) => self.load(path),
             WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => self.screen.resize(size.width, size.height),
             WindowEvent::KeyboardInput { event, .. }
                 if !egui_keys && !response.consumed && event.state == ElementState::Pressed && !event.repeat =>
@@ -113,11 +114,11 @@ impl Running {
         if self.pointer.ctrl {
             if let Key::Character(c) = key {
                 match c.to_lowercase().as_str() {
-                    "s" => self.save(self.world_path.clone().into())?,
-                    "o" => self.load(self.world_path.clone().into())?,
-                    "z" if self.pointer.shift => self.redo()?,
-                    "z" => self.undo()?,
-                    "y" => self.redo()?,
+                    "s" => self.owe(Owed::Save),
+                    "o" => self.ask_load(),
+                    "z" if self.pointer.shift => self.owe(Owed::Redo),
+                    "z" => self.owe(Owed::Undo),
+                    "y" => self.owe(Owed::Redo),
                     _ => {}
                 }
             }
@@ -126,10 +127,12 @@ impl Running {
         let s = &mut self.settings;
         match key {
             Key::Named(NamedKey::Space) => s.paused = !s.paused,
+            // A page is closed with its tab: Esc there closes the help.
+            Key::Named(NamedKey::Escape) if cfg!(target_arch = "wasm32") => self.help = false,
             Key::Named(NamedKey::Escape) => self.quit(event_loop)?,
             Key::Named(NamedKey::F1) => self.help = !self.help,
             Key::Named(NamedKey::F12) if self.screen.readable => self.screenshot = true,
-            Key::Named(NamedKey::F9) if self.screen.readable => self.toggle_recording(),
+            Key::Named(NamedKey::F9) if self.screen.readable && super::super::capture::RECORDS => self.toggle_recording(),
             Key::Character(c) => match c.to_lowercase().as_str() {
                 "s" | "n" => {
                     s.paused = true;

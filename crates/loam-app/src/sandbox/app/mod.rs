@@ -225,6 +225,11 @@ struct Running {
     section_awake: Option<Vec<u32>>,
     /// The velocity was read again since the speed volume was made.
     speed_changed: bool,
+    /// Actions on the whole world (save, load, undo, redo) asked for and not done yet: in a
+    /// page they wait for the world to be read back.
+    owed: worlds::OwedActions,
+    /// The tool's edit that waits for the world to be read back (in a page), done first.
+    owed_edit: Option<super::tools::Action>,
 }
 
 impl Running {
@@ -285,6 +290,8 @@ impl Running {
             section_velocity: None,
             section_awake: None,
             speed_changed: false,
+            owed: Default::default(),
+            owed_edit: None,
         };
         if let Some((path, file)) = world {
             running.restore(&file)?;
@@ -297,8 +304,8 @@ impl Running {
         Ok(running)
     }
 
-    /// `e`, if it ends the sandbox. In a browser what would wait for the GPU (rock edits,
-    /// undo, world files) says so in the overlay, and the sandbox goes on.
+    /// `e`, if it ends the sandbox. In a browser what would wait for the GPU says so in the
+    /// overlay, and the sandbox goes on.
     fn fatal(&mut self, e: AppError) -> Option<AppError> {
         let waits = matches!(&e, AppError::Core(loam_core::Error::WouldBlock(_)) | AppError::CoreAt { source: loam_core::Error::WouldBlock(_), .. });
         if cfg!(target_arch = "wasm32") && waits {
@@ -329,7 +336,7 @@ impl Running {
         }
         // Ticks go on while steps are owed or a tool is held; otherwise the loop sleeps until
         // an event, egui's next repaint or the next refresh of the figures.
-        let moving = self.batches.busy() || (!self.settings.paused && !self.batches.asleep()) || self.tools.is_held();
+        let moving = self.batches.busy() || (!self.settings.paused && !self.batches.asleep()) || self.tools.is_held() || self.waiting();
         let wake = self.pacing.wake_at(now, moving || self.settings.turntable, self.stats.next_due());
         event_loop.set_control_flow(ControlFlow::WaitUntil(wake));
         Ok(())

@@ -3,6 +3,9 @@
 //! setting them again), the due steps are launched; the panel's buttons and changed settings
 //! are applied. Each batch and edit brings the mass to the host's copy and to the view (see
 //! [`Handoff`](super::super::handoff::Handoff)).
+//!
+//! An edit kept for undo (and a rock edit) reads the world back: in a page it waits for that
+//! read on later ticks, and the edits after it wait with it.
 
 use web_time::Instant;
 
@@ -17,6 +20,7 @@ use super::super::grip::Grip;
 use super::super::tools::{Action, Brush, Edit, Moved};
 use super::super::view::ISO;
 use super::super::{ui, Opening, Tool, SOURCE_RADIUS, SOURCE_RATE};
+use super::worlds::Owed;
 use super::{scene_line, Running};
 use crate::error::AppResult;
 
@@ -37,25 +41,44 @@ impl HostMass {
 }
 
 impl Running {
-    /// Collects the batch in flight when it landed; between batches, applies the held tool's
-    /// edit; then launches the steps the fixed step asks for.
+    /// Collects the batch in flight when it landed; between batches, does what is owed on the
+    /// whole world, the panel's changes and the held tool's edit; then launches the steps the
+    /// fixed step asks for.
     pub(super) fn simulate(&mut self, frame_s: f64) -> AppResult<()> {
         if let Some(landed) = self.batches.collect()? {
             self.land(landed);
         }
+        #[cfg(target_arch = "wasm32")]
+        if let Some((name, bytes)) = super::super::web::take_picked_file() {
+            self.load_bytes(name, &bytes);
+        }
         if self.batches.idle() {
-            if std::mem::take(&mut self.clear_sources) {
-                self.checkpoint("clear sources")?;
-                self.set_sources(Vec::new())?;
-                self.grip = None;
-                self.set_bodies(&[])?;
-            }
-            self.steer_grip()?;
-            self.use_tool()?;
+            self.edit_between_batches()?;
         }
         self.batches.schedule(frame_s, self.settings.paused, self.settings.max_steps);
         self.batches.launch_due();
         Ok(())
+    }
+
+    /// The edits between batches, in order; the first that waits for the world to be read back
+    /// (in a page) holds the ones after it until a later tick.
+    fn edit_between_batches(&mut self) -> AppResult<()> {
+        if !self.pay_owed()? {
+            return Ok(());
+        }
+        if self.clear_sources {
+            if !self.checkpoint("clear sources")? {
+                return Ok(());
+            }
+            self.clear_sources = false;
+            self.set_sources(Vec::new())?;
+            self.grip = None;
+            self.set_bodies(&[])?;
+        }
+        if !self.apply_settings()? || !self.steer_grip()? {
+            return Ok(());
+        }
+        self.use_tool()
     }
 
     /// A batch landed: its mass goes to the view and the statistics.
@@ -79,31 +102,35 @@ impl Running {
 
     /// The Body tool's grip, between batches: a press makes a ball (a box with Shift) at the
     /// soil under the cursor, the held button pulls it there, and let go it drops and comes to
-    /// rest in the sand (then it is rock to the sand, and the grip lets it be).
-    fn steer_grip(&mut self) -> AppResult<()> {
+    /// rest in the sand (then it is rock to the sand, and the grip lets it be). `false` while
+    /// the world before a new body waits to be read back for undo.
+    fn steer_grip(&mut self) -> AppResult<bool> {
         let held = self.settings.tool == Tool::Body && self.tools.is_held();
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let size = self.view.size();
         let mut bodies = self.batches.world().bodies().to_vec();
         if held && !self.grip.is_some_and(|g| g.held) {
-            let Some(h) = hit else { return Ok(()) };
+            let Some(h) = hit else { return Ok(true) };
             if bodies.len() >= loam_core::body::MAX_BODIES {
                 self.stats.overlay.message = Some(format!("at most {} bodies: X clears them", loam_core::body::MAX_BODIES));
-                return Ok(());
+                return Ok(true);
             }
-            if !std::mem::replace(&mut self.hold_kept, true) {
-                self.checkpoint("body")?;
+            if !self.hold_kept {
+                if !self.checkpoint("body")? {
+                    return Ok(false);
+                }
+                self.hold_kept = true;
                 bodies = self.batches.world().bodies().to_vec();
             }
             let grip = Grip::new(self.settings.brush_radius, self.pointer.shift);
             bodies.push(grip.place(h, size));
             self.grip = Some(grip);
         }
-        let Some(grip) = self.grip.as_mut() else { return Ok(()) };
+        let Some(grip) = self.grip.as_mut() else { return Ok(true) };
         grip.held = held;
         let Some(last) = bodies.last().copied() else {
             self.grip = None;
-            return Ok(());
+            return Ok(true);
         };
         let params = self.batches.world().params();
         let ahead = (params.dt * self.settings.max_steps.max(1) as f32).max(0.05);
@@ -119,7 +146,7 @@ impl Running {
             *bodies.last_mut().expect("a body") = steered;
             self.set_bodies(&bodies)?;
         }
-        Ok(())
+        Ok(true)
     }
 
     /// Sets the world's bodies and meshes them for the view.
@@ -144,7 +171,8 @@ impl Running {
         let brush = Brush { tool: s.tool, radius: s.brush_radius, strength: s.brush_amount, invert: self.pointer.shift, cube: s.brush_cube };
         let hit = if self.egui.ctx.egui_wants_pointer_input() { None } else { self.pointer.hover };
         let size = self.view.size();
-        let Some(action) = self.tools.tick(Instant::now(), brush, hit, size[1]) else { return Ok(()) };
+        // An edit that waited for the world to be read back (in a page) goes first.
+        let Some(action) = self.owed_edit.take().or_else(|| self.tools.tick(Instant::now(), brush, hit, size[1])) else { return Ok(()) };
         // One undo step per press, however many edits the held button makes: the world before
         // its first edit that changes anything (one that changes nothing keeps no undo step).
         let what = match action {
@@ -154,11 +182,27 @@ impl Running {
             Action::Rock { add: false, .. } => "clear rock",
             Action::Source { .. } => "source",
         };
-        // No undo in a browser (a snapshot waits for the GPU).
-        let before = if self.hold_kept || cfg!(target_arch = "wasm32") { None } else { Some(self.snapshot(what)?) };
+        let before = if self.hold_kept {
+            None
+        } else {
+            match self.snapshot(what)? {
+                Some(before) => Some(before),
+                None => {
+                    self.owed_edit = Some(action);
+                    return Ok(());
+                }
+            }
+        };
         let changed = match action {
             Action::Brush(edit) => self.brush(edit)?,
-            Action::Rock { centre, radius, add, cube } => self.rock(centre, radius, add, cube)?,
+            Action::Rock { centre, radius, add, cube } => match self.rock(centre, radius, add, cube)? {
+                Some(changed) => changed,
+                None => {
+                    // The state is read back first (the undo step is taken again with it).
+                    self.owed_edit = Some(action);
+                    return Ok(());
+                }
+            },
             Action::Source { centre } => {
                 // One source a click, however long the button is held.
                 self.tools.release();
@@ -197,8 +241,8 @@ impl Running {
 
     /// Rock made (`add`) or cleared in a ball: the world's state is read back, edited (its sand
     /// pushed up out of the new rock, none lost) and written again; the rock is meshed again.
-    /// Returns whether the rock changed.
-    fn rock(&mut self, centre: Vec3, radius: f32, add: bool, cube: bool) -> AppResult<bool> {
+    /// Returns whether the rock changed; `None` in a page while the state is read back.
+    fn rock(&mut self, centre: Vec3, radius: f32, add: bool, cube: bool) -> AppResult<Option<bool>> {
         let shape = if cube {
             Shape::Box { min: (centre - radius).to_array(), max: (centre + radius).to_array() }
         } else {
@@ -206,10 +250,11 @@ impl Running {
         };
         let start = Instant::now();
         match self.batches.edit_rock(&shape, add)? {
-            RockEdit::Unchanged => Ok(false),
+            RockEdit::Waiting => Ok(None),
+            RockEdit::Unchanged => Ok(Some(false)),
             RockEdit::Refused(why) => {
                 self.stats.overlay.message = Some(format!("rock: {why}"));
-                Ok(false)
+                Ok(Some(false))
             }
             RockEdit::Done { state, dropped_sources } => {
                 let edited_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -232,7 +277,7 @@ impl Running {
                 if dropped_sources > 0 {
                     self.stats.overlay.message = Some(format!("the rock buried {dropped_sources} source(s): removed"));
                 }
-                Ok(true)
+                Ok(Some(true))
             }
         }
     }
@@ -256,7 +301,8 @@ impl Running {
         }
     }
 
-    /// The panel's buttons, then its changed settings.
+    /// The panel's buttons (what changes the world is done between batches, with the changed
+    /// settings).
     pub(super) fn act(&mut self, actions: ui::Actions) -> AppResult<()> {
         self.reset |= actions.reset;
         self.clear_sources |= actions.clear_sources;
@@ -276,16 +322,16 @@ impl Running {
             self.answer_recovery(restore)?;
         }
         if actions.save {
-            self.save(self.world_path.clone().into())?;
+            self.owe(Owed::Save);
         }
         if actions.load {
-            self.load(self.world_path.clone().into())?;
+            self.ask_load();
         }
         if actions.undo {
-            self.undo()?;
+            self.owe(Owed::Undo);
         }
         if actions.redo {
-            self.redo()?;
+            self.owe(Owed::Redo);
         }
         if actions.screenshot {
             self.screenshot = true;
@@ -294,7 +340,18 @@ impl Running {
         if actions.record {
             self.toggle_recording();
         }
-        self.apply_settings()
+        Ok(())
+    }
+
+    /// Load (Ctrl+O, the Load button): the panel's world file natively; in a page the browser
+    /// asks for a file, which is loaded once it has been read.
+    pub(super) fn ask_load(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        self.load(self.world_path.clone().into());
+        #[cfg(target_arch = "wasm32")]
+        if let Err(e) = super::super::web::pick_world_file() {
+            self.stats.overlay.message = Some(format!("not loaded: {e}"));
+        }
     }
 
     /// Starts a recording (its first frame this step) or stops the one in progress.
@@ -316,22 +373,26 @@ impl Running {
         }
     }
 
-    /// Applies changed settings: new parameters, or a new world for a reset or a new grid size.
-    fn apply_settings(&mut self) -> AppResult<()> {
+    /// Applies changed settings: new parameters, or a new world for a reset or a new grid size
+    /// (between batches). `false` while the world before a new one waits to be read back.
+    fn apply_settings(&mut self) -> AppResult<bool> {
         if self.settings == self.applied && !self.reset {
-            return Ok(());
+            return Ok(true);
         }
         let params = match self.settings.params() {
             Ok(p) => p,
             Err(e) => {
                 self.stats.overlay.message = Some(e);
-                return Ok(());
+                return Ok(true);
             }
         };
         self.stats.overlay.message = None;
         let new_grid = self.settings.grid != self.applied.grid;
-        if new_grid || std::mem::take(&mut self.reset) {
-            self.checkpoint(if new_grid { "new grid" } else { "reset" })?;
+        if new_grid || self.reset {
+            if !self.checkpoint(if new_grid { "new grid" } else { "reset" })? {
+                return Ok(false);
+            }
+            self.reset = false;
             if new_grid {
                 // A grid size from the panel: the default drop in it.
                 self.scene = None;
@@ -341,7 +402,7 @@ impl Running {
                 // A reset after a world file was loaded goes back to that file.
                 self.restore(&file)?;
                 self.stats.overlay.scene = Some(scene_line(&name, file.state.size()));
-                return Ok(());
+                return Ok(true);
             }
             let Opening { name, state, exchange, bodies } = Opening::of(self.scene.as_ref(), self.settings.grid);
             let size_changed = state.size() != self.view.size();
@@ -365,6 +426,6 @@ impl Running {
         }
         self.batches.set_params(params, self.settings.max_steps)?;
         self.applied = self.settings.clone();
-        Ok(())
+        Ok(true)
     }
 }

@@ -85,7 +85,10 @@ pub async fn connect(window: Arc<Window>, one_device: bool) -> AppResult<Opened>
     // Frames are copied out as 8-bit RGBA or BGRA (capture.rs); other formats are not offered.
     use wgpu::TextureFormat as F;
     let eight_bit = matches!(config.format, F::Bgra8Unorm | F::Bgra8UnormSrgb | F::Rgba8Unorm | F::Rgba8UnormSrgb);
-    let readable = eight_bit && surface.get_capabilities(&adapter).usages.contains(wgpu::TextureUsages::COPY_SRC);
+    // wgpu names RENDER_ATTACHMENT alone for a canvas, which WebGPU configures with COPY_SRC
+    // as well (any usage its format allows).
+    let copyable = cfg!(target_arch = "wasm32") || surface.get_capabilities(&adapter).usages.contains(wgpu::TextureUsages::COPY_SRC);
+    let readable = eight_bit && copyable;
     if readable {
         config.usage |= wgpu::TextureUsages::COPY_SRC;
     }

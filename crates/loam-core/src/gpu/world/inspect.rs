@@ -25,7 +25,21 @@ impl World {
         encoder.copy_buffer_to_buffer(&self.bricks.active_list.list, 0, dst, offset, 4);
     }
 
+    /// [`World::active_bricks`] without blocking: the copy is submitted now, and the future
+    /// (which borrows nothing) maps it.
+    pub fn active_bricks_async(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> impl std::future::Future<Output = Result<Vec<u32>>> + 'static {
+        let staging = self.copy_list(device, queue, &self.bricks.active_list.list);
+        let (device, grid) = (device.clone(), self.bricks.uniforms.grid);
+        async move { list_of(&crate::gpu::resources::map_and_read_async(&device, &staging).await?, grid) }
+    }
+
     fn read_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> Result<Vec<u32>> {
+        let staging = self.copy_list(device, queue, list);
+        list_of(&crate::gpu::resources::map_and_read(device, &staging)?, self.bricks.uniforms.grid)
+    }
+
+    /// Submits a copy of a brick list (its count, then packed ids) into a new readback buffer.
+    fn copy_list(&self, device: &wgpu::Device, queue: &wgpu::Queue, list: &wgpu::Buffer) -> wgpu::Buffer {
         let bytes = (self.bricks.uniforms.total as u64 + 1) * 4;
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.bricks.readback"),
@@ -36,11 +50,16 @@ impl World {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("loam.bricks.readback") });
         encoder.copy_buffer_to_buffer(list, 0, &staging, 0, bytes);
         queue.submit([encoder.finish()]);
-        let words: Vec<u32> = bytemuck::pod_collect_to_vec(&crate::gpu::resources::map_and_read(device, &staging)?);
-        let count = (words[0] as usize).min(words.len() - 1);
-        let grid = self.bricks.uniforms.grid;
-        let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| crate::tiling::unpack_brick_id(p, grid)).collect();
-        ids.sort_unstable();
-        Ok(ids)
+        staging
     }
+}
+
+/// The brick ids of a list read back (its count, then ids packed in a grid of `grid` bricks),
+/// in increasing order.
+fn list_of(bytes: &[u8], grid: [u32; 3]) -> Result<Vec<u32>> {
+    let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+    let count = (words[0] as usize).min(words.len() - 1);
+    let mut ids: Vec<u32> = words[1..=count].iter().map(|&p| crate::tiling::unpack_brick_id(p, grid)).collect();
+    ids.sort_unstable();
+    Ok(ids)
 }
