@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Drives the sandbox's page in headless Chromium through chromedriver (plain WebDriver over
 HTTP, no packages beyond Python's own): waits until steps run, reads the page's #status, drags
-the pointer to pour and to dig, and reports what it read. Exit status 1 when the page fails its
-checks. Usage: check.py URL [--seconds N] [--screenshot OUT.png].
+the pointer to pour, dig and make rock, undoes and redoes, saves (a download) and loads the
+download back through the page's file input, takes a screenshot, drops a source and drags a
+body, and reports what it read. Exit status 1 when the page fails its checks. Usage: check.py
+URL [--seconds N] [--screenshot OUT.png].
 
 LOAM_CHROME_ARGS adds flags for Chromium, LOAM_CHROMEDRIVER_ARGS for chromedriver (such as
 `--enable-chrome-logs --log-path=F`, whose log holds Chromium's GPU process messages)."""
