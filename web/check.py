@@ -212,6 +212,30 @@ def main():
     print("web: the page steps, pours, digs, undoes and redoes, makes rock, saves and loads, takes a screenshot, drops a source and drags a body with drift 0")
 
 
+def wait_for_steps(d, seconds=60):
+    ok, text, f = wait_for(d, lambda f: int(f.get("steps", "0")) >= 3, seconds)
+    return ok, text
+
+
+def restore(d, saved, saved_units):
+    """A page that finds an autosave in the browser's storage offers it, and Enter restores it:
+    the world saved is kept there as the autosave (one character a byte), the page opened
+    again. Returns the failures."""
+    if saved is None:
+        return ["no world file to keep as the autosave"]
+    with open(saved, "rb") as f:
+        text = "".join(map(chr, f.read()))
+    d.script("localStorage.setItem('loam.autosave', arguments[0]); localStorage.setItem('loam.autosave.at', String(Date.now() - 5000));", text)
+    d.s("POST", "/refresh", {})
+    ok, text = wait_for_steps(d)
+    if not ok:
+        return [f"the page did not start again: {text}"]
+    key(d, "\ue007")  # Enter
+    ok, text, f = wait_for(d, lambda f: f.get("message", "").startswith("loaded") and units(f) == saved_units, 30)
+    print(f"web: autosave restored after the page was opened again: {units(f)} units ({f.get('message')})")
+    return [] if ok else [f"the autosave was not restored: {text}"]
+
+
 def keeping(d, downloads):
     """Undo and redo, the Rock tool, Save (a download) and Load (a file given to the page's
     input), a screenshot: each exact to the mass unit. Returns the failures."""
@@ -257,6 +281,7 @@ def keeping(d, downloads):
         print(f"web: saved {os.path.basename(saved)} ({os.path.getsize(saved)} bytes) at {saved_units} units, dug to {units(f)}, loaded: {units(f2)} ({f2.get('message')})")
         if not ok or units(f) >= saved_units:
             failures.append(f"the world saved did not load back: {text}")
+    failures += restore(d, saved, saved_units)
     key(d, "\ue03c")  # F12
     shot = wait_for_file(downloads, ".png")
     print(f"web: screenshot: {os.path.basename(shot) if shot else 'none'} ({os.path.getsize(shot) if shot else 0} bytes)")

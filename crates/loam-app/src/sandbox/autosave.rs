@@ -6,8 +6,14 @@
 //!
 //! The folder is `$LOAM_AUTOSAVE_DIR`, else `$XDG_STATE_HOME/loam`, else
 //! `~/.local/state/loam`.
+//!
+//! In a page the autosave is kept in the browser's local storage for the page's origin (see
+//! `web::store_autosave`), every period while the world changes. A page cannot read the world
+//! back as it closes, so it is not written then, and there is no lock: a page that opens and
+//! finds an autosave offers to restore it.
 
 use std::path::{Path, PathBuf};
+#[cfg(not(target_arch = "wasm32"))]
 use std::time::SystemTime;
 
 use web_time::{Duration, Instant};
@@ -62,9 +68,17 @@ impl Autosave {
     /// Starts the autosave in `folder`: the autosave a crashed sandbox left, if any, and the
     /// lock taken. A folder that cannot be made leaves autosave off (`None`, with why).
     pub fn start(folder: PathBuf) -> (Option<Self>, Option<Recovery>, Option<String>) {
-        if cfg!(target_arch = "wasm32") {
-            return (None, None, Some("autosave is off in the browser (a page has no files)".into()));
+        #[cfg(target_arch = "wasm32")]
+        {
+            let recovery = super::web::stored_autosave_age().map(|age| Recovery { path: PathBuf::from(super::web::AUTOSAVE_PLACE), age });
+            (Some(Self { folder, last: Instant::now(), locked: false }), recovery, None)
         }
+        #[cfg(not(target_arch = "wasm32"))]
+        Self::start_in(folder)
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    fn start_in(folder: PathBuf) -> (Option<Self>, Option<Recovery>, Option<String>) {
         if let Err(e) = std::fs::create_dir_all(&folder) {
             return (None, None, Some(format!("autosave off: cannot make {}: {e}", folder.display())));
         }
@@ -85,8 +99,11 @@ impl Autosave {
         (this, recovery, note)
     }
 
-    /// The autosave's path.
+    /// The autosave's path (in a page, where it is kept).
     pub fn path(&self) -> PathBuf {
+        if cfg!(target_arch = "wasm32") {
+            return PathBuf::from(super::web::AUTOSAVE_PLACE);
+        }
         self.folder.join("autosave.loam")
     }
 
@@ -99,6 +116,9 @@ impl Autosave {
     pub fn write(&mut self, bytes: &[u8]) -> Result<PathBuf, String> {
         self.last = Instant::now();
         let path = self.path();
+        #[cfg(target_arch = "wasm32")]
+        super::web::store_autosave(bytes)?;
+        #[cfg(not(target_arch = "wasm32"))]
         crate::files::write_atomic(&path, bytes).map_err(|e| e.one_line())?;
         Ok(path)
     }

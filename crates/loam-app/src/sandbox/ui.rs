@@ -107,10 +107,12 @@ pub fn panel(ui: &mut egui::Ui, s: &mut Settings, o: &Overlay, hover: Option<Vec
     }
     if let Some(offer) = &k.recovery {
         egui::Window::new("Restore the autosave?").collapsible(false).resizable(false).anchor(egui::Align2::CENTER_CENTER, [PANEL_WIDTH / 2.0, 0.0]).show(ui.ctx(), |ui| {
-            ui.label("The last sandbox did not close cleanly.");
+            // A page has no clean exit: its autosave is offered whenever one is kept.
+            ui.label(if cfg!(target_arch = "wasm32") { "A world was autosaved in this browser." } else { "The last sandbox did not close cleanly." });
             ui.label(offer);
             ui.horizontal(|ui| {
-                if ui.button("Restore").clicked() {
+                let enter = ui.input(|i| i.key_pressed(egui::Key::Enter));
+                if ui.button("Restore").on_hover_text("Enter").clicked() || enter {
                     a.recovery = Some(true);
                 }
                 if ui.button("Start fresh").clicked() {

@@ -2,9 +2,9 @@
 //! as the desktop's, in a canvas that fills the page, on the browser's WebGPU. The simulation
 //! and the view share the canvas's device; readbacks complete when the page's event loop runs
 //! (nothing waits for the GPU). A world is saved as a download and loaded from a file the user
-//! picks (a hidden `<input type="file">`); screenshots are downloads; autosave and recordings
-//! are the desktop's only. The page's `#status` element shows what the overlay shows, for
-//! scripts.
+//! picks (a hidden `<input type="file">`); screenshots are downloads; the autosave is kept in
+//! the browser's local storage; recordings are the desktop's only. The page's `#status` element
+//! shows what the overlay shows, for scripts.
 
 use std::cell::RefCell;
 
@@ -122,6 +122,38 @@ pub fn prepare_load_input() {
     if let Err(e) = load_input() {
         log::warn!("no file input for Load: {e}");
     }
+}
+
+/// Where the page keeps its autosave (the panel names it).
+pub const AUTOSAVE_PLACE: &str = "the browser's storage (loam.autosave)";
+const AUTOSAVE_KEY: &str = "loam.autosave";
+const AUTOSAVE_AT_KEY: &str = "loam.autosave.at";
+
+fn storage() -> Result<web_sys::Storage, String> {
+    web_sys::window().and_then(|w| w.local_storage().ok().flatten()).ok_or_else(|| "the page has no local storage".into())
+}
+
+/// Keeps a world file's bytes as the page's autosave, with the time, in the browser's local
+/// storage (one character a byte: storage holds strings).
+pub fn store_autosave(bytes: &[u8]) -> Result<(), String> {
+    let s = storage()?;
+    let text: String = bytes.iter().map(|&b| char::from(b)).collect();
+    s.set_item(AUTOSAVE_KEY, &text).map_err(|e| format!("the browser's storage refused {} KiB: {e:?}", bytes.len().div_ceil(1024)))?;
+    s.set_item(AUTOSAVE_AT_KEY, &js_sys::Date::now().to_string()).map_err(|e| format!("{e:?}"))
+}
+
+/// The page's autosave, when one is kept.
+pub fn stored_autosave() -> Option<Vec<u8>> {
+    let text = storage().ok()?.get_item(AUTOSAVE_KEY).ok()??;
+    text.chars().map(|c| u8::try_from(u32::from(c)).ok()).collect()
+}
+
+/// How long ago the page's autosave was written, when one is kept.
+pub fn stored_autosave_age() -> Option<web_time::Duration> {
+    let s = storage().ok()?;
+    s.get_item(AUTOSAVE_KEY).ok()??;
+    let at: f64 = s.get_item(AUTOSAVE_AT_KEY).ok()??.parse().ok()?;
+    Some(web_time::Duration::from_secs_f64(((js_sys::Date::now() - at) / 1e3).max(0.0)))
 }
 
 /// Hands `bytes` to the browser as a download named `name`.

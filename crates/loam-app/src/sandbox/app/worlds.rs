@@ -224,7 +224,7 @@ impl Running {
     }
 
     fn write_autosave(&mut self) -> AppResult<()> {
-        // Natively the world is read at once (there is no autosave in a page).
+        // In a page the world is read back first: written on a later tick (still due).
         let Some(file) = self.world_file()? else { return Ok(()) };
         let bytes = file.to_bytes();
         if let Some(a) = self.autosave.as_mut() {
@@ -240,6 +240,14 @@ impl Running {
     /// The answer to the restore offered after a crash: the autosave loaded, or left alone.
     pub(super) fn answer_recovery(&mut self, restore: bool) -> AppResult<()> {
         let Some(r) = self.recovery.take() else { return Ok(()) };
+        #[cfg(target_arch = "wasm32")]
+        if restore {
+            match super::super::web::stored_autosave() {
+                Some(bytes) => self.load_bytes(r.path.display().to_string(), &bytes),
+                None => self.stats.overlay.message = Some("not loaded: the autosave is gone from the browser's storage".into()),
+            }
+        }
+        #[cfg(not(target_arch = "wasm32"))]
         if restore {
             self.load(r.path);
         }
