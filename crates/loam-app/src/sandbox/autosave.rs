@@ -101,9 +101,9 @@ impl Autosave {
 
     /// The autosave's path (in a page, where it is kept).
     pub fn path(&self) -> PathBuf {
-        if cfg!(target_arch = "wasm32") {
-            return PathBuf::from(super::web::AUTOSAVE_PLACE);
-        }
+        #[cfg(target_arch = "wasm32")]
+        return PathBuf::from(super::web::AUTOSAVE_PLACE);
+        #[cfg(not(target_arch = "wasm32"))]
         self.folder.join("autosave.loam")
     }
 
