@@ -287,17 +287,23 @@ fn the_books_stay_exact_with_sources_and_sinks_across_new_sources_and_rock() {
     assert_eq!(last.poured, poured, "nothing pours without sources");
 }
 
-#[test]
-fn a_snapshot_loaded_again_undoes_every_edit_exactly_and_the_books_go_on_from_it() {
-    use loam_core::{Exchange, Shape, Sink, Source, WorldFile};
-    let Some((_turn, ctx)) = device_turn() else { return };
-    let (device, queue) = (&ctx.device, &ctx.queue);
+/// A 24³ bed with a ball above it and a source (and `sinks`), its batches on `device`.
+fn bed_with_a_source(device: &wgpu::Device, queue: &wgpu::Queue, sinks: Vec<loam_core::Sink>) -> (loam_core::State, Batches, loam_core::Source) {
     let mut state = loam_core::State::new([24, 24, 24]).unwrap();
     state.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();
     state.add_sphere([12.0, 12.0, 12.0], 3.0, 1.0).unwrap();
     let mut batches = Batches::new(device.clone(), queue.clone(), &state, SimParams::default(), 2).unwrap();
-    let source = Source { region: Shape::Sphere { centre: [6.0, 18.0, 6.0], radius: 2.0 }, rate: 20.0, velocity: [0.0; 3] };
-    batches.set_exchange(Exchange { sources: vec![source.clone()], sinks: vec![Sink { min: [20, 0, 20], max: [23, 1, 23] }] }).unwrap();
+    let source = loam_core::Source { region: loam_core::Shape::Sphere { centre: [6.0, 18.0, 6.0], radius: 2.0 }, rate: 20.0, velocity: [0.0; 3] };
+    batches.set_exchange(loam_core::Exchange { sources: vec![source.clone()], sinks }).unwrap();
+    (state, batches, source)
+}
+
+#[test]
+fn a_snapshot_loaded_again_undoes_every_edit_exactly_and_the_books_go_on_from_it() {
+    use loam_core::{Shape, Sink, Source, WorldFile};
+    let Some((_turn, ctx)) = device_turn() else { return };
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let (state, mut batches, source) = bed_with_a_source(device, queue, vec![Sink { min: [20, 0, 20], max: [23, 1, 23] }]);
     for _ in 0..3 {
         run_batch(&mut batches).expect("a batch ran");
     }
@@ -435,15 +441,10 @@ fn deferred_snapshot(batches: &mut Batches) -> loam_core::WorldFile {
 
 #[test]
 fn a_page_s_deferred_reads_hold_the_batches_and_give_the_world_as_it_stands() {
-    use loam_core::{Exchange, Shape, Source};
+    use loam_core::Shape;
     let Some((_turn, ctx)) = device_turn() else { return };
     let (device, queue) = (&ctx.device, &ctx.queue);
-    let mut state = loam_core::State::new([24, 24, 24]).unwrap();
-    state.add_box([0.0; 3], [23.0, 3.0, 23.0], 1.0).unwrap();
-    state.add_sphere([12.0, 14.0, 12.0], 3.0, 1.0).unwrap();
-    let mut batches = Batches::new(device.clone(), queue.clone(), &state, SimParams::default(), 2).unwrap();
-    let source = Source { region: Shape::Sphere { centre: [6.0, 18.0, 6.0], radius: 2.0 }, rate: 20.0, velocity: [0.0; 3] };
-    batches.set_exchange(Exchange { sources: vec![source], sinks: vec![] }).unwrap();
+    let (state, mut batches, _) = bed_with_a_source(device, queue, vec![]);
     run_batch(&mut batches).expect("a batch ran");
     batches.defer_reads();
     // The first ask starts the read and gives nothing; the batches wait for it.
