@@ -69,6 +69,8 @@ pub enum RockEdit {
 struct Reading<T> {
     /// The world's state version it reads.
     version: u64,
+    /// When it started.
+    started: Instant,
     rx: mpsc::Receiver<loam_core::Result<T>>,
 }
 
@@ -252,7 +254,7 @@ impl Batches {
         }
         if self.state_read.is_none() {
             let rx = spawn_readback(self.world.read_state_async(&self.device, &self.queue));
-            self.state_read = Some(Reading { version: self.version, rx });
+            self.state_read = Some(Reading { version: self.version, started: Instant::now(), rx });
         }
         Ok(None)
     }
@@ -267,6 +269,7 @@ impl Batches {
                 self.state_read = None;
             }
             Ok(Ok(state)) => {
+                log::info!("the world's state read back in {:.0} ms", read.started.elapsed().as_secs_f64() * 1e3);
                 if read.version == self.version {
                     self.kept_state = Some((read.version, state));
                 }
