@@ -240,17 +240,18 @@ impl Running {
     /// The answer to the restore offered after a crash: the autosave loaded, or left alone.
     pub(super) fn answer_recovery(&mut self, restore: bool) -> AppResult<()> {
         let Some(r) = self.recovery.take() else { return Ok(()) };
+        if !restore {
+            return Ok(());
+        }
+        // A page's autosave is in its storage, which has no file names: shown (and saved again)
+        // as autosave.loam.
         #[cfg(target_arch = "wasm32")]
-        if restore {
-            match super::super::web::stored_autosave() {
-                Some(bytes) => self.load_bytes(r.path.display().to_string(), &bytes),
-                None => self.stats.overlay.message = Some("not loaded: the autosave is gone from the browser's storage".into()),
-            }
+        match super::super::web::stored_autosave() {
+            Some(bytes) => self.load_bytes("autosave.loam".into(), &bytes),
+            None => self.stats.overlay.message = Some(format!("not loaded: the autosave is gone from {}", r.path.display())),
         }
         #[cfg(not(target_arch = "wasm32"))]
-        if restore {
-            self.load(r.path);
-        }
+        self.load(r.path);
         Ok(())
     }
 
