@@ -213,14 +213,20 @@ impl WorldFile {
 
     /// The world file of a GPU world as it stands (reads its state back: waits for the GPU).
     pub fn of_gpu_world(world: &crate::World, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self> {
-        Ok(Self {
-            state: world.read_state(device, queue)?,
+        Ok(Self::of_gpu_world_with(world, world.read_state(device, queue)?, world.exchanged(device, queue)?))
+    }
+
+    /// The world file of a GPU world whose `state` and `exchanged` the caller read back already
+    /// (without blocking, in a browser: [`crate::World::read_state_async`]).
+    pub fn of_gpu_world_with(world: &crate::World, state: State, exchanged: Exchanged) -> Self {
+        Self {
+            state,
             params: world.params().clone(),
             steps: world.steps(),
             bodies: world.bodies().to_vec(),
             exchange: world.exchange().cloned().unwrap_or_default(),
-            exchanged: world.exchanged(device, queue)?,
-        })
+            exchanged,
+        }
     }
 }
 

@@ -6,17 +6,19 @@
 //! What reads the whole world back (a snapshot for undo, a world file, a rock edit) waits for the
 //! GPU natively. A page cannot wait: there such a read is started, the batches are held until it
 //! lands, and the caller asks again on a later tick (`None` until then), when it gets the
-//! world's state as it still stands.
+//! world's state as it still stands (`reads`).
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
 use std::sync::Arc;
 use web_time::{Duration, Instant};
 
-use loam_core::gpu::resources::read_texture;
 use loam_core::wgpu;
 use loam_core::{Exchange, Exchanged, FixedStep, GpuTimer, Shape, SimParams, SimPipelines, State, World, WorldFile};
 
+mod reads;
+
+use self::reads::Reading;
 use super::MAX_STEPS_PER_BATCH;
 use crate::error::{AppError, AppResult};
 
@@ -63,43 +65,6 @@ pub enum RockEdit {
         /// Sources dropped because the rock left them no open voxel.
         dropped_sources: usize,
     },
-}
-
-/// A readback on its way (a thread waits for it natively; the page's event loop completes it).
-struct Reading<T> {
-    /// The world's state version it reads.
-    version: u64,
-    /// When it started.
-    started: Instant,
-    rx: mpsc::Receiver<loam_core::Result<T>>,
-}
-
-/// Runs a readback without blocking the caller: natively on a thread of its own, which waits for
-/// the device; in a page on its event loop.
-#[cfg(not(target_arch = "wasm32"))]
-fn spawn_readback<T: Send + 'static>(read: impl std::future::Future<Output = loam_core::Result<T>> + Send + 'static) -> mpsc::Receiver<loam_core::Result<T>> {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(pollster::block_on(read));
-    });
-    rx
-}
-
-#[cfg(target_arch = "wasm32")]
-fn spawn_readback<T: 'static>(read: impl std::future::Future<Output = loam_core::Result<T>> + 'static) -> mpsc::Receiver<loam_core::Result<T>> {
-    let (tx, rx) = mpsc::channel();
-    wasm_bindgen_futures::spawn_local(async move {
-        let _ = tx.send(read.await);
-    });
-    rx
-}
-
-/// What a readback brought, if it landed: `Err(TryRecvError::Empty)` while it is on its way.
-fn arrived<T>(rx: &mpsc::Receiver<loam_core::Result<T>>) -> Result<loam_core::Result<T>, mpsc::TryRecvError> {
-    match rx.try_recv() {
-        Err(mpsc::TryRecvError::Disconnected) => Ok(Err(loam_core::Error::Map(wgpu::BufferAsyncError))),
-        r => r,
-    }
 }
 
 /// A batch submitted, and the mass readback that follows it (made on a thread of its own, which
@@ -218,81 +183,6 @@ impl Batches {
         self.pending = 0;
         self.asleep = false;
         Ok(())
-    }
-
-    /// The world as a world file, and the batch that was in flight if it landed first (its
-    /// mass is to reach the view); what earlier exchanges moved is counted in. Natively it waits
-    /// for the batch in flight and for the state. In a page the file is `None` until the batch
-    /// landed and the state was read back: ask again on a later tick.
-    pub fn snapshot(&mut self) -> AppResult<(Option<WorldFile>, Option<Landed>)> {
-        let landed = if self.defer_reads { self.collect()? } else { self.wait()? };
-        if !self.idle() {
-            return Ok((None, landed));
-        }
-        let file = self.state_now()?.map(|state| WorldFile {
-            state,
-            params: self.world.params().clone(),
-            steps: self.world.steps(),
-            bodies: self.world.bodies().to_vec(),
-            exchange: self.exchange(),
-            exchanged: self.exchanged(),
-        });
-        Ok((file, landed))
-    }
-
-    /// The world's state (only between batches): natively read back at once, waiting for the
-    /// GPU. In a page `None` until a read this starts has landed; the batches are held
-    /// meanwhile, so what it brings is the world's state still.
-    fn state_now(&mut self) -> AppResult<Option<State>> {
-        debug_assert!(self.idle());
-        if !self.defer_reads {
-            return Ok(Some(self.world.read_state(&self.device, &self.queue)?));
-        }
-        self.take_state_read();
-        if let Some((_, state)) = self.kept_state.as_ref().filter(|(v, _)| *v == self.version) {
-            return Ok(Some(state.clone()));
-        }
-        if self.state_read.is_none() {
-            let rx = spawn_readback(self.world.read_state_async(&self.device, &self.queue));
-            self.state_read = Some(Reading { version: self.version, started: Instant::now(), rx });
-        }
-        Ok(None)
-    }
-
-    /// Keeps the state a read brought, once it landed (a read of an older state is dropped).
-    fn take_state_read(&mut self) {
-        let Some(read) = &self.state_read else { return };
-        match arrived(&read.rx) {
-            Err(_) => {}
-            Ok(Err(e)) => {
-                log::warn!("the world's state could not be read back: {e}");
-                self.state_read = None;
-            }
-            Ok(Ok(state)) => {
-                log::info!("the world's state read back in {:.0} ms", read.started.elapsed().as_secs_f64() * 1e3);
-                if read.version == self.version {
-                    self.kept_state = Some((read.version, state));
-                }
-                self.state_read = None;
-            }
-        }
-    }
-
-    /// Reads of the whole world land on later ticks, as in a page (for the tests of that path).
-    #[cfg(test)]
-    pub fn defer_reads(&mut self) {
-        self.defer_reads = true;
-    }
-
-    /// Whether a read of the world's state is on its way (batches are held until it lands).
-    pub fn reading(&self) -> bool {
-        self.state_read.is_some()
-    }
-
-    /// The world's state on the GPU changed: a state read before is no longer its state.
-    fn state_changed(&mut self) {
-        self.version += 1;
-        self.kept_state = None;
     }
 
     /// Starts again from a world file's world (waits for the batch in flight, and drops it).
@@ -466,16 +356,15 @@ impl Batches {
             let words: Vec<u32> = bytemuck::pod_collect_to_vec(&loam_core::gpu::resources::map_and_read_async(&device, &count).await?);
             Ok((mass, [words[0], words[1], words[2], words[3], words[4]]))
         };
-        self.in_flight = Some(InFlight { steps, submitted, mass: spawn_readback(read) });
+        self.in_flight = Some(InFlight { steps, submitted, mass: reads::spawn_readback(read) });
     }
 
     /// The batch in flight, if it has landed; never waits.
     pub fn collect(&mut self) -> AppResult<Option<Landed>> {
         let Some(f) = &self.in_flight else { return Ok(None) };
-        match f.mass.try_recv() {
+        match reads::arrived(&f.mass) {
             Ok(mass) => self.landed(mass),
-            Err(mpsc::TryRecvError::Empty) => Ok(None),
-            Err(mpsc::TryRecvError::Disconnected) => self.landed(Err(loam_core::Error::Map(wgpu::BufferAsyncError))),
+            Err(_) => Ok(None),
         }
     }
 
@@ -483,11 +372,7 @@ impl Batches {
     pub fn wait(&mut self) -> AppResult<Option<Landed>> {
         let Some(f) = &self.in_flight else { return Ok(None) };
         #[cfg(target_arch = "wasm32")]
-        let mass = match f.mass.try_recv() {
-            Ok(m) => m,
-            Err(mpsc::TryRecvError::Empty) => return Err(loam_core::Error::WouldBlock("waiting for the batch of steps in flight").into()),
-            Err(mpsc::TryRecvError::Disconnected) => Err(loam_core::Error::Map(wgpu::BufferAsyncError)),
-        };
+        let Ok(mass) = reads::arrived(&f.mass) else { return Err(loam_core::Error::WouldBlock("waiting for the batch of steps in flight").into()) };
         #[cfg(not(target_arch = "wasm32"))]
         let mass = f.mass.recv().unwrap_or(Err(loam_core::Error::Map(wgpu::BufferAsyncError)));
         self.landed(mass)
@@ -526,50 +411,6 @@ impl Batches {
     pub fn read_state(&self) -> AppResult<State> {
         debug_assert!(self.idle());
         Ok(self.world.read_state(&self.device, &self.queue)?)
-    }
-
-    /// The velocity field, for the cross-section's speed and the colours by speed: natively
-    /// read back between batches (waiting for the GPU), `None` while a batch is in flight. In a
-    /// page the one a read started by an earlier call brought, `None` until it landed.
-    pub fn velocity(&mut self) -> AppResult<Option<Vec<[i32; 4]>>> {
-        if !cfg!(target_arch = "wasm32") {
-            if !self.idle() {
-                return Ok(None);
-            }
-            return Ok(Some(read_texture::<[i32; 4]>(&self.device, &self.queue, self.world.velocity_texture(), self.world.size(), 16)?));
-        }
-        let (device, queue, texture, size) = (self.device.clone(), self.queue.clone(), self.world.velocity_texture().clone(), self.world.size());
-        Self::latest(&mut self.velocity_read, || {
-            spawn_readback(async move { loam_core::gpu::resources::read_texture_async::<[i32; 4]>(&device, &queue, &texture, size, 16).await })
-        })
-    }
-
-    /// The bricks the last step ran on, for the cross-section's awake bricks: as
-    /// [`Batches::velocity`].
-    pub fn awake_bricks(&mut self) -> AppResult<Option<Vec<u32>>> {
-        if !cfg!(target_arch = "wasm32") {
-            if !self.idle() {
-                return Ok(None);
-            }
-            return Ok(Some(self.world.active_bricks(&self.device, &self.queue)?));
-        }
-        Self::latest(&mut self.awake_read, || spawn_readback(self.world.active_bricks_async(&self.device, &self.queue)))
-    }
-
-    /// In a page: what the read in `slot` brought once it landed (and the next is started then),
-    /// or `None` while it is on its way (a first call starts it).
-    fn latest<T>(slot: &mut Option<mpsc::Receiver<loam_core::Result<T>>>, start: impl FnOnce() -> mpsc::Receiver<loam_core::Result<T>>) -> AppResult<Option<T>> {
-        let Some(rx) = slot else {
-            *slot = Some(start());
-            return Ok(None);
-        };
-        match arrived(rx) {
-            Err(_) => Ok(None),
-            Ok(r) => {
-                *slot = None;
-                Ok(Some(r?))
-            }
-        }
     }
 
     /// Records a brush stroke on the GPU (no readback; it wakes the bricks it changes); only
