@@ -92,9 +92,16 @@ fn a_page_s_deferred_reads_hold_the_batches_and_give_the_world_as_it_stands() {
     let (state, mut batches, _) = bed_with_a_source(device, queue, vec![]);
     run_batch(&mut batches).expect("a batch ran");
     batches.defer_reads();
+    // Steps are owed and the pause after the first (slow, compiling) batch is over, so only the
+    // read can hold them.
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    batches.schedule(0.1, false, 2);
+    let steps = batches.world().steps();
     // The first ask starts the read and gives nothing; the batches wait for it.
     assert!(batches.snapshot().unwrap().0.is_none(), "a deferred read gives nothing at once");
     assert!(batches.reading());
+    batches.launch_due();
+    assert!(batches.idle() && batches.world().steps() == steps, "a batch launched while the world was read back");
     let file = deferred_snapshot(&mut batches);
     assert!(!batches.reading(), "the read landed");
     assert_eq!(file.state, batches.read_state().unwrap(), "the world's state as it stands");
