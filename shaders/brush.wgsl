@@ -19,12 +19,14 @@ struct BrushUniforms {
     velocity: vec4<i32>,
 };
 
-@group(0) @binding(0) var<uniform> u: StepUniforms;
+// Read from a storage buffer, not a uniform one: lavapipe recompiles (and never frees) a kernel
+// at each dispatch whose uniform values it could fold into it (tests/memory.rs).
+@group(0) @binding(0) var<storage, read> u: StepUniforms;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var mass_out: texture_storage_3d<r32uint, write>;
 @group(0) @binding(4) var velocity_out: texture_storage_3d<rgba32sint, write>;
-@group(0) @binding(5) var<uniform> stroke: BrushUniforms;
+@group(0) @binding(5) var<storage, read> stroke: BrushUniforms;
 // Mass units per voxel of the box, x fastest.
 @group(0) @binding(6) var<storage, read> amounts: array<u32>;
 // [poured lo, hi, dug lo, hi] since the brush's counters were last cleared.

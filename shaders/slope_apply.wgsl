@@ -9,6 +9,10 @@
 // All in integers, so the CPU port (cpu/slope.rs) is bit for bit the same.
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
+// Whether the sand model's flow is on (SimParams::flow): an override, not u.flow, so that
+// lavapipe finds no branch to fold from the uniforms and recompile at each dispatch
+// (kernels/defs.rs, tests/memory.rs).
+override FLOW: bool = false;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var flux_in: texture_3d<u32>;
@@ -217,7 +221,7 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     // With flow, sand that touches sand below it (or the floor, or rock) without resting on full
     // sand is pushed too: the loose sand at a collapsing flank (with flow every brick with sand
     // is flagged, slope_flags.wgsl).
-    let flow = u.flow != 0u;
+    let flow = FLOW;
     let below = q - vec3<i32>(0, 1, 0);
     let touching = flow && !resting && total != 0u && (moved || slope_resting[at.brick] != 0u) && (q.y == 0 || is_rock(below) || load_u(mass_in, below).x != 0u);
     let both = downhill(q, resting || touching);

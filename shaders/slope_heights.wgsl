@@ -4,7 +4,9 @@
 // (45 loads a voxel, twice). It runs on the bricks within two columns of bricks of one with
 // sand that does not fall (slope_bricks.wgsl): every height the slope kernels read.
 
-@group(0) @binding(0) var<uniform> u: StepUniforms;
+// Read from a storage buffer, not a uniform one: lavapipe recompiles (and never frees) a kernel
+// at each dispatch whose uniform values it could fold into it (tests/memory.rs).
+@group(0) @binding(0) var<storage, read> u: StepUniforms;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var heights_out: texture_storage_3d<r32uint, write>;
 

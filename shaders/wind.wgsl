@@ -3,7 +3,9 @@
 // (where the wind comes from) is inside the grid, not rock and empty; it then gains that axis's wind.
 // Dispatched only when the wind is non-zero.
 
-@group(0) @binding(0) var<uniform> u: StepUniforms;
+// Read from a storage buffer, not a uniform one: lavapipe recompiles (and never frees) a kernel
+// at each dispatch whose uniform values it could fold into it (tests/memory.rs).
+@group(0) @binding(0) var<storage, read> u: StepUniforms;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var velocity_in: texture_3d<i32>;
 @group(0) @binding(3) var velocity_out: texture_storage_3d<rgba32sint, write>;

@@ -114,7 +114,8 @@ impl World {
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("loam.step_uniforms"),
             size: std::mem::size_of::<StepUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            // Bound as storage where lavapipe would recompile a kernel at each dispatch (defs.rs).
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let resources = WorldResources {
@@ -293,7 +294,7 @@ impl World {
             match stage {
                 Stage::Advect { k } => stages.advect.encode(&p.advect, &mut step, k, params.model, self.advection),
                 Stage::Wind => stages.wind.encode(&p.wind, &mut step),
-                Stage::Slope => stages.slope.encode(&p.slope, &mut step),
+                Stage::Slope => stages.slope.encode(&p.slope, &mut step, params.flow),
                 Stage::Overflow(h) => {
                     overflow_passes += 1;
                     stages.overflow.encode(&p.overflow, &mut step, h, overflow_passes);

@@ -15,6 +15,11 @@ const MASS_WRITE: BindingKind = BindingKind::GridWrite(MASS_FORMAT);
 const VELOCITY_WRITE: BindingKind = BindingKind::GridWrite(VELOCITY_FORMAT);
 const READ_WRITE: BindingKind = BindingKind::Storage { read_only: false };
 const READ_ONLY: BindingKind = BindingKind::Storage { read_only: true };
+/// Uniforms read from a storage buffer: lavapipe (Mesa 22.3) recompiles, at every dispatch, and
+/// never frees, a kernel whose uniform-buffer values it can fold into it (half its code, or a
+/// loop's bound); the kernels that it did that to read theirs this way, but slope_apply, at
+/// WebGPU's limit of storage buffers, which takes flow as an override instead (tests/memory.rs).
+const UNIFORMS_IN_STORAGE: BindingKind = READ_ONLY;
 
 /// Group 1 of every simulation kernel: the active bricks it runs on (`shaders/brick_list.wgsl`).
 const BRICK_LIST_GROUP: &[Binding] = &[
@@ -95,7 +100,7 @@ pub const WIND: KernelDef = KernelDef {
     overrides: &["ROCK"],
     groups: &[
         &[
-            b(0, "u", BindingKind::Uniform),
+            b(0, "u", UNIFORMS_IN_STORAGE),
             b(1, "mass_in", MASS_READ),
             b(2, "velocity_in", VELOCITY_READ),
             b(3, "velocity_out", VELOCITY_WRITE),
@@ -113,7 +118,7 @@ pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_HEIGHTS],
     entry_points: &[EntryPoint { name: "slope_heights", label: "loam.slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
     overrides: &["ROCK"],
-    groups: &[&[b(0, "u", BindingKind::Uniform), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
+    groups: &[&[b(0, "u", UNIFORMS_IN_STORAGE), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
 };
 
 /// `loam.slope_flux`: what each voxel of a too-steep surface sends downhill (sand model).
@@ -143,7 +148,7 @@ pub const SLOPE_APPLY: KernelDef = KernelDef {
         EntryPoint { name: "slope_apply", label: "loam.slope_apply", workgroup: BRICK_GROUP, groups: 2 },
         EntryPoint { name: "copy_back", label: "loam.slope_apply.copy_back", workgroup: BRICK_GROUP, groups: 2 },
     ],
-    overrides: &["ROCK"],
+    overrides: &["ROCK", "FLOW"],
     groups: &[
         &[
             b(0, "u", BindingKind::Uniform),
@@ -279,12 +284,12 @@ pub const BRUSH: KernelDef = KernelDef {
     entry_points: &[EntryPoint { name: "brush", label: "loam.brush", workgroup: BRICK_GROUP, groups: 1 }],
     overrides: &[],
     groups: &[&[
-        b(0, "u", BindingKind::Uniform),
+        b(0, "u", UNIFORMS_IN_STORAGE),
         b(1, "mass_in", MASS_READ),
         b(2, "velocity_in", VELOCITY_READ),
         b(3, "mass_out", MASS_WRITE),
         b(4, "velocity_out", VELOCITY_WRITE),
-        b(5, "stroke", BindingKind::Uniform),
+        b(5, "stroke", UNIFORMS_IN_STORAGE),
         b(6, "amounts", READ_ONLY),
         b(7, "moved", READ_WRITE),
         b(8, "changed_next", READ_WRITE),

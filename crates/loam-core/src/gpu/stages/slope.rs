@@ -20,7 +20,10 @@ pub(crate) struct SlopePipelines {
     /// By rock (the copy back reads none).
     heights: [ComputeKernel; 2],
     flux: [ComputeKernel; 2],
-    apply: [ComputeKernel; 2],
+    /// By flow, then rock: flow is an override here, not read from the step's uniforms (which
+    /// this kernel, at WebGPU's limit of storage buffers, reads from a uniform buffer), so that
+    /// lavapipe has no branch of it to fold and recompile at each dispatch (kernels/defs.rs).
+    apply: [[ComputeKernel; 2]; 2],
     copy_back: ComputeKernel,
     /// The planners of the heights', flux's and apply's lists, and their shared `prepare`.
     plan: [ComputeKernel; 3],
@@ -37,8 +40,11 @@ impl SlopePipelines {
         let flux = ROCK_VARIANTS.map(|r| SLOPE_FLUX.pipeline(device, &module, &flux_layouts, "slope_flux", &with_rock(&[], r)));
         let apply_layouts = bricks.kernel_layouts(device, tex, &SLOPE_APPLY);
         let module = SLOPE_APPLY.module(device, tex);
-        let apply = ROCK_VARIANTS.map(|r| SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &with_rock(&[], r)));
-        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &with_rock(&[], false));
+        let apply = [false, true].map(|flow| {
+            let flow = [("FLOW", f64::from(u8::from(flow)))];
+            ROCK_VARIANTS.map(|r| SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &with_rock(&flow, r)))
+        });
+        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &with_rock(&[("FLOW", 0.0)], false));
         let plan_layouts = SLOPE_BRICKS.bind_group_layouts(device, tex);
         let module = SLOPE_BRICKS.module(device, tex);
         let plan = ["plan_slope_heights", "plan_slope_flux", "plan_slope_apply"].map(|e| SLOPE_BRICKS.pipeline(device, &module, &plan_layouts, e, &[]));
@@ -129,7 +135,7 @@ impl SlopeStage {
 
     /// Records the slope rule over the bricks where sand does not fall (and their neighbours).
     /// In place: the current copies stay current.
-    pub fn encode(&self, p: &SlopePipelines, step: &mut StepEncoder<'_>) {
+    pub fn encode(&self, p: &SlopePipelines, step: &mut StepEncoder<'_>, flow: bool) {
         let (m, v) = (step.current.mass, step.current.velocity);
         let plan = |step: &mut StepEncoder<'_>, list: SlopeList| step.plan((&p.plan[list as usize], &p.prepare), &self.plan_group, &self.list);
         plan(step, SlopeList::Heights);
@@ -138,7 +144,7 @@ impl SlopeStage {
         plan(step, SlopeList::Flux);
         step.dispatch(&p.flux[rock], &self.flux_groups[m][v], &self.list, 0);
         plan(step, SlopeList::Apply);
-        step.dispatch(&p.apply[rock], &self.apply_groups[m][v], &self.list, 0);
+        step.dispatch(&p.apply[usize::from(flow)][rock], &self.apply_groups[m][v], &self.list, 0);
         step.dispatch(&p.copy_back, &self.apply_groups[1 - m][1 - v], &self.list, 0);
     }
 }

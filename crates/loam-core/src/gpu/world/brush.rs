@@ -27,7 +27,7 @@ impl World {
         let stroke_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.brush.stroke"),
             contents: bytemuck::bytes_of(&stroke.uniforms()),
-            usage: wgpu::BufferUsages::UNIFORM,
+            usage: wgpu::BufferUsages::STORAGE,
         });
         let amounts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("loam.brush.amounts"),

@@ -44,7 +44,7 @@ impl World {
             let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("loam.exchange.stroke"),
                 contents: bytemuck::bytes_of(&stroke.uniforms()),
-                usage: wgpu::BufferUsages::UNIFORM,
+                usage: wgpu::BufferUsages::STORAGE,
             });
             let amounts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("loam.exchange.amounts"),
