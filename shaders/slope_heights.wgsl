@@ -7,6 +7,9 @@
 // Read from a storage buffer, not a uniform one: lavapipe recompiles (and never frees) a kernel
 // at each dispatch whose uniform values it could fold into it (tests/memory.rs).
 @group(0) @binding(0) var<storage, read> u: StepUniforms;
+// Whether the sand model's flow is on (SimParams::flow): an override, so that the window's loop
+// has a constant bound.
+override FLOW: bool = false;
 @group(0) @binding(1) var mass_in: texture_3d<u32>;
 @group(0) @binding(2) var heights_out: texture_storage_3d<r32uint, write>;
 
@@ -20,7 +23,7 @@ fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) 
     // The local height (SLOPE_WINDOW levels each way, mass units) and, with flow, the deep
     // height (DEEP_WINDOW levels, height units), packed in one texel (slope.wgsl). Without flow
     // the deep height is 0 and its levels are not loaded.
-    let window = select(SLOPE_WINDOW, DEEP_WINDOW, u.flow != 0u);
+    let window = select(SLOPE_WINDOW, DEEP_WINDOW, FLOW);
     var h = 0u;
     var deep = 0u;
     // Above the voxel the deep height counts the sand that lies on it, up to the first empty
@@ -35,7 +38,7 @@ fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) 
             level = min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);
         }
         gap = gap || (j > 0 && level == 0u);
-        if !gap && u.flow != 0u {
+        if !gap && FLOW {
             deep += level;
         }
         if abs(j) <= SLOPE_WINDOW {

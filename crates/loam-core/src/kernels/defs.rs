@@ -117,7 +117,7 @@ pub const SLOPE_HEIGHTS: KernelDef = KernelDef {
     label: "loam.slope_heights",
     parts: &[shaders::COMMON, shaders::BRICK_UNIFORMS, shaders::BRICK_LIST, shaders::SLOPE_HEIGHTS],
     entry_points: &[EntryPoint { name: "slope_heights", label: "loam.slope_heights", workgroup: BRICK_GROUP, groups: 2 }],
-    overrides: &["ROCK"],
+    overrides: &["ROCK", "FLOW"],
     groups: &[&[b(0, "u", UNIFORMS_IN_STORAGE), b(1, "mass_in", MASS_READ), b(2, "heights_out", MASS_WRITE)], BRICK_LIST_GROUP],
 };
 

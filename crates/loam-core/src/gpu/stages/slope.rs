@@ -18,7 +18,8 @@ pub(crate) struct SlopePipelines {
     apply_layout: wgpu::BindGroupLayout,
     plan_layout: wgpu::BindGroupLayout,
     /// By rock (the copy back reads none).
-    heights: [ComputeKernel; 2],
+    /// By flow, then rock (flow sets the window: a constant bound for its loop).
+    heights: [[ComputeKernel; 2]; 2],
     flux: [ComputeKernel; 2],
     /// By flow, then rock: flow is an override here, not read from the step's uniforms (which
     /// this kernel, at WebGPU's limit of storage buffers, reads from a uniform buffer), so that
@@ -34,17 +35,14 @@ impl SlopePipelines {
     pub fn new(device: &wgpu::Device, tex: TextureLayout, bricks: &BrickPipelines) -> Self {
         let heights_layouts = bricks.kernel_layouts(device, tex, &SLOPE_HEIGHTS);
         let module = SLOPE_HEIGHTS.module(device, tex);
-        let heights = ROCK_VARIANTS.map(|r| SLOPE_HEIGHTS.pipeline(device, &module, &heights_layouts, "slope_heights", &with_rock(&[], r)));
+        let heights = FLOW_VARIANTS.map(|flow| ROCK_VARIANTS.map(|r| SLOPE_HEIGHTS.pipeline(device, &module, &heights_layouts, "slope_heights", &with_rock(&with_flow(flow), r))));
         let flux_layouts = bricks.kernel_layouts(device, tex, &SLOPE_FLUX);
         let module = SLOPE_FLUX.module(device, tex);
         let flux = ROCK_VARIANTS.map(|r| SLOPE_FLUX.pipeline(device, &module, &flux_layouts, "slope_flux", &with_rock(&[], r)));
         let apply_layouts = bricks.kernel_layouts(device, tex, &SLOPE_APPLY);
         let module = SLOPE_APPLY.module(device, tex);
-        let apply = [false, true].map(|flow| {
-            let flow = [("FLOW", f64::from(u8::from(flow)))];
-            ROCK_VARIANTS.map(|r| SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &with_rock(&flow, r)))
-        });
-        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &with_rock(&[("FLOW", 0.0)], false));
+        let apply = FLOW_VARIANTS.map(|flow| ROCK_VARIANTS.map(|r| SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "slope_apply", &with_rock(&with_flow(flow), r))));
+        let copy_back = SLOPE_APPLY.pipeline(device, &module, &apply_layouts, "copy_back", &with_rock(&with_flow(false), false));
         let plan_layouts = SLOPE_BRICKS.bind_group_layouts(device, tex);
         let module = SLOPE_BRICKS.module(device, tex);
         let plan = ["plan_slope_heights", "plan_slope_flux", "plan_slope_apply"].map(|e| SLOPE_BRICKS.pipeline(device, &module, &plan_layouts, e, &[]));
@@ -62,6 +60,13 @@ impl SlopePipelines {
             prepare,
         }
     }
+}
+
+/// Index of a slope kernel compiled without flow (0) or with it (1): `override FLOW`.
+const FLOW_VARIANTS: [bool; 2] = [false, true];
+
+fn with_flow(flow: bool) -> [(&'static str, f64); 1] {
+    [("FLOW", f64::from(u8::from(flow)))]
 }
 
 /// Which slope kernel a list is planned for (an index of [`SlopePipelines::plan`]).
@@ -140,7 +145,7 @@ impl SlopeStage {
         let plan = |step: &mut StepEncoder<'_>, list: SlopeList| step.plan((&p.plan[list as usize], &p.prepare), &self.plan_group, &self.list);
         plan(step, SlopeList::Heights);
         let rock = step.rock();
-        step.dispatch(&p.heights[rock], &self.heights_groups[m], &self.list, 0);
+        step.dispatch(&p.heights[usize::from(flow)][rock], &self.heights_groups[m], &self.list, 0);
         plan(step, SlopeList::Flux);
         step.dispatch(&p.flux[rock], &self.flux_groups[m][v], &self.list, 0);
         plan(step, SlopeList::Apply);
