@@ -54,7 +54,7 @@ struct Plan {
     heap_repose: Vec<f32>,
     heap_voxels: f64,
     /// The collapses run again with flow, and whether the resolution study is too (the quick
-    /// run keeps to two: on lavapipe the process's memory grows with every compute pass run).
+    /// run keeps to two, for its time: the test command runs it).
     flow_aspects: Vec<(f64, f64)>,
     flow_resolution: bool,
     repose_r0: f64,
