@@ -24,7 +24,7 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
     let v_self4 = load_i(velocity_in, x);
     let v_self = v_self4.xyz;
     let locked = is_locked(x);
-    let d_self = displacement(v_self4, m_self);
+    let d_self = displacement(v_self4, moving_mass(x, v_self4, m_self));
     var offset = 0u;
 
     var total = 0u;
@@ -53,12 +53,13 @@ fn advect(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: vec
                 }
                 let v4 = load_i(velocity_in, s);
                 let v = v4.xyz;
-                let part = part_of(m, displacement(v4, m), o);
+                let moving = moving_mass(s, v4, m);
+                let part = part_of(m, displacement(v4, moving), o);
                 if part == 0u {
                     continue;
                 }
                 total += part;
-                offset = max(offset, next_offset(v4, m));
+                offset = max(offset, next_offset(v4, moving));
                 let px = mul_wide(part, u32(abs(v.x)));
                 let py = mul_wide(part, u32(abs(v.y)));
                 let pz = mul_wide(part, u32(abs(v.z)));

@@ -71,8 +71,9 @@ fn scatter(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng: ve
     }
     let v4 = load_i(velocity_in, s);
     let v = v4.xyz;
-    let d = displacement(v4, m);
-    let offset = next_offset(v4, m);
+    let moving = moving_mass(s, v4, m);
+    let d = displacement(v4, moving);
+    let offset = next_offset(v4, moving);
     let lo = d >> vec3<u32>(FRAC_BITS);
     let source_active = brick_active[at.brick] != 0u;
     // A source around the active bricks matters only if a part of it lands in one.

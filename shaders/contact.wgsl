@@ -22,14 +22,36 @@ fn sand_model() -> bool {
 // part of a voxel can land where no gatherer looks (mass would vanish otherwise). In the sand
 // model a full voxel moves vertically by whole voxels, the fraction carried in w: a full body
 // whose voxels share a speed falls as one piece rather than spreading over two cells each step.
-// (Sand below capacity keeps the seed's fractional motion: it settles into the slopes the slope
-// rule measures.)
+// Callers pass moving_mass(): sand below capacity moves so too where it falls freely, and keeps
+// the seed's fractional motion where it meets what holds it (it settles into the slopes the
+// slope rule measures).
 fn displacement(v: vec4<i32>, m: u32) -> vec3<i32> {
     let d = clamp(vec3<i32>(vec3<f32>(v.xyz) * u.dt), vec3<i32>(-u.k * FRAC_ONE), vec3<i32>(u.k * FRAC_ONE));
     if !sand_model() || m < MASS_ONE {
         return d;
     }
     return vec3<i32>(d.x, whole_jump(d.y + carried(v.w)) * FRAC_ONE, d.z);
+}
+
+// The mass displacement() and next_offset() move the voxel at s (velocity v, mass m) as: in the
+// sand model, sand below capacity that falls over nothing, or over sand that falls too, moves as
+// a full voxel does, by whole voxels vertically, so that a body below capacity falls whole
+// rather than spreading over two cells each step; sand that falls onto sand that does not, or
+// onto the floor or rock, keeps the fractional split that settles slopes.
+fn moving_mass(s: vec3<i32>, v: vec4<i32>, m: u32) -> u32 {
+    if !sand_model() || m >= MASS_ONE || v.y >= 0 {
+        return m;
+    }
+    let b = s - vec3<i32>(0, 1, 0);
+    if b.y < 0 || is_rock(b) {
+        return m;
+    }
+    let mb = load_mass(b);
+    let vb = load_i(velocity_in, b);
+    if mb == 0u || (mb < MASS_ONE && vb.y < 0 && vb.w > 0) {
+        return MASS_ONE;
+    }
+    return m;
 }
 
 // Where a voxel's contents lie in its cell (w read as an offset), 0..FRAC_ONE: FRAC_HALF when

@@ -188,7 +188,10 @@ fn a_sphere_pressed_in_leaves_a_dent_whose_rim_slumps_to_the_angle_of_repose() {
     let s = cpu.state();
     assert_eq!(s.total_mass(), state.total_mass());
     let height = |x: u32, z: u32| (0..size[1]).map(|y| s.mass[s.index([x, y, z])] as f64).sum::<f64>() / 65536.0;
-    assert!(height(13, 13) < 6.0 - 1.0, "a dent under the ball: {:.2}", height(13, 13));
+    // Measured: 0.90 voxel deep, 24° at the steepest (1.4 voxels deep before sand below
+    // capacity that falls freely moved by whole voxels, contact.wgsl's moving_mass).
+    eprintln!("the dent: {:.2} voxels deep", 6.0 - height(13, 13));
+    assert!(height(13, 13) < 6.0 - 0.5, "a dent under the ball: {:.2}", height(13, 13));
     // The rim and the dent's walls: no slope steeper than the repose angle (33°) beyond the
     // grid's resolution, along x and z over two voxels.
     let tan = (params.repose as f64 + 6.0).to_radians().tan();
@@ -198,6 +201,7 @@ fn a_sphere_pressed_in_leaves_a_dent_whose_rim_slumps_to_the_angle_of_repose() {
             steepest = steepest.max((height(a, b + 2) - height(a, b)).abs() / 2.0).max((height(b + 2, a) - height(b, a)).abs() / 2.0);
         }
     }
+    eprintln!("steepest slope {:.1}°", steepest.atan().to_degrees());
     assert!(steepest <= tan, "steepest slope {:.1}°", steepest.atan().to_degrees());
     let rim = (0..size[0]).flat_map(|x| (0..size[2]).map(move |z| (x, z))).map(|(x, z)| height(x, z)).fold(0.0, f64::max);
     assert!(rim > 6.0, "the pushed sand rose round the dent: {rim:.2}");

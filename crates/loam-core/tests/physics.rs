@@ -133,6 +133,29 @@ fn mass_is_exact_over_thousands_of_violent_steps() {
 /// checked (measured: at most 0.031 in both models).
 const BALLISTIC_TOLERANCE: f64 = 0.05;
 
+/// The centre of mass with the fraction of a voxel each one carries in its velocity's w (the sand
+/// model moves falling sand by whole voxels vertically and keeps the rest there: contact.wgsl;
+/// w is 0 in the seed model, where this is the plain centre of mass).
+fn carried_centre_of_mass(s: &State) -> [f64; 3] {
+    use loam_core::units::{FRAC_HALF, FRAC_ONE};
+    let mut c = [0f64; 3];
+    let mut total = 0f64;
+    for (i, &m) in s.mass.iter().enumerate() {
+        if m == 0 {
+            continue;
+        }
+        let p = s.position(i);
+        let w = s.velocity[i][3];
+        let lift = if w > 0 { ((w - 1).min(FRAC_ONE - 1) - FRAC_HALF as i32) as f64 / FRAC_ONE as f64 } else { 0.0 };
+        let q = [p[0] as f64, p[1] as f64 + lift, p[2] as f64];
+        for a in 0..3 {
+            c[a] += m as f64 * q[a];
+        }
+        total += m as f64;
+    }
+    c.map(|v| v / total)
+}
+
 #[test]
 fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
     let (g, dt) = (9.81f64, 1.0f64 / 60.0);
@@ -157,7 +180,7 @@ fn a_blob_in_free_fall_follows_the_discrete_ballistic_path() {
             if analytic < 5.0 + 8.0 {
                 break; // the blob (radius 5, plus its numerical spread) reaches the floor
             }
-            let com = world.state().centre_of_mass().unwrap();
+            let com = carried_centre_of_mass(world.state());
             worst = worst.max((com[1] - analytic).abs());
             last = (n, com[1] - analytic, com[1] - other_order);
             assert!((com[1] - analytic).abs() < BALLISTIC_TOLERANCE, "{model}, step {n}: centre of mass y {} vs ballistic {analytic}", com[1]);
@@ -349,6 +372,44 @@ fn a_column_collapses_to_its_angle_of_repose_and_rests() {
     let mut seed = CpuWorld::new(state.clone(), SimParams::seed()).unwrap();
     seed.step_n(300);
     assert_eq!(seed.state().mass, state.mass, "the seed's column stands as a pillar");
+}
+
+#[test]
+fn in_the_sand_model_sand_below_capacity_falls_whole_and_leaves_no_trail() {
+    // Issue 18: a 6³ cube of density 0.6, and a ball of density 0.8 (the drop scene's kind),
+    // released in the air keep at least 90% of their mass inside their ballistic box (±1 voxel),
+    // spread over at most 1.5× their height, and leave nothing above the box (no trail of flakes)
+    // until they land; then they come to rest. Measured: 100% inside, no spread (the seed model:
+    // 66% and 4.3×, the fidelity report).
+    use loam_core::analysis::{mass_share_in_box, vertical_extent};
+    let (g, dt) = (9.81f64, 1.0f64 / 60.0);
+    let mut cube = State::new([14, 28, 14]).unwrap();
+    cube.add_box([4.0, 20.0, 4.0], [9.0, 25.0, 9.0], 0.6).unwrap();
+    let mut ball = State::new([14, 28, 14]).unwrap();
+    ball.add_sphere([6.5, 22.5, 6.5], 3.5, 0.8).unwrap();
+    for (what, state) in [("0.6-density cube", cube), ("0.8-density ball", ball)] {
+        let (lo0, hi0, _) = vertical_extent(&state).unwrap();
+        let mut world = CpuWorld::new(state.clone(), SimParams::default()).unwrap();
+        for n in 1..=200u32 {
+            world.step();
+            let drop = g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+            if drop > lo0 as f64 - 2.0 {
+                break; // within two voxels of the floor
+            }
+            let s = world.state();
+            let d = drop.round() as i64;
+            let (bottom, top) = (lo0 as i64 - d - 1, hi0 as i64 - d + 1);
+            let inside = mass_share_in_box(s, [0, bottom, 0], [13, top, 13]);
+            let (lo, hi, _) = vertical_extent(s).unwrap();
+            assert!(inside >= 0.9, "{what}, step {n}: {:.1}% inside the ballistic box", 100.0 * inside);
+            assert!((hi - lo + 1) as f64 <= 1.5 * (hi0 - lo0 + 1) as f64, "{what}, step {n}: spread over {} levels", hi - lo + 1);
+            assert!((hi as i64) <= top, "{what}, step {n}: sand left behind at y = {hi}, above the box's top {top}");
+        }
+        let steps = run_to_rest(&mut world, 3000);
+        let s = world.state();
+        assert_eq!(s.total_mass(), state.total_mass(), "{what}: mass exact");
+        assert!(s.velocity.iter().all(|v| *v == [0; 4]), "{what}: at rest after {steps} steps, velocity exactly 0");
+    }
 }
 
 #[test]

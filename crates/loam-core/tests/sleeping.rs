@@ -303,9 +303,10 @@ fn in_the_sand_model_a_settled_pile_is_still_and_sleeps() {
     state.add_sphere([16.0, 9.0, 16.0], 3.0, 1.0).unwrap();
     let mut world = World::new(dq.0, dq.1, g.pipelines.clone(), &state, params.clone()).unwrap();
     let mut cpu = CpuWorld::new(state, params).unwrap();
-    // The pile is a fixed point after 294 steps (CPU reference; its last grains of dust, a few
-    // mass units each, fall until their speed makes a whole voxel of displacement).
-    let sizes = lockstep(dq, &mut world, &mut cpu, 320, 80, "sand pile");
+    // The pile is a fixed point after 327 steps (CPU reference; its last grains of dust, a few
+    // mass units each, trickle down onto sand below capacity until their speed makes a whole
+    // voxel of displacement).
+    let sizes = lockstep(dq, &mut world, &mut cpu, 360, 90, "sand pile");
     assert_eq!(*sizes.last().unwrap(), 0, "the ball landed, came to rest and every brick sleeps: {sizes:?}");
     assert!(cpu.state().velocity.iter().all(|v| *v == [0; 4]), "at rest, velocity exactly 0");
 }

@@ -1,7 +1,7 @@
 //! CPU port of `shaders/advect.wgsl` (`loam.advect`): same names, same loop order.
 
 use super::common::*;
-use super::contact::{at_rest, displacement, is_locked, load_mass, next_offset, part_of, Inputs};
+use super::contact::{at_rest, displacement, is_locked, load_mass, moving_mass, next_offset, part_of, Inputs};
 use crate::StepUniforms;
 
 /// One voxel of `advect`: returns (mass, velocity) of voxel `x` after advection and gravity;
@@ -31,12 +31,13 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, (mass_in, velocity_in, soli
                 }
                 let v4 = velocity_in[index(s, u.size)];
                 let v = [v4[0], v4[1], v4[2]];
-                let part = part_of(u, m, displacement(u, k, v4, m), o);
+                let moving = moving_mass(u, (mass_in, velocity_in, solid), s, v4, m);
+                let part = part_of(u, m, displacement(u, k, v4, moving), o);
                 if part == 0 {
                     continue;
                 }
                 total = total.wrapping_add(part);
-                offset = offset.max(next_offset(u, k, v4, m));
+                offset = offset.max(next_offset(u, k, v4, moving));
                 for a in 0..3 {
                     let p = mul_wide(part, v[a].unsigned_abs());
                     if v[a] >= 0 {
@@ -51,7 +52,8 @@ pub(crate) fn advect_voxel(u: &StepUniforms, k: i32, (mass_in, velocity_in, soli
 
     let m_self = load_mass(mass_in, u, x);
     if m_self != 0 {
-        let d = displacement(u, k, velocity_in[index(x, u.size)], m_self);
+        let v_self = velocity_in[index(x, u.size)];
+        let d = displacement(u, k, v_self, moving_mass(u, (mass_in, velocity_in, solid), x, v_self, m_self));
         let lo = d.map(|c| c >> crate::units::FRAC_BITS);
         for kk in 0..8 {
             let o = [lo[0] + (kk & 1), lo[1] + ((kk >> 1) & 1), lo[2] + ((kk >> 2) & 1)];

@@ -2,7 +2,7 @@
 //! same names and order. Dense (every voxel a source and every voxel active). The CPU world
 //! steps with the gather (`advect`); this port shows the two are the same function, bit for bit.
 
-use super::contact::{at_rest, displacement, is_locked, next_offset, Inputs};
+use super::contact::{at_rest, displacement, is_locked, moving_mass, next_offset, Inputs};
 use super::common::*;
 use crate::units::FRAC_BITS;
 use crate::StepUniforms;
@@ -53,8 +53,9 @@ pub fn scatter(u: &StepUniforms, inputs: Inputs<'_>, acc: &mut [u32]) {
         }
         let vt = velocity_in[index(s, u.size)];
         let v = [vt[0], vt[1], vt[2]];
-        let d = displacement(u, k, vt, m);
-        let offset = next_offset(u, k, vt, m);
+        let moving = moving_mass(u, inputs, s, vt, m);
+        let d = displacement(u, k, vt, moving);
+        let offset = next_offset(u, k, vt, moving);
         let lo = d.map(|c| c >> FRAC_BITS);
         if u.model == crate::model::Model::Sand as u32 {
             for c in 0..8 {

@@ -22,6 +22,24 @@ pub(crate) fn displacement(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> V3 
     [d[0], whole_jump(k, d[1] + carried(v[3])) * FRAC_ONE, d[2]]
 }
 
+/// `moving_mass` of contact.wgsl: the mass [`displacement`] and [`next_offset`] move the voxel at
+/// `s` as (sand below capacity falling over nothing, or over falling sand, moves as a full
+/// voxel does, by whole voxels vertically).
+pub(crate) fn moving_mass(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, s: V3, v: [i32; 4], m: u32) -> u32 {
+    if !sand_model(u) || m >= MASS_ONE || v[1] >= 0 {
+        return m;
+    }
+    let b = [s[0], s[1] - 1, s[2]];
+    if b[1] < 0 || solid.at(b) {
+        return m;
+    }
+    let (mb, vb) = (load_mass(mass_in, u, b), velocity_in[index(b, u.size)]);
+    if mb == 0 || (mb < MASS_ONE && vb[1] < 0 && vb[3] > 0) {
+        return MASS_ONE;
+    }
+    m
+}
+
 fn carried(w: i32) -> i32 {
     if w <= 0 {
         return crate::units::FRAC_HALF as i32;

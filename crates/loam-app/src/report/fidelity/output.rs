@@ -93,8 +93,18 @@ fn runout_section(runout: &[Collapse]) -> String {
     s
 }
 
+/// The vertical spread a falling body may reach: 25% for a full block (issue 17), 1.5× below
+/// capacity (issue 18).
+fn free_fall_spread_target(density: f32) -> f64 {
+    if density >= 1.0 {
+        1.25
+    } else {
+        1.5
+    }
+}
+
 fn free_fall_section(falls: &[(Model, FreeFall)]) -> String {
-    let mut s = String::from("\n## Free fall\n\nA 6³ cube released 20 voxels above the floor, followed for the steps it takes to fall 18 voxels ballistically (before it lands). The ballistic box is the cube moved by g t²/2, grown by one voxel on every side. Target for a full block in the sand model: at least 90% inside and the vertical spread within 25% of the start.\n\n| model | body | steps | ballistic drop | centre-of-mass drop | inside the box | vertical spread | peak density |\n|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("\n## Free fall\n\nA 6³ cube released 20 voxels above the floor, followed for the steps it takes to fall 18 voxels ballistically (before it lands). The ballistic box is the cube moved by g t²/2, grown by one voxel on every side. Targets in the sand model: at least 90% inside for both, the vertical spread within 25% of the start for a full block and within 1.5× for the 0.6-density cube (issue 18).\n\n| model | body | steps | ballistic drop | centre-of-mass drop | inside the box | vertical spread | peak density |\n|---|---|---|---|---|---|---|---|\n");
     for (m, f) in falls {
         s.push_str(&format!(
             "| {m} | {} | {} | {:.2} | {:.2} | {:.1}% | {:.2}× | {:.2} |\n",
@@ -107,13 +117,15 @@ fn free_fall_section(falls: &[(Model, FreeFall)]) -> String {
             f.peak
         ));
     }
-    if let Some((_, f)) = falls.iter().find(|(m, f)| *m == Model::Sand && f.density >= 1.0) {
-        let met = f.in_box >= 0.9 && f.spread <= 1.25;
+    let verdict = |full: bool| {
+        falls.iter().find(|(m, f)| *m == Model::Sand && (f.density >= 1.0) == full).map(|(_, f)| {
+            let met = f.in_box >= 0.9 && f.spread <= free_fall_spread_target(f.density);
+            format!("{:.1}% inside, spread {:.2}×: target {}", 100.0 * f.in_box, f.spread, if met { "met" } else { "**not met**" })
+        })
+    };
+    if let (Some(full), Some(partial)) = (verdict(true), verdict(false)) {
         s.push_str(&format!(
-            "\nThe sand model's full block: {:.1}% inside, spread {:.2}× — target {}. In the sand model a full voxel falls by whole voxels (the fraction carried in its velocity's w), a full voxel that moves all of itself away is not locked against what arrives in its place, and sand rests only on full sand that reaches the floor (within 8 voxels): so a block released in the air falls as one piece. Below capacity the sand model keeps the seed's fractional motion (the 0.6-density cube spreads as in the seed), which is what lets slopes settle at the angle of repose. The seed's locking peels a block from below in both rows of the seed model.\n",
-            100.0 * f.in_box,
-            f.spread,
-            if met { "met" } else { "**not met**" }
+            "\nThe sand model's full block: {full}; its 0.6-density cube: {partial}. In the sand model a full voxel falls by whole voxels (the fraction carried in its velocity's w), and so does sand below capacity that falls over nothing or over sand below capacity that falls so too (contact.wgsl, `moving_mass`); a full voxel that moves all of itself away is not locked against what arrives in its place, and sand rests only on full sand that reaches the floor (within 8 voxels): so a body released in the air falls as one piece. Sand below capacity that falls onto sand that does not keeps the seed's fractional motion, which is what lets slopes settle at the angle of repose. The seed's locking peels a block from below in both rows of the seed model.\n"
         ));
     }
     s
@@ -283,7 +295,7 @@ pub fn csv(repose: &[(f32, Collapse)], runout: &[Collapse], falls: &[(Model, Fre
     for (m, f) in falls {
         let body = f.body.replace(' ', "_");
         s.push_str(&format!("free_fall_in_box,{m}/{body},{},{:.4},0.9,{}\n", f.density, f.in_box, f.steps));
-        s.push_str(&format!("free_fall_spread,{m}/{body},{},{:.4},1.25,{}\n", f.density, f.spread, f.steps));
+        s.push_str(&format!("free_fall_spread,{m}/{body},{},{:.4},{},{}\n", f.density, f.spread, free_fall_spread_target(f.density), f.steps));
         s.push_str(&format!("free_fall_drop,{m}/{body},{},{:.4},{:.4},{}\n", f.density, f.drop, f.ballistic_drop, f.steps));
     }
     s
