@@ -23,8 +23,8 @@ pub(crate) fn displacement(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> V3 
 }
 
 /// `moving_mass` of contact.wgsl: the mass [`displacement`] and [`next_offset`] move the voxel at
-/// `s` as (sand below capacity falling over nothing, or over falling sand, moves as a full
-/// voxel does, by whole voxels vertically).
+/// `s` as (sand below capacity falling over nothing, or over sand below capacity that falls by
+/// whole voxels, moves as a full voxel does, by whole voxels vertically).
 pub(crate) fn moving_mass(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, s: V3, v: [i32; 4], m: u32) -> u32 {
     if !sand_model(u) || m >= MASS_ONE || v[1] >= 0 {
         return m;

@@ -17,14 +17,15 @@ pub(crate) struct SlopePipelines {
     flux_layout: wgpu::BindGroupLayout,
     apply_layout: wgpu::BindGroupLayout,
     plan_layout: wgpu::BindGroupLayout,
-    /// By rock (the copy back reads none).
     /// By flow, then rock (flow sets the window: a constant bound for its loop).
     heights: [[ComputeKernel; 2]; 2],
+    /// By rock.
     flux: [ComputeKernel; 2],
     /// By flow, then rock: flow is an override here, not read from the step's uniforms (which
     /// this kernel, at WebGPU's limit of storage buffers, reads from a uniform buffer), so that
     /// lavapipe has no branch of it to fold and recompile at each dispatch (kernels/defs.rs).
     apply: [[ComputeKernel; 2]; 2],
+    /// Reads neither rock nor flow.
     copy_back: ComputeKernel,
     /// The planners of the heights', flux's and apply's lists, and their shared `prepare`.
     plan: [ComputeKernel; 3],
