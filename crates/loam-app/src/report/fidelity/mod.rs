@@ -15,6 +15,7 @@
 
 pub mod blade;
 mod output;
+mod rock_output;
 pub mod runs;
 pub mod silo;
 
@@ -357,15 +358,15 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.finish();
 
     let head = header(Some(&gpu), None);
-    let rock = output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
+    let rock = rock_output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
     let mut md = markdown(&head, args.quick, &repose, &runout, &sets, &falls, &exact, &costs);
     md = md.replacen("\n## Column collapse: runout", &format!("{}\n## Column collapse: runout", output::heap_section(&heaps)), 1);
-    md += &output::rock_section(&rock);
+    md += &rock_output::rock_section(&rock);
     md += &blade::section(&blade_run, &body_cost);
     let mut csv = csv(&repose, &runout, &falls);
     csv += &output::collapse_time_csv(&sets);
     csv += &output::heap_csv(&heaps);
-    csv += &output::rock_csv(&rock);
+    csv += &rock_output::rock_csv(&rock);
     csv += &blade::csv(&blade_run);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;

@@ -16,7 +16,7 @@ const PLOT_ASPECTS: (f64, f64) = (0.4, 10.0);
 /// Samples per curve of the runout plot.
 const CURVE_SAMPLES: usize = 200;
 
-fn opt(v: Option<f64>, digits: usize) -> String {
+pub(super) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |x| format!("{x:.digits$}"))
 }
 
@@ -322,94 +322,6 @@ fn runout_panel(collapses: &[(f64, f64)]) -> Panel {
 /// runout.png, from the measured (aspect ratio, runout) of each collapse.
 pub fn runout_plot(collapses: &[(f64, f64)]) -> Result<Vec<u8>, String> {
     render(&[runout_panel(collapses)], 1, 900, 560, "Axisymmetric collapses of full sand columns (repose 33°), against Lube et al. (2004)")
-}
-
-/// The rock experiments' figures, for fidelity.md and fidelity.csv.
-pub struct RockFigures<'a> {
-    /// Silos of every orifice, 1.5 widths of fill, g.
-    pub silos: &'a [super::silo::Discharge],
-    /// The silo whose fill height and gravity vary, as it is, with 3× the fill, and at g / 4.
-    pub base: &'a super::silo::Discharge,
-    pub tall: &'a super::silo::Discharge,
-    pub weak: &'a super::silo::Discharge,
-    pub rest: &'a super::silo::RestAndSymmetry,
-    pub cost: &'a super::RockCost,
-}
-
-/// Beverloo et al. (1961) in 3D: W = C ρ √g (D − k d)^2.5, C ≈ 0.58, k ≈ 1.5 grain diameters;
-/// here ρ = 1 (a voxel of sand per voxel) and d = 1 voxel.
-pub fn beverloo(d: f64, g: f64) -> f64 {
-    0.58 * g.sqrt() * (d - 1.5).max(0.0).powf(2.5)
-}
-
-fn ratio(a: &super::silo::Discharge, b: &super::silo::Discharge) -> Option<f64> {
-    a.rate.zip(b.rate).map(|(x, y)| x / y)
-}
-
-/// The section of fidelity.md on rock: silos, rest and symmetry, and the cost of rock.
-pub fn rock_section(r: &RockFigures) -> String {
-    let mut s = String::from("\n## Silo discharge (rock)\n\nA flat-bottomed silo of rock (inner width 2.5 D, at least 10 voxels; a 2-voxel wall) with a round orifice of diameter D in its 2-voxel floor, filled 1.5 widths high with full sand and drained by a sink under a 6-voxel catch chamber; sand model, heuristic 2, dt = 1/60 s. W is the mass flow while 95% to 70% of the sand remains in the silo (crossings interpolated between readbacks every 10 steps), in voxels of sand per second. Beverloo et al. (1961): W = 0.58 √g (D − 1.5)^2.5 for ρ = 1 and a grain of one voxel. Books: start + poured − drained = now at every readback.\n\n| D | width | fill | sand (voxels) | W (voxels/s) | Beverloo | W / Beverloo | t95 → t70 (s) | steps | books exact |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    for d in r.silos {
-        let bev = beverloo(d.d, d.gravity);
-        s.push_str(&format!(
-            "| {} | {:.1} | {:.1} | {:.0} | {} | {:.1} | {} | {} → {} | {} | {} |\n",
-            d.d,
-            d.width,
-            d.fill,
-            d.start,
-            opt(d.rate, 1),
-            bev,
-            opt(d.rate.map(|w| w / bev), 2),
-            opt(d.t95, 2),
-            opt(d.t70, 2),
-            d.steps,
-            if d.books_exact { "yes" } else { "**no**" }
-        ));
-    }
-    let points: Vec<(f64, f64)> = r.silos.iter().filter_map(|d| d.rate.map(|w| (d.d, w))).collect();
-    s.push_str("\n| figure | measured | published |\n|---|---|---|\n");
-    match super::silo::beverloo_fit(&points) {
-        Some((c, k, n, err)) => s.push_str(&format!("| W ∝ (D − k)^n: n (k = {k:.2}, C = {c:.3}, rms log error {err:.3}) | {n:.2} | 2.5 (Beverloo 1961, 3D) |\n")),
-        None => s.push_str("| W ∝ (D − k)^n | — (fewer than 3 silos drained) | 2.5 |\n"),
-    }
-    if let Some((c, n)) = loam_core::analysis::power_law_fit(&points) {
-        s.push_str(&format!("| W ∝ D^n (k = 0): n (C = {c:.3}) | {n:.2} | 2.5 with k ≈ 1.5 |\n"));
-    }
-    if points.len() == 3 {
-        s.push_str("\n(Three silos fit three parameters exactly: the full run's six orifices are the measurement.)\n");
-    }
-    let b = r.base;
-    s.push_str(&format!("| W with 3× the fill ({:.0} voxels) / W (D = {}) | {} | 1 (independent of the head, within 5–10%) |\n", r.tall.fill, b.d, opt(ratio(r.tall, b), 3)));
-    s.push_str(&format!("| W at g/4 / W at g (D = {}) | {} | 0.5 (W ∝ √g) |\n", b.d, opt(ratio(r.weak, b), 3)));
-    s.push_str("\nNo target is set on these figures in this release: they measure how the sand model drains, for the work on inertia that follows.\n");
-    let rest = r.rest;
-    s.push_str(&format!(
-        "\n## Rest and symmetry with rock\n\n| check | result |\n|---|---|\n| a 8×4×8 block dropped on a rock shelf 8 voxels above the floor, after {} steps: sand voxels still moving | {} |\n| the same: bricks active two steps later (asleep: 0) | {} |\n| an hourglass (chambers of radius 7, a neck of radius 1.5, 17×40×17) after {} steps: voxels breaking x ↔ −x, z ↔ −z, x ↔ z | {}, {}, {} |\n| the same: sand drained through the neck (voxels) | {:.1} |\n| mass exact in both | {} |\n",
-        rest.shelf_steps,
-        rest.shelf_moving,
-        rest.shelf_active,
-        rest.hourglass_steps,
-        rest.hourglass_broken[0],
-        rest.hourglass_broken[1],
-        rest.hourglass_broken[2],
-        rest.hourglass_drained,
-        if rest.mass_exact { "yes" } else { "**no**" }
-    ));
-    let c = r.cost;
-    s.push_str(&format!(
-        "\n## Cost of rock\n\nThe fastest of 5 steps after the untimed steps of `loam bench`'s scenes (10 for the drops, 60 for the hourglass), same run, sand model, 64³. Rock is read only from bricks within the rock checks' reach of it (`rock_near`), and not at all in a grid without rock.\n\n| scene | ms/step | against the floor of sand | times |\n|---|---|---|---|\n| drop r10, a floor of sand | {:.2} | 1.00 | {} |\n| drop r10, a floor of rock | {:.2} | {:.2} | {} |\n| hourglass, draining | {:.2} | — | {} |\n",
-        c.sand_floor_ms, c.source, c.rock_floor_ms, c.rock_floor_ms / c.sand_floor_ms, c.source, c.hourglass_ms, c.source
-    ));
-    s
-}
-
-/// fidelity.csv rows of the rock experiments.
-pub fn rock_csv(r: &RockFigures) -> String {
-    let mut s = String::new();
-    for d in r.silos.iter().chain([r.tall, r.weak]) {
-        s.push_str(&format!("silo_discharge,D/fill/g,{}/{:.1}/{:.3},{},{:.4},{}\n", d.d, d.fill, d.gravity, opt(d.rate, 4), beverloo(d.d, d.gravity), d.steps));
-    }
-    s
 }
 
 #[cfg(test)]
