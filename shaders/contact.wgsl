@@ -87,9 +87,9 @@ fn part_of(m: u32, d: vec3<i32>, o: vec3<i32>) -> u32 {
     return share(m, d, o);
 }
 
-// Whether the voxels below x are full down to the floor or rock, or for SUPPORT_DEPTH voxels:
-// what rests on a block in the air does not rest (a block released at rest falls whole, not from
-// below).
+// Whether the voxels below x are full and still down to the floor or rock, or for SUPPORT_DEPTH
+// voxels: what rests on a block in the air does not rest (a block released at rest falls whole,
+// not from below), and what rests on a block whose lower part falls falls with it next step.
 fn supported(x: vec3<i32>) -> bool {
     var full = true;
     var ground = false;
@@ -98,7 +98,7 @@ fn supported(x: vec3<i32>) -> bool {
         if y >= 0 && full && !ground {
             let p = vec3<i32>(x.x, y, x.z);
             ground = is_rock(p);
-            full = ground || load_mass(p) >= MASS_ONE;
+            full = ground || (load_mass(p) >= MASS_ONE && load_i(velocity_in, p).y >= 0);
         }
     }
     return full;

@@ -43,7 +43,9 @@ fn local_height(c: vec3<i32>) -> u32 {
 }
 
 // Sand that can slide: it does not fall, and rests on the floor, on rock or on full sand that
-// does not fall (at_rest's test, on this step's velocities).
+// does not fall, nor does the full sand under that for SUPPORT_DEPTH voxels (at_rest's test, on
+// this step's velocities: the upper part of a block whose lower part has begun to fall does not
+// slide off it).
 fn rests(p: vec3<i32>) -> bool {
     if load_i(velocity_in, p).y < 0 {
         return false;
@@ -52,7 +54,22 @@ fn rests(p: vec3<i32>) -> bool {
         return true;
     }
     let below = p - vec3<i32>(0, 1, 0);
-    return is_rock(below) || (load_u(mass_in, below).x >= MASS_ONE && load_i(velocity_in, below).y >= 0);
+    if is_rock(below) {
+        return true;
+    }
+    if load_u(mass_in, below).x < MASS_ONE || load_i(velocity_in, below).y < 0 {
+        return false;
+    }
+    for (var j = 2; j <= SUPPORT_DEPTH; j++) {
+        let q = vec3<i32>(p.x, p.y - j, p.z);
+        if q.y < 0 || is_rock(q) || load_u(mass_in, q).x < MASS_ONE {
+            break;
+        }
+        if load_i(velocity_in, q).y < 0 {
+            return false;
+        }
+    }
+    return true;
 }
 
 // How much (height units, 1/HEIGHT_ONE of a voxel) the surface at p is steeper than the angle

@@ -79,10 +79,11 @@ pub fn reach_in_voxels(params: &SimParams) -> u32 {
 }
 
 /// How much further than [`reach_in_voxels`] a change reaches upward: the sand model's rest
-/// looks SUPPORT_DEPTH voxels down for the floor.
+/// (advection's `at_rest`) looks SUPPORT_DEPTH voxels down for the floor, and then the slope
+/// rule's `rests` looks as far down again, beyond the SLOPE_WINDOW + 1 that reach counts.
 pub fn support_in_voxels(params: &SimParams) -> u32 {
     if params.model == Model::Sand {
-        SUPPORT_DEPTH as u32
+        2 * SUPPORT_DEPTH as u32 - (SLOPE_WINDOW as u32 + 1).min(SUPPORT_DEPTH as u32)
     } else {
         0
     }

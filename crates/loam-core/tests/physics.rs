@@ -413,6 +413,44 @@ fn in_the_sand_model_sand_below_capacity_falls_whole_and_leaves_no_trail() {
 }
 
 #[test]
+fn in_the_sand_model_a_full_ball_taller_than_the_support_window_falls_whole() {
+    // The drop scene's ball: full sand, radius 8, 17 levels, more than SUPPORT_DEPTH (8). In the
+    // first step its upper half has eight full, still levels under it and rests while the lower
+    // half falls; it falls from the second step (`supported` asks the levels to be still), and
+    // the slope rule leaves it alone meanwhile (`rests` asks the full sand under it to be still
+    // as deep). Until it lands its full sand follows the ballistic path within 1.5 voxels, and
+    // what lies above it is dust, at most 0.1% of the ball. Not yet met: the ball's top voxel,
+    // whose sixteen full levels below all rest in the first step, slides off in that step (0.85
+    // of it stays, 0.04 goes to each side) and then falls one step behind the ball, by the
+    // fractional split of sand below capacity on falling full sand: it rides up to two levels
+    // above the full sand for ten steps (1 voxel of mass in 2,109; before this change 15.7
+    // voxels of flakes, up to 0.38 a voxel, trailed up to seven levels above the drop scene's
+    // ball after 90 steps).
+    let (g, dt) = (9.81f64, 1.0f64 / 60.0);
+    let mut state = State::new([20, 44, 20]).unwrap();
+    state.add_sphere([10.0, 32.0, 10.0], 8.0, 1.0).unwrap();
+    let total = state.total_mass();
+    let top0 = (0..state.len()).filter(|&i| state.mass[i] != 0).map(|i| state.position(i)[1]).max().unwrap() as f64;
+    let bottom0 = (0..state.len()).filter(|&i| state.mass[i] != 0).map(|i| state.position(i)[1]).min().unwrap() as f64;
+    let mut world = CpuWorld::new(state, SimParams::default()).unwrap();
+    for n in 1..=200u32 {
+        world.step();
+        let drop = g * dt * dt * (n as f64) * (n as f64 - 1.0) / 2.0;
+        if drop > bottom0 - 2.0 {
+            break; // within two voxels of the floor
+        }
+        let s = world.state();
+        let full_top = (0..s.len()).filter(|&i| s.mass[i] >= MASS_ONE).map(|i| s.position(i)[1]).max().unwrap();
+        let drawn_top = (0..s.len()).filter(|&i| 2 * s.mass[i] >= MASS_ONE).map(|i| s.position(i)[1]).max().unwrap();
+        let dust: u64 = (0..s.len()).filter(|&i| s.position(i)[1] > full_top).map(|i| s.mass[i] as u64).sum();
+        assert!(drawn_top <= full_top + 2, "step {n}: the surface reaches y = {drawn_top}, the full sand {full_top}");
+        assert!(dust * 1000 <= total, "step {n}: {:.3} voxels of mass above the ball's full top", dust as f64 / MASS_ONE as f64);
+        assert!((full_top as f64 - (top0 - drop)).abs() <= 1.5, "step {n}: the ball's full top at y = {full_top}, the ballistic top at {:.1}", top0 - drop);
+    }
+    assert_eq!(world.state().total_mass(), total, "mass exact");
+}
+
+#[test]
 fn in_the_sand_model_a_full_block_falls_whole_then_piles() {
     // A 6³ block of full sand released 20 voxels above the floor: it keeps at least 90% of its
     // mass inside its ballistic box (±1 voxel) and its height until it lands (the seed's peels:

@@ -56,20 +56,21 @@ mod tests {
         let b4 = BrickUniforms::new([40, 16, 24], 4, &params).unwrap();
         assert_eq!(b4.reach, 2);
         // The sand model adds its slope's reach (3): 8 voxels, one brick; upward its rest's look
-        // down (8) more: 16 voxels, one brick more.
+        // down (8), then the slope rule's (8, of which reach counts 3) more: 21 voxels, two
+        // bricks more.
         let sand = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, ..SimParams::default() }).unwrap();
-        assert_eq!((sand.grid, sand.reach, sand.lift, sand.sink), ([2, 5, 1], 1, 1, 0));
+        assert_eq!((sand.grid, sand.reach, sand.lift, sand.sink), ([2, 5, 1], 1, 2, 0));
         let mut low = vec![false; sand.total as usize];
         low[0] = true;
-        assert_eq!(plan_bricks(&sand, &low), vec![0, 1, 2, 3, 4, 5], "two bricks above a change, one beside it");
+        assert_eq!(plan_bricks(&sand, &low), (0..8).collect::<Vec<u32>>(), "three bricks above a change, one beside it");
         let mut high = vec![false; sand.total as usize];
         high[8] = true;
         assert_eq!(plan_bricks(&sand, &high), vec![6, 7, 8, 9], "one brick below it");
         // With flow, up and down the pull's deep heights (6) more: 14 voxels, one brick more
-        // below; 22 above, two more.
+        // below; 27 above, three more.
         let flow = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, flow: true, ..SimParams::default() }).unwrap();
-        assert_eq!((flow.reach, flow.lift, flow.sink), (1, 2, 1));
-        assert_eq!(plan_bricks(&flow, &low), (0..8).collect::<Vec<u32>>(), "three bricks above a change");
+        assert_eq!((flow.reach, flow.lift, flow.sink), (1, 3, 1));
+        assert_eq!(plan_bricks(&flow, &low), (0..10).collect::<Vec<u32>>(), "four bricks above a change");
         assert_eq!(plan_bricks(&flow, &high), vec![4, 5, 6, 7, 8, 9], "two bricks below it");
         let mut changed = vec![false; b8.total as usize];
         assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");

@@ -98,9 +98,9 @@ pub(crate) fn velocity_at(velocity_in: &[[i32; 4]], u: &StepUniforms, p: V3) -> 
     [v[0], v[1], v[2]]
 }
 
-/// `supported` of contact.wgsl: full sand for SUPPORT_DEPTH voxels below `x`, or the floor or
-/// rock within them.
-fn supported(mass_in: &[u32], u: &StepUniforms, solid: &Solid, x: V3) -> bool {
+/// `supported` of contact.wgsl: full, still sand for SUPPORT_DEPTH voxels below `x`, or the
+/// floor or rock within them.
+fn supported((mass_in, velocity_in, solid): Inputs<'_>, u: &StepUniforms, x: V3) -> bool {
     let mut full = true;
     let mut ground = false;
     for j in 1..=SUPPORT_DEPTH {
@@ -108,7 +108,7 @@ fn supported(mass_in: &[u32], u: &StepUniforms, solid: &Solid, x: V3) -> bool {
         if y >= 0 && full && !ground {
             let p = [x[0], y, x[2]];
             ground = solid.at(p);
-            full = ground || load_mass(mass_in, u, p) >= MASS_ONE;
+            full = ground || (load_mass(mass_in, u, p) >= MASS_ONE && velocity_at(velocity_in, u, p)[1] >= 0);
         }
     }
     full
@@ -125,7 +125,7 @@ pub(crate) fn at_rest(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_
         return [vy, offset as i32];
     }
     let below = [x[0], x[1] - 1, x[2]];
-    if below[1] < 0 || solid.at(below) || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0 && supported(mass_in, u, solid, x)) {
+    if below[1] < 0 || solid.at(below) || (load_mass(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0 && supported((mass_in, velocity_in, solid), u, x)) {
         return [0, -(vy.wrapping_neg().wrapping_sub(u.gravity_step)).max(0)];
     }
     [vy, offset as i32]

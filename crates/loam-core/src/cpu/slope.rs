@@ -4,7 +4,7 @@
 //! GPU runs it over the bricks its lists hold (the results agree wherever they are read).
 
 use super::common::*;
-use crate::model::{DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW};
+use crate::model::{DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW, SUPPORT_DEPTH};
 use crate::units::MASS_ONE;
 use crate::{Solid, StepUniforms};
 
@@ -92,7 +92,8 @@ fn deep_height(u: &StepUniforms, heights_in: &[u32], c: V3) -> u32 {
 }
 
 /// Whether the sand at `p` rests, so that the slope rule may move it: it is not falling, and it
-/// lies on the floor, on rock or on full sand that is not falling either.
+/// lies on the floor, on rock or on full sand that is not falling either, nor is the full sand
+/// under that for SUPPORT_DEPTH voxels.
 fn rests(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, p: V3) -> bool {
     if velocity_at(velocity_in, u, p)[1] < 0 {
         return false;
@@ -101,7 +102,22 @@ fn rests(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, p: V3) -> 
         return true;
     }
     let below = [p[0], p[1] - 1, p[2]];
-    solid.at(below) || mass_at(mass_in, u, below) >= MASS_ONE && velocity_at(velocity_in, u, below)[1] >= 0
+    if solid.at(below) {
+        return true;
+    }
+    if mass_at(mass_in, u, below) < MASS_ONE || velocity_at(velocity_in, u, below)[1] < 0 {
+        return false;
+    }
+    for j in 2..=SUPPORT_DEPTH {
+        let q = [p[0], p[1] - j, p[2]];
+        if q[1] < 0 || solid.at(q) || mass_at(mass_in, u, q) < MASS_ONE {
+            break;
+        }
+        if velocity_at(velocity_in, u, q)[1] < 0 {
+            return false;
+        }
+    }
+    true
 }
 
 /// How much steeper than the angle of repose the surface at a voxel is, toward each of its eight
