@@ -4,7 +4,7 @@
 //! - the axisymmetric column collapse: runout (R∞ - R0) / R0 against aspect ratio a = H0 / R0,
 //!   against Lube et al. (2004): about 1.24 a below a ≈ 1.7, about 1.6 a^0.5 above;
 //! - free fall of a 0.6-density cube and of a full block against the ballistic path, in both
-//!   models;
+//!   models, and of a full ball (what it leaves above it) in the sand model;
 //! - GPU = CPU bit for bit in the sand model (K = 1-3, every heuristic, with wind), and the cost
 //!   of a sand step against a seed step on the same scene, same run;
 //! - with rock: silo discharge against the orifice's diameter (Beverloo 1961), the fill height
@@ -13,6 +13,7 @@
 //!
 //! Writes fidelity.md, fidelity.csv and runout.png; only once everything has run.
 
+mod ball;
 pub mod blade;
 mod output;
 mod rock_output;
@@ -261,7 +262,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 2 + plan.orifices.len() + 2 + 3 + 3;
+    let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 1 + 2 + plan.orifices.len() + 2 + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -310,6 +311,10 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
             progress.tick(body);
         }
     }
+    // The seed model's ball peels from below until no voxel of it is full: nothing to measure from.
+    progress.note("free fall: a full ball, sand model");
+    let balls = vec![ball::ball_fall(&gpu, Model::Sand)?];
+    progress.tick("a full ball");
     let silo_steps = if args.quick { 3000 } else { 12000 };
     let mut silos = Vec::new();
     for &d in &plan.orifices {
@@ -361,6 +366,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     let rock = rock_output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
     let mut md = markdown(&head, args.quick, &repose, &runout, &sets, &falls, &exact, &costs);
     md = md.replacen("\n## Column collapse: runout", &format!("{}\n## Column collapse: runout", output::heap_section(&heaps)), 1);
+    md = md.replacen("\n## Exactness in the sand model", &format!("{}\n## Exactness in the sand model", ball::section(&balls)), 1);
     md += &rock_output::rock_section(&rock);
     md += &blade::section(&blade_run, &body_cost);
     let mut csv = csv(&repose, &runout, &falls);
@@ -368,6 +374,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     csv += &output::heap_csv(&heaps);
     csv += &rock_output::rock_csv(&rock);
     csv += &blade::csv(&blade_run);
+    csv += &ball::csv(&balls);
     let measured: Vec<(f64, f64)> = runout.iter().map(|c| (c.aspect, c.runout)).collect();
     let png = runout_plot(&measured).map_err(|e| AppError::run(format!("runout plot: {e}")))?;
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
@@ -376,6 +383,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
         || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
         || !rest.mass_exact
         || !blade_run.mass_exact
+        || balls.iter().any(|b| !b.mass_exact)
         || heaps.iter().any(|h| !h.books_exact);
     eprintln!("loam report fidelity: wrote {}", args.out.join("fidelity.md").display());
     if !broken.is_empty() || lost {
