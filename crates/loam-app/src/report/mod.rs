@@ -39,6 +39,9 @@ pub enum Which {
     /// The sand model against granular physics: angle of repose, column-collapse runout
     /// against Lube et al. (2004), free fall (fidelity.md, fidelity.csv, plots).
     Fidelity(CommonArgs),
+    /// Silo discharge alone, the fidelity report's silos: the rate W against the orifice's
+    /// diameter D = 4 to 16 (Beverloo 1961), with 3× the fill and at g / 4 (silo.md, silo.csv).
+    Silo(CommonArgs),
 }
 
 /// Flags every report takes.
@@ -59,6 +62,7 @@ pub fn run(args: ReportArgs) -> AppResult<()> {
         Which::Accuracy(a) => accuracy::run(&a),
         Which::Stability(a) => stability::run(&a),
         Which::Fidelity(a) => fidelity::run(&a),
+        Which::Silo(a) => fidelity::silo::run(&a),
     }
 }
 

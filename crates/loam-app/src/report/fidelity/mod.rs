@@ -61,19 +61,8 @@ struct Plan {
     flow_resolution: bool,
     repose_r0: f64,
     max_steps: u32,
-    /// Orifice diameters of the silos, and the one whose fill height and gravity vary.
-    orifices: Vec<f64>,
-    varied_orifice: f64,
-}
-
-/// A silo's inner width for orifice `d`: 2.5 D, and at least 10 voxels.
-pub fn silo_width(d: f64) -> f64 {
-    (2.5 * d).max(10.0)
-}
-
-/// A silo's fill height for its width: 1.5 widths.
-pub fn silo_fill(width: f64) -> f64 {
-    1.5 * width
+    /// The silos.
+    silos: silo::SiloPlan,
 }
 
 impl Plan {
@@ -89,8 +78,7 @@ impl Plan {
                 flow_resolution: false,
                 repose_r0: 6.0,
                 max_steps: 2400,
-                orifices: vec![4.0, 5.0, 6.0],
-                varied_orifice: 4.0,
+                silos: silo::SiloPlan::new(true),
             }
         } else {
             // Columns of R0 >= 8 voxels at every a (issue 18), and a = 2 at R0 = 12 and 16 beside
@@ -106,8 +94,7 @@ impl Plan {
                 flow_resolution: true,
                 repose_r0: 8.0,
                 max_steps: 4800,
-                orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0],
-                varied_orifice: 8.0,
+                silos: silo::SiloPlan::new(false),
             }
         }
     }
@@ -262,7 +249,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
     let plan = Plan::new(args.quick);
-    let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 1 + 2 + plan.orifices.len() + 2 + 3 + 3;
+    let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 1 + 2 + plan.silos.items() + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
     let mut repose = Vec::new();
@@ -315,27 +302,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.note("free fall: a full ball, sand model");
     let balls = vec![ball::ball_fall(&gpu, Model::Sand)?];
     progress.tick("a full ball");
-    let silo_steps = if args.quick { 3000 } else { 12000 };
-    let mut silos = Vec::new();
-    for &d in &plan.orifices {
-        progress.note(&format!("silo D = {d}: discharging"));
-        let w = silo_width(d);
-        let run = silo::discharge(&gpu, d, w, silo_fill(w), 9.81, silo_steps)?;
-        progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
-        silos.push(run);
-    }
-    let d = plan.varied_orifice;
-    let w = silo_width(d);
-    progress.note(&format!("silo D = {d}, 3x the fill"));
-    let tall = silo::discharge(&gpu, d, w, 3.0 * silo_fill(w), 9.81, 3 * silo_steps)?;
-    progress.tick("silo, 3x the fill");
-    progress.note(&format!("silo D = {d}, g / 4"));
-    let weak = silo::discharge(&gpu, d, w, silo_fill(w), 9.81 / 4.0, 3 * silo_steps)?;
-    progress.tick("silo, g / 4");
-    let base_silo = match silos.iter().find(|s| s.d == d) {
-        Some(s) => s.clone(),
-        None => silo::discharge(&gpu, d, w, silo_fill(w), 9.81, silo_steps)?,
-    };
+    let silos = silo::discharges(&gpu, &plan.silos, &progress)?;
     progress.note("rest on a shelf, the hourglass's symmetry");
     let rest = silo::rest_and_symmetry(&gpu)?;
     progress.tick("rest and symmetry");
@@ -363,7 +330,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.finish();
 
     let head = header(Some(&gpu), None);
-    let rock = rock_output::RockFigures { silos: &silos, base: &base_silo, tall: &tall, weak: &weak, rest: &rest, cost: &rock_costs };
+    let rock = rock_output::RockFigures { silos: &silos, rest: &rest, cost: &rock_costs };
     let mut md = markdown(&head, args.quick, &repose, &runout, &sets, &falls, &exact, &costs);
     md = md.replacen("\n## Column collapse: runout", &format!("{}\n## Column collapse: runout", output::heap_section(&heaps)), 1);
     md = md.replacen("\n## Exactness in the sand model", &format!("{}\n## Exactness in the sand model", ball::section(&balls)), 1);
@@ -380,7 +347,7 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     write_outputs(&args.out, &[("fidelity.md", md.into_bytes()), ("fidelity.csv", csv.into_bytes()), ("runout.png", png)])?;
     let broken: Vec<&Exactness> = exact.iter().filter(|e| !e.identical || !e.mass_exact).collect();
     let lost = repose.iter().map(|r| &r.1).chain(&runout).chain(&resolution).chain(&runout_flow).chain(&resolution_flow).any(|c| !c.mass_exact)
-        || silos.iter().chain([&tall, &weak]).any(|s| !s.books_exact)
+        || !silos.books_exact()
         || !rest.mass_exact
         || !blade_run.mass_exact
         || balls.iter().any(|b| !b.mass_exact)

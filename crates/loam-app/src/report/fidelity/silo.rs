@@ -3,7 +3,8 @@
 
 use loam_core::{Exchange, Heuristic, Model, Shape, SimParams, Sink, State, World};
 
-use crate::error::AppResult;
+use crate::error::{AppError, AppResult};
+use crate::report::{check_out, header, write_outputs, CommonArgs, Progress};
 use crate::sim::Gpu;
 
 /// Steps between the readbacks that time a discharge.
@@ -88,6 +89,115 @@ pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, max_steps: u3
     }
     let rate = t95.zip(t70).map(|(a, b)| 0.25 * start / loam_core::units::MASS_ONE as f64 / (b - a));
     Ok(Discharge { d, width, fill, gravity: g, start: start / loam_core::units::MASS_ONE as f64, rate, t95, t70, steps, books_exact })
+}
+
+/// The silos a report drains: orifice diameters, the one whose fill height and gravity vary,
+/// and the steps each may take (three times as many for the tall fill and g / 4).
+#[derive(Clone, Debug)]
+pub struct SiloPlan {
+    pub orifices: Vec<f64>,
+    pub varied_orifice: f64,
+    pub max_steps: u32,
+}
+
+impl SiloPlan {
+    /// The quick run: D = 4, 5 and 6 (three points fit three parameters exactly); the full one:
+    /// D = 4 to 16 (issue 17's range), the fill and gravity varied at D = 8.
+    pub fn new(quick: bool) -> Self {
+        if quick {
+            Self { orifices: vec![4.0, 5.0, 6.0], varied_orifice: 4.0, max_steps: 3000 }
+        } else {
+            Self { orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0], varied_orifice: 8.0, max_steps: 12000 }
+        }
+    }
+
+    /// The discharges this plan runs, for a progress bar.
+    pub fn items(&self) -> usize {
+        self.orifices.len() + 2 + usize::from(!self.orifices.contains(&self.varied_orifice))
+    }
+}
+
+/// A silo's inner width for orifice `d`: 2.5 D, and at least 10 voxels.
+pub fn silo_width(d: f64) -> f64 {
+    (2.5 * d).max(10.0)
+}
+
+/// A silo's fill height for its width: 1.5 widths.
+pub fn silo_fill(width: f64) -> f64 {
+    1.5 * width
+}
+
+/// Every discharge of a plan: one silo per orifice, and the varied orifice's with 3× the fill
+/// and at g / 4.
+#[derive(Clone, Debug)]
+pub struct SiloSet {
+    /// Silos of every orifice, 1.5 widths of fill, g.
+    pub silos: Vec<Discharge>,
+    /// The silo whose fill height and gravity vary, as it is, with 3× the fill, and at g / 4.
+    pub base: Discharge,
+    pub tall: Discharge,
+    pub weak: Discharge,
+}
+
+impl SiloSet {
+    /// start + poured − drained = now at every readback of every discharge.
+    pub fn books_exact(&self) -> bool {
+        self.silos.iter().chain([&self.base, &self.tall, &self.weak]).all(|s| s.books_exact)
+    }
+}
+
+/// Drains every silo of `plan` on the GPU, ticking `progress` once a discharge.
+pub fn discharges(gpu: &Gpu, plan: &SiloPlan, progress: &Progress) -> AppResult<SiloSet> {
+    let steps = plan.max_steps;
+    let mut silos = Vec::new();
+    for &d in &plan.orifices {
+        progress.note(&format!("silo D = {d}: discharging"));
+        let w = silo_width(d);
+        let run = discharge(gpu, d, w, silo_fill(w), 9.81, steps)?;
+        progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
+        silos.push(run);
+    }
+    let d = plan.varied_orifice;
+    let w = silo_width(d);
+    progress.note(&format!("silo D = {d}, 3x the fill"));
+    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, 3 * steps)?;
+    progress.tick("silo, 3x the fill");
+    progress.note(&format!("silo D = {d}, g / 4"));
+    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, 3 * steps)?;
+    progress.tick("silo, g / 4");
+    let base = match silos.iter().find(|s| s.d == d) {
+        Some(s) => s.clone(),
+        None => {
+            let run = discharge(gpu, d, w, silo_fill(w), 9.81, steps)?;
+            progress.tick(&format!("silo D = {d}"));
+            run
+        }
+    };
+    Ok(SiloSet { silos, base, tall, weak })
+}
+
+/// Runs `loam report silo`: the fidelity report's silos alone (its full run takes hours; these
+/// take minutes), written as silo.md and silo.csv.
+pub fn run(args: &CommonArgs) -> AppResult<()> {
+    check_out(&args.out)?;
+    let gpu = Gpu::open()?;
+    let plan = SiloPlan::new(args.quick);
+    let progress = Progress::new("report silo", plan.items());
+    let set = discharges(&gpu, &plan, &progress)?;
+    progress.finish();
+    let mut md = String::from("# Loam silo report: discharge against Beverloo (1961)\n\n");
+    for line in header(Some(&gpu), None) {
+        md.push_str(&format!("- {line}\n"));
+    }
+    md.push_str(&format!("- run: {}\n", if args.quick { "quick (D = 4, 5, 6)" } else { "full" }));
+    md += &super::rock_output::silo_section(&set);
+    let csv = format!("experiment,parameter,value,measured,reference,steps\n{}", super::rock_output::silo_csv(&set));
+    write_outputs(&args.out, &[("silo.md", md.into_bytes()), ("silo.csv", csv.into_bytes())])?;
+    eprintln!("loam report silo: wrote {}", args.out.join("silo.md").display());
+    if !set.books_exact() {
+        return Err(AppError::run("a silo's books did not balance: start + poured − drained ≠ now (see silo.md)"));
+    }
+    Ok(())
 }
 
 /// W = C (D − k)^n with k ≥ 0 free: the k (to 0.01 voxel, below the smallest D) whose power-law
