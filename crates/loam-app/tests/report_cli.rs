@@ -327,6 +327,8 @@ fn bad_input_is_one_line_exit_2_and_writes_nothing() {
         vec!["report".into(), "accuracy".into(), "--out".into(), file.display().to_string()],
         vec!["report".into(), "stability".into(), "--quick".into()],
         vec!["report".into(), "silo".into(), "--out".into(), file.display().to_string()],
+        vec!["report".into(), "silo".into(), "--orifices".into(), "4,1".into(), "--out".into(), d.join("no").display().to_string()],
+        vec!["report".into(), "silo".into(), "--orifices".into(), "NaN".into(), "--out".into(), d.join("no").display().to_string()],
         vec!["report".into(), "nonsense".into(), "--out".into(), d.display().to_string()],
         vec!["bench".into(), "--size".into(), "0".into()],
         vec!["bench".into(), "--size".into(), "64".into(), "--json".into(), missing_parent.join("b.json").display().to_string()],

@@ -41,7 +41,7 @@ pub enum Which {
     Fidelity(CommonArgs),
     /// Silo discharge alone, the fidelity report's silos: the rate W against the orifice's
     /// diameter D = 4 to 16 (Beverloo 1961), with 3× the fill and at g / 4 (silo.md, silo.csv).
-    Silo(CommonArgs),
+    Silo(fidelity::silo::SiloArgs),
 }
 
 /// Flags every report takes.

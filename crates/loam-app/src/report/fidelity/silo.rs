@@ -57,10 +57,11 @@ pub fn silo_params(g: f64) -> SimParams {
     SimParams { model: Model::Sand, gravity: g as f32, heuristics: vec![Heuristic::Spread], ..SimParams::default() }
 }
 
-/// Runs one discharge on the GPU until 70% of the sand remains in the silo, or `max_steps`.
-pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, max_steps: u32) -> AppResult<Discharge> {
+/// Runs one discharge on the GPU until 70% of the sand remains in the silo, or `max_steps`
+/// (with `flow`, the sand model's flow with inertia).
+pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, max_steps: u32) -> AppResult<Discharge> {
     let (state, exchange, floor) = silo(d, width, fill)?;
-    let params = silo_params(g);
+    let params = SimParams { flow, ..silo_params(g) };
     let dt = params.dt as f64;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut world = World::new(device, queue, gpu.pipelines.clone(), &state, params)?;
@@ -98,6 +99,8 @@ pub struct SiloPlan {
     pub orifices: Vec<f64>,
     pub varied_orifice: f64,
     pub max_steps: u32,
+    /// The sand model's flow with inertia (`SimParams::flow`).
+    pub flow: bool,
 }
 
 impl SiloPlan {
@@ -105,10 +108,17 @@ impl SiloPlan {
     /// D = 4 to 16 (issue 17's range), the fill and gravity varied at D = 8.
     pub fn new(quick: bool) -> Self {
         if quick {
-            Self { orifices: vec![4.0, 5.0, 6.0], varied_orifice: 4.0, max_steps: 3000 }
+            Self { orifices: vec![4.0, 5.0, 6.0], varied_orifice: 4.0, max_steps: 3000, flow: false }
         } else {
-            Self { orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0], varied_orifice: 8.0, max_steps: 12000 }
+            Self { orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0], varied_orifice: 8.0, max_steps: 12000, flow: false }
         }
+    }
+
+    /// Other orifices (`loam report silo --orifices`): the varied one stays the plan's if it is
+    /// among them, else it is the first given.
+    pub fn with_orifices(self, orifices: Vec<f64>) -> Self {
+        let varied_orifice = if orifices.contains(&self.varied_orifice) { self.varied_orifice } else { orifices[0] };
+        Self { orifices, varied_orifice, ..self }
     }
 
     /// The discharges this plan runs, for a progress bar.
@@ -137,6 +147,8 @@ pub struct SiloSet {
     pub base: Discharge,
     pub tall: Discharge,
     pub weak: Discharge,
+    /// Whether the sand flowed with inertia.
+    pub flow: bool,
 }
 
 impl SiloSet {
@@ -153,35 +165,65 @@ pub fn discharges(gpu: &Gpu, plan: &SiloPlan, progress: &Progress) -> AppResult<
     for &d in &plan.orifices {
         progress.note(&format!("silo D = {d}: discharging"));
         let w = silo_width(d);
-        let run = discharge(gpu, d, w, silo_fill(w), 9.81, steps)?;
+        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, steps)?;
         progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
         silos.push(run);
     }
     let d = plan.varied_orifice;
     let w = silo_width(d);
     progress.note(&format!("silo D = {d}, 3x the fill"));
-    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, 3 * steps)?;
+    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan.flow, 3 * steps)?;
     progress.tick("silo, 3x the fill");
     progress.note(&format!("silo D = {d}, g / 4"));
-    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, 3 * steps)?;
+    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan.flow, 3 * steps)?;
     progress.tick("silo, g / 4");
     let base = match silos.iter().find(|s| s.d == d) {
         Some(s) => s.clone(),
         None => {
-            let run = discharge(gpu, d, w, silo_fill(w), 9.81, steps)?;
+            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, steps)?;
             progress.tick(&format!("silo D = {d}"));
             run
         }
     };
-    Ok(SiloSet { silos, base, tall, weak })
+    Ok(SiloSet { silos, base, tall, weak, flow: plan.flow })
+}
+
+/// Arguments of `loam report silo`.
+#[derive(Debug, clap::Args)]
+pub struct SiloArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// With the sand model's flow with inertia (`--flow` of `loam simulate`).
+    #[arg(long)]
+    pub flow: bool,
+    /// Orifice diameters in voxels, comma-separated, each from 2 to 64 (default: 4,6,8,10,12,16;
+    /// with --quick 4,5,6).
+    #[arg(long, value_delimiter = ',')]
+    pub orifices: Option<Vec<f64>>,
+}
+
+/// The orifices asked for, checked: at least one, each finite and from 2 to 64 voxels.
+fn checked_orifices(orifices: &[f64]) -> AppResult<Vec<f64>> {
+    if orifices.is_empty() {
+        return Err(AppError::input("--orifices: give at least one diameter"));
+    }
+    if let Some(d) = orifices.iter().find(|d| !(2.0..=64.0).contains(*d)) {
+        return Err(AppError::input(format!("--orifices: {d} is not a diameter from 2 to 64 voxels")));
+    }
+    Ok(orifices.to_vec())
 }
 
 /// Runs `loam report silo`: the fidelity report's silos alone (its full run takes hours; these
 /// take minutes), written as silo.md and silo.csv.
-pub fn run(args: &CommonArgs) -> AppResult<()> {
+pub fn run(silo_args: &SiloArgs) -> AppResult<()> {
+    let args = &silo_args.common;
     check_out(&args.out)?;
+    let mut plan = SiloPlan::new(args.quick);
+    if let Some(o) = &silo_args.orifices {
+        plan = plan.with_orifices(checked_orifices(o)?);
+    }
+    plan.flow = silo_args.flow;
     let gpu = Gpu::open()?;
-    let plan = SiloPlan::new(args.quick);
     let progress = Progress::new("report silo", plan.items());
     let set = discharges(&gpu, &plan, &progress)?;
     progress.finish();
@@ -189,7 +231,8 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     for line in header(Some(&gpu), None) {
         md.push_str(&format!("- {line}\n"));
     }
-    md.push_str(&format!("- run: {}\n", if args.quick { "quick (D = 4, 5, 6)" } else { "full" }));
+    let ds: Vec<String> = plan.orifices.iter().map(|d| d.to_string()).collect();
+    md.push_str(&format!("- run: {}, D = {}{}\n", if args.quick { "quick" } else { "full" }, ds.join(", "), if plan.flow { ", with flow" } else { "" }));
     md += &super::rock_output::silo_section(&set);
     let csv = format!("experiment,parameter,value,measured,reference,steps\n{}", super::rock_output::silo_csv(&set));
     write_outputs(&args.out, &[("silo.md", md.into_bytes()), ("silo.csv", csv.into_bytes())])?;
@@ -293,6 +336,22 @@ mod tests {
         let (c, k, n, err) = beverloo_fit(&pts).unwrap();
         assert!((k - 1.4).abs() < 0.02 && (n - 2.5).abs() < 0.02 && (c - 0.6).abs() < 0.02 && err < 1e-2, "{c} {k} {n} {err}");
         assert!(beverloo_fit(&pts[..2]).is_none());
+    }
+
+    #[test]
+    fn orifices_from_the_command_line_are_checked_and_keep_a_varied_one() {
+        assert!(checked_orifices(&[]).is_err());
+        for bad in [1.0, 65.0, f64::NAN, f64::INFINITY, -4.0] {
+            assert!(checked_orifices(&[4.0, bad]).is_err(), "{bad}");
+        }
+        assert_eq!(checked_orifices(&[2.0, 64.0]).unwrap(), vec![2.0, 64.0]);
+        let full = SiloPlan::new(false);
+        assert_eq!(full.items(), 6 + 2);
+        let kept = full.clone().with_orifices(vec![8.0, 16.0]);
+        assert_eq!((kept.varied_orifice, kept.items()), (8.0, 2 + 2));
+        // Without the plan's varied orifice among them, the first is varied: no extra discharge.
+        let first = full.with_orifices(vec![6.0, 12.0]);
+        assert_eq!((first.varied_orifice, first.items()), (6.0, 2 + 2));
     }
 
     #[test]
