@@ -5,11 +5,15 @@
 //!
 //! `cargo run --release -p loam-core --example collapse -- [R0] [a,a,...] [--flow] [--repose DEG]`
 //! (defaults: R0 = 8, a = 0.5,1,2,4, no flow, 33°).
+//!
+//! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow]` pours heaps instead, as the
+//! report does (from a 3 × 3 source 17 voxels up, 40 voxels/s at 3 voxels/s down; defaults
+//! 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top.
 
 use std::sync::Arc;
 
 use loam_core::analysis::Deposit;
-use loam_core::{SimParams, SimPipelines, State, World};
+use loam_core::{Exchange, Shape, SimParams, SimPipelines, Source, State, World};
 
 /// Lube et al. (2004), axisymmetric: (R∞ − R0) / R0 against a.
 fn lube(a: f64) -> f64 {
@@ -27,7 +31,13 @@ fn main() -> loam_core::Result<()> {
     let repose: f32 = flag("--repose").and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(33.0);
     // The positional arguments: those that are neither a flag nor the value after --repose.
     let after_repose = flag("--repose").map(|i| i + 1);
-    let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && Some(i) != after_repose).map(|(_, a)| a).collect();
+    let heaps: Option<f64> = flag("--heaps").map(|i| args.get(i + 1).and_then(|v| v.parse().ok()).unwrap_or(1200.0));
+    let after_heaps = flag("--heaps").map(|i| i + 1);
+    let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && Some(i) != after_repose && Some(i) != after_heaps).map(|(_, a)| a).collect();
+    if let Some(voxels) = heaps {
+        let angles: Vec<f32> = plain.first().map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_else(|| vec![25.0, 33.0, 40.0]);
+        return pour_heaps(voxels, &angles, flow);
+    }
     let r0: f64 = plain.first().and_then(|a| a.parse().ok()).unwrap_or(8.0);
     let aspects: Vec<f64> = plain.get(1).map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0]);
     let ctx = loam_core::create_device_from_env()?;
@@ -73,6 +83,47 @@ fn main() -> loam_core::Result<()> {
             end.flank_angle(0.2, 0.8).unwrap_or(f64::NAN),
             rest.map_or("—".into(), |t| format!("{t:.2}")),
         );
+    }
+    Ok(())
+}
+
+/// Pours `voxels` of sand at each angle of repose as `loam report fidelity` does, runs the heap to
+/// rest and prints its flank.
+fn pour_heaps(voxels: f64, angles: &[f32], flow: bool) -> loam_core::Result<()> {
+    const SOURCE_Y: f32 = 17.0;
+    let ctx = loam_core::create_device_from_env()?;
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    println!("{}; heaps of {voxels} voxels, flow {flow}", ctx.adapter_line());
+    let pipelines = Arc::new(SimPipelines::new(device));
+    for &repose in angles {
+        let tan = (repose as f64).to_radians().tan();
+        let radius = (3.0 * voxels / (std::f64::consts::PI * tan)).cbrt();
+        let side = 2 * (radius * 1.5).ceil() as u32 + 12;
+        let c = side as f32 / 2.0 - 0.5;
+        let params = SimParams { repose, flow, ..SimParams::default() };
+        let mut world = World::new(device, queue, pipelines.clone(), &State::new([side, SOURCE_Y as u32 + 3, side])?, params)?;
+        let source = Source { region: Shape::Box { min: [c - 1.0, SOURCE_Y, c - 1.0], max: [c + 1.0, SOURCE_Y, c + 1.0] }, rate: 40.0, velocity: [0.0, -3.0, 0.0] };
+        world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
+        let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
+        let mut steps = 0;
+        while world.exchanged(device, queue)?.poured < target && steps < 20_000 {
+            world.step(device, queue, 30);
+            steps += 30;
+        }
+        world.set_exchange(device, Exchange::default())?;
+        let mut last = world.read_state(device, queue)?;
+        while steps < 40_000 {
+            world.step(device, queue, 30);
+            steps += 30;
+            let now = world.read_state(device, queue)?;
+            if now == last {
+                break;
+            }
+            last = now;
+        }
+        let deposit = Deposit::of(&last);
+        let top = deposit.height.iter().copied().fold(0.0, f64::max);
+        println!("repose {repose}°: flank {:.2}°, top {top:.2}, foot {:.2}, {steps} steps", deposit.flank_angle(0.2, 0.8).unwrap_or(f64::NAN), deposit.front(0.25));
     }
     Ok(())
 }

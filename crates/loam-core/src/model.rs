@@ -65,8 +65,12 @@ pub const SLOPE_WINDOW: i32 = 2;
 /// (`SimParams::flow`): the depth whose gradient pushes resting and flowing sand (`pull` in
 /// slope_apply.wgsl). A collapse is driven by the weight of the sand above and beside it, not only
 /// by the surface within SLOPE_WINDOW. Above the voxel only the sand lying on it counts (up to the
-/// first empty voxel): sand falling through the air presses on nothing.
-pub const DEEP_WINDOW: i32 = 8;
+/// first empty voxel): sand falling through the air presses on nothing. Fifteen, the most the
+/// heights texel holds (LOCAL_HEIGHT_BITS): at eight, the layer a collapse spreads was deeper
+/// than the window at R0 ≥ 12, its lower part was not pushed, and the runout at a = 2 fell from
+/// 1.83 R0 (R0 = 8) to 1.51 (12) and 1.24 (16); at fifteen 2.07, 2.10 and 2.05
+/// (docs/fidelity.md, "A deeper pull").
+pub const DEEP_WINDOW: i32 = 15;
 
 /// With flow, the Coulomb friction of resting and flowing sand over tan(repose)
 /// (`loam.slope_apply`): sand that flows with inertia overshoots, and with friction at

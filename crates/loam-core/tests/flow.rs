@@ -153,6 +153,32 @@ fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
     assert!(top(&flowed) < 0.8 * top(&still), "and leaves a flatter deposit: {:.2} against {:.2}", top(&flowed), top(&still));
 }
 
+/// With flow a tall column runs out as Lube et al. (2004) say: a = 4, R0 = 8, the front (the
+/// outer edge of the outermost ring whose mean height exceeds 0.25 voxel) within ±30% of
+/// 1.6 a^0.5, at rest by 10 τ. Measured (lavapipe): 3.42 R0 against 3.17 (1.08), at rest by
+/// 2.8 τ; with the pull's window at 8 levels instead of DEEP_WINDOW = 15, 2.20 (0.69).
+#[test]
+fn with_flow_a_tall_column_runs_out_within_30_percent_of_lubes_law() {
+    if gpu().is_none() {
+        return;
+    }
+    let (r0, h0) = (8.0, 32.0);
+    let lube = 1.6 * (h0 as f64 / r0 as f64).sqrt();
+    let start = column(r0, h0, 2 * (r0 as u32 * 7 + 2));
+    let tau_steps = (h0 as f64 / 9.81).sqrt() * 60.0;
+    let r0_area = (Deposit::of(&start).height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
+    let a = h0 as f64 / r0_area;
+    let lube_area = 1.6 * a.sqrt();
+    assert!((lube_area - lube).abs() < 0.1, "the cylinder's area gives a near {}: {a:.2}", h0 / r0);
+    let (end, steps) = run_to_rest(&start, &flow(), (12.0 * tau_steps) as u32);
+    assert_eq!(end.total_mass(), start.total_mass(), "mass exact");
+    assert!(end.velocity.iter().all(|v| *v == [0; 4]), "at rest every velocity is exactly 0");
+    assert!((steps as f64) <= 10.0 * tau_steps, "at rest by 10 τ: {steps} steps, τ = {tau_steps:.0} steps");
+    let runout = (Deposit::of(&end).front(0.25) - r0_area) / r0_area;
+    eprintln!("a = {a:.2}, R0 = {r0_area:.2}: runout {runout:.3} against Lube's {lube_area:.3} ({:.2}), at rest after {steps} steps ({:.2} τ)", runout / lube_area, steps as f64 / tau_steps);
+    assert!((runout / lube_area - 1.0).abs() <= 0.3, "runout {runout:.3} R0 against Lube's {lube_area:.3}");
+}
+
 #[test]
 fn flow_is_the_sand_models_only() {
     let err = SimParams { flow: true, model: Model::Seed, ..SimParams::default() }.validate().unwrap_err();

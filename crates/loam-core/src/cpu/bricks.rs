@@ -66,12 +66,12 @@ mod tests {
         let mut high = vec![false; sand.total as usize];
         high[8] = true;
         assert_eq!(plan_bricks(&sand, &high), vec![6, 7, 8, 9], "one brick below it");
-        // With flow, up and down the pull's deep heights (6) more: 14 voxels, one brick more
-        // below; 27 above, three more.
+        // With flow, up and down the pull's deep heights (DEEP_WINDOW 15 - 2 = 13) more: 21
+        // voxels, two bricks more below; 34 above, four more (the whole grid here).
         let flow = BrickUniforms::new([16, 40, 8], 8, &SimParams { passes: 4, flow: true, ..SimParams::default() }).unwrap();
-        assert_eq!((flow.reach, flow.lift, flow.sink), (1, 3, 1));
+        assert_eq!((flow.reach, flow.lift, flow.sink), (1, 4, 2));
         assert_eq!(plan_bricks(&flow, &low), (0..10).collect::<Vec<u32>>(), "four bricks above a change");
-        assert_eq!(plan_bricks(&flow, &high), vec![4, 5, 6, 7, 8, 9], "two bricks below it");
+        assert_eq!(plan_bricks(&flow, &high), (2..10).collect::<Vec<u32>>(), "three bricks below it");
         let mut changed = vec![false; b8.total as usize];
         assert!(plan_bricks(&b8, &changed).is_empty(), "nothing changed: nothing runs");
         changed[0] = true;
