@@ -38,6 +38,11 @@ fn slope_heights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) 
             level = min(load_u(mass_in, vec3<i32>(x.x, y, x.z)).x, MASS_ONE);
         }
         gap = gap || (j > 0 && level == 0u);
+        // Above a gap and beyond the local height's levels nothing more counts: most voxels
+        // the stage runs on are air above the surface, and flow's window is 31 levels.
+        if gap && j > SLOPE_WINDOW {
+            break;
+        }
         if !gap && FLOW {
             deep += level;
         }

@@ -71,6 +71,11 @@ fn measure_height(u: &StepUniforms, (mass_in, solid): (&[u32], &Solid), c: V3) -
             0
         };
         gap = gap || (j > 0 && level == 0);
+        // Above a gap and beyond the local height's levels nothing more counts (the WGSL stops
+        // there: most voxels it runs on are air).
+        if gap && j > SLOPE_WINDOW {
+            break;
+        }
         if !gap && u.flow != 0 {
             deep += level;
         }
