@@ -68,7 +68,7 @@ pub const SLOPE_WINDOW: i32 = 2;
 /// first empty voxel): sand falling through the air presses on nothing. Fifteen, the most the
 /// heights texel holds (LOCAL_HEIGHT_BITS): at eight, the layer a collapse spreads was deeper
 /// than the window at R0 ≥ 12, its lower part was not pushed, and the runout at a = 2 fell from
-/// 1.83 R0 (R0 = 8) to 1.51 (12) and 1.24 (16); at fifteen 2.07, 2.10 and 2.05
+/// 1.70 R0 (R0 = 8) to 1.51 (12) and 1.24 (16); at fifteen 2.07, 2.10 and 2.05
 /// (docs/fidelity.md, "A deeper pull").
 pub const DEEP_WINDOW: i32 = 15;
 
