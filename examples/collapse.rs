@@ -24,22 +24,47 @@ fn lube(a: f64) -> f64 {
     }
 }
 
+/// `text` as a positive finite number, or a one-line error and exit status 2.
+fn positive(text: &str, what: &str) -> f64 {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => v,
+        _ => {
+            eprintln!("collapse: {what} '{text}' is not a positive number");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// A comma-separated list of positive numbers, each checked as [`positive`].
+fn positives(text: &str, what: &str) -> Vec<f64> {
+    text.split(',').map(|x| positive(x, what)).collect()
+}
+
 fn main() -> loam_core::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let flag = |name: &str| args.iter().position(|a| a == name);
+    // The value after a flag; a flag given without one is an error.
+    let value = |name: &str| {
+        flag(name).map(|i| match args.get(i + 1) {
+            Some(v) if !v.starts_with("--") => v.clone(),
+            _ => {
+                eprintln!("collapse: {name} needs a value");
+                std::process::exit(2);
+            }
+        })
+    };
     let flow = flag("--flow").is_some();
-    let repose: f32 = flag("--repose").and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(33.0);
-    // The positional arguments: those that are neither a flag nor the value after --repose.
-    let after_repose = flag("--repose").map(|i| i + 1);
-    let heaps: Option<f64> = flag("--heaps").map(|i| args.get(i + 1).and_then(|v| v.parse().ok()).unwrap_or(1200.0));
-    let after_heaps = flag("--heaps").map(|i| i + 1);
-    let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && Some(i) != after_repose && Some(i) != after_heaps).map(|(_, a)| a).collect();
+    let repose = value("--repose").map_or(33.0, |v| positive(&v, "--repose")) as f32;
+    let heaps = value("--heaps").map(|v| positive(&v, "--heaps"));
+    // The positional arguments: those that are neither a flag nor the value after one.
+    let values = [flag("--repose"), flag("--heaps")].map(|i| i.map(|i| i + 1));
+    let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && !values.contains(&Some(i))).map(|(_, a)| a).collect();
     if let Some(voxels) = heaps {
-        let angles: Vec<f32> = plain.first().map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_else(|| vec![25.0, 33.0, 40.0]);
+        let angles: Vec<f32> = plain.first().map_or_else(|| vec![25.0, 33.0, 40.0], |s| positives(s, "angle").into_iter().map(|a| a as f32).collect());
         return pour_heaps(voxels, &angles, flow);
     }
-    let r0: f64 = plain.first().and_then(|a| a.parse().ok()).unwrap_or(8.0);
-    let aspects: Vec<f64> = plain.get(1).map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0]);
+    let r0 = plain.first().map_or(8.0, |a| positive(a, "R0"));
+    let aspects = plain.get(1).map_or_else(|| vec![0.5, 1.0, 2.0, 4.0], |s| positives(s, "a"));
     let ctx = loam_core::create_device_from_env()?;
     let (device, queue) = (&ctx.device, &ctx.queue);
     println!("{}; R0 = {r0}, repose {repose}°, flow {flow}", ctx.adapter_line());
