@@ -87,9 +87,17 @@ fn main() -> loam_core::Result<()> {
             steps += 30;
             let now = world.read_state(device, queue)?;
             fronts.push((steps as f64 / tau_steps, Deposit::of(&now).front(0.25)));
+            // At rest since the check before: the same state, every speed 0, and one step more
+            // leaves it as it is (a fixed point).
             if now == last && now.stats().max_speed == 0.0 {
-                rest = Some(steps as f64 / tau_steps);
-                break;
+                world.step(device, queue, 1);
+                if world.read_state(device, queue)? == now {
+                    rest = Some((steps - 30) as f64 / tau_steps);
+                    break;
+                }
+                steps += 1;
+                last = world.read_state(device, queue)?;
+                continue;
             }
             last = now;
         }

@@ -48,8 +48,9 @@ pub struct Collapse {
     /// When the front first reached 95% of its way from R0 to its final place, in τ (None when it
     /// never moved).
     pub t95_tau: Option<f64>,
-    /// When the state was first seen at rest (two checks alike, every speed 0), in τ: an upper
-    /// bound, CHECK_EVERY steps after the rest began at most.
+    /// When the state was first seen at rest, in τ: the check whose state the next check saw
+    /// again, with every speed 0, and that one step more leaves as it is. An upper bound: the
+    /// rest began at most CHECK_EVERY steps before it.
     pub rest_tau: Option<f64>,
 }
 
@@ -73,9 +74,11 @@ pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
     Ok(s)
 }
 
-/// Runs `state` with `params` until two checks `CHECK_EVERY` steps apart see the same state,
-/// or `max_steps`, showing `observe` the steps run and the state at every check; returns the
-/// final state, the steps run, whether it settled and the wall ms per step.
+/// Runs `state` with `params` until two checks `CHECK_EVERY` steps apart see the same state and
+/// one step more leaves it as it is (a fixed point: it stays so), or `max_steps`, showing
+/// `observe` the steps run and the state at every check; returns the final state, the steps run
+/// to the check that found it settled, whether it settled and the wall ms per step. The state
+/// was already at rest at the check before that one.
 pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, mut observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut world = World::new(device, queue, gpu.pipelines.clone(), state, params)?;
@@ -88,7 +91,15 @@ pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, 
         let now = world.read_state(device, queue)?;
         observe(steps, &now);
         if now == last {
-            return Ok((now, steps, true, start.elapsed().as_secs_f64() * 1e3 / steps as f64));
+            world.step(device, queue, 1);
+            let after = world.read_state(device, queue)?;
+            if after == now {
+                return Ok((now, steps, true, start.elapsed().as_secs_f64() * 1e3 / steps as f64));
+            }
+            // A cycle, not a rest: go on from the state one step on.
+            steps += 1;
+            last = after;
+            continue;
         }
         last = now;
     }
@@ -129,7 +140,7 @@ pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: 
         tau,
         fronts,
         t95_tau,
-        rest_tau: (settled && still).then_some(steps as f64 * step_tau),
+        rest_tau: (settled && still).then_some(steps.saturating_sub(CHECK_EVERY) as f64 * step_tau),
     })
 }
 
