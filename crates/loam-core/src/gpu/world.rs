@@ -266,8 +266,13 @@ impl World {
         &self.velocity[self.current.velocity]
     }
 
+    /// Compute passes a step records for moving bodies, beyond [`World::passes_per_step`]:
+    /// `loam.body.push`, `loam.body.settle` and `loam.body.contact`.
+    pub const BODY_PASSES: u32 = 3;
+
     /// The most compute passes one step records with `params` (the brick list's, then each
-    /// stage's): the capacity a [`GpuTimer`] needs to time every pass of a step.
+    /// stage's): the capacity a [`GpuTimer`] needs to time every pass of a step without bodies
+    /// ([`World::BODY_PASSES`] more with them).
     pub fn passes_per_step(params: &SimParams) -> u32 {
         1 + step_plan(params).iter().map(|s| s.gpu_passes()).sum::<u32>()
     }
@@ -279,12 +284,13 @@ impl World {
         self.encode_step_timed(encoder, None);
     }
 
-    /// [`World::encode_step`], writing a timestamp pair around each pass into `timer` when given.
-    pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut GpuTimer>) {
-        let frame = self.begin_bodies(encoder);
+    /// [`World::encode_step`], writing a timestamp pair around each pass (the bodies' too) into
+    /// `timer` when given, as far as its capacity goes.
+    pub fn encode_step_timed(&mut self, encoder: &mut wgpu::CommandEncoder, mut timer: Option<&mut GpuTimer>) {
+        let frame = self.begin_bodies(encoder, timer.as_deref_mut());
         let (p, stages, params) = (&*self.pipelines, &self.stages, &self.params);
         let plan = step_plan(params);
-        let mut step = StepEncoder { encoder, timer, bricks: &self.bricks, current: self.current };
+        let mut step = StepEncoder { encoder, timer: timer.as_deref_mut(), bricks: &self.bricks, current: self.current };
         self.bricks.encode_plan(step.encoder, &p.bricks, step.timer.as_deref_mut());
         if plan.contains(&Stage::Slope) {
             stages.slope.begin_step(&mut step);
@@ -304,7 +310,7 @@ impl World {
         stages.overflow.finish(&mut step, overflow_passes);
         self.current = step.current;
         self.bricks.end_step();
-        self.end_bodies(encoder, frame);
+        self.end_bodies(encoder, frame, timer);
         // Sources and sinks, between this step and the next, as a brush stroke would be.
         self.encode_exchange(encoder);
         self.steps += 1;

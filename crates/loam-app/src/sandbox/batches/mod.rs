@@ -26,11 +26,11 @@ use crate::error::{AppError, AppResult};
 /// batches become single steps. (With as long, the sand model's sliding pile ran 3.7 steps/s
 /// at 37 fps on lavapipe; with half, 5.3 at 33: the frames keep 30 fps, the sand moves faster.)
 pub const SLOW_BATCH: Duration = Duration::from_millis(40);
-/// Most timed passes of one step: loam-core's count for the sand model with wind and the
-/// panel's most overflow passes.
+/// Most timed passes of one step: loam-core's count for the sand model with wind, the panel's
+/// most overflow passes and a body.
 fn passes_per_step() -> u32 {
     let most = loam_core::SimParams { wind: [1.0, 0.0, 0.0], passes: super::ui::MAX_PASSES, model: loam_core::Model::Sand, ..Default::default() };
-    World::passes_per_step(&most)
+    World::passes_per_step(&most) + World::BODY_PASSES
 }
 
 /// A batch that landed.

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use super::World;
 use crate::body::{body_force, Body, BodyFrame, BodyHeader, BodyStep, StepForces, BODY_ACC_WORDS, FORCE_WORDS};
-use crate::{Error, Result};
+use crate::{Error, GpuTimer, Result};
 
 /// Forces readbacks kept in flight.
 const READBACK_SLOTS: usize = 3;
@@ -118,7 +118,7 @@ impl World {
 
     /// The start of a step with bodies: this step's frame, uploaded, and their push. Returns the
     /// frame for the step's end.
-    pub(super) fn begin_bodies(&mut self, encoder: &mut wgpu::CommandEncoder) -> Option<BodyFrame> {
+    pub(super) fn begin_bodies(&mut self, encoder: &mut wgpu::CommandEncoder, mut timer: Option<&mut GpuTimer>) -> Option<BodyFrame> {
         if self.bodies.is_idle() {
             return None;
         }
@@ -129,8 +129,8 @@ impl World {
             if frame.pushes() {
                 let group = &gpu.groups[self.group_index()];
                 let p = &self.pipelines.body;
-                self.dispatch_bodies(encoder, &p.push, group, &frame);
-                self.dispatch_bodies(encoder, &p.settle, group, &frame);
+                self.dispatch_bodies(encoder, &p.push, group, &frame, timer.as_deref_mut());
+                self.dispatch_bodies(encoder, &p.settle, group, &frame, timer);
                 self.copy_back(encoder, &frame, true);
             }
         }
@@ -138,13 +138,13 @@ impl World {
     }
 
     /// The end of a step with bodies: the contact, and the forces into a free readback.
-    pub(super) fn end_bodies(&mut self, encoder: &mut wgpu::CommandEncoder, frame: Option<BodyFrame>) {
+    pub(super) fn end_bodies(&mut self, encoder: &mut wgpu::CommandEncoder, frame: Option<BodyFrame>, timer: Option<&mut GpuTimer>) {
         let (Some(frame), Some(gpu)) = (frame, &self.gpu_bodies) else {
             return;
         };
         if frame.contacts() {
             let group = &gpu.groups[self.group_index()];
-            self.dispatch_bodies(encoder, &self.pipelines.body.contact, group, &frame);
+            self.dispatch_bodies(encoder, &self.pipelines.body.contact, group, &frame, timer);
             self.copy_back(encoder, &frame, false);
         }
         let step = self.steps + 1;
@@ -160,8 +160,9 @@ impl World {
         (self.current.mass * 2 + self.current.velocity) * 2 + self.bricks.last()
     }
 
-    fn dispatch_bodies(&self, encoder: &mut wgpu::CommandEncoder, kernel: &crate::kernels::ComputeKernel, group: &wgpu::BindGroup, frame: &BodyFrame) {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label), timestamp_writes: None });
+    fn dispatch_bodies(&self, encoder: &mut wgpu::CommandEncoder, kernel: &crate::kernels::ComputeKernel, group: &wgpu::BindGroup, frame: &BodyFrame, timer: Option<&mut GpuTimer>) {
+        let timestamp_writes = timer.and_then(|t| t.pass_writes(kernel.label));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(kernel.label), timestamp_writes });
         pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(frame.groups[0], frame.groups[1], frame.groups[2]);
