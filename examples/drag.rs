@@ -83,7 +83,7 @@ fn main() -> loam_core::Result<()> {
     let mut rows: Vec<(&str, f64)> = passes.into_iter().map(|(l, ms)| (l, ms / counted)).collect();
     rows.sort_by(|a, b| b.1.total_cmp(&a.1));
     let total: f64 = rows.iter().map(|r| r.1).sum();
-    println!("GPU {total:.2} ms a step (timed passes; the bodies' own are not timed), wall {wall:.1} ms a step (with the readbacks), awake bricks every 10 steps {awake:?}");
+    println!("GPU {total:.2} ms a step (every pass, the bodies' too), wall {wall:.1} ms a step (with the readbacks), awake bricks every 10 steps {awake:?}");
     for (label, ms) in rows {
         println!("  {label:28} {ms:6.2} ms");
     }
