@@ -32,7 +32,7 @@ struct StepUniforms {
     // The speed friction takes from sliding sand in one step, in velocity units.
     friction_step: i32,
     // With flow, the speed Coulomb friction takes from resting and flowing sand in one step
-    // (slope_apply): tan(repose) * FLOW_FRICTION_OVER_REST * g * dt, velocity units.
+    // (slope_apply): (tan(repose) + FLOW_FRICTION_EXCESS) * g * dt, velocity units.
     flow_friction_step: i32,
 };
 

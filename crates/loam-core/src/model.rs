@@ -72,10 +72,15 @@ pub const SLOPE_WINDOW: i32 = 2;
 /// (docs/fidelity.md, "A deeper pull").
 pub const DEEP_WINDOW: i32 = 15;
 
-/// With flow, the Coulomb friction of resting and flowing sand over tan(repose)
-/// (`loam.slope_apply`): sand that flows with inertia overshoots, and with friction at
-/// tan(repose) itself poured heaps came to rest 3° to 9° below the angle asked for.
-pub const FLOW_FRICTION_OVER_REST: f64 = 1.25;
+/// With flow, the Coulomb friction of resting and flowing sand is tan(repose) plus this
+/// (`loam.slope_apply`), as μ(I) rheology's μ_s + Δμ of flowing grains (Jop, Forterre &
+/// Pouliquen 2006; Δμ ≈ 0.26 for glass beads at high I): sand that flows with inertia
+/// overshoots, and with friction at tan(repose) itself poured heaps came to rest 3° to 9° below
+/// the angle asked for. It was 1.25 · tan(repose); this is the same at the default 33° (a
+/// quarter of tan 33°, the same friction step to the bit), where the heaps at 33° and 40° came
+/// to rest within 1° of the angle but the one at 25° at 20.3°, with too little friction
+/// (docs/fidelity.md, "Friction as μ_s + Δμ").
+pub const FLOW_FRICTION_EXCESS: f64 = 0.1623;
 
 /// With flow, gravity's pull is held to a slope of 2^PULL_LIMIT_BITS and to max_speed over
 /// 2^PULL_LIMIT_BITS a step, so that its product stays within 32 bits under any gravity (a pull

@@ -1,6 +1,6 @@
 //! Simulation parameters, their validation, and the integer per-step constants derived from them.
 
-use crate::model::{FAILURE_OVER_REST, FLOW_FRICTION_OVER_REST};
+use crate::model::{FAILURE_OVER_REST, FLOW_FRICTION_EXCESS};
 use crate::units::{speed_to_units, MASS_ONE, VEL_ONE};
 use crate::{Error, Result};
 
@@ -163,7 +163,7 @@ pub struct SimParams {
     /// Flow with inertia in the sand model (off by default, and not in the seed model): gravity
     /// pushes resting and flowing sand down the gradient of the depth of the sand above it (a
     /// shallow granular layer's pressure, DEEP_WINDOW levels deep) and Coulomb friction,
-    /// tan(repose) · FLOW_FRICTION_OVER_REST, stops it; so a column slumps and spreads instead
+    /// tan(repose) + FLOW_FRICTION_EXCESS, stops it; so a column slumps and spreads instead
     /// of eroding from its top. docs/fidelity.md measures both.
     pub flow: bool,
 }
@@ -267,7 +267,7 @@ impl SimParams {
             repose_rise: rise(1.0),
             repose_rise_diagonal: rise(std::f64::consts::SQRT_2),
             friction_step: speed_to_units(tan as f32 * self.gravity.abs() * self.dt),
-            flow_friction_step: speed_to_units((tan * FLOW_FRICTION_OVER_REST) as f32 * self.gravity.abs() * self.dt),
+            flow_friction_step: speed_to_units((tan + FLOW_FRICTION_EXCESS) as f32 * self.gravity.abs() * self.dt),
         }
     }
 }
@@ -301,9 +301,28 @@ pub struct StepUniforms {
     /// The speed Coulomb friction takes from sliding sand in one step: tan(repose) * |g| * dt,
     /// in velocity units.
     pub friction_step: i32,
-    /// Padding to the WGSL struct size.
     /// The speed Coulomb friction takes from resting and flowing sand in one step (the sand
-    /// model's slope_apply, with flow): tan(repose) · FLOW_FRICTION_OVER_REST · g · dt, velocity units.
+    /// model's slope_apply, with flow): (tan(repose) + FLOW_FRICTION_EXCESS) · g · dt, velocity
+    /// units.
     pub flow_friction_step: i32,
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flows_friction_at_the_default_angle_is_the_step_it_was_and_grows_as_tan_plus_an_excess() {
+        let step = |repose: f32| SimParams { repose, flow: true, ..SimParams::default() }.uniforms([8, 8, 8]).flow_friction_step;
+        // The friction was 1.25 · tan(repose): at 33° the excess gives the same integer step,
+        // so every measurement of flow at the default angle stands as it was.
+        let before = speed_to_units(((DEFAULT_REPOSE as f64).to_radians().tan() * 1.25) as f32 * DEFAULT_GRAVITY * DEFAULT_DT);
+        assert_eq!(step(DEFAULT_REPOSE), before);
+        // Elsewhere it is tan(repose) + FLOW_FRICTION_EXCESS: more than before at 25°, less at 40°.
+        let (gentle, steep) = (step(25.0), step(40.0));
+        assert_eq!(gentle, speed_to_units((25f64.to_radians().tan() + FLOW_FRICTION_EXCESS) as f32 * DEFAULT_GRAVITY * DEFAULT_DT));
+        assert!(gentle > speed_to_units((25f64.to_radians().tan() * 1.25) as f32 * DEFAULT_GRAVITY * DEFAULT_DT));
+        assert!(steep < speed_to_units((40f64.to_radians().tan() * 1.25) as f32 * DEFAULT_GRAVITY * DEFAULT_DT));
+    }
+}
