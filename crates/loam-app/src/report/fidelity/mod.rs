@@ -82,15 +82,18 @@ impl Plan {
             }
         } else {
             // Columns of R0 >= 8 voxels at every a (issue 18), and a = 2 at R0 = 12 and 16 beside
-            // the R0 = 8 one for the resolution study.
+            // the R0 = 8 one for the resolution study. With flow, the short columns again at
+            // R0 = 16: at R0 = 8 they stand 4 and 8 voxels tall, and their runout still grows
+            // with the resolution there (docs/fidelity.md, "Short columns, finer").
             let aspects = [(0.5, 8.0), (1.0, 8.0), (1.5, 8.0), (2.0, 8.0), (3.0, 8.0), (4.0, 8.0), (6.0, 8.0), (8.0, 8.0)];
+            let flow_aspects = [&aspects[..], &[(0.5, 16.0), (1.0, 16.0)]].concat();
             Self {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: aspects.to_vec(),
                 resolution: vec![12.0, 16.0],
                 heap_repose: vec![25.0, 33.0, 40.0],
                 heap_voxels: 1200.0,
-                flow_aspects: aspects.to_vec(),
+                flow_aspects,
                 flow_resolution: true,
                 repose_r0: 8.0,
                 max_steps: 4800,
