@@ -307,7 +307,6 @@ pub struct StepUniforms {
     pub flow_friction_step: i32,
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
