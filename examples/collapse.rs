@@ -80,27 +80,11 @@ fn main() -> loam_core::Result<()> {
         let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
         let tau_steps = (h0 / params.gravity as f64).sqrt() / params.dt as f64;
         let mut world = World::new(device, queue, pipelines.clone(), &start, params.clone())?;
-        let (mut last, mut steps, mut rest) = (start.clone(), 0u32, None);
         let mut fronts = Vec::new();
-        while steps < 6000 {
-            world.step(device, queue, 30);
-            steps += 30;
-            let now = world.read_state(device, queue)?;
-            fronts.push((steps as f64 / tau_steps, Deposit::of(&now).front(0.25)));
-            // At rest since the check before: the same state, every speed 0, and one step more
-            // leaves it as it is (a fixed point).
-            if now == last && now.stats().max_speed == 0.0 {
-                world.step(device, queue, 1);
-                if world.read_state(device, queue)? == now {
-                    rest = Some((steps - 30) as f64 / tau_steps);
-                    break;
-                }
-                steps += 1;
-                last = world.read_state(device, queue)?;
-                continue;
-            }
-            last = now;
-        }
+        let run = world.run_to_rest(device, queue, 30, 6000, |steps, now| fronts.push((steps as f64 / tau_steps, Deposit::of(now).front(0.25))))?;
+        // At rest since the check before the one that found it settled, when every speed is 0.
+        let rest = (run.settled && run.state.stats().max_speed == 0.0).then(|| (run.steps - 30) as f64 / tau_steps);
+        let last = run.state;
         let end = Deposit::of(&last);
         let front = end.front(0.25);
         let runout = (front - r0_area) / r0_area;
@@ -143,20 +127,14 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool) -> loam_core::Result<()> 
             world.step(device, queue, 30);
             steps += 30;
         }
+        let poured = world.exchanged(device, queue)?.poured as f64 / loam_core::units::MASS_ONE as f64;
         world.set_exchange(device, Exchange::default())?;
-        let mut last = world.read_state(device, queue)?;
-        while steps < 40_000 {
-            world.step(device, queue, 30);
-            steps += 30;
-            let now = world.read_state(device, queue)?;
-            if now == last {
-                break;
-            }
-            last = now;
-        }
-        let deposit = Deposit::of(&last);
+        let run = world.run_to_rest(device, queue, 30, 40_000 - steps, |_, _| {})?;
+        steps += run.steps;
+        let deposit = Deposit::of(&run.state);
         let top = deposit.height.iter().copied().fold(0.0, f64::max);
-        println!("repose {repose}°: flank {:.2}°, top {top:.2}, foot {:.2}, {steps} steps", deposit.flank_angle(0.2, 0.8).unwrap_or(f64::NAN), deposit.front(0.25));
+        let rest = if run.settled { "at rest" } else { "not at rest" };
+        println!("repose {repose}°: {poured:.0} voxels poured, flank {:.2}°, top {top:.2}, foot {:.2}, {steps} steps, {rest}", deposit.flank_angle(0.2, 0.8).unwrap_or(f64::NAN), deposit.front(0.25));
     }
     Ok(())
 }

@@ -42,9 +42,12 @@ fn main() -> loam_core::Result<()> {
     let params = SimParams { model: Model::Sand, ..SimParams::default() };
     let mut world = World::with_brick_edge(device, queue, Arc::new(SimPipelines::new(device)), &state, params.clone(), edge)?;
     let mut settle = 0;
-    while !world.active_bricks(device, queue)?.is_empty() || settle == 0 {
+    loop {
         world.step(device, queue, 100);
         settle += 100;
+        if world.active_bricks(device, queue)?.is_empty() {
+            break;
+        }
         if settle >= 6000 {
             eprintln!("drag: the opening scene did not fall asleep within 6,000 steps");
             std::process::exit(1);

@@ -81,7 +81,7 @@ pub use error::{Error, Result};
 pub use gpu::device::{adapter_line, create_device_from_env, GpuContext};
 pub use gpu::pipelines::SimPipelines;
 pub use gpu::timer::GpuTimer;
-pub use gpu::world::{Advection, World};
+pub use gpu::world::{Advection, RunToRest, World};
 pub use model::Model;
 pub use params::{Heuristic, Reach, SimParams, StepUniforms};
 pub use shaders::TextureLayout;

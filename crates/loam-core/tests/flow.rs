@@ -111,22 +111,14 @@ fn switching_flow_on_and_off_between_steps_matches() {
     }
 }
 
-/// Runs `state` on the GPU until two states 15 steps apart are alike; returns it and the steps.
+/// Runs `state` on the GPU to rest (`World::run_to_rest`, a check every 15 steps); returns it and
+/// the steps to the check that found it settled.
 fn run_to_rest(state: &State, params: &SimParams, max: u32) -> (State, u32) {
     let (g, _lock) = gpu().expect("GPU");
     let (device, queue) = (&g.ctx.device, &g.ctx.queue);
     let mut world = World::new(device, queue, g.pipelines.clone(), state, params.clone()).unwrap();
-    let (mut last, mut steps) = (state.clone(), 0);
-    while steps < max {
-        world.step(device, queue, 15);
-        steps += 15;
-        let now = world.read_state(device, queue).unwrap();
-        if now == last {
-            return (now, steps);
-        }
-        last = now;
-    }
-    (last, steps)
+    let run = world.run_to_rest(device, queue, 15, max, |_, _| {}).unwrap();
+    (run.state, run.steps)
 }
 
 #[test]

@@ -135,6 +135,25 @@ fn a_settled_floor_sleeps_after_one_step() {
     assert_eq!(sizes, vec![world.bricks().total as usize, 0, 0, 0, 0, 0], "woken once at creation, then asleep");
 }
 
+#[test]
+fn run_to_rest_finds_a_settled_state_at_once_and_a_falling_ball_not_at_rest() {
+    let Some((g, _lock)) = gpu() else { return };
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let params = SimParams::default();
+    let floor = settled_floor([24, 16, 24], 4.0, &params);
+    let mut world = World::new(device, queue, g.pipelines.clone(), &floor, params.clone()).unwrap();
+    let mut seen = Vec::new();
+    let run = world.run_to_rest(device, queue, 10, 200, |steps, _| seen.push(steps)).unwrap();
+    assert!(run.settled && run.state == floor, "a settled floor is at rest at the first check");
+    assert_eq!((run.steps, seen), (10, vec![10]));
+    // A ball still in the air after 40 steps: never two checks alike.
+    let ball = falling_ball_scene([24, 16, 24], &params);
+    let mut world = World::new(device, queue, g.pipelines.clone(), &ball, params).unwrap();
+    let run = world.run_to_rest(device, queue, 10, 40, |_, _| {}).unwrap();
+    assert!(!run.settled && run.steps == 40 && run.state != ball, "a falling ball is not at rest");
+    assert_eq!(run.state.total_mass(), ball.total_mass());
+}
+
 /// The count `encode_copy_active_count` copies after the steps already submitted.
 fn active_count(dq: (&wgpu::Device, &wgpu::Queue), world: &World) -> u32 {
     let staging = dq.0.create_buffer(&wgpu::BufferDescriptor {

@@ -8,6 +8,9 @@ mod bodies;
 mod brush;
 mod exchange;
 mod inspect;
+mod rest;
+
+pub use rest::RunToRest;
 
 use std::sync::Arc;
 

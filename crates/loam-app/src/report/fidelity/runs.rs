@@ -74,36 +74,16 @@ pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
     Ok(s)
 }
 
-/// Runs `state` with `params` until two checks `CHECK_EVERY` steps apart see the same state and
-/// one step more leaves it as it is (a fixed point: it stays so), or `max_steps`, showing
-/// `observe` the steps run and the state at every check; returns the final state, the steps run
-/// to the check that found it settled, whether it settled and the wall ms per step. The state
-/// was already at rest at the check before that one.
-pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, mut observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
+/// Runs `state` with `params` to rest ([`World::run_to_rest`], a check every `CHECK_EVERY`
+/// steps), or `max_steps`, showing `observe` the steps run and the state at every check; returns
+/// the final state, the steps run to the check that found it settled (it was already at rest at
+/// the check before), whether it settled and the wall ms per step.
+pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut world = World::new(device, queue, gpu.pipelines.clone(), state, params)?;
-    let mut last = state.clone();
-    let mut steps = 0;
     let start = std::time::Instant::now();
-    while steps < max_steps {
-        world.step(device, queue, CHECK_EVERY);
-        steps += CHECK_EVERY;
-        let now = world.read_state(device, queue)?;
-        observe(steps, &now);
-        if now == last {
-            world.step(device, queue, 1);
-            let after = world.read_state(device, queue)?;
-            if after == now {
-                return Ok((now, steps, true, start.elapsed().as_secs_f64() * 1e3 / steps as f64));
-            }
-            // A cycle, not a rest: go on from the state one step on.
-            steps += 1;
-            last = after;
-            continue;
-        }
-        last = now;
-    }
-    Ok((last, steps, false, start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64))
+    let run = world.run_to_rest(device, queue, CHECK_EVERY, max_steps, observe)?;
+    Ok((run.state, run.steps, run.settled, start.elapsed().as_secs_f64() * 1e3 / run.steps.max(1) as f64))
 }
 
 /// A collapse of aspect ratio `aspect` from a cylinder of radius `r0`, with `params` (the sand
