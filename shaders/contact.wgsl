@@ -36,8 +36,10 @@ fn displacement(v: vec4<i32>, m: u32) -> vec3<i32> {
 // The mass displacement() and next_offset() move the voxel at s (velocity v, mass m) as: in the
 // sand model, sand below capacity that falls over nothing, or over sand that falls too, moves as
 // a full voxel does, by whole voxels vertically, so that a body below capacity falls whole
-// rather than spreading over two cells each step; sand that falls onto sand that does not, or
-// onto the floor or rock, keeps the fractional split that settles slopes.
+// rather than spreading over two cells each step; so does dust (below DUST_MASS) over any sand,
+// whose fractional parts would round to nothing and hold it in mid-air (dust falling so is no
+// reason for the sand above it to); other sand that falls onto sand that does not, or onto the
+// floor or rock, keeps the fractional split that settles slopes.
 fn moving_mass(s: vec3<i32>, v: vec4<i32>, m: u32) -> u32 {
     if !sand_model() || m >= MASS_ONE || v.y >= 0 {
         return m;
@@ -48,7 +50,7 @@ fn moving_mass(s: vec3<i32>, v: vec4<i32>, m: u32) -> u32 {
     }
     let mb = load_mass(b);
     let vb = load_i(velocity_in, b);
-    if mb == 0u || (mb < MASS_ONE && vb.y < 0 && vb.w > 0) {
+    if mb == 0u || m < DUST_MASS || (mb >= DUST_MASS && mb < MASS_ONE && vb.y < 0 && vb.w > 0) {
         return MASS_ONE;
     }
     return m;

@@ -56,6 +56,17 @@ impl std::fmt::Display for Model {
 /// stops dead.
 pub const SUPPORT_DEPTH: i32 = 8;
 
+/// Sand of less than this mass (16 units, 1/4096 of a voxel's capacity) that falls moves by whole
+/// voxels vertically over whatever lies below it (`moving_mass` in contact.wgsl), not only over
+/// nothing or over sand that falls too. The split's integer parts of so little round to nothing:
+/// a few units of sand falling onto sand that does not fall stayed where they were, step after
+/// step, while gravity's speed grew in them (until a third of a voxel a step), hovering for
+/// seconds and keeping their bricks awake (the dust a dragged body throws, examples/drag.rs).
+/// Dust that moves so does not pass whole motion on to the sand above it (only sand of
+/// DUST_MASS or more that falls by whole voxels does): otherwise sand settling on a flank above a
+/// crumb fell whole too, and columns came to rest 3-4° below their angle of repose.
+pub const DUST_MASS: u32 = MASS_ONE >> 12;
+
 /// Levels above and below a voxel that its column's local height counts (`loam.slope_heights`):
 /// the slope rule compares the sand of five-voxel column windows, so a surface one voxel thick
 /// and a buried step read the same.

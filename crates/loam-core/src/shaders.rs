@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use crate::model::{
     Model, ACC_WORDS, BRICK_COORD_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, MAX_BRICKS_PER_AXIS, SLOPE_WINDOW, DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS,
-    SUPPORT_DEPTH, WORKGROUP_EDGE,
+    SUPPORT_DEPTH, WORKGROUP_EDGE, DUST_MASS,
 };
 use crate::units::{FRAC_BITS, FRAC_HALF, FRAC_MASK, FRAC_ONE, MASS_ONE, VEL_ONE};
 
@@ -82,6 +82,7 @@ pub fn shared_constants() -> Vec<(&'static str, &'static str, i64)> {
         ("LOCAL_HEIGHT_BITS", "u32", LOCAL_HEIGHT_BITS as i64),
         ("PULL_LIMIT_BITS", "u32", PULL_LIMIT_BITS as i64),
         ("SUPPORT_DEPTH", "i32", SUPPORT_DEPTH as i64),
+        ("DUST_MASS", "u32", DUST_MASS as i64),
         ("HEIGHT_ONE", "u32", HEIGHT_ONE as i64),
         ("MASS_TO_HEIGHT", "u32", MASS_TO_HEIGHT as i64),
         ("GRADIENT_WEIGHTS", "i32", GRADIENT_WEIGHTS as i64),

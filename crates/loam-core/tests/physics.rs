@@ -413,6 +413,40 @@ fn in_the_sand_model_sand_below_capacity_falls_whole_and_leaves_no_trail() {
 }
 
 #[test]
+fn in_the_sand_model_dust_falls_onto_sand_at_rest_instead_of_hovering() {
+    // Three mass units (5e-5 of a voxel) dropped from rest just above a resting layer of density
+    // 0.5. Split into fractions, their parts round to nothing: before model::DUST_MASS they stayed
+    // in mid-air until gravity's speed in them passed a third of a voxel a step (about 120
+    // steps; the dust a dragged body throws hovered so for seconds). Moved by whole voxels, they
+    // fall the half voxel their centre needs in 19 steps and join the layer; then all rests.
+    let size = [8, 8, 8];
+    let mut state = State::new(size).unwrap();
+    state.add_box([0.0; 3], [7.0, 3.0, 7.0], 1.0).unwrap();
+    state.add_box([0.0, 4.0, 0.0], [7.0, 4.0, 7.0], 0.5).unwrap();
+    let (dust, below) = (state.index([4, 5, 4]), state.index([4, 4, 4]));
+    let mut mass = state.mass.clone();
+    mass[dust] = 3;
+    let state = State::from_fields(size, mass, state.velocity.clone()).unwrap();
+    let layer = state.mass[below];
+    let mut world = CpuWorld::new(state.clone(), SimParams::default()).unwrap();
+    let mut fell = None;
+    for n in 1..=40u32 {
+        world.step();
+        if world.state().mass[dust] == 0 {
+            fell = Some(n);
+            break;
+        }
+    }
+    let n = fell.expect("the dust has fallen within 40 steps");
+    assert!(n >= 15, "it falls as gravity moves it, not at once: step {n}");
+    assert_eq!(world.state().mass[below], layer + 3, "it joined the layer below");
+    let steps = run_to_rest(&mut world, 600);
+    let s = world.state();
+    assert_eq!(s.total_mass(), state.total_mass(), "mass exact");
+    assert!(s.velocity.iter().all(|v| *v == [0; 4]), "at rest after {steps} steps, velocity exactly 0");
+}
+
+#[test]
 fn in_the_sand_model_a_full_ball_taller_than_the_support_window_falls_whole() {
     // The drop scene's ball: full sand, radius 8, 17 levels, more than SUPPORT_DEPTH (8). In the
     // first step its upper half has eight full, still levels under it and rests while the lower

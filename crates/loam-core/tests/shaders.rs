@@ -180,7 +180,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     use loam_core::model as m;
     assert_eq!(m::MAX_BRICKS_PER_AXIS, 1 << m::BRICK_COORD_BITS);
     assert_eq!(m::HEIGHT_ONE << m::MASS_TO_HEIGHT, MASS_ONE, "heights are mass units over 2^MASS_TO_HEIGHT");
-    let rust: [(&str, i64); 23] = [
+    let rust: [(&str, i64); 24] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -196,6 +196,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("LOCAL_HEIGHT_BITS", m::LOCAL_HEIGHT_BITS as i64),
         ("PULL_LIMIT_BITS", m::PULL_LIMIT_BITS as i64),
         ("SUPPORT_DEPTH", loam_core::model::SUPPORT_DEPTH as i64),
+        ("DUST_MASS", m::DUST_MASS as i64),
         ("HEIGHT_ONE", m::HEIGHT_ONE as i64),
         ("MASS_TO_HEIGHT", m::MASS_TO_HEIGHT as i64),
         ("GRADIENT_WEIGHTS", m::GRADIENT_WEIGHTS as i64),

@@ -5,7 +5,7 @@
 //! WGSL.
 
 use super::common::*;
-use crate::model::SUPPORT_DEPTH;
+use crate::model::{DUST_MASS, SUPPORT_DEPTH};
 use crate::units::{FRAC_ONE, MASS_ONE};
 use crate::{Solid, StepUniforms};
 
@@ -24,7 +24,8 @@ pub(crate) fn displacement(u: &StepUniforms, k: i32, v: [i32; 4], m: u32) -> V3 
 
 /// `moving_mass` of contact.wgsl: the mass [`displacement`] and [`next_offset`] move the voxel at
 /// `s` as (sand below capacity falling over nothing, or over sand below capacity that falls by
-/// whole voxels, moves as a full voxel does, by whole voxels vertically).
+/// whole voxels, moves as a full voxel does, by whole voxels vertically; so does dust, below
+/// [`DUST_MASS`], falling over any sand, which is no reason for the sand above it to).
 pub(crate) fn moving_mass(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, s: V3, v: [i32; 4], m: u32) -> u32 {
     if !sand_model(u) || m >= MASS_ONE || v[1] >= 0 {
         return m;
@@ -34,7 +35,7 @@ pub(crate) fn moving_mass(u: &StepUniforms, (mass_in, velocity_in, solid): Input
         return m;
     }
     let (mb, vb) = (load_mass(mass_in, u, b), velocity_in[index(b, u.size)]);
-    if mb == 0 || (mb < MASS_ONE && vb[1] < 0 && vb[3] > 0) {
+    if mb == 0 || m < DUST_MASS || ((DUST_MASS..MASS_ONE).contains(&mb) && vb[1] < 0 && vb[3] > 0) {
         return MASS_ONE;
     }
     m
