@@ -64,7 +64,7 @@ pub const SUPPORT_DEPTH: i32 = 8;
 /// seconds and keeping their bricks awake (the dust a dragged body throws, examples/drag.rs).
 /// Dust that moves so does not pass whole motion on to the sand above it (only sand of
 /// DUST_MASS or more that falls by whole voxels does): otherwise sand settling on a flank above a
-/// crumb fell whole too, and columns came to rest 3-4° below their angle of repose.
+/// crumb fell whole too, and columns came to rest up to 4° below their angle of repose.
 pub const DUST_MASS: u32 = MASS_ONE >> 12;
 
 /// Levels above and below a voxel that its column's local height counts (`loam.slope_heights`):

@@ -418,7 +418,7 @@ fn in_the_sand_model_dust_falls_onto_sand_at_rest_instead_of_hovering() {
     // 0.5. Split into fractions, their parts round to nothing: before model::DUST_MASS they stayed
     // in mid-air until gravity's speed in them passed a third of a voxel a step (about 120
     // steps; the dust a dragged body throws hovered so for seconds). Moved by whole voxels, they
-    // fall the half voxel their centre needs in 19 steps and join the layer; then all rests.
+    // fall the half voxel their centre needs (about 19 steps) and join the layer; then all rests.
     let size = [8, 8, 8];
     let mut state = State::new(size).unwrap();
     state.add_box([0.0; 3], [7.0, 3.0, 7.0], 1.0).unwrap();
