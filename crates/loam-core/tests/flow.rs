@@ -4,10 +4,10 @@
 
 mod common;
 
-use common::{gpu, random_state};
+use common::{gpu, random_state, Rng};
 use loam_core::analysis::Deposit;
 use loam_core::cpu::CpuWorld;
-use loam_core::{Advection, Heuristic, Model, Reach, SimParams, State, World};
+use loam_core::{model, Advection, Heuristic, Model, Reach, SimParams, State, World};
 
 fn flow() -> SimParams {
     SimParams { flow: true, ..SimParams::default() }
@@ -71,6 +71,66 @@ fn flow_matches_the_cpu_bit_for_bit() {
             };
             for advection in [Advection::Gather, Advection::Scatter] {
                 lockstep(state, &params, advection, 8, 30, 30, &format!("flow, {name}, K={k}, h={heuristics}, repose {repose}, {advection:?}"));
+            }
+        }
+    }
+}
+
+/// Dust (under `model::DUST_MASS`) scattered over a half-full layer at rest, over a block below
+/// capacity that falls, over a rock shelf and over nothing, some of it moving: the branches of
+/// `moving_mass` (contact.wgsl) that random states seldom reach.
+fn dusty(seed: u64) -> State {
+    let size = [14, 16, 12];
+    let mut s = State::new(size).unwrap();
+    s.add_box([0.0, 0.0, 0.0], [13.0, 2.0, 11.0], 1.0).unwrap();
+    s.add_box([0.0, 3.0, 0.0], [13.0, 3.0, 11.0], 0.5).unwrap();
+    s.add_box([8.0, 8.0, 3.0], [11.0, 10.0, 7.0], 0.6).unwrap();
+    let mut rng = Rng::new(seed);
+    let shelf = |[x, y, _]: [u32; 3]| x < 4 && (7..=8).contains(&y);
+    let velocity: Vec<[f32; 3]> = (0..s.len())
+        .map(|i| match s.position(i) {
+            p if p[1] < 4 => [0.0; 3],
+            p if s.mass[i] != 0 && p[1] >= 8 => [0.0, -6.0, 0.0],
+            _ if rng.unit() < 0.5 => [rng.range(-3.0, 3.0), rng.range(-12.0, 1.0), rng.range(-3.0, 3.0)],
+            _ => [0.0; 3],
+        })
+        .collect();
+    s.set_velocities(&velocity).unwrap();
+    let mut mass = s.mass.clone();
+    let mut velocity = s.velocity.clone();
+    for i in 0..s.len() {
+        let p = s.position(i);
+        if mass[i] == 0 && p[1] >= 4 && !shelf(p) && rng.unit() < 0.3 {
+            mass[i] = 1 + (rng.unit() * (model::DUST_MASS - 1) as f32) as u32;
+        } else if mass[i] == 0 {
+            velocity[i] = [0; 4];
+        }
+    }
+    let mut s = State::from_fields(size, mass, velocity).unwrap();
+    s.set_rock_where(|p| shelf(p.map(|c| c as u32))).unwrap();
+    s
+}
+
+#[test]
+fn dust_matches_the_cpu_bit_for_bit_with_and_without_flow() {
+    if gpu().is_none() {
+        return;
+    }
+    let state = dusty(5);
+    let dust = |s: &State| (0..s.len()).filter(|&i| (1..model::DUST_MASS).contains(&s.mass[i]) && s.position(i)[1] >= 4).count();
+    let before = dust(&state);
+    // Of its 546 crumbs, 94 are still above the layer after 40 steps, with flow or without; 364 were
+    // without the dust rule (DUST_MASS set to 1).
+    assert!(before >= 200, "the state holds dust to move: {before} voxels");
+    for flow_on in [false, true] {
+        for (k, edge) in [(1, 4), (2, 8), (3, 4)] {
+            let params = SimParams { k: Reach::new(k).unwrap(), flow: flow_on, gravity: 9.81 * 4.0, ..SimParams::default() };
+            let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
+            cpu.step_n(40);
+            let after = dust(cpu.state());
+            assert!(after * 4 < before, "flow {flow_on}, K={k}: the dust fell ({before} voxels of it, {after} left above the layer)");
+            for advection in [Advection::Gather, Advection::Scatter] {
+                lockstep(&state, &params, advection, edge, 40, 20, &format!("dust, flow {flow_on}, K={k}, bricks of {edge}, {advection:?}"));
             }
         }
     }
