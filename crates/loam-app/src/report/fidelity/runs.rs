@@ -208,10 +208,14 @@ pub struct PouredHeap {
 pub const HEAP_RATE: f32 = 40.0;
 pub const HEAP_POUR_SPEED: f32 = 3.0;
 const HEAP_SOURCE_Y: f32 = 17.0;
+/// The most steps the pour may take. The source delivers about a quarter of [`HEAP_RATE`] here
+/// (1,200 voxels took 6,660 steps at 33°, 10.8 voxels/s; docs/fidelity.md, 2026-12-25: why is
+/// not traced), so the full plan's 4,800 steps would have stopped it near 900.
+const HEAP_MAX_POUR_STEPS: u32 = 20_000;
 
-/// Pours `voxels` from a 3 × 1 × 3 source [`HEAP_SOURCE_Y`] voxels above the floor at
+/// Pours `voxels` from a 3 × 1 × 3 source [`HEAP_SOURCE_Y`] voxels above the floor asked for
 /// [`HEAP_RATE`], in a grid wide enough for a cone at `repose` with room to spare, then removes
-/// the source and runs to rest.
+/// the source and runs to rest (for at most `max_steps`).
 pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u32) -> AppResult<PouredHeap> {
     use loam_core::{Exchange, Shape, Source};
     let tan = (repose as f64).to_radians().tan();
@@ -227,7 +231,7 @@ pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u
     let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
     let mut steps = 0;
     let mut poured = 0;
-    while steps < max_steps && poured < target {
+    while steps < max_steps.max(HEAP_MAX_POUR_STEPS) && poured < target {
         world.step(device, queue, CHECK_EVERY);
         steps += CHECK_EVERY;
         poured = world.exchanged(device, queue)?.poured;
