@@ -21,8 +21,8 @@ fn column(r0: f32, h0: f32, side: u32) -> State {
 }
 
 /// The CPU world and a GPU world with bricks of `edge`, stepped together, compared every
-/// `every` steps.
-fn lockstep(state: &State, params: &SimParams, advection: Advection, edge: u32, steps: u32, every: u32, what: &str) {
+/// `every` steps; returns the CPU's state at the end.
+fn lockstep(state: &State, params: &SimParams, advection: Advection, edge: u32, steps: u32, every: u32, what: &str) -> State {
     let (g, _lock) = gpu().expect("GPU");
     let (device, queue) = (&g.ctx.device, &g.ctx.queue);
     let mut world = World::with_brick_edge(device, queue, g.pipelines.clone(), state, params.clone(), edge).unwrap();
@@ -41,6 +41,7 @@ fn lockstep(state: &State, params: &SimParams, advection: Advection, edge: u32, 
             panic!("{what}, step {done}: first difference at {:?}: cpu {} {:?}, gpu {} {:?}", c.position(i), c.mass[i], c.velocity[i], gpu_state.mass[i], gpu_state.velocity[i]);
         }
     }
+    cpu.state().clone()
 }
 
 #[test]
@@ -125,12 +126,10 @@ fn dust_matches_the_cpu_bit_for_bit_with_and_without_flow() {
     for flow_on in [false, true] {
         for (k, edge) in [(1, 4), (2, 8), (3, 4)] {
             let params = SimParams { k: Reach::new(k).unwrap(), flow: flow_on, gravity: 9.81 * 4.0, ..SimParams::default() };
-            let mut cpu = CpuWorld::new(state.clone(), params.clone()).unwrap();
-            cpu.step_n(40);
-            let after = dust(cpu.state());
-            assert!(after * 4 < before, "flow {flow_on}, K={k}: the dust fell ({before} voxels of it, {after} left above the layer)");
             for advection in [Advection::Gather, Advection::Scatter] {
-                lockstep(&state, &params, advection, edge, 40, 20, &format!("dust, flow {flow_on}, K={k}, bricks of {edge}, {advection:?}"));
+                let end = lockstep(&state, &params, advection, edge, 40, 20, &format!("dust, flow {flow_on}, K={k}, bricks of {edge}, {advection:?}"));
+                let after = dust(&end);
+                assert!(after * 4 < before, "flow {flow_on}, K={k}: the dust fell ({before} voxels of it, {after} left above the layer)");
             }
         }
     }

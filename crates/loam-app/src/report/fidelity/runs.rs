@@ -231,7 +231,7 @@ pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u
     let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
     let mut steps = 0;
     let mut poured = 0;
-    while steps < max_steps.max(HEAP_MAX_POUR_STEPS) && poured < target {
+    while steps < HEAP_MAX_POUR_STEPS && poured < target {
         world.step(device, queue, CHECK_EVERY);
         steps += CHECK_EVERY;
         poured = world.exchanged(device, queue)?.poured;
