@@ -1,5 +1,5 @@
 //! Progress bars (`indicatif`), drawn on stderr only when it is a terminal: pipes, files and CI
-//! logs get nothing.
+//! logs get no bar (a report prints a line per item there instead: `report::Progress`).
 
 use std::io::IsTerminal as _;
 

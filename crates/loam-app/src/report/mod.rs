@@ -131,10 +131,14 @@ impl Progress {
         Self { name, bar, start: Instant::now() }
     }
 
-    /// Marks one item done and shows `what`.
+    /// Marks one item done and shows `what`; without a terminal (a log, CI) it prints a line
+    /// with the time instead, so that a long report in a log says where its time goes.
     pub fn tick(&self, what: &str) {
         self.bar.inc(1);
         self.note(what);
+        if !crate::progress::drawn() {
+            eprintln!("loam {}: {}/{} at {:.1} s: {what}", self.name, self.bar.position(), self.bar.length().unwrap_or(0), self.elapsed());
+        }
     }
 
     /// Shows `what` without counting.
