@@ -31,7 +31,8 @@ pub fn rock_section(r: &RockFigures) -> String {
 /// The silo table and its fits, against Beverloo (fidelity.md and silo.md).
 pub fn silo_section(set: &super::silo::SiloSet) -> String {
     let model = if set.flow { "sand model with flow" } else { "sand model" };
-    let mut s = String::from("\n## Silo discharge (rock)\n\nA flat-bottomed silo of rock (inner width 2.5 D, at least 10 voxels; a 2-voxel wall) with a round orifice of diameter D in its 2-voxel floor, filled 1.5 widths high with full sand and drained by a sink under a 6-voxel catch chamber; MODEL, heuristic 2, dt = 1/60 s. W is the mass flow while 95% to 70% of the sand remains in the silo (crossings interpolated between readbacks every 10 steps), in voxels of sand per second. Beverloo et al. (1961): W = 0.58 √g (D − 1.5)^2.5 for ρ = 1 and a grain of one voxel. Books: start + poured − drained = now at every readback.\n\n| D | width | fill | sand (voxels) | W (voxels/s) | Beverloo | W / Beverloo | t95 → t70 (s) | steps | books exact |\n|---|---|---|---|---|---|---|---|---|---|\n").replace("MODEL", model);
+    let until = format!("{:.0}", set.until * 100.0);
+    let mut s = String::from("\n## Silo discharge (rock)\n\nA flat-bottomed silo of rock (inner width 2.5 D, at least 10 voxels; a 2-voxel wall) with a round orifice of diameter D in its 2-voxel floor, filled 1.5 widths high with full sand and drained by a sink under a 6-voxel catch chamber; MODEL, heuristic 2, dt = 1/60 s. W is the mass flow while 95% to UNTIL% of the sand remains in the silo (crossings interpolated between readbacks every 10 steps), in voxels of sand per second. Beverloo et al. (1961): W = 0.58 √g (D − 1.5)^2.5 for ρ = 1 and a grain of one voxel. Books: start + poured − drained = now at every readback.\n\n| D | width | fill | sand (voxels) | W (voxels/s) | Beverloo | W / Beverloo | t95 → tUNTIL (s) | steps | books exact |\n|---|---|---|---|---|---|---|---|---|---|\n").replace("MODEL", model).replace("UNTIL", &until);
     for d in &set.silos {
         let bev = beverloo(d.d, d.gravity);
         s.push_str(&format!(
@@ -44,7 +45,7 @@ pub fn silo_section(set: &super::silo::SiloSet) -> String {
             bev,
             opt(d.rate.map(|w| w / bev), 2),
             opt(d.t95, 2),
-            opt(d.t70, 2),
+            opt(d.t_until, 2),
             d.steps,
             if d.books_exact { "yes" } else { "**no**" }
         ));
@@ -65,7 +66,7 @@ pub fn silo_section(set: &super::silo::SiloSet) -> String {
         s.push_str("\n(Three silos fit three parameters exactly: the full run's six orifices are the measurement.)\n");
     }
     for (what, d) in [("3× the fill", &set.tall), ("g / 4", &set.weak)] {
-        s.push_str(&format!("\nD = {}, {what}: {:.0} voxels of sand, W {} voxels/s, t95 → t70 {} → {} s, {} steps, books exact: {}.\n", d.d, d.start, opt(d.rate, 1), opt(d.t95, 2), opt(d.t70, 2), d.steps, if d.books_exact { "yes" } else { "**no**" }));
+        s.push_str(&format!("\nD = {}, {what}: {:.0} voxels of sand, W {} voxels/s, t95 → t{until} {} → {} s, {} steps, books exact: {}.\n", d.d, d.start, opt(d.rate, 1), opt(d.t95, 2), opt(d.t_until, 2), d.steps, if d.books_exact { "yes" } else { "**no**" }));
     }
     s
 }

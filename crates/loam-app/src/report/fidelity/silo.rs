@@ -24,11 +24,12 @@ pub struct Discharge {
     pub gravity: f64,
     /// Voxels of sand in the silo at the start.
     pub start: f64,
-    /// The discharge rate while 95% to 70% of the sand remains, voxels/s; None if it never got there.
+    /// The discharge rate while 95% to `SiloPlan::until` of the sand remains, voxels/s; None if
+    /// it never got there.
     pub rate: Option<f64>,
-    /// Seconds at which 95% and 70% remained.
+    /// Seconds at which 95% and `SiloPlan::until` remained.
     pub t95: Option<f64>,
-    pub t70: Option<f64>,
+    pub t_until: Option<f64>,
     pub steps: u32,
     /// start + poured − drained = now at every readback.
     pub books_exact: bool,
@@ -57,9 +58,10 @@ pub fn silo_params(g: f64) -> SimParams {
     SimParams { model: Model::Sand, gravity: g as f32, heuristics: vec![Heuristic::Spread], ..SimParams::default() }
 }
 
-/// Runs one discharge on the GPU until 70% of the sand remains in the silo, or `max_steps`
-/// (with `flow`, the sand model's flow with inertia).
-pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, max_steps: u32) -> AppResult<Discharge> {
+/// Runs one discharge on the GPU until the fraction `until` of the sand remains in the silo, or
+/// `max_steps` (with `flow`, the sand model's flow with inertia).
+#[allow(clippy::too_many_arguments)]
+pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, until: f64, max_steps: u32) -> AppResult<Discharge> {
     let (state, exchange, floor) = silo(d, width, fill)?;
     let params = SimParams { flow, ..silo_params(g) };
     let dt = params.dt as f64;
@@ -68,10 +70,10 @@ pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, m
     world.set_exchange(device, exchange)?;
     let in_silo = |s: &State| -> u64 { (0..s.len()).filter(|&i| s.position(i)[1] >= floor).map(|i| s.mass[i] as u64).sum() };
     let start = in_silo(&state) as f64;
-    let (mut t95, mut t70) = (None, None);
+    let (mut t95, mut t_until) = (None, None);
     let (mut steps, mut books_exact) = (0, true);
     let mut last = (0.0, 1.0);
-    while steps < max_steps && t70.is_none() {
+    while steps < max_steps && t_until.is_none() {
         world.step(device, queue, READ_EVERY);
         steps += READ_EVERY;
         let now = world.read_state(device, queue)?;
@@ -83,13 +85,13 @@ pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, m
         if t95.is_none() && f <= 0.95 {
             t95 = Some(cross(0.95));
         }
-        if f <= 0.70 {
-            t70 = Some(cross(0.70));
+        if f <= until {
+            t_until = Some(cross(until));
         }
         last = (t, f);
     }
-    let rate = t95.zip(t70).map(|(a, b)| 0.25 * start / loam_core::units::MASS_ONE as f64 / (b - a));
-    Ok(Discharge { d, width, fill, gravity: g, start: start / loam_core::units::MASS_ONE as f64, rate, t95, t70, steps, books_exact })
+    let rate = t95.zip(t_until).map(|(a, b)| (0.95 - until) * start / loam_core::units::MASS_ONE as f64 / (b - a));
+    Ok(Discharge { d, width, fill, gravity: g, start: start / loam_core::units::MASS_ONE as f64, rate, t95, t_until, steps, books_exact })
 }
 
 /// The silos a report drains: orifice diameters, the one whose fill height and gravity vary,
@@ -99,18 +101,21 @@ pub struct SiloPlan {
     pub orifices: Vec<f64>,
     pub varied_orifice: f64,
     pub max_steps: u32,
+    /// The fraction of the sand left that ends each discharge's measured window (from 95%).
+    pub until: f64,
     /// The sand model's flow with inertia (`SimParams::flow`).
     pub flow: bool,
 }
 
 impl SiloPlan {
-    /// The quick run: D = 4, 5 and 6 (three points fit three parameters exactly); the full one:
-    /// D = 4 to 16 (issue 17's range), the fill and gravity varied at D = 8.
+    /// The quick run: D = 4, 5 and 6 (three points fit three parameters exactly), W while 95% to
+    /// 85% remains (the test command runs it: the silos were most of its time at 70%); the full
+    /// one: D = 4 to 16 (issue 17's range), the fill and gravity varied at D = 8, W from 95% to 70%.
     pub fn new(quick: bool) -> Self {
         if quick {
-            Self { orifices: vec![4.0, 5.0, 6.0], varied_orifice: 4.0, max_steps: 3000, flow: false }
+            Self { orifices: vec![4.0, 5.0, 6.0], varied_orifice: 4.0, max_steps: 3000, until: 0.85, flow: false }
         } else {
-            Self { orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0], varied_orifice: 8.0, max_steps: 12000, flow: false }
+            Self { orifices: vec![4.0, 6.0, 8.0, 10.0, 12.0, 16.0], varied_orifice: 8.0, max_steps: 12000, until: 0.70, flow: false }
         }
     }
 
@@ -149,6 +154,8 @@ pub struct SiloSet {
     pub weak: Discharge,
     /// Whether the sand flowed with inertia.
     pub flow: bool,
+    /// The fraction of the sand left that ended each measured window.
+    pub until: f64,
 }
 
 impl SiloSet {
@@ -165,27 +172,27 @@ pub fn discharges(gpu: &Gpu, plan: &SiloPlan, progress: &Progress) -> AppResult<
     for &d in &plan.orifices {
         progress.note(&format!("silo D = {d}: discharging"));
         let w = silo_width(d);
-        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, steps)?;
+        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, plan.until, steps)?;
         progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
         silos.push(run);
     }
     let d = plan.varied_orifice;
     let w = silo_width(d);
     progress.note(&format!("silo D = {d}, 3x the fill"));
-    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan.flow, 3 * steps)?;
+    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan.flow, plan.until, 3 * steps)?;
     progress.tick("silo, 3x the fill");
     progress.note(&format!("silo D = {d}, g / 4"));
-    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan.flow, 3 * steps)?;
+    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan.flow, plan.until, 3 * steps)?;
     progress.tick("silo, g / 4");
     let base = match silos.iter().find(|s| s.d == d) {
         Some(s) => s.clone(),
         None => {
-            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, steps)?;
+            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, plan.until, steps)?;
             progress.tick(&format!("silo D = {d}"));
             run
         }
     };
-    Ok(SiloSet { silos, base, tall, weak, flow: plan.flow })
+    Ok(SiloSet { silos, base, tall, weak, flow: plan.flow, until: plan.until })
 }
 
 /// Arguments of `loam report silo`.
