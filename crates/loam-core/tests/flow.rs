@@ -59,8 +59,11 @@ fn flow_matches_the_cpu_bit_for_bit() {
     shelf.set_rock_where(|[x, y, z]| (y < 3.0 && x > 13.0) || (x > 16.0 && z < 12.0 && y < 12.0)).unwrap();
     let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block), ("tall column", tall), ("column by rock", shelf)];
     let variants = [(1, "1", 33.0), (2, "2,1", 25.0), (3, "3", 40.0)];
-    for (name, state) in &states {
-        for &(k, heuristics, repose) in &variants {
+    // Each state with each variant, gather and scatter taking turns (every state and every K
+    // meets both): the full product was the longest test of the command (408 s on GL).
+    for (i, (name, state)) in states.iter().enumerate() {
+        for (j, &(k, heuristics, repose)) in variants.iter().enumerate() {
+            let advection = [Advection::Gather, Advection::Scatter][(i + j) % 2];
             let params = SimParams {
                 k: Reach::new(k).unwrap(),
                 heuristics: Heuristic::parse_sequence(heuristics).unwrap(),
@@ -70,9 +73,7 @@ fn flow_matches_the_cpu_bit_for_bit() {
                 repose,
                 ..flow()
             };
-            for advection in [Advection::Gather, Advection::Scatter] {
-                lockstep(state, &params, advection, 8, 30, 30, &format!("flow, {name}, K={k}, h={heuristics}, repose {repose}, {advection:?}"));
-            }
+            lockstep(state, &params, advection, 8, 30, 30, &format!("flow, {name}, K={k}, h={heuristics}, repose {repose}, {advection:?}"));
         }
     }
 }
@@ -204,16 +205,18 @@ fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
     assert!(top(&flowed) < 0.8 * top(&still), "and leaves a flatter deposit: {:.2} against {:.2}", top(&flowed), top(&still));
 }
 
-/// With flow a tall column runs out as Lube et al. (2004) say: a = 4, R0 = 8, the front (the
+/// With flow a tall column runs out as Lube et al. (2004) say: a = 4, R0 = 6, the front (the
 /// outer edge of the outermost ring whose mean height exceeds 0.25 voxel) within ±30% of
-/// 1.6 a^0.5, at rest by 10 τ. Measured (lavapipe): 3.42 R0 against 3.17 (1.08), at rest by
-/// 2.8 τ; with the pull's window at 8 levels instead of DEEP_WINDOW = 15, 2.20 (0.69).
+/// 1.6 a^0.5, at rest by 10 τ. Measured (lavapipe, `examples/collapse.rs`): 3.52 R0 against
+/// 3.21 (1.10), at rest by 2.24 τ; at R0 = 8 (the fidelity report's; this test's until it cost
+/// 4 minutes of the test command on GL) 3.42 R0 (1.08), at rest by 2.8 τ, and with the pull's
+/// window at 8 levels instead of DEEP_WINDOW = 15, 2.20 (0.69).
 #[test]
 fn with_flow_a_tall_column_runs_out_within_30_percent_of_lubes_law() {
     if gpu().is_none() {
         return;
     }
-    let (r0, h0) = (8.0, 32.0);
+    let (r0, h0) = (6.0, 24.0);
     let lube = 1.6 * (h0 as f64 / r0 as f64).sqrt();
     let start = column(r0, h0, 2 * (r0 as u32 * 7 + 2));
     let tau_steps = (h0 as f64 / 9.81).sqrt() * 60.0;
