@@ -60,7 +60,8 @@ fn flow_matches_the_cpu_bit_for_bit() {
     let states = [("random", random_state([12, 14, 10], 8, 0.45, 40.0)), ("falling block", block), ("tall column", tall), ("column by rock", shelf)];
     let variants = [(1, "1", 33.0), (2, "2,1", 25.0), (3, "3", 40.0)];
     // Each state with each variant, gather and scatter taking turns (every state and every K
-    // meets both): the full product was the longest test of the command (408 s on GL).
+    // meets both): the full product was the longest test of the command (408 s on GL, another
+    // run beside it).
     for (i, (name, state)) in states.iter().enumerate() {
         for (j, &(k, heuristics, repose)) in variants.iter().enumerate() {
             let advection = [Advection::Gather, Advection::Scatter][(i + j) % 2];
@@ -208,8 +209,8 @@ fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
 /// With flow a tall column runs out as Lube et al. (2004) say: a = 4, R0 = 6, the front (the
 /// outer edge of the outermost ring whose mean height exceeds 0.25 voxel) within ±30% of
 /// 1.6 a^0.5, at rest by 10 τ. Measured (lavapipe, `examples/collapse.rs`): 3.52 R0 against
-/// 3.21 (1.10), at rest by 2.24 τ; at R0 = 8 (the fidelity report's; this test's until it cost
-/// 4 minutes of the test command on GL) 3.42 R0 (1.08), at rest by 2.8 τ, and with the pull's
+/// 3.21 (1.10), at rest by 2.24 τ; at R0 = 8 (the fidelity report's; this test's until it took
+/// 230 s of the test command on GL, another run beside it) 3.42 R0 (1.08), at rest by 2.8 τ, and with the pull's
 /// window at 8 levels instead of DEEP_WINDOW = 15, 2.20 (0.69).
 #[test]
 fn with_flow_a_tall_column_runs_out_within_30_percent_of_lubes_law() {

@@ -58,11 +58,11 @@ pub fn silo_params(g: f64) -> SimParams {
     SimParams { model: Model::Sand, gravity: g as f32, heuristics: vec![Heuristic::Spread], ..SimParams::default() }
 }
 
-/// Runs one discharge on the GPU until the fraction `until` of the sand remains in the silo, or
-/// `max_steps` (with `flow`, the sand model's flow with inertia).
-#[allow(clippy::too_many_arguments)]
-pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, flow: bool, until: f64, max_steps: u32) -> AppResult<Discharge> {
+/// Runs one discharge on the GPU until the fraction `plan.until` of the sand remains in the
+/// silo, or `max_steps` (with `plan.flow`, the sand model's flow with inertia).
+pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, plan: &SiloPlan, max_steps: u32) -> AppResult<Discharge> {
     let (state, exchange, floor) = silo(d, width, fill)?;
+    let (flow, until) = (plan.flow, plan.until);
     let params = SimParams { flow, ..silo_params(g) };
     let dt = params.dt as f64;
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
@@ -172,22 +172,22 @@ pub fn discharges(gpu: &Gpu, plan: &SiloPlan, progress: &Progress) -> AppResult<
     for &d in &plan.orifices {
         progress.note(&format!("silo D = {d}: discharging"));
         let w = silo_width(d);
-        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, plan.until, steps)?;
+        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan, steps)?;
         progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
         silos.push(run);
     }
     let d = plan.varied_orifice;
     let w = silo_width(d);
     progress.note(&format!("silo D = {d}, 3x the fill"));
-    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan.flow, plan.until, 3 * steps)?;
+    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan, 3 * steps)?;
     progress.tick("silo, 3x the fill");
     progress.note(&format!("silo D = {d}, g / 4"));
-    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan.flow, plan.until, 3 * steps)?;
+    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan, 3 * steps)?;
     progress.tick("silo, g / 4");
     let base = match silos.iter().find(|s| s.d == d) {
         Some(s) => s.clone(),
         None => {
-            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan.flow, plan.until, steps)?;
+            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan, steps)?;
             progress.tick(&format!("silo D = {d}"));
             run
         }
