@@ -119,7 +119,8 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool) -> loam_core::Result<()> 
         let c = side as f32 / 2.0 - 0.5;
         let params = SimParams { repose, flow, ..SimParams::default() };
         let mut world = World::new(device, queue, pipelines.clone(), &State::new([side, SOURCE_Y as u32 + 3, side])?, params)?;
-        let source = Source { region: Shape::Box { min: [c - 1.0, SOURCE_Y, c - 1.0], max: [c + 1.0, SOURCE_Y, c + 1.0] }, rate: 40.0, velocity: [0.0, -3.0, 0.0] };
+        // The report's source (loam-app report/fidelity/runs.rs): 4 × 1 × 4 voxels, 40 voxels/s.
+        let source = Source { region: Shape::Box { min: [c - 1.5, SOURCE_Y, c - 1.5], max: [c + 1.5, SOURCE_Y, c + 1.5] }, rate: 40.0, velocity: [0.0, -4.0, 0.0] };
         world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
         let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
         let mut steps = 0;

@@ -3,7 +3,9 @@
 // gain or lose (a sphere, weighted towards its centre: stroke.rs); this kernel applies them
 // against the state: pouring never fills a voxel beyond its capacity, digging never takes more
 // than a voxel holds, and soil that appears in an empty voxel takes the stroke's velocity (0 for
-// a brush: at rest), soil that empties one leaves it at rest. Sources and sinks are strokes a
+// a brush: at rest); poured onto sand, it joins the sand's momentum, mass-weighted (so a source's
+// stream leaves at the source's speed however full its voxels are); soil that empties one leaves
+// it at rest. Sources and sinks are strokes a
 // world applies every step (exchange.rs). It counts the mass
 // it moved exactly (64-bit, from two u32 atomics) and marks the bricks it changed, so they wake.
 
@@ -15,7 +17,7 @@ struct BrushUniforms {
     // Voxels of the box per axis.
     extent: vec3<u32>,
     _pad: u32,
-    // The velocity of sand poured into an empty voxel (a source's; 0 for the brush).
+    // The velocity of the sand poured (a source's; 0 for the brush).
     velocity: vec4<i32>,
 };
 
@@ -42,6 +44,13 @@ fn count_moved(at: u32, n: u32) {
     atomicAdd(&moved[at + 1u], select(0u, 1u, old > 0xFFFFFFFFu - n));
 }
 
+// One axis of the velocity of m units at v joined by add units poured at s: their momentum over
+// their mass, truncated toward zero (cpu/brush.rs: poured_velocity).
+fn poured_velocity(m: u32, v: i32, add: u32, s: i32) -> i32 {
+    let sum = add_wide(momentum(m, v), momentum(add, s));
+    return mean_of(sum.x, sum.y, m + add);
+}
+
 @compute @workgroup_size(WORKGROUP_EDGE, WORKGROUP_EDGE, WORKGROUP_EDGE)
 fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
     if any(gid >= stroke.extent) {
@@ -61,6 +70,10 @@ fn brush(@builtin(global_invocation_id) gid: vec3<u32>) {
         if add > 0u {
             if m == 0u {
                 v = stroke.velocity;
+            } else {
+                // Poured onto sand: the two momenta, mass-weighted.
+                let s = stroke.velocity;
+                v = vec4<i32>(poured_velocity(m, v.x, add, s.x), poured_velocity(m, v.y, add, s.y), poured_velocity(m, v.z, add, s.z), v.w);
             }
             m += add;
             count_moved(0u, add);

@@ -302,7 +302,23 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
         s.max_density,
         s.max_speed
     );
+    if let Some(note) = shortfall(&start, steps, ex.poured) {
+        eprintln!("{note}");
+    }
     Ok(())
+}
+
+/// A line when the sources poured less than `steps` of their rates ask for: a source fills its
+/// voxels only up to capacity, so a stream can carry at most its open voxels × its speed.
+fn shortfall(start: &WorldFile, steps: u32, poured: u64) -> Option<String> {
+    let per_step: u64 = start.exchange.sources.iter().map(|s| loam_core::exchange::units_per_step(s.rate, start.params.dt)).sum();
+    let asked = per_step * u64::from(steps);
+    (poured < asked).then(|| {
+        format!(
+            "loam: the sources poured {:.1}% of what their rates ask for ({poured} of {asked} units): a source fills its voxels only up to capacity, so it pours at most its open voxels × its speed a second (give it more voxels or speed)",
+            100.0 * poured as f64 / asked as f64
+        )
+    })
 }
 
 /// Fails early when an output's folder does not exist, before any work is done.

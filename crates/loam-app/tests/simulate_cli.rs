@@ -235,6 +235,20 @@ fn simulate_takes_rock_and_keeps_the_books_of_sources_and_sinks() {
     }
     let last = rows.last().unwrap();
     assert!(last["poured_units"].as_u64().unwrap() > 0 && last["drained_units"].as_u64().unwrap() > 0, "{last}");
+    // Never more than asked; less, and the run says so (here the stream's lower layer fills
+    // for a few steps as the falling sand gathers into whole voxels).
+    let asked = 60 * loam_core::exchange::units_per_step(30.0, 1.0 / 60.0);
+    let poured = last["poured_units"].as_u64().unwrap();
+    assert!(poured <= asked, "{poured} poured, {asked} asked");
+    assert_eq!(String::from_utf8_lossy(&out.stderr).contains("loam: the sources poured"), poured < asked, "{}", String::from_utf8_lossy(&out.stderr));
+    // One voxel asked for 30 voxels/s cannot pass it: the run says so, in a line of its own.
+    let narrow = d.join("narrow.toml");
+    std::fs::write(&narrow, "size = [8, 12, 8]\n[[source]]\nkind = \"box\"\nmin = [4, 9, 4]\nmax = [4, 9, 4]\nrate = 30\n").unwrap();
+    let out = loam().args(["simulate", "--backend", "cpu", "--steps", "30", "--scene"]).arg(&narrow).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let note = err.lines().find(|l| l.starts_with("loam: the sources poured")).unwrap_or_else(|| panic!("no note of the shortfall: {err}"));
+    assert!(note.contains("% of what their rates ask for") && note.contains(&format!("of {} units", 30 * loam_core::exchange::units_per_step(30.0, 1.0 / 60.0))), "{note}");
     // A negative rate and an unknown material: one line each.
     for (bad, expect) in [
         ("size = [8, 8, 8]\n[[source]]\nkind = \"sphere\"\ncentre = [4, 4, 4]\nradius = 1\nrate = -3\n", "rate -3"),

@@ -19,7 +19,8 @@ pub struct Source {
     pub region: Shape,
     /// Voxels of sand (capacities) per second.
     pub rate: f32,
-    /// The velocity of the sand it pours into empty voxels, voxels per second.
+    /// The velocity of the sand it pours, voxels per second: an empty voxel takes it, sand
+    /// already there joins it mass-weighted.
     pub velocity: [f32; 3],
 }
 

@@ -27,8 +27,9 @@ pub struct Stroke {
     pub extent: [u32; 3],
     /// Mass units per voxel of the box, x fastest: at most the amount asked, less towards the rim.
     pub amounts: Vec<u32>,
-    /// The velocity (velocity units) of sand poured into an empty voxel: 0 for a brush, a
-    /// source's own velocity ([`crate::exchange::Source`]).
+    /// The velocity (velocity units) of the sand poured: 0 for a brush, a source's own
+    /// ([`crate::exchange::Source`]). An empty voxel takes it; sand already there joins it
+    /// mass-weighted (momentum is kept).
     pub velocity: [i32; 3],
 }
 

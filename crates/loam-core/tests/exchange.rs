@@ -67,3 +67,19 @@ fn a_source_pours_its_rate_while_it_has_room() {
     assert!(cpu.set_exchange(Exchange { sources: vec![], sinks: vec![Sink { min: [0, 0, 0], max: [12, 0, 0] }] }).is_err());
     assert_eq!(cpu.exchanged().poured, 10 * per_step, "the counters are kept");
 }
+
+#[test]
+fn a_source_whose_stream_can_carry_its_rate_pours_all_of_it() {
+    // The report's heap source: 4 × 1 × 4 voxels at 4 voxels/s down pass up to 64 voxels/s at
+    // capacity; asked 40, its voxels never fill, so every step pours exactly rate × dt, for as
+    // long as the heap below keeps clear of it (300 steps: 200 voxels on a 16 × 16 floor).
+    let state = State::new([16, 20, 16]).unwrap();
+    let source = Source { region: Shape::Box { min: [6.0, 17.0, 6.0], max: [9.0, 17.0, 9.0] }, rate: 40.0, velocity: [0.0, -4.0, 0.0] };
+    let params = SimParams::default();
+    let mut cpu = CpuWorld::new(state, params.clone()).unwrap();
+    cpu.set_exchange(Exchange { sources: vec![source], sinks: vec![] }).unwrap();
+    cpu.step_n(300);
+    let per_step = loam_core::exchange::units_per_step(40.0, params.dt);
+    assert_eq!(cpu.exchanged().poured, 300 * per_step, "all that was asked for");
+    assert_eq!(cpu.state().total_mass(), 300 * per_step, "and all of it there");
+}

@@ -22,15 +22,6 @@ fn add_wide_atomic(acc: &mut [u32], at: usize, v: [u32; 2]) {
     }
 }
 
-fn momentum(part: u32, v: i32) -> [u32; 2] {
-    let p = mul_wide(part, v.unsigned_abs());
-    if v >= 0 {
-        return p;
-    }
-    let lo = (!p[0]).wrapping_add(1);
-    [lo, (!p[1]).wrapping_add(u32::from(lo == 0))]
-}
-
 fn add_part(acc: &mut [u32], u: &StepUniforms, t: V3, part: u32, v: V3, offset: u32) {
     let at = index(t, u.size) * ACC_WORDS;
     acc[at] = acc[at].wrapping_add(part);
@@ -100,18 +91,6 @@ fn send_part(u: &StepUniforms, (mass_in, velocity_in, solid): Inputs<'_>, acc: &
     } else {
         add_part(acc, u, t, part, v, offset);
     }
-}
-
-fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
-    if total == 0 {
-        return 0;
-    }
-    if hi >> 31 == 0 {
-        return div_wide([lo, hi], total) as i32;
-    }
-    let nlo = (!lo).wrapping_add(1);
-    let nhi = (!hi).wrapping_add(u32::from(nlo == 0));
-    -(div_wide([nlo, nhi], total) as i32)
 }
 
 /// `resolve` over the whole grid: the sums into mass and velocity (with gravity and, in the sand

@@ -1,5 +1,6 @@
 //! CPU port of `shaders/brush.wgsl` (`loam.brush`): the same edit of the state, bit for bit.
 
+use super::common::{add_wide, mean_of, momentum};
 use crate::stroke::{Moved, Stroke};
 use crate::units::MASS_ONE;
 use crate::State;
@@ -33,6 +34,12 @@ pub fn brush_fields(stroke: &Stroke, size: [u32; 3], mass: &mut [u32], mut veloc
                 let (new, fresh) = if stroke.pour {
                     let add = amount.min(MASS_ONE.saturating_sub(m));
                     moved.poured += add as u64;
+                    if let (true, Some(v)) = (m > 0 && add > 0, velocity.as_deref_mut()) {
+                        // Poured onto sand: the two momenta, mass-weighted.
+                        let (w, s) = (v[i], stroke.velocity);
+                        let mix = |a: usize| poured_velocity(m, w[a], add, s[a]);
+                        v[i] = [mix(0), mix(1), mix(2), w[3]];
+                    }
                     (m + add, m == 0 && add > 0)
                 } else {
                     let take = amount.min(m);
@@ -49,4 +56,39 @@ pub fn brush_fields(stroke: &Stroke, size: [u32; 3], mass: &mut [u32], mut veloc
         }
     }
     moved
+}
+
+/// One axis of the velocity of `m` units at `v` joined by `add` units poured at `s`: their
+/// momentum over their mass, truncated toward zero (`poured_velocity` in `shaders/brush.wgsl`).
+pub(crate) fn poured_velocity(m: u32, v: i32, add: u32, s: i32) -> i32 {
+    let sum = add_wide(momentum(m, v), momentum(add, s));
+    mean_of(sum[0], sum[1], m + add)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::VEL_ONE;
+
+    #[test]
+    fn sand_poured_onto_sand_keeps_the_momentum_of_both() {
+        let mut state = State::new([3, 3, 3]).unwrap();
+        let (half, quarter) = (MASS_ONE / 2, MASS_ONE / 4);
+        let (a, b) = (state.index([1, 1, 1]), state.index([0, 0, 0]));
+        state.mass[a] = half;
+        state.velocity[a] = [VEL_ONE, -2 * VEL_ONE, 0, 7];
+        // Half a voxel at (1, -2, 0) joined by a quarter at (-2, -5, 3): momentum (0, -2.25, 0.75)
+        // over three quarters; the fourth word is the sand's own and stays.
+        let mut amounts = vec![0; 27];
+        amounts[a] = quarter;
+        amounts[b] = quarter;
+        let velocity = [-2 * VEL_ONE, -5 * VEL_ONE, 3 * VEL_ONE];
+        let stroke = Stroke { pour: true, origin: [0; 3], extent: [3; 3], amounts, velocity };
+        let moved = brush(&stroke, &mut state);
+        assert_eq!(moved.poured, 2 * quarter as u64);
+        assert_eq!(state.mass[a], half + quarter);
+        assert_eq!(state.velocity[a], [0, -3 * VEL_ONE, VEL_ONE, 7]);
+        // An empty voxel takes the stroke's velocity as it is.
+        assert_eq!(state.velocity[b], [velocity[0], velocity[1], velocity[2], 0]);
+    }
 }

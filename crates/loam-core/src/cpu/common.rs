@@ -148,6 +148,29 @@ pub(crate) fn weighted_mean(pos: [u32; 2], neg: [u32; 2], total: u32) -> i32 {
     -(div_wide(sub_wide(neg, pos), total) as i32)
 }
 
+/// `part * v` as a 64-bit two's-complement pair (lo, hi).
+pub(crate) fn momentum(part: u32, v: i32) -> [u32; 2] {
+    let p = mul_wide(part, v.unsigned_abs());
+    if v >= 0 {
+        return p;
+    }
+    let lo = (!p[0]).wrapping_add(1);
+    [lo, (!p[1]).wrapping_add(u32::from(lo == 0))]
+}
+
+/// `(lo, hi) / total` truncated toward zero, for a 64-bit two's-complement sum.
+pub(crate) fn mean_of(lo: u32, hi: u32, total: u32) -> i32 {
+    if total == 0 {
+        return 0;
+    }
+    if hi >> 31 == 0 {
+        return div_wide([lo, hi], total) as i32;
+    }
+    let nlo = (!lo).wrapping_add(1);
+    let nhi = (!hi).wrapping_add(u32::from(nlo == 0));
+    -(div_wide([nlo, nhi], total) as i32)
+}
+
 /// Row-major voxel index, x fastest: the layout of every CPU field and of texture readbacks.
 pub(crate) fn index(p: V3, size: [u32; 3]) -> usize {
     (p[0] as usize) + size[0] as usize * ((p[1] as usize) + size[1] as usize * p[2] as usize)

@@ -149,7 +149,7 @@ fn cost_section(costs: &[Cost]) -> String {
 
 /// The angle of repose on heaps poured from a source: the sand model's and with flow.
 pub fn heap_section(heaps: &[PouredHeap]) -> String {
-    let mut s = format!("\n### Heaps poured from a source\n\nSand poured from a 3 × 1 × 3 source 17 voxels above the floor (the sources of `World::set_exchange`) asked for {} voxels/s at {} voxels/s down (it delivers about a quarter of that: docs/fidelity.md, 2026-12-25), then run to rest; steps count the pour and the rest; the flank as above. Target: within ±2° of `--repose`.\n\n| --repose | flow | poured (voxels) | flank | error | within ±2° | top | foot | steps | poured mass all there | at rest, every speed 0 |\n|---|---|---|---|---|---|---|---|---|---|---|\n", super::runs::HEAP_RATE, super::runs::HEAP_POUR_SPEED);
+    let mut s = format!("\n### Heaps poured from a source\n\nSand poured from a 4 × 1 × 4 source 17 voxels above the floor (the sources of `World::set_exchange`) at {} voxels/s, {} voxels/s down, then run to rest; steps count the pour and the rest; the flank as above. Target: within ±2° of `--repose`.\n\n| --repose | flow | poured (voxels) | flank | error | within ±2° | top | foot | steps | poured mass all there | at rest, every speed 0 |\n|---|---|---|---|---|---|---|---|---|---|---|\n", super::runs::HEAP_RATE, super::runs::HEAP_POUR_SPEED);
     for h in heaps {
         let err = h.flank.map(|f| f - h.repose as f64);
         s.push_str(&format!(

@@ -204,16 +204,21 @@ pub struct PouredHeap {
     pub voxels: f64,
 }
 
-/// The source's rate (voxels per second), the speed it pours at (down) and its height.
+/// The source's rate (voxels per second), the speed it pours at (down) and its height. Its
+/// 4 × 1 × 4 voxels at 4 voxels/s pass up to 64 voxels/s below capacity, so it pours all 40 it is
+/// asked for (docs/fidelity.md, 2026-12-25: a 2 × 1 × 2 source at 3 voxels/s, at most 12,
+/// delivered 10.8).
 pub const HEAP_RATE: f32 = 40.0;
-pub const HEAP_POUR_SPEED: f32 = 3.0;
+pub const HEAP_POUR_SPEED: f32 = 4.0;
 const HEAP_SOURCE_Y: f32 = 17.0;
-/// The most steps the pour may take. The source delivers about a quarter of [`HEAP_RATE`] here
-/// (1,200 voxels took 6,660 steps at 33°, 10.8 voxels/s; docs/fidelity.md, 2026-12-25: why is
-/// not traced), so the full plan's 4,800 steps would have stopped it near 900.
-const HEAP_MAX_POUR_STEPS: u32 = 20_000;
+/// Half the side of the source's square, voxels (about the grid's centre, between voxels).
+const HEAP_SOURCE_HALF: f32 = 1.5;
+/// The most steps the pour may take: three times what the rate asks for.
+fn heap_max_pour_steps(voxels: f64, dt: f32) -> u32 {
+    (3.0 * voxels / HEAP_RATE as f64 / dt as f64).ceil() as u32
+}
 
-/// Pours `voxels` from a 3 × 1 × 3 source [`HEAP_SOURCE_Y`] voxels above the floor asked for
+/// Pours `voxels` from a 4 × 1 × 4 source [`HEAP_SOURCE_Y`] voxels above the floor at
 /// [`HEAP_RATE`], in a grid wide enough for a cone at `repose` with room to spare, then removes
 /// the source and runs to rest (for at most `max_steps`).
 pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u32) -> AppResult<PouredHeap> {
@@ -226,12 +231,14 @@ pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u
     let params = SimParams { repose, flow, ..SimParams::default() };
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut world = World::new(device, queue, gpu.pipelines.clone(), &state, params.clone())?;
-    let source = Source { region: Shape::Box { min: [c - 1.0, HEAP_SOURCE_Y, c - 1.0], max: [c + 1.0, HEAP_SOURCE_Y, c + 1.0] }, rate: HEAP_RATE, velocity: [0.0, -HEAP_POUR_SPEED, 0.0] };
+    let h = HEAP_SOURCE_HALF;
+    let source = Source { region: Shape::Box { min: [c - h, HEAP_SOURCE_Y, c - h], max: [c + h, HEAP_SOURCE_Y, c + h] }, rate: HEAP_RATE, velocity: [0.0, -HEAP_POUR_SPEED, 0.0] };
     world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
     let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
     let mut steps = 0;
     let mut poured = 0;
-    while steps < HEAP_MAX_POUR_STEPS && poured < target {
+    let max_pour = heap_max_pour_steps(voxels, params.dt);
+    while steps < max_pour && poured < target {
         world.step(device, queue, CHECK_EVERY);
         steps += CHECK_EVERY;
         poured = world.exchanged(device, queue)?.poured;
