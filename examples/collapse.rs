@@ -6,9 +6,9 @@
 //! `cargo run --release -p loam-core --example collapse -- [R0] [a,a,...] [--flow] [--repose DEG]`
 //! (defaults: R0 = 8, a = 0.5,1,2,4, no flow, 33°).
 //!
-//! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow]` pours heaps instead, as the
-//! report does (from a 3 × 3 source 17 voxels up, 40 voxels/s at 3 voxels/s down; defaults
-//! 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top.
+//! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow] [--drop Y]` pours heaps
+//! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
+//! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top.
 
 use std::sync::Arc;
 
@@ -56,12 +56,13 @@ fn main() -> loam_core::Result<()> {
     let flow = flag("--flow").is_some();
     let repose = value("--repose").map_or(33.0, |v| positive(&v, "--repose")) as f32;
     let heaps = value("--heaps").map(|v| positive(&v, "--heaps"));
+    let drop = value("--drop").map_or(17.0, |v| positive(&v, "--drop")).round() as f32;
     // The positional arguments: those that are neither a flag nor the value after one.
-    let values = [flag("--repose"), flag("--heaps")].map(|i| i.map(|i| i + 1));
+    let values = [flag("--repose"), flag("--heaps"), flag("--drop")].map(|i| i.map(|i| i + 1));
     let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && !values.contains(&Some(i))).map(|(_, a)| a).collect();
     if let Some(voxels) = heaps {
         let angles: Vec<f32> = plain.first().map_or_else(|| vec![25.0, 33.0, 40.0], |s| positives(s, "angle").into_iter().map(|a| a as f32).collect());
-        return pour_heaps(voxels, &angles, flow);
+        return pour_heaps(voxels, &angles, flow, drop);
     }
     let r0 = plain.first().map_or(8.0, |a| positive(a, "R0"));
     let aspects = plain.get(1).map_or_else(|| vec![0.5, 1.0, 2.0, 4.0], |s| positives(s, "a"));
@@ -106,11 +107,10 @@ fn main() -> loam_core::Result<()> {
 
 /// Pours `voxels` of sand at each angle of repose as `loam report fidelity` does, runs the heap to
 /// rest and prints its flank.
-fn pour_heaps(voxels: f64, angles: &[f32], flow: bool) -> loam_core::Result<()> {
-    const SOURCE_Y: f32 = 17.0;
+fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32) -> loam_core::Result<()> {
     let ctx = loam_core::create_device_from_env()?;
     let (device, queue) = (&ctx.device, &ctx.queue);
-    println!("{}; heaps of {voxels} voxels, flow {flow}", ctx.adapter_line());
+    println!("{}; heaps of {voxels} voxels, flow {flow}, poured from {source_y} voxels up", ctx.adapter_line());
     let pipelines = Arc::new(SimPipelines::new(device));
     for &repose in angles {
         let tan = (repose as f64).to_radians().tan();
@@ -118,9 +118,9 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool) -> loam_core::Result<()> 
         let side = 2 * (radius * 1.5).ceil() as u32 + 12;
         let c = side as f32 / 2.0 - 0.5;
         let params = SimParams { repose, flow, ..SimParams::default() };
-        let mut world = World::new(device, queue, pipelines.clone(), &State::new([side, SOURCE_Y as u32 + 3, side])?, params)?;
+        let mut world = World::new(device, queue, pipelines.clone(), &State::new([side, source_y as u32 + 3, side])?, params)?;
         // The report's source (loam-app report/fidelity/runs.rs): 4 × 1 × 4 voxels, 40 voxels/s.
-        let source = Source { region: Shape::Box { min: [c - 1.5, SOURCE_Y, c - 1.5], max: [c + 1.5, SOURCE_Y, c + 1.5] }, rate: 40.0, velocity: [0.0, -4.0, 0.0] };
+        let source = Source { region: Shape::Box { min: [c - 1.5, source_y, c - 1.5], max: [c + 1.5, source_y, c + 1.5] }, rate: 40.0, velocity: [0.0, -4.0, 0.0] };
         world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
         let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
         let mut steps = 0;
