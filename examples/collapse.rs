@@ -8,7 +8,8 @@
 //!
 //! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow] [--drop Y]` pours heaps
 //! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
-//! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top.
+//! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top
+//! (`--profile`: and its mean height ring by ring).
 
 use std::sync::Arc;
 
@@ -62,7 +63,7 @@ fn main() -> loam_core::Result<()> {
     let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && !values.contains(&Some(i))).map(|(_, a)| a).collect();
     if let Some(voxels) = heaps {
         let angles: Vec<f32> = plain.first().map_or_else(|| vec![25.0, 33.0, 40.0], |s| positives(s, "angle").into_iter().map(|a| a as f32).collect());
-        return pour_heaps(voxels, &angles, flow, drop);
+        return pour_heaps(voxels, &angles, flow, drop, flag("--profile").is_some());
     }
     let r0 = plain.first().map_or(8.0, |a| positive(a, "R0"));
     let aspects = plain.get(1).map_or_else(|| vec![0.5, 1.0, 2.0, 4.0], |s| positives(s, "a"));
@@ -107,7 +108,7 @@ fn main() -> loam_core::Result<()> {
 
 /// Pours `voxels` of sand at each angle of repose as `loam report fidelity` does, runs the heap to
 /// rest and prints its flank.
-fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32) -> loam_core::Result<()> {
+fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: bool) -> loam_core::Result<()> {
     let ctx = loam_core::create_device_from_env()?;
     let (device, queue) = (&ctx.device, &ctx.queue);
     println!("{}; heaps of {voxels} voxels, flow {flow}, poured from {source_y} voxels up", ctx.adapter_line());
@@ -136,6 +137,10 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32) -> loam_co
         let top = deposit.height.iter().copied().fold(0.0, f64::max);
         let rest = if run.settled { "at rest" } else { "not at rest" };
         println!("repose {repose}°: {poured:.0} voxels poured, flank {:.2}°, top {top:.2}, foot {:.2}, {steps} steps, {rest}", deposit.flank_angle(0.2, 0.8).unwrap_or(f64::NAN), deposit.front(0.25));
+        if profile {
+            let rings: Vec<String> = deposit.radial_profile(1.0).iter().map(|(r, h)| format!("{r:.1}:{h:.2}")).collect();
+            println!("  mean height by ring (radius:height): {}", rings.join(" "));
+        }
     }
     Ok(())
 }
