@@ -9,7 +9,7 @@
 //! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow] [--drop Y]` pours heaps
 //! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
 //! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top
-//! (`--profile`: and its mean height ring by ring).
+//! (`--profile`: and its mean height ring by ring, as the pour ends and at rest).
 
 use std::sync::Arc;
 
@@ -130,6 +130,8 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: b
             steps += 30;
         }
         let poured = world.exchanged(device, queue)?.poured as f64 / loam_core::units::MASS_ONE as f64;
+        // The profile as the pour ends (the stream still in the air counts in its columns).
+        let poured_profile = if profile { Some(Deposit::of(&world.read_state(device, queue)?).radial_profile(1.0)) } else { None };
         world.set_exchange(device, Exchange::default())?;
         let run = world.run_to_rest(device, queue, 30, 40_000 - steps, |_, _| {})?;
         steps += run.steps;
@@ -137,9 +139,10 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: b
         let top = deposit.height.iter().copied().fold(0.0, f64::max);
         let rest = if run.settled { "at rest" } else { "not at rest" };
         println!("repose {repose}°: {poured:.0} voxels poured, flank {:.2}°, top {top:.2}, foot {:.2}, {steps} steps, {rest}", deposit.flank_angle(0.2, 0.8).unwrap_or(f64::NAN), deposit.front(0.25));
-        if profile {
-            let rings: Vec<String> = deposit.radial_profile(1.0).iter().map(|(r, h)| format!("{r:.1}:{h:.2}")).collect();
-            println!("  mean height by ring (radius:height): {}", rings.join(" "));
+        if let Some(at_pour_end) = poured_profile {
+            let rings = |p: &[(f64, f64)]| p.iter().filter(|(_, h)| *h > 0.0).map(|(r, h)| format!("{r:.1}:{h:.2}")).collect::<Vec<_>>().join(" ");
+            println!("  mean height by ring (radius:height) as the pour ends: {}", rings(&at_pour_end));
+            println!("  and at rest: {}", rings(&deposit.radial_profile(1.0)));
         }
     }
     Ok(())
