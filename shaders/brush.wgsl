@@ -4,7 +4,7 @@
 // against the state: pouring never fills a voxel beyond its capacity, digging never takes more
 // than a voxel holds, and soil that appears in an empty voxel takes the stroke's velocity (0 for
 // a brush: at rest); poured onto sand, it joins the sand's momentum, mass-weighted (so a source's
-// stream leaves at the source's speed however full its voxels are); soil that empties one leaves
+// stream tends to the source's speed however full its voxels are); soil that empties one leaves
 // it at rest. Sources and sinks are strokes a
 // world applies every step (exchange.rs). It counts the mass
 // it moved exactly (64-bit, from two u32 atomics) and marks the bricks it changed, so they wake.

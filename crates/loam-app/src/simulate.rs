@@ -309,13 +309,13 @@ pub fn run(args: SimulateArgs) -> AppResult<()> {
 }
 
 /// A line when the sources poured less than `steps` of their rates ask for: a source fills its
-/// voxels only up to capacity, so a stream can carry at most its open voxels × its speed.
+/// voxels only up to capacity, so it pours only as fast as its sand leaves them.
 fn shortfall(start: &WorldFile, steps: u32, poured: u64) -> Option<String> {
     let per_step: u64 = start.exchange.sources.iter().map(|s| loam_core::exchange::units_per_step(s.rate, start.params.dt)).sum();
-    let asked = per_step * u64::from(steps);
+    let asked = per_step.saturating_mul(u64::from(steps));
     (poured < asked).then(|| {
         format!(
-            "loam: the sources poured {:.1}% of what their rates ask for ({poured} of {asked} units): a source fills its voxels only up to capacity, so it pours at most its open voxels × its speed a second (give it more voxels or speed)",
+            "loam: the sources poured {:.1}% of what their rates ask for ({poured} of {asked} units): a source fills its voxels only up to capacity, so it pours only as fast as its sand leaves them, about the stream's cross-section in voxels × the speed it leaves at (give it a wider region or more speed)",
             100.0 * poured as f64 / asked as f64
         )
     })

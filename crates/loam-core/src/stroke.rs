@@ -119,6 +119,7 @@ pub struct BrushUniforms {
     pub extent: [u32; 3],
     /// Padding to the WGSL struct size.
     pub _pad: u32,
-    /// The velocity of sand poured into an empty voxel (x, y, z, 0).
+    /// The velocity of the sand poured (x, y, z, 0): an empty voxel takes it, sand already there
+    /// joins it mass-weighted.
     pub velocity: [i32; 4],
 }
