@@ -90,5 +90,14 @@ mod tests {
         assert_eq!(state.velocity[a], [0, -3 * VEL_ONE, VEL_ONE, 7]);
         // An empty voxel takes the stroke's velocity as it is.
         assert_eq!(state.velocity[b], [velocity[0], velocity[1], velocity[2], 0]);
+        // A mean that does not divide: half a voxel at -1 and +2 units joined by a quarter at
+        // rest, -2/3 and +4/3 units, truncated toward zero to 0 and 1 (flooring would give -1).
+        let c = state.index([2, 2, 2]);
+        state.mass[c] = half;
+        state.velocity[c] = [-1, 2, 0, 0];
+        let mut amounts = vec![0; 27];
+        amounts[c] = quarter;
+        brush(&Stroke { pour: true, origin: [0; 3], extent: [3; 3], amounts, velocity: [0; 3] }, &mut state);
+        assert_eq!(state.velocity[c], [0, 1, 0, 0]);
     }
 }
