@@ -10,11 +10,74 @@
 //! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
 //! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top
 //! (`--profile`: and its mean height ring by ring, as the pour ends and at rest).
+//!
+//! `--cpu` runs either on the CPU reference (the same bits; on a machine without a GPU, sooner
+//! than a software adapter).
 
 use std::sync::Arc;
 
 use loam_core::analysis::Deposit;
-use loam_core::{Exchange, Shape, SimParams, SimPipelines, Source, State, World};
+use loam_core::cpu::CpuWorld;
+use loam_core::{Exchange, GpuContext, RunToRest, Shape, SimParams, SimPipelines, Source, State, World};
+
+/// A world on the GPU or on the CPU reference: what these runs ask of it.
+enum Run<'a> {
+    Gpu(&'a GpuContext, Box<World>),
+    Cpu(Box<CpuWorld>),
+}
+
+impl<'a> Run<'a> {
+    fn new(gpu: Option<(&'a GpuContext, &Arc<SimPipelines>)>, state: &State, params: SimParams) -> loam_core::Result<Self> {
+        Ok(match gpu {
+            Some((ctx, p)) => Run::Gpu(ctx, Box::new(World::new(&ctx.device, &ctx.queue, p.clone(), state, params)?)),
+            None => Run::Cpu(Box::new(CpuWorld::new(state.clone(), params)?)),
+        })
+    }
+    fn step(&mut self, n: u32) {
+        match self {
+            Run::Gpu(c, w) => w.step(&c.device, &c.queue, n),
+            Run::Cpu(w) => w.step_n(n),
+        }
+    }
+    fn set_exchange(&mut self, exchange: Exchange) -> loam_core::Result<()> {
+        match self {
+            Run::Gpu(c, w) => w.set_exchange(&c.device, exchange),
+            Run::Cpu(w) => w.set_exchange(exchange),
+        }
+    }
+    fn poured(&self) -> loam_core::Result<u64> {
+        Ok(match self {
+            Run::Gpu(c, w) => w.exchanged(&c.device, &c.queue)?.poured,
+            Run::Cpu(w) => w.exchanged().poured,
+        })
+    }
+    fn state(&self) -> loam_core::Result<State> {
+        match self {
+            Run::Gpu(c, w) => w.read_state(&c.device, &c.queue),
+            Run::Cpu(w) => Ok(w.state().clone()),
+        }
+    }
+    fn run_to_rest(&mut self, every: u32, max_steps: u32, observe: impl FnMut(u32, &State)) -> loam_core::Result<RunToRest> {
+        match self {
+            Run::Gpu(c, w) => w.run_to_rest(&c.device, &c.queue, every, max_steps, observe),
+            Run::Cpu(w) => Ok(w.run_to_rest(every, max_steps, observe)),
+        }
+    }
+}
+
+/// A GPU and the simulation pipelines compiled for it.
+type Gpu = (GpuContext, Arc<SimPipelines>);
+
+/// The GPU, or None with `--cpu`; and the line that says which.
+fn open(cpu: bool) -> loam_core::Result<(Option<Gpu>, String)> {
+    if cpu {
+        return Ok((None, "cpu reference (loam-core::cpu)".into()));
+    }
+    let ctx = loam_core::create_device_from_env()?;
+    let pipelines = Arc::new(SimPipelines::new(&ctx.device));
+    let line = ctx.adapter_line();
+    Ok((Some((ctx, pipelines)), line))
+}
 
 /// Lube et al. (2004), axisymmetric: (R∞ − R0) / R0 against a.
 fn lube(a: f64) -> f64 {
@@ -63,14 +126,13 @@ fn main() -> loam_core::Result<()> {
     let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && !values.contains(&Some(i))).map(|(_, a)| a).collect();
     if let Some(voxels) = heaps {
         let angles: Vec<f32> = plain.first().map_or_else(|| vec![25.0, 33.0, 40.0], |s| positives(s, "angle").into_iter().map(|a| a as f32).collect());
-        return pour_heaps(voxels, &angles, flow, drop, flag("--profile").is_some());
+        return pour_heaps(voxels, &angles, flow, drop, flag("--profile").is_some(), flag("--cpu").is_some());
     }
     let r0 = plain.first().map_or(8.0, |a| positive(a, "R0"));
     let aspects = plain.get(1).map_or_else(|| vec![0.5, 1.0, 2.0, 4.0], |s| positives(s, "a"));
-    let ctx = loam_core::create_device_from_env()?;
-    let (device, queue) = (&ctx.device, &ctx.queue);
-    println!("{}; R0 = {r0}, repose {repose}°, flow {flow}", ctx.adapter_line());
-    let pipelines = Arc::new(SimPipelines::new(device));
+    let (gpu, line) = open(flag("--cpu").is_some())?;
+    let gpu = gpu.as_ref().map(|(c, p)| (c, p));
+    println!("{line}; R0 = {r0}, repose {repose}°, flow {flow}");
     let params = SimParams { repose, flow, ..SimParams::default() };
     for &a in &aspects {
         let h0 = (a * r0).round().max(1.0);
@@ -81,9 +143,9 @@ fn main() -> loam_core::Result<()> {
         let before = Deposit::of(&start);
         let r0_area = (before.height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
         let tau_steps = (h0 / params.gravity as f64).sqrt() / params.dt as f64;
-        let mut world = World::new(device, queue, pipelines.clone(), &start, params.clone())?;
+        let mut world = Run::new(gpu, &start, params.clone())?;
         let mut fronts = Vec::new();
-        let run = world.run_to_rest(device, queue, 30, 6000, |steps, now| fronts.push((steps as f64 / tau_steps, Deposit::of(now).front(0.25))))?;
+        let run = world.run_to_rest(30, 6000, |steps, now| fronts.push((steps as f64 / tau_steps, Deposit::of(now).front(0.25))))?;
         // At rest since the check before the one that found it settled, when every speed is 0.
         let rest = (run.settled && run.state.stats().max_speed == 0.0).then(|| (run.steps - 30) as f64 / tau_steps);
         let last = run.state;
@@ -108,32 +170,31 @@ fn main() -> loam_core::Result<()> {
 
 /// Pours `voxels` of sand at each angle of repose as `loam report fidelity` does, runs the heap to
 /// rest and prints its flank.
-fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: bool) -> loam_core::Result<()> {
-    let ctx = loam_core::create_device_from_env()?;
-    let (device, queue) = (&ctx.device, &ctx.queue);
-    println!("{}; heaps of {voxels} voxels, flow {flow}, poured from {source_y} voxels up", ctx.adapter_line());
-    let pipelines = Arc::new(SimPipelines::new(device));
+fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: bool, cpu: bool) -> loam_core::Result<()> {
+    let (gpu, line) = open(cpu)?;
+    let gpu = gpu.as_ref().map(|(c, p)| (c, p));
+    println!("{line}; heaps of {voxels} voxels, flow {flow}, poured from {source_y} voxels up");
     for &repose in angles {
         let tan = (repose as f64).to_radians().tan();
         let radius = (3.0 * voxels / (std::f64::consts::PI * tan)).cbrt();
         let side = 2 * (radius * 1.5).ceil() as u32 + 12;
         let c = side as f32 / 2.0 - 0.5;
         let params = SimParams { repose, flow, ..SimParams::default() };
-        let mut world = World::new(device, queue, pipelines.clone(), &State::new([side, source_y as u32 + 3, side])?, params)?;
+        let mut world = Run::new(gpu, &State::new([side, source_y as u32 + 3, side])?, params)?;
         // The report's source (loam-app report/fidelity/runs.rs): 4 × 1 × 4 voxels, 40 voxels/s.
         let source = Source { region: Shape::Box { min: [c - 1.5, source_y, c - 1.5], max: [c + 1.5, source_y, c + 1.5] }, rate: 40.0, velocity: [0.0, -4.0, 0.0] };
-        world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
+        world.set_exchange(Exchange { sources: vec![source], sinks: vec![] })?;
         let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
         let mut steps = 0;
-        while world.exchanged(device, queue)?.poured < target && steps < 20_000 {
-            world.step(device, queue, 30);
+        while world.poured()? < target && steps < 20_000 {
+            world.step(30);
             steps += 30;
         }
-        let poured = world.exchanged(device, queue)?.poured as f64 / loam_core::units::MASS_ONE as f64;
+        let poured = world.poured()? as f64 / loam_core::units::MASS_ONE as f64;
         // The profile as the pour ends (the stream still in the air counts in its columns).
-        let poured_profile = if profile { Some(Deposit::of(&world.read_state(device, queue)?).radial_profile(1.0)) } else { None };
-        world.set_exchange(device, Exchange::default())?;
-        let run = world.run_to_rest(device, queue, 30, 40_000 - steps, |_, _| {})?;
+        let poured_profile = if profile { Some(Deposit::of(&world.state()?).radial_profile(1.0)) } else { None };
+        world.set_exchange(Exchange::default())?;
+        let run = world.run_to_rest(30, 40_000 - steps, |_, _| {})?;
         steps += run.steps;
         let deposit = Deposit::of(&run.state);
         let top = deposit.height.iter().copied().fold(0.0, f64::max);

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use loam_core::cpu::CpuWorld;
-use loam_core::{GpuContext, SimPipelines, State, World};
+use loam_core::{Body, Exchange, GpuContext, RunToRest, SimParams, SimPipelines, State, World};
 
 use crate::error::{AppError, AppResult};
 
@@ -30,6 +30,40 @@ impl Gpu {
         let ctx = loam_core::create_device_from_env()?;
         let pipelines = Arc::new(SimPipelines::new(&ctx.device));
         Ok(Self { ctx, pipelines })
+    }
+}
+
+/// Where a report's runs go: the GPU, or the CPU reference (the same results, bit for bit; on a
+/// machine without a GPU, far sooner than a software adapter: docs/performance.md).
+#[derive(Copy, Clone)]
+pub enum Runner<'g> {
+    Gpu(&'g Gpu),
+    Cpu,
+}
+
+impl<'g> Runner<'g> {
+    /// The GPU of `backend`, or the CPU reference.
+    pub fn of(backend: Backend, gpu: &'g Gpu) -> Self {
+        match backend {
+            Backend::Gpu => Self::Gpu(gpu),
+            Backend::Cpu => Self::Cpu,
+        }
+    }
+
+    /// A simulation of `state` with `params`.
+    pub fn world(&self, state: &State, params: SimParams) -> AppResult<Sim<'g>> {
+        Ok(match *self {
+            Self::Gpu(g) => Sim::Gpu(g, Box::new(World::new(&g.ctx.device, &g.ctx.queue, g.pipelines.clone(), state, params)?)),
+            Self::Cpu => Sim::Cpu(Box::new(CpuWorld::new(state.clone(), params)?)),
+        })
+    }
+
+    /// The adapter line, or "cpu reference (loam-core::cpu)".
+    pub fn adapter(&self) -> String {
+        match self {
+            Self::Gpu(g) => g.ctx.adapter_line(),
+            Self::Cpu => "cpu reference (loam-core::cpu)".to_string(),
+        }
     }
 }
 
@@ -75,6 +109,39 @@ impl<'g> Sim<'g> {
         match self {
             Self::Gpu(g, w) => Ok(w.exchanged(&g.ctx.device, &g.ctx.queue)?),
             Self::Cpu(w) => Ok(w.exchanged()),
+        }
+    }
+
+    /// Sets the sources and sinks of later steps and zeroes their counters.
+    pub fn set_exchange(&mut self, exchange: Exchange) -> AppResult<()> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.set_exchange(&g.ctx.device, exchange)?),
+            Self::Cpu(w) => Ok(w.set_exchange(exchange)?),
+        }
+    }
+
+    /// Sets the bodies of later steps.
+    pub fn set_bodies(&mut self, bodies: &[Body]) -> AppResult<()> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.set_bodies(&g.ctx.device, &g.ctx.queue, bodies)?),
+            Self::Cpu(w) => Ok(w.set_bodies(bodies)?),
+        }
+    }
+
+    /// The bodies as the next step will place them.
+    pub fn bodies(&self) -> &[Body] {
+        match self {
+            Self::Gpu(_, w) => w.bodies(),
+            Self::Cpu(w) => w.bodies(),
+        }
+    }
+
+    /// Runs until the state rests or `max_steps`, `every` steps between readings
+    /// ([`World::run_to_rest`]; the CPU's gives the same result).
+    pub fn run_to_rest(&mut self, every: u32, max_steps: u32, observe: impl FnMut(u32, &State)) -> AppResult<RunToRest> {
+        match self {
+            Self::Gpu(g, w) => Ok(w.run_to_rest(&g.ctx.device, &g.ctx.queue, every, max_steps, observe)?),
+            Self::Cpu(w) => Ok(w.run_to_rest(every, max_steps, observe)),
         }
     }
 

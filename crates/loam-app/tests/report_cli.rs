@@ -100,10 +100,14 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
         return;
     }
     let d = dir("fidelity");
-    let out = loam(&["report", "fidelity", "--quick", "--out", d.to_str().unwrap()]);
+    // The physics on the CPU reference (the same bits as the GPU's, which the GPU = CPU tests
+    // and this report's own exactness rows check; on lavapipe, half the time); GPU = CPU, the
+    // costs and the shelf's sleep on the adapter.
+    let out = loam(&["report", "fidelity", "--quick", "--backend", "cpu", "--out", d.to_str().unwrap()]);
     ok(&out);
     let md = read(d.join("fidelity.md"));
     names_adapter_and_build(&md);
+    assert!(md.contains("physics (collapses, heaps, falls, silos, blade, hourglass) run on: cpu reference (loam-core::cpu)"), "{md}");
     // Each angle's row: the flank within 2° of the angle asked for, mass exact.
     for r in ["25", "33", "40"] {
         let row = md.lines().find(|l| l.starts_with(&format!("| {r}° |"))).unwrap_or_else(|| panic!("no repose row {r}: {md}"));

@@ -182,6 +182,30 @@ fn run_to_rest(state: &State, params: &SimParams, max: u32) -> (State, u32) {
     (run.state, run.steps)
 }
 
+/// The CPU's run to rest (the reports' `--backend cpu`) reads the same states at the same steps
+/// as the GPU's, so it ends where the GPU's does, after as many steps.
+#[test]
+fn run_to_rest_on_the_cpu_ends_where_the_gpus_does() {
+    if gpu().is_none() {
+        return;
+    }
+    let start = column(3.0, 6.0, 24);
+    let (mut gpu_seen, mut cpu_seen) = (Vec::new(), Vec::new());
+    let (g, lock) = gpu().expect("GPU");
+    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
+    let mut world = World::new(device, queue, g.pipelines.clone(), &start, flow()).unwrap();
+    let on_gpu = world.run_to_rest(device, queue, 15, 900, |n, s| gpu_seen.push((n, s.total_mass(), s.stats().max_speed))).unwrap();
+    drop(lock);
+    let on_cpu = CpuWorld::new(start.clone(), flow()).unwrap().run_to_rest(15, 900, |n, s| cpu_seen.push((n, s.total_mass(), s.stats().max_speed)));
+    assert!(on_gpu.settled && on_cpu.settled, "both at rest within 900 steps");
+    assert_eq!((on_cpu.steps, on_cpu.settled), (on_gpu.steps, on_gpu.settled));
+    assert!(on_cpu.state == on_gpu.state, "the same state at rest");
+    assert_eq!(cpu_seen, gpu_seen, "the same readings on the way");
+    // Cut short, neither settles and both stop at the cap.
+    let short = CpuWorld::new(start, flow()).unwrap().run_to_rest(15, 30, |_, _| {});
+    assert_eq!((short.steps, short.settled), (30, false));
+}
+
 #[test]
 fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
     if gpu().is_none() {

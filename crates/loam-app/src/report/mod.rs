@@ -38,7 +38,7 @@ pub enum Which {
     Stability(CommonArgs),
     /// The sand model against granular physics: angle of repose, column-collapse runout
     /// against Lube et al. (2004), free fall (fidelity.md, fidelity.csv, plots).
-    Fidelity(CommonArgs),
+    Fidelity(fidelity::FidelityArgs),
     /// Silo discharge alone, the fidelity report's silos: the rate W against the orifice's
     /// diameter D = 4 to 16 (Beverloo 1961), with 3× the fill and at g / 4 (silo.md, silo.csv).
     Silo(fidelity::silo::SiloArgs),

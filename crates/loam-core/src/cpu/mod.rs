@@ -283,6 +283,29 @@ impl CpuWorld {
             self.step();
         }
     }
+
+    /// [`crate::World::run_to_rest`] on the CPU: steps `every` steps at a time until two states
+    /// alike are confirmed a fixed point by one step more, or `max_steps`; `observe` sees the
+    /// steps run so far and each state. The same readings, so the same result, as the GPU's.
+    pub fn run_to_rest(&mut self, every: u32, max_steps: u32, mut observe: impl FnMut(u32, &State)) -> crate::RunToRest {
+        let mut last = self.state.clone();
+        let mut steps = 0;
+        while steps < max_steps {
+            self.step_n(every);
+            steps += every;
+            observe(steps, &self.state);
+            if self.state == last {
+                self.step();
+                if self.state == last {
+                    return crate::RunToRest { state: last, steps, settled: true };
+                }
+                // A cycle, not a rest: go on from the state one step on.
+                steps += 1;
+            }
+            last = self.state.clone();
+        }
+        crate::RunToRest { state: last, steps, settled: false }
+    }
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use super::super::fidelity::runs::collapse;
 use super::super::plot::{pareto, Panel, Point};
 use super::super::Progress;
 use crate::error::AppResult;
-use crate::sim::Gpu;
+use crate::sim::{Gpu, Runner};
 
 /// The angle the sweep asks for.
 const REPOSE: f32 = 33.0;
@@ -65,8 +65,8 @@ pub fn measure(gpu: &Gpu, quick: bool, progress: &Progress) -> AppResult<Vec<Phy
         progress.note(&format!("against physics: {group} ({:?})", params.model));
         // The seed's columns never come to rest: a short run shows they stand.
         let cap = if params.model == Model::Seed { 120 } else { cap };
-        let flat = collapse(gpu, 1.0, r0, &params, cap)?;
-        let tall = collapse(gpu, TALL, 4.0, &params, cap)?;
+        let flat = collapse(Runner::Gpu(gpu), 1.0, r0, &params, cap)?;
+        let tall = collapse(Runner::Gpu(gpu), TALL, 4.0, &params, cap)?;
         let collapsed = flat.r_inf > flat.r0 + 1.0;
         out.push(PhysicsRun {
             group,

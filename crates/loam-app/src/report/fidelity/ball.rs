@@ -3,10 +3,10 @@
 //! and read back every few steps until it is within two voxels of the floor.
 
 use loam_core::units::MASS_ONE;
-use loam_core::{Model, SimParams, State, World};
+use loam_core::{Model, SimParams, State};
 
 use crate::error::AppResult;
-use crate::sim::Gpu;
+use crate::sim::Runner;
 
 /// The ball's radius (the drop scene's), voxels.
 const RADIUS: f32 = 8.0;
@@ -31,14 +31,13 @@ pub struct BallFall {
 
 /// A ball of full sand, radius [`RADIUS`], released 8 voxels above the floor of a 20 × 44 × 20
 /// grid, in `model`.
-pub fn ball_fall(gpu: &Gpu, model: Model) -> AppResult<BallFall> {
+pub fn ball_fall(on: Runner<'_>, model: Model) -> AppResult<BallFall> {
     let mut s = State::new([20, 44, 20])?;
     s.add_sphere([10.0, 32.0, 10.0], RADIUS, 1.0)?;
     let (top0, bottom0) = (levels(&s, 1).max().unwrap_or(0) as f64, levels(&s, 1).min().unwrap_or(0) as f64);
     let params = SimParams { model, passes: 4, ..SimParams::default() };
     let (g, dt) = (params.gravity as f64, params.dt as f64);
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &s, params)?;
+    let mut world = on.world(&s, params)?;
     let total = s.total_mass();
     let mut out = BallFall { model, steps: 0, ballistic_drop: 0.0, top_error: 0.0, drawn_above: 0, dust: 0.0, mass_exact: true };
     loop {
@@ -48,8 +47,8 @@ pub fn ball_fall(gpu: &Gpu, model: Model) -> AppResult<BallFall> {
         if drop > bottom0 - 2.0 {
             return Ok(out);
         }
-        world.step(device, queue, READ_EVERY);
-        let now = world.read_state(device, queue)?;
+        world.step(READ_EVERY);
+        let now = world.state()?;
         out.steps = next;
         out.ballistic_drop = drop;
         let full_top = levels(&now, MASS_ONE).max().unwrap_or(0);

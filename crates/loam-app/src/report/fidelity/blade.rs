@@ -7,7 +7,7 @@ use loam_core::{Body, BodyShape, Heuristic, Model, Reach, Shape, SimParams, Stat
 
 use super::super::StepClock;
 use crate::error::AppResult;
-use crate::sim::Gpu;
+use crate::sim::{Gpu, Runner};
 
 /// One reading of the blade.
 #[derive(Clone, Debug)]
@@ -35,15 +35,14 @@ pub struct BladeRun {
 }
 
 /// Pushes the `blade` scene's blade 30 voxels, reading every 25 steps.
-pub fn blade(gpu: &Gpu) -> AppResult<BladeRun> {
+pub fn blade(on: Runner<'_>) -> AppResult<BladeRun> {
     let scene = crate::scene::load("blade")?;
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let blade = scene.bodies[0];
     let speed = blade.velocity[0] as f64;
     let dt = scene.params.dt as f64;
     let steps = (30.0 / (speed * dt)).round() as u32;
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &scene.state, scene.params.clone())?;
-    world.set_bodies(device, queue, &scene.bodies)?;
+    let mut world = on.world(&scene.state, scene.params.clone())?;
+    world.set_bodies(&scene.bodies)?;
     let size = scene.state.size();
     // The bed's surface: the first level above the sand of a column far from the blade.
     let probe = |y: u32| scene.state.mass[scene.state.index([size[0] - 1, y, size[2] / 2])];
@@ -52,12 +51,12 @@ pub fn blade(gpu: &Gpu) -> AppResult<BladeRun> {
     let mut run = BladeRun { rows: Vec::new(), sand_inside: 0, mass_exact: true, bed };
     let mut forces = Vec::new();
     for step in 1..=steps {
-        world.step(device, queue, 1);
-        forces.push(world.read_body_forces(device, queue)?.bodies[0].force[0]);
+        world.step(1);
+        forces.push(world.body_forces()?.bodies[0].force[0]);
         if step % 25 != 0 && step != steps {
             continue;
         }
-        let s = world.read_state(device, queue)?;
+        let s = world.state()?;
         run.mass_exact &= s.total_mass() == scene.state.total_mass();
         // This step's pose: one step behind the one the world holds for the next.
         let next = world.bodies()[0];

@@ -28,7 +28,7 @@ use self::output::{csv, markdown, runout_plot, CollapseSet};
 use self::runs::{collapse, free_fall, Collapse};
 use super::{check_out, header, write_outputs, CommonArgs, Progress, StepClock};
 use crate::error::{AppError, AppResult};
-use crate::sim::Gpu;
+use crate::sim::{Backend, Gpu, Runner};
 
 /// Lube et al. (2004), axisymmetric collapses: runout for aspect ratio `a`.
 pub fn lube_runout(a: f64) -> f64 {
@@ -234,80 +234,131 @@ struct RockCost {
     source: String,
 }
 
-/// The resolution study at a = 2: the a = 2 collapse of `runout` and those of the plan's
-/// further R0, with `params`.
-fn resolution_study(gpu: &Gpu, plan: &Plan, runout: &[Collapse], params: &SimParams, progress: &Progress) -> AppResult<Vec<Collapse>> {
-    let mut study: Vec<Collapse> = runout.iter().filter(|c| (c.aspect - 2.0).abs() < 0.25).cloned().collect();
+/// The resolution study at a = 2: the a = 2 collapse of `runout` and `finer`, those of the
+/// plan's further R0 ([`resolution_runs`]).
+fn resolution_study(runout: &[Collapse], finer: Vec<Collapse>) -> Vec<Collapse> {
+    runout.iter().filter(|c| (c.aspect - 2.0).abs() < 0.25).cloned().chain(finer).collect()
+}
+
+/// The a = 2 collapses at the plan's further R0 of the resolution study, with `params`.
+fn resolution_runs(on: Runner<'_>, plan: &Plan, params: &SimParams, progress: &Progress) -> AppResult<Vec<Collapse>> {
+    let mut runs = Vec::new();
     for &r0 in &plan.resolution {
         progress.note(&format!("collapse a = 2, R0 = {r0}{}: running", if params.flow { " with flow" } else { "" }));
-        let c = collapse(gpu, 2.0, r0, params, plan.max_steps)?;
+        let c = collapse(on, 2.0, r0, params, plan.max_steps)?;
         progress.tick(&format!("collapse a = 2, R0 = {r0}: runout {:.2}", c.front_runout()));
-        study.push(c);
+        runs.push(c);
     }
-    Ok(study)
+    Ok(runs)
+}
+
+/// What a scoped thread returned; its panic, if it panicked, goes on in the caller.
+fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    handle.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+}
+
+/// Arguments of `loam report fidelity`.
+#[derive(Debug, clap::Args)]
+pub struct FidelityArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Where the physics runs (collapses, heaps, falls, silos, the blade, the hourglass): the GPU,
+    /// or the CPU reference (the same figures, bit for bit; without a GPU, sooner than a
+    /// software adapter). GPU = CPU, the costs and the shelf's sleep need the GPU either way.
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: Backend,
 }
 
 /// Runs `loam report fidelity`.
-pub fn run(args: &CommonArgs) -> AppResult<()> {
+pub fn run(fidelity_args: &FidelityArgs) -> AppResult<()> {
+    let args = &fidelity_args.common;
     check_out(&args.out)?;
     let gpu = Gpu::open()?;
+    let on = Runner::of(fidelity_args.backend, &gpu);
+    let parallel = matches!(on, Runner::Cpu);
     let plan = Plan::new(args.quick);
     let items = plan.repose.len() + 2 * plan.heap_repose.len() + plan.aspects.len() + plan.flow_aspects.len() + plan.resolution.len() * (1 + plan.flow_resolution as usize) + 4 + 1 + 2 + plan.silos.items() + 3 + 3;
     let progress = Progress::new("report fidelity", items);
     let base = SimParams::default();
-    let mut repose = Vec::new();
-    for &r in &plan.repose {
-        progress.note(&format!("repose {r}°: column a = 1 collapsing"));
-        let c = collapse(&gpu, 1.0, plan.repose_r0, &SimParams { repose: r, ..base.clone() }, plan.max_steps)?;
-        progress.tick(&format!("repose {r}°: flank {:.1}°", c.flank.unwrap_or(f64::NAN)));
-        repose.push((r, c));
-    }
-    let mut runout = Vec::new();
-    for &(a, r0) in &plan.aspects {
-        progress.note(&format!("collapse a = {a}: running"));
-        let c = collapse(&gpu, a, r0, &base, plan.max_steps)?;
-        progress.tick(&format!("collapse a = {a}: runout {:.2}", c.runout));
-        runout.push(c);
-    }
-    let mut heaps = Vec::new();
-    for flow in [false, true] {
-        for &r in &plan.heap_repose {
-            progress.note(&format!("heap poured at {r}°{}", if flow { " with flow" } else { "" }));
-            let h = runs::poured_heap(&gpu, r, flow, plan.heap_voxels, plan.max_steps)?;
-            progress.tick(&format!("heap poured at {r}°: flank {:.1}°", h.flank.unwrap_or(f64::NAN)));
-            heaps.push(h);
-        }
-    }
-    let resolution = resolution_study(&gpu, &plan, &runout, &base, &progress)?;
     let flowing = SimParams { flow: true, ..base.clone() };
-    let mut runout_flow = Vec::new();
-    for &(a, r0) in &plan.flow_aspects {
-        progress.note(&format!("collapse a = {a} with flow: running"));
-        let c = collapse(&gpu, a, r0, &flowing, plan.max_steps)?;
-        progress.tick(&format!("collapse a = {a} with flow: runout {:.2}", c.front_runout()));
-        runout_flow.push(c);
-    }
-    let resolution_flow = if plan.flow_resolution { resolution_study(&gpu, &plan, &runout_flow, &flowing, &progress)? } else { Vec::new() };
+    // The physics in three independent groups. On the CPU reference they run side by side (each
+    // run is one thread); on the GPU one after another, since they share its queue.
+    let columns = || -> AppResult<_> {
+        let mut repose = Vec::new();
+        for &r in &plan.repose {
+            progress.note(&format!("repose {r}°: column a = 1 collapsing"));
+            let c = collapse(on, 1.0, plan.repose_r0, &SimParams { repose: r, ..base.clone() }, plan.max_steps)?;
+            progress.tick(&format!("repose {r}°: flank {:.1}°", c.flank.unwrap_or(f64::NAN)));
+            repose.push((r, c));
+        }
+        let mut runout = Vec::new();
+        for &(a, r0) in &plan.aspects {
+            progress.note(&format!("collapse a = {a}: running"));
+            let c = collapse(on, a, r0, &base, plan.max_steps)?;
+            progress.tick(&format!("collapse a = {a}: runout {:.2}", c.runout));
+            runout.push(c);
+        }
+        Ok((repose, runout))
+    };
+    let heaps_and_flow = || -> AppResult<_> {
+        let finer = resolution_runs(on, &plan, &base, &progress)?;
+        let mut heaps = Vec::new();
+        for flow in [false, true] {
+            for &r in &plan.heap_repose {
+                progress.note(&format!("heap poured at {r}°{}", if flow { " with flow" } else { "" }));
+                let h = runs::poured_heap(on, r, flow, plan.heap_voxels, plan.max_steps)?;
+                progress.tick(&format!("heap poured at {r}°: flank {:.1}°", h.flank.unwrap_or(f64::NAN)));
+                heaps.push(h);
+            }
+        }
+        let mut runout_flow = Vec::new();
+        for &(a, r0) in &plan.flow_aspects {
+            progress.note(&format!("collapse a = {a} with flow: running"));
+            let c = collapse(on, a, r0, &flowing, plan.max_steps)?;
+            progress.tick(&format!("collapse a = {a} with flow: runout {:.2}", c.front_runout()));
+            runout_flow.push(c);
+        }
+        Ok((finer, heaps, runout_flow))
+    };
+    let falls_silos_blade = || -> AppResult<_> {
+        let mut falls = Vec::new();
+        for model in Model::ALL {
+            let params = SimParams { model, passes: 4, ..SimParams::default() };
+            for (body, density) in [("0.6-density cube", 0.6), ("full block", 1.0)] {
+                progress.note(&format!("free fall: {body}, {model}"));
+                falls.push((model, free_fall(on, body, 6, density, 20, &params)?));
+                progress.tick(body);
+            }
+        }
+        // The seed model's ball peels from below until no voxel of it is full: nothing to measure from.
+        progress.note("free fall: a full ball, sand model");
+        let balls = vec![ball::ball_fall(on, Model::Sand)?];
+        progress.tick("a full ball");
+        let silos = silo::discharges(on, &plan.silos, &progress)?;
+        progress.note("a blade pushed 30 voxels through a sand bed");
+        let blade_run = blade::blade(on)?;
+        progress.tick(&format!("blade: berm {:.1} voxels", blade_run.rows.last().map_or(f64::NAN, |r| r.berm)));
+        Ok((falls, balls, silos, blade_run))
+    };
+    let (first, second, third) = if parallel {
+        std::thread::scope(|scope| {
+            let second = scope.spawn(heaps_and_flow);
+            let third = scope.spawn(falls_silos_blade);
+            let first = columns();
+            (first, joined(second), joined(third))
+        })
+    } else {
+        (columns(), heaps_and_flow(), falls_silos_blade())
+    };
+    let ((repose, runout), (finer, heaps, runout_flow), (falls, balls, silos, blade_run)) = (first?, second?, third?);
+    let resolution = resolution_study(&runout, finer);
+    let resolution_flow = if plan.flow_resolution { resolution_study(&runout_flow, resolution_runs(on, &plan, &flowing, &progress)?) } else { Vec::new() };
     let sets = [
         CollapseSet { name: "The sand model", runout: &runout, resolution: &resolution },
         CollapseSet { name: "With flow", runout: &runout_flow, resolution: &resolution_flow },
     ];
-    let mut falls = Vec::new();
-    for model in Model::ALL {
-        let params = SimParams { model, passes: 4, ..SimParams::default() };
-        for (body, density) in [("0.6-density cube", 0.6), ("full block", 1.0)] {
-            progress.note(&format!("free fall: {body}, {model}"));
-            falls.push((model, free_fall(&gpu, body, 6, density, 20, &params)?));
-            progress.tick(body);
-        }
-    }
-    // The seed model's ball peels from below until no voxel of it is full: nothing to measure from.
-    progress.note("free fall: a full ball, sand model");
-    let balls = vec![ball::ball_fall(&gpu, Model::Sand)?];
-    progress.tick("a full ball");
-    let silos = silo::discharges(&gpu, &plan.silos, &progress)?;
     progress.note("rest on a shelf, the hourglass's symmetry");
-    let rest = silo::rest_and_symmetry(&gpu)?;
+    let rest = silo::rest_and_symmetry(&gpu, on)?;
     progress.tick("rest and symmetry");
     progress.note("GPU = CPU in the sand model");
     let mut exact = exactness(&gpu, args.quick)?;
@@ -318,9 +369,6 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.note("cost of rock");
     let rock_costs = rock_cost(&gpu)?;
     progress.tick("cost of rock");
-    progress.note("a blade pushed 30 voxels through a sand bed");
-    let blade_run = blade::blade(&gpu)?;
-    progress.tick(&format!("blade: berm {:.1} voxels", blade_run.rows.last().map_or(f64::NAN, |r| r.berm)));
     progress.note("GPU = CPU with moving bodies");
     exact.extend(blade::exactness_with_bodies(&gpu, args.quick)?);
     progress.tick("exactness with bodies");
@@ -332,7 +380,13 @@ pub fn run(args: &CommonArgs) -> AppResult<()> {
     progress.tick("cost");
     progress.finish();
 
-    let head = header(Some(&gpu), None);
+    let mut head = header(Some(&gpu), None);
+    // The physics's figures are the same bits on either; GPU = CPU and the costs are the adapter's.
+    head.push(format!(
+        "physics (collapses, heaps, falls, silos, blade, hourglass) run on: {}{}",
+        on.adapter(),
+        if parallel { ", three at a time (their ms/step is wall time beside the others)" } else { "" }
+    ));
     let rock = rock_output::RockFigures { silos: &silos, rest: &rest, cost: &rock_costs };
     let mut md = markdown(&head, args.quick, &repose, &runout, &sets, &falls, &exact, &costs);
     md = md.replacen("\n## Column collapse: runout", &format!("{}\n## Column collapse: runout", output::heap_section(&heaps)), 1);

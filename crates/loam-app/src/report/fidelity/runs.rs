@@ -2,10 +2,10 @@
 //! angle) and free falls, each run on the GPU until the sand is at rest.
 
 use loam_core::analysis::{mass_share_in_box, vertical_extent, Deposit};
-use loam_core::{SimParams, State, World};
+use loam_core::{SimParams, State};
 
 use crate::error::AppResult;
-use crate::sim::Gpu;
+use crate::sim::Runner;
 
 /// Voxels of floor around the widest deposit a column is expected to leave.
 const MARGIN: u32 = 6;
@@ -74,21 +74,20 @@ pub fn cylinder(r0: f64, h0: f64) -> AppResult<State> {
     Ok(s)
 }
 
-/// Runs `state` with `params` to rest ([`World::run_to_rest`], a check every `CHECK_EVERY`
+/// Runs `state` with `params` to rest ([`loam_core::World::run_to_rest`], a check every `CHECK_EVERY`
 /// steps), or `max_steps`, showing `observe` the steps run and the state at every check; returns
 /// the final state, the steps run to the check that found it settled (it was already at rest at
 /// the check before), whether it settled and the wall ms per step.
-pub fn run_to_rest(gpu: &Gpu, state: &State, params: SimParams, max_steps: u32, observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), state, params)?;
+pub fn run_to_rest(on: Runner<'_>, state: &State, params: SimParams, max_steps: u32, observe: impl FnMut(u32, &State)) -> AppResult<(State, u32, bool, f64)> {
+    let mut world = on.world(state, params)?;
     let start = std::time::Instant::now();
-    let run = world.run_to_rest(device, queue, CHECK_EVERY, max_steps, observe)?;
+    let run = world.run_to_rest(CHECK_EVERY, max_steps, observe)?;
     Ok((run.state, run.steps, run.settled, start.elapsed().as_secs_f64() * 1e3 / run.steps.max(1) as f64))
 }
 
 /// A collapse of aspect ratio `aspect` from a cylinder of radius `r0`, with `params` (the sand
 /// model's unless they say otherwise).
-pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: u32) -> AppResult<Collapse> {
+pub fn collapse(on: Runner<'_>, aspect: f64, r0: f64, params: &SimParams, max_steps: u32) -> AppResult<Collapse> {
     let h0 = (aspect * r0).round().max(1.0);
     let start = cylinder(r0, h0)?;
     let before = Deposit::of(&start);
@@ -96,7 +95,7 @@ pub fn collapse(gpu: &Gpu, aspect: f64, r0: f64, params: &SimParams, max_steps: 
     let tau = (h0 / params.gravity.abs().max(1e-6) as f64).sqrt();
     let step_tau = params.dt as f64 / tau;
     let mut fronts = Vec::new();
-    let (end, steps, settled, ms) = run_to_rest(gpu, &start, params.clone(), max_steps, |n, s| fronts.push((n as f64 * step_tau, Deposit::of(s).front(EDGE))))?;
+    let (end, steps, settled, ms) = run_to_rest(on, &start, params.clone(), max_steps, |n, s| fronts.push((n as f64 * step_tau, Deposit::of(s).front(EDGE))))?;
     let deposit = Deposit::of(&end);
     let r_inf = deposit.radius(EDGE);
     let front = deposit.front(EDGE);
@@ -146,7 +145,7 @@ pub struct FreeFall {
 
 /// A cube of `edge` voxels and `density`, released `fall` voxels above the floor, followed
 /// for the steps it takes to fall `fall` - 2 voxels ballistically (before it lands).
-pub fn free_fall(gpu: &Gpu, body: &'static str, edge: u32, density: f32, fall: u32, params: &SimParams) -> AppResult<FreeFall> {
+pub fn free_fall(on: Runner<'_>, body: &'static str, edge: u32, density: f32, fall: u32, params: &SimParams) -> AppResult<FreeFall> {
     let side = edge + 8;
     let height = fall + edge + 2;
     let mut s = State::new([side, height, side])?;
@@ -156,10 +155,9 @@ pub fn free_fall(gpu: &Gpu, body: &'static str, edge: u32, density: f32, fall: u
     let g = params.gravity as f64;
     let dt = params.dt as f64;
     let steps = ((2.0 * (fall as f64 - 2.0) / g).sqrt() / dt).floor() as u32;
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &s, params.clone())?;
-    world.step(device, queue, steps);
-    let end = world.read_state(device, queue)?;
+    let mut world = on.world(&s, params.clone())?;
+    world.step(steps);
+    let end = world.state()?;
     let t = steps as f64 * dt;
     let ballistic_drop = 0.5 * g * t * t;
     let c0 = s.centre_of_mass().map_or(0.0, |c| c[1]);
@@ -221,7 +219,7 @@ fn heap_max_pour_steps(voxels: f64, dt: f32) -> u32 {
 /// Pours `voxels` from a 4 × 1 × 4 source [`HEAP_SOURCE_Y`] voxels above the floor at
 /// [`HEAP_RATE`], in a grid wide enough for a cone at `repose` with room to spare, then removes
 /// the source and runs to rest (for at most `max_steps`).
-pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u32) -> AppResult<PouredHeap> {
+pub fn poured_heap(on: Runner<'_>, repose: f32, flow: bool, voxels: f64, max_steps: u32) -> AppResult<PouredHeap> {
     use loam_core::{Exchange, Shape, Source};
     let tan = (repose as f64).to_radians().tan();
     let radius = (3.0 * voxels / (std::f64::consts::PI * tan)).cbrt();
@@ -229,24 +227,22 @@ pub fn poured_heap(gpu: &Gpu, repose: f32, flow: bool, voxels: f64, max_steps: u
     let state = State::new([side, HEAP_SOURCE_Y as u32 + 3, side])?;
     let c = side as f32 / 2.0 - 0.5;
     let params = SimParams { repose, flow, ..SimParams::default() };
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &state, params.clone())?;
+    let mut world = on.world(&state, params.clone())?;
     let h = HEAP_SOURCE_HALF;
     let source = Source { region: Shape::Box { min: [c - h, HEAP_SOURCE_Y, c - h], max: [c + h, HEAP_SOURCE_Y, c + h] }, rate: HEAP_RATE, velocity: [0.0, -HEAP_POUR_SPEED, 0.0] };
-    world.set_exchange(device, Exchange { sources: vec![source], sinks: vec![] })?;
+    world.set_exchange(Exchange { sources: vec![source], sinks: vec![] })?;
     let target = (voxels * loam_core::units::MASS_ONE as f64) as u64;
     let mut steps = 0;
     let mut poured = 0;
     let max_pour = heap_max_pour_steps(voxels, params.dt);
     while steps < max_pour && poured < target {
-        world.step(device, queue, CHECK_EVERY);
+        world.step(CHECK_EVERY);
         steps += CHECK_EVERY;
-        poured = world.exchanged(device, queue)?.poured;
+        poured = world.exchanged()?.poured;
     }
-    let heap_now = world.read_state(device, queue)?;
+    let heap_now = world.state()?;
     let books_exact = heap_now.total_mass() == poured;
-    world.set_exchange(device, Exchange::default())?;
-    let (end, rest_steps, settled, _) = run_to_rest(gpu, &heap_now, params, max_steps, |_, _| {})?;
+    let (end, rest_steps, settled, _) = run_to_rest(on, &heap_now, params, max_steps, |_, _| {})?;
     let deposit = Deposit::of(&end);
     let top = deposit.height.iter().copied().fold(0.0, f64::max);
     Ok(PouredHeap {

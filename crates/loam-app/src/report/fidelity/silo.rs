@@ -5,7 +5,7 @@ use loam_core::{Exchange, Heuristic, Model, Shape, SimParams, Sink, State, World
 
 use crate::error::{AppError, AppResult};
 use crate::report::{check_out, header, write_outputs, CommonArgs, Progress};
-use crate::sim::Gpu;
+use crate::sim::{Backend, Gpu, Runner};
 
 /// Steps between the readbacks that time a discharge.
 const READ_EVERY: u32 = 10;
@@ -58,26 +58,25 @@ pub fn silo_params(g: f64) -> SimParams {
     SimParams { model: Model::Sand, gravity: g as f32, heuristics: vec![Heuristic::Spread], ..SimParams::default() }
 }
 
-/// Runs one discharge on the GPU until the fraction `plan.until` of the sand remains in the
-/// silo, or `max_steps` (with `plan.flow`, the sand model's flow with inertia).
-pub fn discharge(gpu: &Gpu, d: f64, width: f64, fill: f64, g: f64, plan: &SiloPlan, max_steps: u32) -> AppResult<Discharge> {
+/// Runs one discharge until the fraction `plan.until` of the sand remains in the silo, or
+/// `max_steps` (with `plan.flow`, the sand model's flow with inertia).
+pub fn discharge(on: Runner<'_>, d: f64, width: f64, fill: f64, g: f64, plan: &SiloPlan, max_steps: u32) -> AppResult<Discharge> {
     let (state, exchange, floor) = silo(d, width, fill)?;
     let (flow, until) = (plan.flow, plan.until);
     let params = SimParams { flow, ..silo_params(g) };
     let dt = params.dt as f64;
-    let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &state, params)?;
-    world.set_exchange(device, exchange)?;
+    let mut world = on.world(&state, params)?;
+    world.set_exchange(exchange)?;
     let in_silo = |s: &State| -> u64 { (0..s.len()).filter(|&i| s.position(i)[1] >= floor).map(|i| s.mass[i] as u64).sum() };
     let start = in_silo(&state) as f64;
     let (mut t95, mut t_until) = (None, None);
     let (mut steps, mut books_exact) = (0, true);
     let mut last = (0.0, 1.0);
     while steps < max_steps && t_until.is_none() {
-        world.step(device, queue, READ_EVERY);
+        world.step(READ_EVERY);
         steps += READ_EVERY;
-        let now = world.read_state(device, queue)?;
-        let ex = world.exchanged(device, queue)?;
+        let now = world.state()?;
+        let ex = world.exchanged()?;
         books_exact &= state.total_mass() + ex.poured - ex.drained == now.total_mass();
         let (t, f) = (steps as f64 * dt, in_silo(&now) as f64 / start);
         // The time each fraction was crossed, interpolated between readbacks.
@@ -165,29 +164,29 @@ impl SiloSet {
     }
 }
 
-/// Drains every silo of `plan` on the GPU, ticking `progress` once a discharge.
-pub fn discharges(gpu: &Gpu, plan: &SiloPlan, progress: &Progress) -> AppResult<SiloSet> {
+/// Drains every silo of `plan`, ticking `progress` once a discharge.
+pub fn discharges(on: Runner<'_>, plan: &SiloPlan, progress: &Progress) -> AppResult<SiloSet> {
     let steps = plan.max_steps;
     let mut silos = Vec::new();
     for &d in &plan.orifices {
         progress.note(&format!("silo D = {d}: discharging"));
         let w = silo_width(d);
-        let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan, steps)?;
+        let run = discharge(on, d, w, silo_fill(w), 9.81, plan, steps)?;
         progress.tick(&format!("silo D = {d}: W {:.1} voxels/s", run.rate.unwrap_or(f64::NAN)));
         silos.push(run);
     }
     let d = plan.varied_orifice;
     let w = silo_width(d);
     progress.note(&format!("silo D = {d}, 3x the fill"));
-    let tall = discharge(gpu, d, w, 3.0 * silo_fill(w), 9.81, plan, 3 * steps)?;
+    let tall = discharge(on, d, w, 3.0 * silo_fill(w), 9.81, plan, 3 * steps)?;
     progress.tick("silo, 3x the fill");
     progress.note(&format!("silo D = {d}, g / 4"));
-    let weak = discharge(gpu, d, w, silo_fill(w), 9.81 / 4.0, plan, 3 * steps)?;
+    let weak = discharge(on, d, w, silo_fill(w), 9.81 / 4.0, plan, 3 * steps)?;
     progress.tick("silo, g / 4");
     let base = match silos.iter().find(|s| s.d == d) {
         Some(s) => s.clone(),
         None => {
-            let run = discharge(gpu, d, w, silo_fill(w), 9.81, plan, steps)?;
+            let run = discharge(on, d, w, silo_fill(w), 9.81, plan, steps)?;
             progress.tick(&format!("silo D = {d}"));
             run
         }
@@ -207,6 +206,10 @@ pub struct SiloArgs {
     /// with --quick 4,5,6).
     #[arg(long, value_delimiter = ',')]
     pub orifices: Option<Vec<f64>>,
+    /// Where the silos run: the GPU, or the CPU reference (the same figures, bit for bit; without
+    /// a GPU, sooner than a software adapter).
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: Backend,
 }
 
 /// The orifices asked for, checked: at least one, each finite and from 2 to 64 voxels.
@@ -230,12 +233,17 @@ pub fn run(silo_args: &SiloArgs) -> AppResult<()> {
         plan = plan.with_orifices(checked_orifices(o)?);
     }
     plan.flow = silo_args.flow;
-    let gpu = Gpu::open()?;
+    // The CPU reference needs no adapter.
+    let gpu = match silo_args.backend {
+        Backend::Gpu => Some(Gpu::open()?),
+        Backend::Cpu => None,
+    };
+    let on = gpu.as_ref().map_or(Runner::Cpu, Runner::Gpu);
     let progress = Progress::new("report silo", plan.items());
-    let set = discharges(&gpu, &plan, &progress)?;
+    let set = discharges(on, &plan, &progress)?;
     progress.finish();
     let mut md = String::from("# Loam silo report: discharge against Beverloo (1961)\n\n");
-    for line in header(Some(&gpu), None) {
+    for line in header(gpu.as_ref(), None) {
         md.push_str(&format!("- {line}\n"));
     }
     let ds: Vec<String> = plan.orifices.iter().map(|d| d.to_string()).collect();
@@ -303,8 +311,9 @@ pub fn hourglass() -> AppResult<(State, u32)> {
     Ok((s, 20))
 }
 
-/// Runs the shelf and the hourglass on the GPU in the sand model.
-pub fn rest_and_symmetry(gpu: &Gpu) -> AppResult<RestAndSymmetry> {
+/// Runs the shelf (on the GPU: it checks that the shelf's bricks sleep) and the hourglass (`on`)
+/// in the sand model.
+pub fn rest_and_symmetry(gpu: &Gpu, on: Runner<'_>) -> AppResult<RestAndSymmetry> {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let mut shelf = State::new([24, 32, 24])?;
     shelf.add_rock(&Shape::Box { min: [0.0, 8.0, 0.0], max: [23.0, 9.0, 23.0] })?;
@@ -318,9 +327,9 @@ pub fn rest_and_symmetry(gpu: &Gpu) -> AppResult<RestAndSymmetry> {
     let shelf_moving = (0..end.len()).filter(|&i| end.mass[i] != 0 && end.velocity[i] != [0; 4]).count();
     let (glass, neck) = hourglass()?;
     let hourglass_steps = 300;
-    let mut world = World::new(device, queue, gpu.pipelines.clone(), &glass, silo_params(9.81))?;
-    world.step(device, queue, hourglass_steps);
-    let drained_state = world.read_state(device, queue)?;
+    let mut world = on.world(&glass, silo_params(9.81))?;
+    world.step(hourglass_steps);
+    let drained_state = world.state()?;
     let below: u64 = (0..drained_state.len()).filter(|&i| drained_state.position(i)[1] < neck - 2).map(|i| drained_state.mass[i] as u64).sum();
     Ok(RestAndSymmetry {
         shelf_moving,
