@@ -193,6 +193,8 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: b
         let poured = world.poured()? as f64 / loam_core::units::MASS_ONE as f64;
         // The profile as the pour ends (the stream still in the air counts in its columns).
         let poured_profile = if profile { Some(Deposit::of(&world.state()?).radial_profile(1.0)) } else { None };
+        // And without the stream: in each column only the sand up to its first empty voxel.
+        let landed_profile = if profile { Some(Deposit::of(&landed(&world.state()?)).radial_profile(1.0)) } else { None };
         world.set_exchange(Exchange::default())?;
         let run = world.run_to_rest(30, 40_000 - steps, |_, _| {})?;
         steps += run.steps;
@@ -203,8 +205,33 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: b
         if let Some(at_pour_end) = poured_profile {
             let rings = |p: &[(f64, f64)]| p.iter().filter(|(_, h)| *h > 0.0).map(|(r, h)| format!("{r:.1}:{h:.2}")).collect::<Vec<_>>().join(" ");
             println!("  mean height by ring (radius:height) as the pour ends: {}", rings(&at_pour_end));
+            if let Some(landed) = &landed_profile {
+                println!("  as the pour ends, the sand in the air left out: {}", rings(landed));
+            }
             println!("  and at rest: {}", rings(&deposit.radial_profile(1.0)));
         }
     }
     Ok(())
+}
+
+/// `state` with only the sand that lies on the floor in each column: from the bottom up to the
+/// first empty voxel or the first falling faster than a fall from rest through one voxel, √(2g)
+/// (the stream still falling through the air above the heap left out).
+fn landed(state: &State) -> State {
+    let falling = -((2.0f64 * 9.81).sqrt() * loam_core::units::VEL_ONE as f64) as i32;
+    let mut s = state.clone();
+    let [sx, sy, sz] = s.size();
+    for z in 0..sz {
+        for x in 0..sx {
+            let mut gap = false;
+            for y in 0..sy {
+                let i = s.index([x, y, z]);
+                gap = gap || s.mass[i] == 0 || s.velocity[i][1] < falling;
+                if gap {
+                    s.mass[i] = 0;
+                }
+            }
+        }
+    }
+    s
 }
