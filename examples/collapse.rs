@@ -9,7 +9,8 @@
 //! `... --example collapse -- --heaps VOXELS [DEG,DEG,...] [--flow] [--drop Y]` pours heaps
 //! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
 //! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top
-//! (`--profile`: and its mean height ring by ring, as the pour ends and at rest).
+//! (`--profile`: and its mean height ring by ring, as the pour ends, as it ends without the
+//! stream still falling, and at rest).
 //!
 //! `--cpu` runs either on the CPU reference (the same bits; on a machine without a GPU, sooner
 //! than a software adapter).
