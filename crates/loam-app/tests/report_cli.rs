@@ -199,6 +199,27 @@ fn fidelity_quick_measures_the_angle_of_repose_and_the_runout_law() {
     assert_eq!(csv.lines().filter(|l| l.starts_with("blade,")).count(), 9);
 }
 
+/// `report silo --backend cpu` opens no adapter (an adapter name that matches none would fail
+/// it) and drains the quick report's D = 4 silo to the same figures as the fidelity report's
+/// (38.4 voxels/s on lavapipe and on the CPU alike), its books exact.
+#[test]
+fn silo_on_the_cpu_reference_needs_no_adapter_and_gives_the_gpus_figures() {
+    let d = dir("silo-cpu");
+    let out = Command::new(env!("CARGO_BIN_EXE_loam"))
+        .args(["report", "silo", "--quick", "--orifices", "4", "--backend", "cpu", "--out", d.to_str().unwrap()])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .env("WGPU_ADAPTER_NAME", "no adapter is called this")
+        .output()
+        .expect("run loam");
+    ok(&out);
+    let md = read(d.join("silo.md"));
+    assert!(md.contains("- adapter: cpu reference (loam-core::cpu)"), "{md}");
+    let row = md.lines().find(|l| l.starts_with("| 4 | 10.0 | 15.0 |")).unwrap_or_else(|| panic!("no D = 4 row: {md}"));
+    assert!(row.contains("| 38.4 |") && row.ends_with("| 250 | yes |"), "{row}");
+    let csv = read(d.join("silo.csv"));
+    assert_eq!(csv.lines().filter(|l| l.starts_with("silo_discharge,")).count(), 3, "{csv}");
+}
+
 #[test]
 fn thesis_quick_writes_all_six_tables_beside_the_thesis_numbers() {
     if !gpu_or_skip(None) {
