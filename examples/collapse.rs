@@ -10,7 +10,8 @@
 //! instead, as the report does (from a 4 × 4 source Y voxels up, default 17, 40 voxels/s at 4
 //! voxels/s down; defaults 25,33,40), and gives each one's flank between 0.2 and 0.8 of its top
 //! (`--profile`: and its mean height ring by ring, as the pour ends, as it ends without the
-//! stream still falling, and at rest).
+//! stream still falling, and at rest; `--watch`: the sand still sliding and the flank as it
+//! relaxes after the pour).
 //!
 //! `--cpu` runs either on the CPU reference (the same bits; on a machine without a GPU, sooner
 //! than a software adapter).
@@ -127,7 +128,7 @@ fn main() -> loam_core::Result<()> {
     let plain: Vec<&String> = args.iter().enumerate().filter(|&(i, a)| !a.starts_with("--") && !values.contains(&Some(i))).map(|(_, a)| a).collect();
     if let Some(voxels) = heaps {
         let angles: Vec<f32> = plain.first().map_or_else(|| vec![25.0, 33.0, 40.0], |s| positives(s, "angle").into_iter().map(|a| a as f32).collect());
-        return pour_heaps(voxels, &angles, flow, drop, flag("--profile").is_some(), flag("--cpu").is_some());
+        return pour_heaps(voxels, &angles, flow, drop, flag("--profile").is_some(), flag("--cpu").is_some(), flag("--watch").is_some());
     }
     let r0 = plain.first().map_or(8.0, |a| positive(a, "R0"));
     let aspects = plain.get(1).map_or_else(|| vec![0.5, 1.0, 2.0, 4.0], |s| positives(s, "a"));
@@ -171,7 +172,7 @@ fn main() -> loam_core::Result<()> {
 
 /// Pours `voxels` of sand at each angle of repose as `loam report fidelity` does, runs the heap to
 /// rest and prints its flank.
-fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: bool, cpu: bool) -> loam_core::Result<()> {
+fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: bool, cpu: bool, watch: bool) -> loam_core::Result<()> {
     let (gpu, line) = open(cpu)?;
     let gpu = gpu.as_ref().map(|(c, p)| (c, p));
     println!("{line}; heaps of {voxels} voxels, flow {flow}, poured from {source_y} voxels up");
@@ -197,7 +198,17 @@ fn pour_heaps(voxels: f64, angles: &[f32], flow: bool, source_y: f32, profile: b
         // And without the stream: in each column only the sand up to its first empty voxel.
         let landed_profile = if profile { Some(Deposit::of(&landed(&world.state()?)).radial_profile(1.0)) } else { None };
         world.set_exchange(Exchange::default())?;
-        let run = world.run_to_rest(30, 40_000 - steps, |_, _| {})?;
+        // `--watch`: how the heap relaxes after the pour, every 30 steps.
+        let run = world.run_to_rest(30, 40_000 - steps, |n, s| {
+            if watch && (n <= 300 || n % 150 == 0) {
+                let one = loam_core::units::VEL_ONE as f64;
+                let sliding: Vec<f64> = (0..s.len()).filter(|&i| s.mass[i] != 0).map(|i| (s.velocity[i][0] as f64).hypot(s.velocity[i][2] as f64) / one).filter(|&v| v > 0.0).collect();
+                let fastest = sliding.iter().copied().fold(0.0, f64::max);
+                let flank = Deposit::of(s).flank_angle(0.2, 0.8).unwrap_or(f64::NAN);
+                let holding = (0..s.len()).filter(|&i| s.mass[i] != 0).count();
+                println!("  {n} steps after the pour: {} of the {holding} voxels holding sand sliding, fastest {fastest:.2} voxels/s, flank {flank:.2}°", sliding.len());
+            }
+        })?;
         steps += run.steps;
         let deposit = Deposit::of(&run.state);
         let top = deposit.height.iter().copied().fold(0.0, f64::max);
