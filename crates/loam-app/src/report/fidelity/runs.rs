@@ -1,5 +1,6 @@
 //! The experiments of `loam report fidelity`: granular column collapses (runout and the flank's
-//! angle) and free falls, each run on the GPU until the sand is at rest.
+//! angle) and free falls, each run on the GPU or the CPU reference ([`Runner`]) until the sand
+//! is at rest.
 
 use loam_core::analysis::{mass_share_in_box, vertical_extent, Deposit};
 use loam_core::{SimParams, State};
