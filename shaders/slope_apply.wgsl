@@ -98,30 +98,51 @@ fn add_momentum(acc: ptr<function, Momentum>, part: u32, v: vec3<i32>) {
 
 // The surface's downhill gradient at q in height units per voxel (1/HEIGHT_ONE voxel, so tan
 // of its slope is |g| / HEIGHT_ONE): Sobel weights over the eight neighbour columns' local
-// heights, exact for a plane (.xy); and the same of their deep heights (.zw, 0 without flow),
-// the gradient of the depth that pushes the sand. A column outside the grid, or rock at q's
-// level, counts as high as q's (a wall: rock bounds the sand as the grid's faces do, and a wall
-// beside sand is no slope). Divided toward zero, so mirrored scenes stay mirrored.
-fn downhill(q: vec3<i32>, needed: bool) -> vec4<i32> {
-    let packed_q = load_u(heights_in, q).x;
-    let hq = i32(packed_q & ((1u << LOCAL_HEIGHT_BITS) - 1u));
-    let dq = i32(packed_q >> LOCAL_HEIGHT_BITS);
-    var g = vec4<i32>(0);
+// heights, exact for a plane. A column outside the grid, or rock at q's level, counts as high as
+// q's (a wall: rock bounds the sand as the grid's faces do, and a wall beside sand is no slope).
+// Divided toward zero, so mirrored scenes stay mirrored.
+fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
+    let hq = i32(load_u(heights_in, q).x & ((1u << LOCAL_HEIGHT_BITS) - 1u));
+    var g = vec2<i32>(0);
     for (var i = 0u; i < lanes(needed, 8u); i++) {
         let d = slope_direction(i);
         let n = q + d;
         var h = hq;
-        var hd = dq;
         if column_in_grid(n) && !is_rock(n) {
-            let packed = load_u(heights_in, n).x;
-            h = i32(packed & ((1u << LOCAL_HEIGHT_BITS) - 1u));
-            hd = i32(packed >> LOCAL_HEIGHT_BITS);
+            h = i32(load_u(heights_in, n).x & ((1u << LOCAL_HEIGHT_BITS) - 1u));
         }
         let w = select(2, 1, is_diagonal(i));
-        g += vec4<i32>(d.x * (hq - h), d.z * (hq - h), d.x * (dq - hd), d.z * (dq - hd)) * w;
+        g += vec2<i32>(d.x, d.z) * ((hq - h) * w);
     }
     // Sobel's 1/8 (GRADIENT_WEIGHTS), and the local heights' mass units to height units.
-    return g / vec4<i32>(GRADIENT_WEIGHTS << MASS_TO_HEIGHT, GRADIENT_WEIGHTS << MASS_TO_HEIGHT, GRADIENT_WEIGHTS, GRADIENT_WEIGHTS);
+    return g / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT);
+}
+
+fn open_column(c: vec3<i32>) -> bool {
+    return column_in_grid(c) && !is_rock(c);
+}
+
+// With flow: the downhill gradient of the deep heights at q, in height units per voxel, fitted
+// as a plane over the 5 x 5 columns about q (least squares: each column's offset times its drop,
+// over the sum of offset² DEEP_GRADIENT_WEIGHTS). A voxel surface is a staircase: over three
+// columns the partial voxels at its steps read a slope a level steeper than the flank's, and the
+// pull kept them sliding for seconds after a heap's supply stopped; over five the steps average
+// out. A column outside the grid or rock at q's level, or behind such a column on the way from
+// q, counts as high as q's (a wall). Divided toward zero, so mirrored scenes stay mirrored.
+fn deep_downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
+    let dq = i32(load_u(heights_in, q).x >> LOCAL_HEIGHT_BITS);
+    let side = 2 * DEEP_GRADIENT_REACH + 1;
+    var g = vec2<i32>(0);
+    for (var i = 0u; i < lanes(needed, u32(side * side)); i++) {
+        let d = vec3<i32>(i32(i) % side - DEEP_GRADIENT_REACH, 0, i32(i) / side - DEEP_GRADIENT_REACH);
+        let n = q + d;
+        var hd = dq;
+        if open_column(n) && open_column(q + d / 2) {
+            hd = i32(load_u(heights_in, n).x >> LOCAL_HEIGHT_BITS);
+        }
+        g += vec2<i32>(d.x, d.z) * (dq - hd);
+    }
+    return g / DEEP_GRADIENT_WEIGHTS;
 }
 
 // HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope with gradient g is HEIGHT_ONE / sqrt
@@ -163,6 +184,24 @@ fn friction(v: vec2<i32>, f: u32) -> vec2<i32> {
 // exactly.
 fn slope_friction(norm: u32) -> u32 {
     return div_wide(mul_wide(u32(u.friction_step), HEIGHT_ONE * HEIGHT_ONE), norm);
+}
+
+// With flow: the friction of a landing, Coulomb's on its impulse. Sand that lands with speed
+// `landing` on a slope of normal `norm` loses the normal part of it, landing cos a; friction takes
+// up to mu times that along the surface, whose horizontal part is mu landing cos² a
+// (mu = flow_friction_step / gravity_step). So a grain that lands on a slope gentler than the
+// friction angle stops there, and one that lands on a steeper slope keeps only
+// landing cos a (sin a - mu cos a) of its speed along it.
+fn landing_friction(landing: u32, norm: u32) -> u32 {
+    if landing == 0u || u.gravity_step <= 0 {
+        return 0u;
+    }
+    let mu_landing = div_wide(mul_wide(landing, u32(max(0, u.flow_friction_step))), u32(u.gravity_step));
+    return div_wide(mul_wide(mu_landing, HEIGHT_ONE * HEIGHT_ONE), norm);
+}
+
+fn saturating_add(a: u32, b: u32) -> u32 {
+    return select(a + b, ~0u, a > ~0u - b);
 }
 
 // With flow: gravity's push on sand that rests or touches sand below it, one step's worth,
@@ -224,10 +263,10 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
     let flow = FLOW;
     let below = q - vec3<i32>(0, 1, 0);
     let touching = flow && !resting && total != 0u && (moved || slope_resting[at.brick] != 0u) && (q.y == 0 || is_rock(below) || load_u(mass_in, below).x != 0u);
-    let both = downhill(q, resting || touching);
-    let g = both.xy;
+    let g = downhill(q, resting);
+    let deep = deep_downhill(q, flow && (resting || touching));
     if touching {
-        let h = friction(vec2<i32>(v.x, v.z) + pull(both.zw), u32(max(0, u.flow_friction_step)));
+        let h = friction(vec2<i32>(v.x, v.z) + pull(deep), u32(max(0, u.flow_friction_step)));
         v = vec3<i32>(h.x, v.y, h.y);
     }
     if resting {
@@ -236,7 +275,8 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
         if flow {
             // The landing slides as without flow; gravity's pull is the deep gradient's.
             let landing = u32(max(0, -v_all.w));
-            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(both.zw), u32(max(0, u.flow_friction_step)));
+            let f = u32(max(0, u.flow_friction_step));
+            h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(deep), saturating_add(f, landing_friction(landing, norm)));
         } else {
             let impact = u32(max(0, -v_all.w) + max(0, u.gravity_step));
             h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(impact, g), g, norm), slope_friction(norm));

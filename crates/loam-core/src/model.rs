@@ -124,6 +124,14 @@ pub const MASS_TO_HEIGHT: u32 = MASS_ONE.trailing_zeros() - HEIGHT_BITS;
 /// 2 for each of the two face neighbours, 1 for each of the four diagonals.
 pub const GRADIENT_WEIGHTS: i32 = 8;
 
+/// With flow, the columns on each side of a voxel over which the deep heights' gradient is fitted
+/// (`deep_downhill` in slope_apply.wgsl): a plane over 5 × 5 columns.
+pub const DEEP_GRADIENT_REACH: i32 = 2;
+// The way from a voxel to a column of the stencil passes the column at half its offset (one between).
+const _: () = assert!(DEEP_GRADIENT_REACH == 2);
+/// Σ offset² along one axis over that stencil: (2 REACH + 1) columns of Σ d² for d in −REACH..=REACH.
+pub const DEEP_GRADIENT_WEIGHTS: i32 = (2 * DEEP_GRADIENT_REACH + 1) * (DEEP_GRADIENT_REACH * (DEEP_GRADIENT_REACH + 1) * (2 * DEEP_GRADIENT_REACH + 1) / 3);
+
 /// Bits of one part of the slope flux: `loam.slope_flux` packs the mass sent in each of eight
 /// directions in 16-bit parts, two to a word of its Rgba32Uint texel.
 pub const FLUX_PART_BITS: u32 = 16;

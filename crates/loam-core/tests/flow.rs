@@ -206,21 +206,27 @@ fn run_to_rest_on_the_cpu_ends_where_the_gpus_does() {
     assert_eq!((short.steps, short.settled), (30, false));
 }
 
+/// Run on the CPU reference (the same bits as the GPU: `run_to_rest_on_the_cpu_ends_where_the_gpus_does`),
+/// which steps a column sooner than a software adapter.
 #[test]
 fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
-    if gpu().is_none() {
-        return;
-    }
-    // a = 2, R0 = 4: τ = sqrt(H0 / g) = 0.90 s, 54 steps. Measured (lavapipe): without flow the
-    // front ran out 0.97 R0 and the column rested after 360 steps (6.6 τ); with flow 1.46 R0,
-    // after 225 (4.2 τ), its deposit half as tall.
-    let (r0, h0) = (4.0, 8.0);
+    // a = 2, R0 = 6: τ = sqrt(H0 / g) = 1.11 s, 66 steps. Measured (CPU reference): without flow
+    // the front ran out 1.01 R0 and the column rested by 7.7 τ, its deposit 1.27 R0 tall; with
+    // flow 1.51 R0, by 5.0 τ, 0.89 R0 tall. (At R0 = 4, this test's until the deep gradient was
+    // fitted over 5 × 5 columns and landings took Coulomb's friction, the stencil spanned the
+    // column and the flow deposit stood 4.70 voxels tall against 4.73 without.)
+    let (r0, h0) = (6.0, 12.0);
     let start = column(r0, h0, 40);
     let tau_steps = (h0 as f64 / 9.81).sqrt() * 60.0;
     let r0_area = (Deposit::of(&start).height.iter().filter(|&&h| h > 0.0).count() as f64 / std::f64::consts::PI).sqrt();
     let runout = |s: &State| (Deposit::of(s).front(0.25) - r0_area) / r0_area;
-    let (still, _) = run_to_rest(&start, &SimParams::default(), 1200);
-    let (flowed, steps) = run_to_rest(&start, &flow(), 1200);
+    let on_cpu = |params: SimParams| {
+        let run = CpuWorld::new(start.clone(), params).unwrap().run_to_rest(15, 1200, |_, _| {});
+        assert!(run.settled, "at rest within 1200 steps");
+        (run.state, run.steps)
+    };
+    let (still, _) = on_cpu(SimParams::default());
+    let (flowed, steps) = on_cpu(flow());
     assert_eq!(flowed.total_mass(), start.total_mass(), "mass exact");
     assert!(flowed.velocity.iter().all(|v| *v == [0; 4]), "at rest every velocity is exactly 0");
     assert!((steps as f64) <= 10.0 * tau_steps, "at rest by 10 τ: {steps} steps, τ = {tau_steps:.0} steps");

@@ -180,7 +180,7 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
     use loam_core::model as m;
     assert_eq!(m::MAX_BRICKS_PER_AXIS, 1 << m::BRICK_COORD_BITS);
     assert_eq!(m::HEIGHT_ONE << m::MASS_TO_HEIGHT, MASS_ONE, "heights are mass units over 2^MASS_TO_HEIGHT");
-    let rust: [(&str, i64); 24] = [
+    let rust: [(&str, i64); 26] = [
         ("MASS_ONE", MASS_ONE as i64),
         ("VEL_ONE", VEL_ONE as i64),
         ("FRAC_BITS", FRAC_BITS as i64),
@@ -200,6 +200,8 @@ fn shared_constants_reach_every_kernel_with_the_rust_values() {
         ("HEIGHT_ONE", m::HEIGHT_ONE as i64),
         ("MASS_TO_HEIGHT", m::MASS_TO_HEIGHT as i64),
         ("GRADIENT_WEIGHTS", m::GRADIENT_WEIGHTS as i64),
+        ("DEEP_GRADIENT_REACH", m::DEEP_GRADIENT_REACH as i64),
+        ("DEEP_GRADIENT_WEIGHTS", m::DEEP_GRADIENT_WEIGHTS as i64),
         ("FLUX_PART_BITS", m::FLUX_PART_BITS as i64),
         ("FLUX_PART_MAX", m::FLUX_PART_MAX as i64),
         ("ACC_WORDS", m::ACC_WORDS as i64),

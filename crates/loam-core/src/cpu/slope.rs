@@ -4,7 +4,7 @@
 //! GPU runs it over the bricks its lists hold (the results agree wherever they are read).
 
 use super::common::*;
-use crate::model::{DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW, SUPPORT_DEPTH};
+use crate::model::{DEEP_GRADIENT_REACH, DEEP_GRADIENT_WEIGHTS, DEEP_WINDOW, LOCAL_HEIGHT_BITS, PULL_LIMIT_BITS, FLUX_PART_BITS, FLUX_PART_MAX, GRADIENT_WEIGHTS, HEIGHT_ONE, MASS_TO_HEIGHT, SLOPE_WINDOW, SUPPORT_DEPTH};
 use crate::units::MASS_ONE;
 use crate::{Solid, StepUniforms};
 
@@ -250,26 +250,43 @@ fn add_momentum(acc: &mut Momentum, part: u32, v: [i32; 4]) {
 
 /// The surface's downhill gradient at `q` (x, z) in height units per voxel, so tan of its slope
 /// is |g| / HEIGHT_ONE: Sobel weights over the eight neighbour columns' local heights, exact for
-/// a plane; and the same of their deep heights (0 without flow), the gradient of the depth that
-/// pushes the sand. A column outside the grid, or rock at q's level, counts as high as q's (a
-/// wall). Divided toward zero, so mirrored scenes stay mirrored.
-fn downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> ([i32; 2], [i32; 2]) {
+/// a plane. A column outside the grid, or rock at q's level, counts as high as q's (a wall).
+/// Divided toward zero, so mirrored scenes stay mirrored.
+fn downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> [i32; 2] {
     let hq = local_height(u, heights_in, q) as i32;
-    let dq = deep_height(u, heights_in, q) as i32;
-    let (mut g, mut gd) = ([0i32; 2], [0i32; 2]);
+    let mut g = [0i32; 2];
     for i in 0..8u32 {
         let d = slope_direction(i);
         let n = add(q, d);
-        let open = column_in_grid(n, u) && !solid.at(n);
-        let h = if open { local_height(u, heights_in, n) as i32 } else { hq };
-        let hd = if open { deep_height(u, heights_in, n) as i32 } else { dq };
+        let h = if column_in_grid(n, u) && !solid.at(n) { local_height(u, heights_in, n) as i32 } else { hq };
         let w = if is_diagonal(i) { 1 } else { 2 };
         g[0] += d[0] * ((hq - h) * w);
         g[1] += d[2] * ((hq - h) * w);
-        gd[0] += d[0] * ((dq - hd) * w);
-        gd[1] += d[2] * ((dq - hd) * w);
     }
-    (g.map(|c| c / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT)), gd.map(|c| c / GRADIENT_WEIGHTS))
+    g.map(|c| c / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT))
+}
+
+/// With flow: the downhill gradient of the deep heights at `q` (x, z), in height units per voxel,
+/// fitted as a plane over the 5 × 5 columns about `q` (least squares: each column's offset times
+/// its drop, over Σ offset² = DEEP_GRADIENT_WEIGHTS). A voxel surface is a staircase: over three
+/// columns the partial voxels at its steps read a slope a level steeper than the flank's, and the
+/// pull kept them sliding for seconds after a heap's supply stopped; over five the steps average
+/// out. A column outside the grid or rock at q's level, or behind such a column on the way from
+/// q, counts as high as q's (a wall). Divided toward zero, so mirrored scenes stay mirrored.
+fn deep_downhill(u: &StepUniforms, heights_in: &[u32], solid: &Solid, q: V3) -> [i32; 2] {
+    let dq = deep_height(u, heights_in, q) as i32;
+    let open = |c: V3| column_in_grid(c, u) && !solid.at(c);
+    let mut gd = [0i32; 2];
+    for dz in -DEEP_GRADIENT_REACH..=DEEP_GRADIENT_REACH {
+        for dx in -DEEP_GRADIENT_REACH..=DEEP_GRADIENT_REACH {
+            let n = add(q, [dx, 0, dz]);
+            let on_the_way = add(q, [dx / 2, 0, dz / 2]);
+            let hd = if open(n) && open(on_the_way) { deep_height(u, heights_in, n) as i32 } else { dq };
+            gd[0] += dx * (dq - hd);
+            gd[1] += dz * (dq - hd);
+        }
+    }
+    gd.map(|c| c / DEEP_GRADIENT_WEIGHTS)
 }
 
 /// HEIGHT_ONE² (1 + tan² of the slope): the normal of a slope of gradient g is HEIGHT_ONE over
@@ -315,6 +332,20 @@ fn friction(v: [i32; 2], f: u32) -> [i32; 2] {
 /// exactly.
 fn slope_friction(u: &StepUniforms, norm: u32) -> u32 {
     div_wide(mul_wide(u.friction_step as u32, HEIGHT_ONE * HEIGHT_ONE), norm)
+}
+
+/// With flow: the friction of a landing, Coulomb's on its impulse. Sand that lands with speed
+/// `landing` on a slope of normal `norm` loses the normal part of it, landing cos a; friction
+/// takes up to μ times that along the surface, whose horizontal part is μ landing cos² a
+/// (μ = flow_friction_step / gravity_step). So a grain that lands on a slope gentler than the
+/// friction angle stops there, and one that lands on a steeper slope keeps only
+/// landing cos a (sin a − μ cos a) of its speed along it.
+fn landing_friction(u: &StepUniforms, landing: u32, norm: u32) -> u32 {
+    if landing == 0 || u.gravity_step <= 0 {
+        return 0;
+    }
+    let mu_landing = div_wide(mul_wide(landing, u.flow_friction_step.max(0) as u32), u.gravity_step as u32);
+    div_wide(mul_wide(mu_landing, HEIGHT_ONE * HEIGHT_ONE), norm)
 }
 
 /// With flow: gravity's push on sand that rests or touches sand below it, one step's worth, down
@@ -367,18 +398,19 @@ pub fn slope_apply(
         let below = [q[0], q[1] - 1, q[2]];
         let touching = flow && !resting && total != 0 && (q[1] == 0 || solid.at(below) || mass_at(mass_in, u, below) != 0);
         if touching {
-            let p = pull(u, downhill(u, heights_in, solid, q).1);
+            let p = pull(u, deep_downhill(u, heights_in, solid, q));
             let h = friction([v[0].wrapping_add(p[0]), v[2].wrapping_add(p[1])], u.flow_friction_step.max(0) as u32);
             v = [h[0], v[1], h[1]];
         }
         if resting {
-            let (g, deep) = downhill(u, heights_in, solid, q);
+            let g = downhill(u, heights_in, solid, q);
             let norm = slope_norm(g);
             let h = if flow {
                 let landing = v_all[3].wrapping_neg().max(0) as u32;
                 let s = slide(sliding_impact(u, landing, g), g, norm);
-                let p = pull(u, deep);
-                friction([v[0].wrapping_add(s[0]).wrapping_add(p[0]), v[2].wrapping_add(s[1]).wrapping_add(p[1])], u.flow_friction_step.max(0) as u32)
+                let p = pull(u, deep_downhill(u, heights_in, solid, q));
+                let f = (u.flow_friction_step.max(0) as u32).saturating_add(landing_friction(u, landing, norm));
+                friction([v[0].wrapping_add(s[0]).wrapping_add(p[0]), v[2].wrapping_add(s[1]).wrapping_add(p[1])], f)
             } else {
                 let impact = (v_all[3].wrapping_neg().max(0) + u.gravity_step.max(0)) as u32;
                 let s = slide(sliding_impact(u, impact, g), g, norm);
