@@ -172,16 +172,6 @@ fn switching_flow_on_and_off_between_steps_matches() {
     }
 }
 
-/// Runs `state` on the GPU to rest (`World::run_to_rest`, a check every 15 steps); returns it and
-/// the steps to the check that found it settled.
-fn run_to_rest(state: &State, params: &SimParams, max: u32) -> (State, u32) {
-    let (g, _lock) = gpu().expect("GPU");
-    let (device, queue) = (&g.ctx.device, &g.ctx.queue);
-    let mut world = World::new(device, queue, g.pipelines.clone(), state, params.clone()).unwrap();
-    let run = world.run_to_rest(device, queue, 15, max, |_, _| {}).unwrap();
-    (run.state, run.steps)
-}
-
 /// The CPU's run to rest (the reports' `--backend cpu`) reads the same states at the same steps
 /// as the GPU's, so it ends where the GPU's does, after as many steps.
 #[test]
@@ -238,15 +228,12 @@ fn a_column_with_flow_slumps_runs_out_further_and_rests_still() {
 
 /// With flow a tall column runs out as Lube et al. (2004) say: a = 4, R0 = 6, the front (the
 /// outer edge of the outermost ring whose mean height exceeds 0.25 voxel) within ±30% of
-/// 1.6 a^0.5, at rest by 10 τ. Measured (lavapipe, `examples/collapse.rs`): 3.52 R0 against
-/// 3.21 (1.10), at rest by 2.24 τ; at R0 = 8 (the fidelity report's; this test's until it took
-/// 230 s of the test command on GL, another run beside it) 3.42 R0 (1.08), at rest by 2.8 τ, and with the pull's
-/// window at 8 levels instead of DEEP_WINDOW = 15, 2.20 (0.69).
+/// 1.6 a^0.5, at rest by 10 τ. On the CPU reference, as the test above. Measured
+/// (`examples/collapse.rs -- 6 4 --flow --cpu`): 3.02 R0 against 3.21 (0.94), at rest by 4.16 τ
+/// (3.52 R0, 1.10, by 2.24 τ before the deep gradient's 5 × 5 fit and a landing's friction; with
+/// the pull's window at 8 levels instead of DEEP_WINDOW = 15, 2.20, 0.69).
 #[test]
 fn with_flow_a_tall_column_runs_out_within_30_percent_of_lubes_law() {
-    if gpu().is_none() {
-        return;
-    }
     let (r0, h0) = (6.0, 24.0);
     let lube = 1.6 * (h0 as f64 / r0 as f64).sqrt();
     let start = column(r0, h0, 2 * (r0 as u32 * 7 + 2));
@@ -255,7 +242,8 @@ fn with_flow_a_tall_column_runs_out_within_30_percent_of_lubes_law() {
     let a = h0 as f64 / r0_area;
     let lube_area = 1.6 * a.sqrt();
     assert!((lube_area - lube).abs() < 0.1, "the cylinder's area gives a near {}: {a:.2}", h0 / r0);
-    let (end, steps) = run_to_rest(&start, &flow(), (12.0 * tau_steps) as u32);
+    let run = CpuWorld::new(start.clone(), flow()).unwrap().run_to_rest(15, (12.0 * tau_steps) as u32, |_, _| {});
+    let (end, steps) = (run.state, run.steps);
     assert_eq!(end.total_mass(), start.total_mass(), "mass exact");
     assert!(end.velocity.iter().all(|v| *v == [0; 4]), "at rest every velocity is exactly 0");
     assert!((steps as f64) <= 10.0 * tau_steps, "at rest by 10 τ: {steps} steps, τ = {tau_steps:.0} steps");

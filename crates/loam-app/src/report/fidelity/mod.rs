@@ -83,16 +83,20 @@ impl Plan {
         } else {
             // Columns of R0 >= 8 voxels at every a (issue 18), and a = 2 at R0 = 12 and 16 beside
             // the R0 = 8 one for the resolution study. With flow, the short columns again at
-            // R0 = 16: at R0 = 8 they stand 4 and 8 voxels tall, and their runout still grows
-            // with the resolution there (docs/fidelity.md, "Short columns, finer").
+            // R0 = 16, and a = 0.5 at R0 = 24: at R0 = 8 they stand 4 and 8 voxels tall, and their
+            // runout still grows with the resolution there (docs/fidelity.md, "Short columns,
+            // finer", "Heaps that stop").
             let aspects = [(0.5, 8.0), (1.0, 8.0), (1.5, 8.0), (2.0, 8.0), (3.0, 8.0), (4.0, 8.0), (6.0, 8.0), (8.0, 8.0)];
-            let flow_aspects = [&aspects[..], &[(0.5, 16.0), (1.0, 16.0)]].concat();
+            let flow_aspects = [&aspects[..], &[(0.5, 16.0), (1.0, 16.0), (0.5, 24.0)]].concat();
             Self {
                 repose: vec![25.0, 33.0, 40.0],
                 aspects: aspects.to_vec(),
                 resolution: vec![12.0, 16.0],
                 heap_repose: vec![25.0, 33.0, 40.0],
-                heap_voxels: 1200.0,
+                // Twice the sand of 1,200 voxels: the flank is fitted over about twice the rings,
+                // and the 1,200-voxel heaps' flanks scattered by up to 4° (docs/fidelity.md,
+                // "Larger heaps and finer columns").
+                heap_voxels: 2400.0,
                 flow_aspects,
                 flow_resolution: true,
                 repose_r0: 8.0,
