@@ -273,7 +273,8 @@ fn slope_apply(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) ng
         let norm = slope_norm(g);
         var h: vec2<i32>;
         if flow {
-            // The landing slides as without flow; gravity's pull is the deep gradient's.
+            // The landing slides as without flow, less Coulomb's friction on its impulse;
+            // gravity's pull is the deep gradient's.
             let landing = u32(max(0, -v_all.w));
             let f = u32(max(0, u.flow_friction_step));
             h = friction(vec2<i32>(v.x, v.z) + slide(sliding_impact(landing, g), g, norm) + pull(deep), saturating_add(f, landing_friction(landing, norm)));
