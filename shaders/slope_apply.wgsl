@@ -6,7 +6,7 @@
 //     gravity pulls on one, whose pull of each step arrives as an impact);
 //   - loses speed to Coulomb friction with coefficient tan(repose), stopping dead rather than
 //     reversing: on a slope at the angle of repose pull and friction balance.
-// All in integers, so the CPU port (cpu/slope.rs) is bit for bit the same.
+// All in integers, so the CPU port (cpu/slope_apply.rs) is bit for bit the same.
 
 @group(0) @binding(0) var<uniform> u: StepUniforms;
 // Whether the sand model's flow is on (SimParams::flow): an override, not u.flow, so that
@@ -118,10 +118,6 @@ fn downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
     return g / (GRADIENT_WEIGHTS << MASS_TO_HEIGHT);
 }
 
-fn open_column(c: vec3<i32>) -> bool {
-    return column_in_grid(c) && !is_rock(c);
-}
-
 // With flow: the downhill gradient of the deep heights at q, in height units per voxel, fitted
 // as a plane over the 5 x 5 columns about q (least squares: each column's offset times its drop,
 // over the sum of offset² DEEP_GRADIENT_WEIGHTS). A voxel surface is a staircase: over three
@@ -137,7 +133,7 @@ fn deep_downhill(q: vec3<i32>, needed: bool) -> vec2<i32> {
         let d = vec3<i32>(i32(i) % side - DEEP_GRADIENT_REACH, 0, i32(i) / side - DEEP_GRADIENT_REACH);
         let n = q + d;
         var hd = dq;
-        if open_column(n) && open_column(q + d / 2) {
+        if is_open(n) && is_open(q + d / 2) {
             hd = i32(load_u(heights_in, n).x >> LOCAL_HEIGHT_BITS);
         }
         g += vec2<i32>(d.x, d.z) * (dq - hd);

@@ -10,6 +10,7 @@ pub(crate) mod common;
 pub(crate) mod contact;
 pub(crate) mod overflow;
 pub mod slope;
+pub mod slope_apply;
 pub(crate) mod wind;
 
 pub use advect::advect;
@@ -243,7 +244,7 @@ impl CpuWorld {
                 slope::slope_heights(u, (&s.mass, solid), &mut self.heights);
                 slope::slope_flux(u, (&s.mass, &s.velocity, &self.heights, solid), &mut self.flux);
                 let inputs = (&s.mass[..], &s.velocity[..], &self.flux[..], &self.heights[..], solid);
-                slope::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
+                slope_apply::slope_apply(u, inputs, &mut self.spare_mass, &mut self.spare_velocity);
                 std::mem::swap(&mut s.mass, &mut self.spare_mass);
                 std::mem::swap(&mut s.velocity, &mut self.spare_velocity);
             }
